@@ -1,0 +1,9 @@
+# Headers sit beside their sources (core/foo.h, core/foo.cc) but are included with full paths
+# (#include "pto/core/foo.h"). A small tree of links in the build folder maps one onto the other.
+set(PTO_INCLUDE_TREE "${CMAKE_BINARY_DIR}/include")
+file(MAKE_DIRECTORY "${PTO_INCLUDE_TREE}/pto")
+foreach(part core server client)
+  if(NOT EXISTS "${PTO_INCLUDE_TREE}/pto/${part}")
+    file(CREATE_LINK "${CMAKE_SOURCE_DIR}/${part}" "${PTO_INCLUDE_TREE}/pto/${part}" SYMBOLIC)
+  endif()
+endforeach()

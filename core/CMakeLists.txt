@@ -1,0 +1,35 @@
+# pto::core — the planning library. Depends on OMPL, FCL, Eigen and spdlog only.
+add_library(pto_core
+  belief_solver.cc
+  collision_world.cc
+  configuration_space.cc
+  geometric_observation_model.cc
+  hypothesis_set.cc
+  hypothesis_space.cc
+  log.cc
+  path_tree.cc
+  path_tree_extractor.cc
+  planner.cc
+  problem.cc
+  ray_caster.cc
+  roadmap.cc
+  sampler.cc
+  scene.cc
+  scene_validator.cc
+  shortcutter.cc
+)
+add_library(pto::core ALIAS pto_core)
+target_include_directories(pto_core PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
+target_include_directories(pto_core SYSTEM PUBLIC ${OMPL_INCLUDE_DIRS})
+target_link_libraries(pto_core
+  PUBLIC Eigen3::Eigen ${OMPL_LIBRARIES} Threads::Threads
+  PRIVATE fcl spdlog::spdlog pto::build_flags)
+
+if(PTO_BUILD_TESTS)
+  pto_add_test(NAME pto_core_test LABEL unit
+    SOURCES
+      planner_test.cc
+      scene_validator_test.cc
+      test_scenes.cc
+    LIBS pto::core fcl)
+endif()

@@ -1,0 +1,93 @@
+#pragma once
+
+#include <unordered_map>
+#include <vector>
+
+#include "pto/core/hypothesis_set.h"
+#include "pto/core/hypothesis_space.h"
+#include "pto/core/roadmap.h"
+
+namespace pto::core {
+
+/// A value of the dynamic programme, ordered lexicographically: first the probability mass that
+/// is left unsolved (conditional on the belief), then the expected cost. A complete policy has
+/// unsolved == 0, and then cost is its exact expected cost-to-go.
+struct Value {
+  double unsolved = 1.0;
+  double cost = 0.0;
+
+  static constexpr double kMassTolerance = 1e-12;
+  bool operator<(const Value& o) const {
+    if (unsolved < o.unsolved - kMassTolerance) return true;
+    if (unsolved > o.unsolved + kMassTolerance) return false;
+    return cost < o.cost;
+  }
+};
+
+/// The belief graph G_belief over a roadmap and its exact dynamic programme.
+///
+/// Beliefs are sets of hypotheses. Only beliefs reachable from the initial belief are created,
+/// lazily, and hashed. For a belief b, the vertices reachable in b are those reached from b's
+/// entry vertices (the start for the initial belief, the observation vertices that produce b
+/// otherwise) by edges valid in every hypothesis of b. An observation at (v, b) splits b into
+/// its intersections with v's outcome classes; each child is strictly smaller than b.
+///
+/// Values are solved from finest to coarsest belief: for each, a multi-source Dijkstra over the
+/// reversed edges valid in b, seeded with 0 at goal vertices (a goal in every hypothesis of b),
+/// with the observation values sum_c P(c | b) V(v, c) + observation cost, and with "give up"
+/// (everything unsolved) everywhere. The result is the exact optimum over all path trees in the
+/// belief graph.
+class BeliefSolver {
+ public:
+  /// What the optimal policy does at (vertex, belief).
+  enum class Action : int { kGiveUp = -1, kGoal = -2, kObserve = -3 };
+
+  struct Observation {
+    int vertex = -1;
+    std::vector<int> children;  ///< belief ids
+    std::vector<int> classes;   ///< outcome class index in the vertex's partition, per child
+  };
+
+  struct Belief {
+    HypothesisSet hypotheses;
+    double probability = 0.0;   ///< prior mass
+    std::vector<int> entries;   ///< vertices where the belief is entered
+    std::vector<int> reach;     ///< vertices reachable in this belief
+    std::vector<Observation> observations;
+    std::vector<Value> value;   ///< per entry of `reach`
+    /// Per entry of `reach`: the next vertex along the optimal motion, or an Action.
+    std::vector<int> next;
+    std::vector<int> next_edge_mask;
+
+    [[nodiscard]] int local(int vertex) const;
+    std::unordered_map<int, int> local_index;
+  };
+
+  BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses, double observation_cost);
+
+  /// Rebuilds the belief graph from the roadmap's current state and solves it.
+  void solve(int start_vertex);
+
+  [[nodiscard]] const std::vector<Belief>& beliefs() const { return beliefs_; }
+  [[nodiscard]] const Belief& belief(int id) const { return beliefs_[id]; }
+  /// The initial belief's id (0) after solve().
+  [[nodiscard]] static constexpr int initialBelief() { return 0; }
+  [[nodiscard]] Value value(int belief, int vertex) const;
+  [[nodiscard]] std::size_t observationEdgeCount() const { return observation_edges_; }
+  [[nodiscard]] std::size_t memoryBytes() const;
+  [[nodiscard]] double observationCost() const { return observation_cost_; }
+
+ private:
+  int beliefId(const HypothesisSet& set);
+  void explore(int b);
+  void solveBelief(int b);
+
+  const Roadmap& roadmap_;
+  const HypothesisSpace& hypotheses_;
+  double observation_cost_;
+  std::vector<Belief> beliefs_;
+  std::unordered_map<HypothesisSet, int, HypothesisSetHash> ids_;
+  std::size_t observation_edges_ = 0;
+};
+
+}  // namespace pto::core

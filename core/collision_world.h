@@ -1,0 +1,62 @@
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "pto/core/configuration_space.h"
+#include "pto/core/hypothesis_set.h"
+#include "pto/core/hypothesis_space.h"
+#include "pto/core/scene.h"
+
+namespace pto::core {
+
+/// Collision checking with hypothesis masks. The static geometry is checked once, and each
+/// uncertain object's state geometry once; a colliding state geometry removes the hypotheses in
+/// which the object is in that state. So a check costs one query per geometry, never one full
+/// check per hypothesis, and any number of hypotheses is handled.
+///
+/// Motions are checked by clearance stepping: at each visited state the distance to every
+/// geometry still relevant bounds how far the robot can move before it could touch it, and the
+/// next state is that far along (never less than `resolution`).
+///
+/// FCL stays behind this interface. Not thread safe (it owns the robot's collision object):
+/// make one per planner. Construction is cheap.
+class CollisionWorld {
+ public:
+  CollisionWorld(const Scene& scene, const HypothesisSpace& hypotheses);
+  ~CollisionWorld();
+  CollisionWorld(const CollisionWorld&) = delete;
+  CollisionWorld& operator=(const CollisionWorld&) = delete;
+
+  /// Hypotheses in which the robot at pose (x, y, yaw) touches nothing (empty if it touches a
+  /// static obstacle).
+  [[nodiscard]] HypothesisSet poseMask(double x, double y, double yaw);
+
+  /// Hypotheses in which the whole motion is free, given `endpoints`, the hypotheses in which
+  /// both end states are free (the end states themselves are not checked again). `sweep` bounds
+  /// the displacement of any robot point over the whole motion.
+  [[nodiscard]] HypothesisSet motionMask(const ConfigurationSpace& space,
+                                         ConfigurationSpace::Motion& motion, double sweep,
+                                         const HypothesisSet& endpoints, double resolution);
+
+  /// Counters for benchmarks and tests.
+  struct Stats {
+    std::uint64_t pose_checks = 0;
+    std::uint64_t distance_queries = 0;
+    std::uint64_t motion_checks = 0;
+    std::uint64_t motion_states = 0;
+  };
+  [[nodiscard]] const Stats& stats() const { return stats_; }
+
+  /// True when the robot at the pose collides with a solid of `solids` (an independent check:
+  /// used by tests and the trajectory checker, not by the planner).
+  [[nodiscard]] static bool collides(const Robot& robot, const std::vector<Solid>& solids, double x,
+                                     double y, double yaw);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  Stats stats_;
+};
+
+}  // namespace pto::core

@@ -1,0 +1,33 @@
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "pto/core/hypothesis_set.h"
+
+namespace pto::core {
+
+/// The hypotheses that give the same camera outcome at one configuration, and that outcome.
+struct OutcomeClass {
+  HypothesisSet hypotheses;
+  /// (object index, state index) of every object the camera sees, by object index.
+  std::vector<std::pair<int, int>> seen;
+};
+
+/// What the robot's camera observes. For a robot pose (x, y, yaw) it partitions the set of all
+/// hypotheses into classes of equal outcome: hypotheses in one class cannot be told apart there.
+/// The outcome of hypothesis h is computed in h's own world, so it never depends on which
+/// hypothesis a sampler happened to draw. An observation at belief b splits b into its
+/// intersections with the classes.
+///
+/// An instance may keep per-thread resources (a GL context): one instance per planner.
+class ObservationModel {
+ public:
+  virtual ~ObservationModel() = default;
+
+  /// The partition at the pose; empty when no hypothesis' outcome differs from another's (the
+  /// pose is uninformative for every belief).
+  [[nodiscard]] virtual std::vector<OutcomeClass> observe(double x, double y, double yaw) = 0;
+};
+
+}  // namespace pto::core

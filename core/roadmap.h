@@ -1,0 +1,79 @@
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <ompl/datastructures/NearestNeighbors.h>
+
+#include "pto/core/configuration_space.h"
+#include "pto/core/hypothesis_set.h"
+#include "pto/core/observation_model.h"
+
+namespace pto::core {
+
+/// The random graph G_random in configuration space, annotated with hypotheses: each vertex has
+/// the set of hypotheses in which it is free and in which it lies in a goal region, and its
+/// observation partition; each edge has the set of hypotheses in which its motion is free.
+/// Edges are directed; in symmetric spaces both directions share one checked motion and mask.
+class Roadmap {
+ public:
+  struct Edge {
+    int to = -1;
+    double cost = 0.0;
+    int mask = -1;          ///< index into masks()
+    bool reversed = false;  ///< the checked motion runs to -> from (symmetric spaces)
+  };
+  struct InEdge {
+    int from = -1;
+    double cost = 0.0;
+    int mask = -1;
+  };
+  struct Vertex {
+    ConfigurationSpace::State* state = nullptr;
+    HypothesisSet valid;
+    HypothesisSet goal;    ///< hypotheses for which this vertex lies in a goal region (and is free)
+    int partition = -1;    ///< index into partitions(), -1 when uninformative
+  };
+
+  explicit Roadmap(const ConfigurationSpace& space);
+  ~Roadmap();
+  Roadmap(const Roadmap&) = delete;
+  Roadmap& operator=(const Roadmap&) = delete;
+
+  /// Takes ownership of `state`.
+  int addVertex(ConfigurationSpace::State* state, HypothesisSet valid, HypothesisSet goal,
+                std::vector<OutcomeClass> partition);
+  /// Adds the edge from -> to (and to -> from when `both_ways`) with the given validity mask.
+  void addEdge(int from, int to, double cost, HypothesisSet mask, bool both_ways);
+
+  /// Vertices u with proxyDistance(u, state) <= radius, by increasing index.
+  [[nodiscard]] std::vector<int> near(const ConfigurationSpace::State* state, double radius) const;
+  /// The k vertices nearest to state by proxy distance, by increasing index.
+  [[nodiscard]] std::vector<int> nearest(const ConfigurationSpace::State* state, std::size_t k) const;
+
+  [[nodiscard]] int vertexCount() const { return static_cast<int>(vertices_.size()); }
+  [[nodiscard]] std::size_t edgeCount() const { return edge_count_; }
+  [[nodiscard]] const Vertex& vertex(int v) const { return vertices_[v]; }
+  [[nodiscard]] const std::vector<Edge>& outEdges(int v) const { return out_[v]; }
+  [[nodiscard]] const std::vector<InEdge>& inEdges(int v) const { return in_[v]; }
+  [[nodiscard]] const HypothesisSet& mask(int m) const { return masks_[m]; }
+  [[nodiscard]] const std::vector<OutcomeClass>& partition(int p) const { return partitions_[p]; }
+  [[nodiscard]] int partitionCount() const { return static_cast<int>(partitions_.size()); }
+  [[nodiscard]] const ConfigurationSpace& space() const { return space_; }
+  /// Approximate memory held by the graph, bytes.
+  [[nodiscard]] std::size_t memoryBytes() const;
+
+ private:
+  const ConfigurationSpace& space_;
+  std::vector<Vertex> vertices_;
+  std::vector<std::vector<Edge>> out_;
+  std::vector<std::vector<InEdge>> in_;
+  std::vector<HypothesisSet> masks_;
+  std::vector<std::vector<OutcomeClass>> partitions_;
+  std::size_t edge_count_ = 0;
+  std::unique_ptr<ompl::NearestNeighbors<int>> nn_;
+  // Query scratch: the NN structure compares vertex ids; id -1 stands for the query state.
+  mutable const ConfigurationSpace::State* query_ = nullptr;
+};
+
+}  // namespace pto::core

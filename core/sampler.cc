@@ -1,0 +1,99 @@
+#include "pto/core/sampler.h"
+
+#include <cmath>
+
+#include "pto/core/check.h"
+
+namespace pto::core {
+
+Eigen::Vector3d objectCentre(const UncertainObject& object) {
+  if (object.probe) return object.probe->pose.position;
+  Eigen::AlignedBox3d box;
+  for (const auto& st : object.states) {
+    for (const auto& solid : st.solids) box.extend(solid.pose.position);
+  }
+  PTO_DEMAND(!box.isEmpty());
+  return box.center();
+}
+
+Sampler::Sampler(const Problem& problem, const ConfigurationSpace& space, std::uint64_t seed)
+    : problem_(problem), space_(space), mix_(problem.scene().planner.sampler), rng_(seed) {
+  for (const auto& obj : problem.scene().objects) centres_.push_back(core::objectCentre(obj));
+  if (centres_.empty()) {
+    // Nothing to look at: camera samples become uniform ones.
+    mix_.uniform += mix_.camera;
+    mix_.camera = 0.0;
+  }
+}
+
+Sampler::Kind Sampler::sample(ConfigurationSpace::State* out) {
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double r = u01(rng_);
+  if (r < mix_.goal) {
+    sampleGoal(out);
+    return Kind::kGoal;
+  }
+  if (r < mix_.goal + mix_.camera) {
+    sampleCamera(out);
+    return Kind::kCamera;
+  }
+  sampleUniform(out);
+  return Kind::kUniform;
+}
+
+void Sampler::sampleUniform(ConfigurationSpace::State* out) { space_.sampleUniform(rng_, out); }
+
+void Sampler::sampleGoal(ConfigurationSpace::State* out) {
+  const auto& goals = problem_.scene().goals;
+  std::uniform_int_distribution<std::size_t> pick(0, goals.size() - 1);
+  const Goal& g = goals[pick(rng_)];
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const bool has_yaw = space_.dimension() > 2;
+  if (g.type == GoalRegionType::kPose) {
+    const double radius = g.position_tolerance * std::sqrt(u01(rng_));
+    const double angle = 2.0 * M_PI * u01(rng_);
+    const double yaw = has_yaw ? g.configuration[2] + g.yaw_tolerance * (2.0 * u01(rng_) - 1.0) : 0.0;
+    space_.setPose2(g.configuration[0] + radius * std::cos(angle),
+                    g.configuration[1] + radius * std::sin(angle), yaw, out);
+  } else {
+    const double x = g.box_min[0] + (g.box_max[0] - g.box_min[0]) * u01(rng_);
+    const double y = g.box_min[1] + (g.box_max[1] - g.box_min[1]) * u01(rng_);
+    double yaw = 0.0;
+    if (has_yaw) {
+      double width = g.box_max[2] - g.box_min[2];
+      if (width < 0.0) width += 2.0 * M_PI;
+      yaw = g.box_min[2] + width * u01(rng_);
+    }
+    space_.setPose2(x, y, yaw, out);
+  }
+}
+
+int Sampler::sampleCamera(ConfigurationSpace::State* out) {
+  PTO_DEMAND(!centres_.empty());
+  std::uniform_int_distribution<std::size_t> pick(0, centres_.size() - 1);
+  const int o = static_cast<int>(pick(rng_));
+  const Eigen::Vector3d& target = centres_[o];
+  const Camera& cam = problem_.scene().robot.camera;
+  const Eigen::Vector3d& m = cam.mount.position;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double depth = cam.near + (cam.far - cam.near) * u01(rng_);
+  if (space_.kind() == RobotKind::kDisk) {
+    // The camera keeps its mount yaw: put the target inside the fixed field of view.
+    const double half = 0.5 * cam.horizontal_fov_deg * M_PI / 180.0;
+    const double bearing = cam.mount.yaw + half * (2.0 * u01(rng_) - 1.0);
+    const double cx = target.x() - depth * std::cos(bearing);
+    const double cy = target.y() - depth * std::sin(bearing);
+    space_.setPose2(cx - m.x(), cy - m.y(), 0.0, out);
+    return o;
+  }
+  // Camera at a random point within range, looking at the target (level: yaw only).
+  const double bearing = 2.0 * M_PI * u01(rng_);
+  const double cx = target.x() - depth * std::cos(bearing);
+  const double cy = target.y() - depth * std::sin(bearing);
+  const double yaw = bearing - cam.mount.yaw;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  space_.setPose2(cx - (c * m.x() - s * m.y()), cy - (s * m.x() + c * m.y()), yaw, out);
+  return o;
+}
+
+}  // namespace pto::core

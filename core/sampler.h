@@ -1,0 +1,50 @@
+#pragma once
+
+#include <random>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pto/core/configuration_space.h"
+#include "pto/core/problem.h"
+
+namespace pto::core {
+
+/// Draws roadmap samples from a mix of samplers (fractions from SamplerMix):
+/// - goal: uniform in a goal region chosen at random;
+/// - uniform: uniform in the configuration space bounds;
+/// - camera (paper, Algorithm 1, for mobile robots and cars): pick an uncertain object, put the
+///   camera at a random point within its range of the object, and turn the robot so that the
+///   camera faces it (a disk robot cannot turn: the point is drawn inside the camera's fixed
+///   field of view instead).
+/// Deterministic for a given seed. Not thread safe (one per planner).
+class Sampler {
+ public:
+  enum class Kind { kGoal, kUniform, kCamera };
+
+  Sampler(const Problem& problem, const ConfigurationSpace& space, std::uint64_t seed);
+
+  /// Writes a sample to `out` and says which sampler drew it. The sample may be out of bounds
+  /// or in collision; the caller checks.
+  Kind sample(ConfigurationSpace::State* out);
+  void sampleGoal(ConfigurationSpace::State* out);
+  void sampleUniform(ConfigurationSpace::State* out);
+  /// Returns the object index aimed at.
+  int sampleCamera(ConfigurationSpace::State* out);
+
+  [[nodiscard]] std::mt19937_64& rng() { return rng_; }
+  [[nodiscard]] const Eigen::Vector3d& objectCentre(int o) const { return centres_[o]; }
+
+ private:
+  const Problem& problem_;
+  const ConfigurationSpace& space_;
+  SamplerMix mix_;
+  std::mt19937_64 rng_;
+  std::vector<Eigen::Vector3d> centres_;
+};
+
+/// The centre of an object's probe region (its probe solid, or the centre of the bounding box of
+/// its states' solids).
+[[nodiscard]] Eigen::Vector3d objectCentre(const UncertainObject& object);
+
+}  // namespace pto::core

@@ -1,0 +1,216 @@
+#pragma once
+
+// The scene as a user writes it: robot, world, uncertain objects, hypotheses, start, goals and
+// planner options. Plain structs with defaulted fields; names, not indices, refer to objects,
+// states and hypotheses. `validateScene` (scene_validator.h) checks one of these and `Problem`
+// (problem.h) compiles it into the indexed form the planner uses.
+//
+// Units: metres and radians throughout, except where a field's name says otherwise
+// (horizontal_fov_deg, width/height in pixels). Field names follow the wire schema
+// (proto/pto/v1/scene.proto) so that error messages name the field a user wrote.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+namespace pto::core {
+
+/// A rigid transform: position plus roll, pitch, yaw (rotation R = Rz(yaw) * Ry(pitch) * Rx(roll)).
+struct Pose {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double roll = 0.0;
+  double pitch = 0.0;
+  double yaw = 0.0;
+
+  [[nodiscard]] Eigen::Isometry3d isometry() const;
+};
+
+enum class ShapeType { kBox, kCylinder, kSphere };
+
+/// A collision primitive in its own frame, centred on the origin.
+struct Shape {
+  ShapeType type = ShapeType::kBox;
+  Eigen::Vector3d size = Eigen::Vector3d::Ones();  ///< box: full extents along x, y, z
+  double radius = 0.0;                             ///< cylinder, sphere
+  double length = 0.0;                             ///< cylinder: extent along its z axis
+};
+
+/// A shape placed in the world.
+struct Solid {
+  std::string name;  ///< optional, for pictures and messages
+  Shape shape;
+  Pose pose;
+};
+
+enum class RobotKind {
+  kDisk,        ///< configuration (x, y); the robot does not turn (camera keeps its mount yaw)
+  kSE2,         ///< configuration (x, y, yaw); holonomic rigid body
+  kReedsShepp,  ///< configuration (x, y, yaw); car that drives forwards and backwards
+  kDubins,      ///< configuration (x, y, yaw); car that only drives forwards
+};
+
+enum class FootprintType { kDisk, kBox };
+
+/// The robot's body for collision: a vertical prism from z = 0 to z = height.
+struct Footprint {
+  FootprintType type = FootprintType::kDisk;
+  double radius = 0.2;                                ///< disk footprint
+  Eigen::Vector2d size = Eigen::Vector2d(0.5, 0.3);   ///< box footprint: length (x), width (y)
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();   ///< footprint centre in the robot frame
+  double height = 0.5;
+};
+
+/// Bounds of the robot's reference point (x, y); yaw is unbounded (wraps).
+struct Bounds2 {
+  double x_min = -1.0;
+  double x_max = 1.0;
+  double y_min = -1.0;
+  double y_max = 1.0;
+};
+
+/// A pinhole camera mounted on the robot. Its optical axis is the mount frame's +x axis (forward),
+/// image right is -y, image up is +z. An object is observed when the camera sees its probe region.
+struct Camera {
+  Pose mount;                       ///< camera frame in the robot frame
+  double horizontal_fov_deg = 45.0; ///< full horizontal field of view
+  double near = 0.1;                ///< near clipping distance along the optical axis
+  double far = 8.0;                 ///< far clipping distance (range) along the optical axis
+  int width = 224;                  ///< image width, pixels (vertical fov follows the aspect)
+  int height = 224;                 ///< image height, pixels
+  int min_pixels = 20;              ///< rendered model: pixels needed to count an object as seen
+  int probe_resolution = 3;         ///< ray-cast model: probe points per axis of a probe box
+};
+
+struct Robot {
+  RobotKind kind = RobotKind::kSE2;
+  Footprint footprint;
+  double turning_radius = 1.0;  ///< cars only
+  Bounds2 bounds;
+  Camera camera;
+};
+
+/// One state an uncertain object can be in, with its geometry (empty: nothing there).
+struct ObjectState {
+  std::string name;
+  std::vector<Solid> solids;
+};
+
+/// A partially observable object: a door, an item that may be absent, a parked car.
+struct UncertainObject {
+  std::string id;
+  std::vector<ObjectState> states;
+  /// The region the camera must see to observe the object's state. Unset: the bounding box of
+  /// all its states' solids (at least one state must then have geometry).
+  std::optional<Solid> probe;
+};
+
+struct StateAssignment {
+  std::string object;
+  std::string state;
+};
+
+/// One explicit world hypothesis: a state for every uncertain object.
+struct HypothesisSpec {
+  std::string name;
+  std::vector<StateAssignment> states;
+  double probability = 0.0;  ///< prior; 0 on every hypothesis means uniform
+};
+
+enum class HypothesisGeneration {
+  kExplicit,               ///< the list in `explicit_hypotheses`
+  kAllCombinations,        ///< every combination of object states
+  kAllCombinationsExcept,  ///< every combination except those in `excluded`
+  kExactlyOnePresent,      ///< one object in `present_state`, all others in `absent_state`
+};
+
+struct Hypotheses {
+  HypothesisGeneration generation = HypothesisGeneration::kAllCombinations;
+  std::vector<HypothesisSpec> explicit_hypotheses;
+  /// kAllCombinationsExcept: combinations to leave out, each a state for every object.
+  std::vector<std::vector<StateAssignment>> excluded;
+  std::string present_state = "present";  ///< kExactlyOnePresent
+  std::string absent_state = "absent";    ///< kExactlyOnePresent
+};
+
+enum class GoalRegionType {
+  kPose,  ///< within position_tolerance (m) of configuration's x, y and yaw_tolerance of its yaw
+  kBox,   ///< box_min <= q <= box_max per dimension (yaw: the interval from min to max, wrapping)
+};
+
+/// A goal region, tagged with the hypotheses in which reaching it completes the task.
+/// Exactly one tag form is used: all_hypotheses, hypotheses (names), or when (conditions).
+struct Goal {
+  std::string name;
+  GoalRegionType type = GoalRegionType::kPose;
+  std::vector<double> configuration;
+  double position_tolerance = 0.1;
+  double yaw_tolerance = 0.2;
+  std::vector<double> box_min;
+  std::vector<double> box_max;
+
+  bool all_hypotheses = false;
+  std::vector<std::string> hypotheses;
+  std::vector<StateAssignment> when;  ///< a goal in every hypothesis where all conditions hold
+};
+
+enum class ConnectionRule {
+  kRadius,    ///< r(n) = gamma (log n / n)^(1/d), gamma = gamma_factor * PRM* bound
+  kKNearest,  ///< k(n) = ceil(gamma_factor * e (1 + 1/d) log n)
+};
+
+/// Fractions of samples from each sampler; they must sum to 1.
+struct SamplerMix {
+  double goal = 0.05;
+  double uniform = 0.95;
+  double camera = 0.0;
+};
+
+struct CostWeights {
+  /// Per-dimension weights of the configuration metric: (x, y) for disk robots, (x, y, yaw) for
+  /// SE(2). Empty means the defaults (1 for positions, 0.5 for yaw). Cars' cost is the length of
+  /// their Reeds-Shepp or Dubins curve, and they take no weights.
+  std::vector<double> dimension_weights;
+  double observation = 0.0;  ///< cost added for each observation taken
+};
+
+enum class ObservationModelKind {
+  kRayCast,   ///< geometric model: frustum and occlusion by ray casts
+  kRendered,  ///< offscreen rendering (OSMesa)
+};
+
+struct PlannerOptions {
+  double time_budget = 5.0;        ///< seconds of wall time; 0: no time limit
+  std::uint64_t max_iterations = 0; ///< samples drawn; 0: no cap
+  std::uint64_t seed = 1;
+  SamplerMix sampler;
+  ConnectionRule connection = ConnectionRule::kRadius;
+  double gamma_factor = 1.5;            ///< multiple of the asymptotic-optimality bound (>= 1)
+  double max_connection_radius = 0.0;   ///< cap on r(n) in metric units; 0: no cap
+  double collision_resolution = 0.02;   ///< largest unchecked motion of any robot point, metres
+  CostWeights cost;
+  std::uint64_t max_vertices = 0;       ///< graph-size limit; 0: none
+  std::uint64_t max_memory_mb = 0;      ///< planner memory limit; 0: none
+  int shortcut_rounds = 50;             ///< random shortcut attempts per node; 0: no shortcutting
+  bool stop_at_first_complete = false;  ///< stop as soon as a complete path tree is found
+  ObservationModelKind observation_model = ObservationModelKind::kRayCast;
+};
+
+struct Scene {
+  std::string id;
+  std::string description;
+  Robot robot;
+  std::vector<Solid> obstacles;
+  std::vector<UncertainObject> objects;
+  Hypotheses hypotheses;
+  std::vector<double> start;
+  std::vector<Goal> goals;
+  PlannerOptions planner;
+};
+
+/// Number of configuration coordinates of a robot kind: 2 for kDisk, 3 otherwise.
+[[nodiscard]] int configurationDimension(RobotKind kind);
+
+}  // namespace pto::core

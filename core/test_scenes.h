@@ -1,0 +1,24 @@
+#pragma once
+
+// Scenes built in C++ for core's tests (core cannot read scene files: that is the server's
+// conversion layer).
+
+#include "pto/core/path_tree.h"
+#include "pto/core/scene.h"
+
+namespace pto::core::testing {
+
+Solid box(double x, double y, double z, double sx, double sy, double sz, double yaw = 0.0);
+
+/// The corridor of scenes/corridor.json: disk robot, one door in a wall at x = 4, an always open
+/// gap at the wall's top end, camera facing +x with range 2. Optimal expected cost 8.558
+/// (docs/scene-format.md).
+Scene corridorScene();
+
+/// A small SE(2) scene: a room with two doors and a goal behind them.
+Scene twoDoorScene();
+
+/// Empty square world [-5, 5]^2 with a disk robot and a camera facing +x; no objects.
+Scene emptyScene(RobotKind kind);
+
+}  // namespace pto::core::testing
