@@ -28,7 +28,14 @@ target_link_libraries(pto_core
 if(PTO_BUILD_TESTS)
   pto_add_test(NAME pto_core_test LABEL unit
     SOURCES
+      belief_solver_test.cc
+      collision_world_test.cc
+      configuration_space_test.cc
+      geometric_observation_model_test.cc
+      hypothesis_set_test.cc
+      hypothesis_space_test.cc
       planner_test.cc
+      ray_caster_test.cc
       scene_validator_test.cc
       test_scenes.cc
     LIBS pto::core fcl)

@@ -8,11 +8,6 @@
 
 namespace pto::core {
 
-int BeliefSolver::Belief::local(int vertex) const {
-  const auto it = local_index.find(vertex);
-  return it == local_index.end() ? -1 : it->second;
-}
-
 BeliefSolver::BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses,
                            double observation_cost)
     : roadmap_(roadmap), hypotheses_(hypotheses), observation_cost_(observation_cost) {}
@@ -62,23 +57,21 @@ void BeliefSolver::explore(int b) {
   // Copy what is needed: beliefId() may grow beliefs_ and move its elements.
   const HypothesisSet set = beliefs_[b].hypotheses;
   std::vector<int> reach;
-  std::unordered_map<int, int> local;
+  std::vector<int> local(static_cast<std::size_t>(roadmap_.vertexCount()), -1);
   std::vector<int> frontier;
-  for (int v : beliefs_[b].entries) {
-    if (local.emplace(v, static_cast<int>(reach.size())).second) {
-      reach.push_back(v);
-      frontier.push_back(v);
-    }
-  }
+  auto visit = [&](int v) {
+    if (local[v] >= 0) return;
+    local[v] = static_cast<int>(reach.size());
+    reach.push_back(v);
+    frontier.push_back(v);
+  };
+  for (int v : beliefs_[b].entries) visit(v);
   while (!frontier.empty()) {
     const int u = frontier.back();
     frontier.pop_back();
     for (const auto& e : roadmap_.outEdges(u)) {
-      if (!set.isSubsetOf(roadmap_.mask(e.mask))) continue;
-      if (local.emplace(e.to, static_cast<int>(reach.size())).second) {
-        reach.push_back(e.to);
-        frontier.push_back(e.to);
-      }
+      if (local[e.to] >= 0 || !set.isSubsetOf(roadmap_.mask(e.mask))) continue;
+      visit(e.to);
     }
   }
   std::vector<Observation> observations;
@@ -132,17 +125,18 @@ void BeliefSolver::solveBelief(int b) {
   };
   for (std::size_t i = 0; i < n; ++i) {
     if (set.isSubsetOf(roadmap_.vertex(belief.reach[i]).goal)) {
-      seed(static_cast<int>(i), Value{0.0, 0.0}, Action::kGoal);
+      seed(static_cast<int>(i), Value{0.0, 0.0, 0.0}, Action::kGoal);
     }
   }
   for (const auto& obs : belief.observations) {
-    Value q{0.0, observation_cost_};
+    Value q{0.0, observation_cost_, 1.0};
     for (int c : obs.children) {
       const Belief& child = beliefs_[c];
       const double w = child.probability / belief.probability;
       const Value vc = value(c, obs.vertex);
       q.unsolved += w * vc.unsolved;
       q.cost += w * vc.cost;
+      q.observations += w * vc.observations;
     }
     seed(belief.local(obs.vertex), q, Action::kObserve);
   }
@@ -155,7 +149,7 @@ void BeliefSolver::solveBelief(int b) {
       const int j = belief.local(e.from);
       if (j < 0) continue;
       if (!set.isSubsetOf(roadmap_.mask(e.mask))) continue;
-      const Value cand{val.unsolved, val.cost + e.cost};
+      const Value cand{val.unsolved, val.cost + e.cost, val.observations};
       if (cand < belief.value[j]) {
         belief.value[j] = cand;
         belief.next[j] = w;
@@ -176,7 +170,8 @@ Value BeliefSolver::value(int b, int vertex) const {
 std::size_t BeliefSolver::memoryBytes() const {
   std::size_t bytes = 0;
   for (const auto& b : beliefs_) {
-    bytes += sizeof(Belief) + b.reach.size() * (sizeof(int) * 3 + sizeof(Value) + 32);
+    bytes += sizeof(Belief) + b.reach.size() * (sizeof(int) * 3 + sizeof(Value)) +
+             b.local_index.size() * sizeof(int);
     bytes += b.observations.size() * (sizeof(Observation) + 32);
   }
   return bytes;

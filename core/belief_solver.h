@@ -12,15 +12,21 @@ namespace pto::core {
 /// A value of the dynamic programme, ordered lexicographically: first the probability mass that
 /// is left unsolved (conditional on the belief), then the expected cost. A complete policy has
 /// unsolved == 0, and then cost is its exact expected cost-to-go.
+/// Ties in cost (within kCostTolerance) go to the policy with fewer expected observations, so
+/// that a free observation that changes nothing is not taken.
 struct Value {
   double unsolved = 1.0;
   double cost = 0.0;
+  double observations = 0.0;  ///< expected number of observations taken
 
   static constexpr double kMassTolerance = 1e-12;
+  static constexpr double kCostTolerance = 1e-9;
   bool operator<(const Value& o) const {
     if (unsolved < o.unsolved - kMassTolerance) return true;
     if (unsolved > o.unsolved + kMassTolerance) return false;
-    return cost < o.cost;
+    if (cost < o.cost - kCostTolerance) return true;
+    if (cost > o.cost + kCostTolerance) return false;
+    return observations < o.observations;
   }
 };
 
@@ -59,8 +65,11 @@ class BeliefSolver {
     std::vector<int> next;
     std::vector<int> next_edge_mask;
 
-    [[nodiscard]] int local(int vertex) const;
-    std::unordered_map<int, int> local_index;
+    /// Index of `vertex` in `reach`, or -1.
+    [[nodiscard]] int local(int vertex) const {
+      return vertex < static_cast<int>(local_index.size()) ? local_index[vertex] : -1;
+    }
+    std::vector<int> local_index;  ///< dense, by vertex id
   };
 
   BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses, double observation_cost);

@@ -31,22 +31,6 @@ int HypothesisSet::count() const {
   return n;
 }
 
-bool HypothesisSet::isSubsetOf(const HypothesisSet& other) const {
-  PTO_ASSERT(size_ == other.size_);
-  for (std::size_t i = 0; i < words_.size(); ++i) {
-    if ((words_[i] & ~other.words_[i]) != 0) return false;
-  }
-  return true;
-}
-
-bool HypothesisSet::intersects(const HypothesisSet& other) const {
-  PTO_ASSERT(size_ == other.size_);
-  for (std::size_t i = 0; i < words_.size(); ++i) {
-    if ((words_[i] & other.words_[i]) != 0) return true;
-  }
-  return false;
-}
-
 HypothesisSet& HypothesisSet::operator&=(const HypothesisSet& other) {
   PTO_ASSERT(size_ == other.size_);
   for (std::size_t i = 0; i < words_.size(); ++i) words_[i] &= other.words_[i];
@@ -72,15 +56,20 @@ std::vector<int> HypothesisSet::indices() const {
 }
 
 std::size_t HypothesisSet::hash() const {
-  // FNV-1a over the words, then a final mix.
+  // Each word goes through a full-avalanche mix (MurmurHash3's fmix64) before the next one is
+  // folded in. (Plain FNV-1a over whole words does not work: multiplying only carries bits
+  // upwards, so the top bit of any word cancelled against the top bit of any other, and {63},
+  // {127} and {191} all hashed alike.)
+  auto mix = [](std::uint64_t x) {
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdULL;
+    x ^= x >> 33;
+    x *= 0xc4ceb9fe1a85ec53ULL;
+    x ^= x >> 33;
+    return x;
+  };
   std::uint64_t h = 1469598103934665603ULL;
-  for (auto w : words_) {
-    h ^= w;
-    h *= 1099511628211ULL;
-  }
-  h ^= h >> 33;
-  h *= 0xff51afd7ed558ccdULL;
-  h ^= h >> 33;
+  for (auto w : words_) h = mix(h ^ w);
   return static_cast<std::size_t>(h);
 }
 

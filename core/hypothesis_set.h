@@ -23,9 +23,24 @@ class HypothesisSet {
 
   [[nodiscard]] bool empty() const;
   [[nodiscard]] int count() const;
-  /// True when every hypothesis of this set is also in `other`.
-  [[nodiscard]] bool isSubsetOf(const HypothesisSet& other) const;
-  [[nodiscard]] bool intersects(const HypothesisSet& other) const;
+  /// True when every hypothesis of this set is also in `other`. (Inline: the planner's
+  /// hottest test.)
+  [[nodiscard]] bool isSubsetOf(const HypothesisSet& other) const {
+    const std::size_t n = words_.size();
+    const std::uint64_t* a = words_.data();
+    const std::uint64_t* b = other.words_.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      if ((a[i] & ~b[i]) != 0) return false;
+    }
+    return true;
+  }
+  [[nodiscard]] bool intersects(const HypothesisSet& other) const {
+    const std::size_t n = words_.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      if ((words_[i] & other.words_[i]) != 0) return true;
+    }
+    return false;
+  }
 
   HypothesisSet& operator&=(const HypothesisSet& other);
   HypothesisSet& operator|=(const HypothesisSet& other);

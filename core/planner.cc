@@ -39,7 +39,7 @@ class ScopedTimer {
 
 // The roadmap is solved again once it has grown by this fraction (and at least kMinDpGrowth
 // vertices): the dynamic programme's amortised cost stays a small multiple of the sampling cost.
-constexpr double kDpGrowth = 0.1;
+constexpr double kDpGrowth = 0.2;
 constexpr std::size_t kMinDpGrowth = 20;
 // Memory is measured every this many iterations.
 constexpr std::uint64_t kMemoryCheckInterval = 64;

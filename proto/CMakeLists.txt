@@ -1,0 +1,43 @@
+# pto::proto — the wire schema (package pto.v1) and the code protoc generates from it.
+#
+# Scene files on disk are the proto's JSON mapping, so this is also the scene file format
+# (docs/scene-format.md). Generated code is not the project's own: it is compiled without
+# pto::warnings, and its include folder is a SYSTEM include for consumers, so its headers do not
+# trip the project's warnings.
+
+# Messages only: protoc generates *.pb.h / *.pb.cc.
+set(PTO_PROTO_FILES
+  pto/v1/scene.proto
+  pto/v1/path_tree.proto
+)
+# Protos that declare services: the gRPC plugin also generates *.grpc.pb.h / *.grpc.pb.cc for
+# these. List a service proto here (and only here) when it is added, e.g. pto/v1/planner.proto.
+set(PTO_GRPC_SERVICE_PROTO_FILES
+)
+
+set(PTO_PROTO_GEN_DIR "${CMAKE_CURRENT_BINARY_DIR}/gen")
+file(MAKE_DIRECTORY "${PTO_PROTO_GEN_DIR}")
+
+add_library(pto_proto)
+add_library(pto::proto ALIAS pto_proto)
+
+# Output paths follow the proto paths relative to this folder: pto/v1/scene.proto is included as
+# "pto/v1/scene.pb.h".
+protobuf_generate(TARGET pto_proto LANGUAGE cpp
+  PROTOS ${PTO_PROTO_FILES} ${PTO_GRPC_SERVICE_PROTO_FILES}
+  IMPORT_DIRS "${CMAKE_CURRENT_SOURCE_DIR}"
+  PROTOC_OUT_DIR "${PTO_PROTO_GEN_DIR}")
+
+target_include_directories(pto_proto SYSTEM PUBLIC "$<BUILD_INTERFACE:${PTO_PROTO_GEN_DIR}>")
+target_link_libraries(pto_proto PUBLIC protobuf::libprotobuf PRIVATE pto::sanitizers)
+
+if(PTO_GRPC_SERVICE_PROTO_FILES)
+  get_target_property(PTO_GRPC_CPP_PLUGIN gRPC::grpc_cpp_plugin LOCATION)
+  protobuf_generate(TARGET pto_proto LANGUAGE grpc
+    PROTOS ${PTO_GRPC_SERVICE_PROTO_FILES}
+    IMPORT_DIRS "${CMAKE_CURRENT_SOURCE_DIR}"
+    PROTOC_OUT_DIR "${PTO_PROTO_GEN_DIR}"
+    GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+    PLUGIN "protoc-gen-grpc=${PTO_GRPC_CPP_PLUGIN}")
+  target_link_libraries(pto_proto PUBLIC gRPC::grpc++)
+endif()

@@ -1,0 +1,31 @@
+#pragma once
+
+// Conversion between the wire schema (pto.v1, proto/pto/v1/*.proto) and core's domain types: the
+// one place that maps one onto the other.
+//
+// From the wire: absent optional fields and absent messages keep core's defaults, and enum
+// zero values (..._UNSPECIFIED) map to core's defaults. Structurally impossible input (an enum
+// number the schema does not know, a solid without a shape, a goal without a region) throws
+// core::InvalidInputError naming the field by its JSON path. Everything else is validateScene's
+// job; sceneFromProto does not call it.
+//
+// To the wire: every field is written, defaults included, so that the result does not depend on
+// the reader's defaults. Only the active alternative of a oneof is written (a disk footprint's
+// box size, a box's radius and the like are dropped).
+
+#include "pto/core/path_tree.h"
+#include "pto/core/scene.h"
+#include "pto/v1/path_tree.pb.h"
+#include "pto/v1/scene.pb.h"
+
+namespace pto::server {
+
+[[nodiscard]] core::Scene sceneFromProto(const pto::v1::Scene& proto);
+[[nodiscard]] pto::v1::Scene sceneToProto(const core::Scene& scene);
+
+[[nodiscard]] pto::v1::PathTree pathTreeToProto(const core::PathTree& tree);
+/// For round-trip tests and clients written in C++; throws InvalidInputError on a node kind that
+/// is unspecified or unknown.
+[[nodiscard]] core::PathTree pathTreeFromProto(const pto::v1::PathTree& proto);
+
+}  // namespace pto::server

@@ -1,0 +1,617 @@
+#include "pto/server/scene_conversion.h"
+
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <google/protobuf/util/json_util.h>
+#include <google/protobuf/util/message_differencer.h>
+#include <gtest/gtest.h>
+
+#include "pto/core/errors.h"
+#include "pto/core/scene_validator.h"
+#include "pto/server/scene_file.h"
+
+namespace pto::server {
+namespace {
+
+using core::InvalidInputError;
+
+// ----- A scene that sets every field, none to its default -------------------------------------
+
+core::Pose pose(double x, double y, double z, double roll, double pitch, double yaw) {
+  core::Pose p;
+  p.position = Eigen::Vector3d(x, y, z);
+  p.roll = roll;
+  p.pitch = pitch;
+  p.yaw = yaw;
+  return p;
+}
+
+core::Solid box(const std::string& name, double sx, double sy, double sz, const core::Pose& p) {
+  core::Solid s;
+  s.name = name;
+  s.shape.type = core::ShapeType::kBox;
+  s.shape.size = Eigen::Vector3d(sx, sy, sz);
+  s.pose = p;
+  return s;
+}
+
+core::Solid cylinder(double radius, double length, const core::Pose& p) {
+  core::Solid s;
+  s.shape.type = core::ShapeType::kCylinder;
+  s.shape.radius = radius;
+  s.shape.length = length;
+  s.pose = p;
+  return s;
+}
+
+core::Solid sphere(double radius, const core::Pose& p) {
+  core::Solid s;
+  s.shape.type = core::ShapeType::kSphere;
+  s.shape.radius = radius;
+  s.pose = p;
+  return s;
+}
+
+core::Scene fullScene() {
+  core::Scene scene;
+  scene.id = "full";
+  scene.description = "every field set";
+  core::Robot& robot = scene.robot;
+  robot.kind = core::RobotKind::kDubins;
+  robot.footprint.type = core::FootprintType::kBox;
+  robot.footprint.size = Eigen::Vector2d(1.1, 0.45);
+  robot.footprint.offset = Eigen::Vector2d(0.3, -0.01);
+  robot.footprint.height = 0.7;
+  robot.turning_radius = 2.5;
+  robot.bounds = {-3.0, 7.0, -2.0, 0.0};  // y_max set to 0 explicitly: not the default 1
+  robot.camera.mount = pose(0.6, 0.1, 0.5, 0.01, -0.2, 0.3);
+  robot.camera.horizontal_fov_deg = 70.0;
+  robot.camera.near = 0.2;
+  robot.camera.far = 6.5;
+  robot.camera.width = 320;
+  robot.camera.height = 240;
+  robot.camera.min_pixels = 7;
+  robot.camera.probe_resolution = 5;
+
+  scene.obstacles.push_back(box("wall", 1.0, 0.2, 1.5, pose(1, 2, 0.75, 0, 0, 0.4)));
+  scene.obstacles.push_back(cylinder(0.3, 2.0, pose(-1, -1, 1, 0.1, 0.2, 0.3)));
+  scene.obstacles.push_back(sphere(0.25, pose(4, -1, 0.25, 0, 0, 0)));
+
+  core::UncertainObject door;
+  door.id = "door";
+  door.states.push_back({"open", {}});
+  door.states.push_back({"closed", {box("slab", 0.8, 0.1, 1, pose(2, 0, 0.5, 0, 0, 1.57)),
+                                    sphere(0.05, pose(2, 0.3, 0.9, 0, 0, 0))}});
+  door.states.push_back({"ajar", {cylinder(0.05, 1.0, pose(2, 0.4, 0.5, 0, 0, 0))}});
+  core::UncertainObject item;
+  item.id = "item";
+  item.states.push_back({"present", {box("", 0.1, 0.1, 0.1, pose(5, -1, 1.1, 0, 0, 0))}});
+  item.states.push_back({"absent", {}});
+  item.probe = box("probe", 0.2, 0.2, 0.2, pose(5, -1, 1.1, 0, 0, 0.2));
+  scene.objects = {door, item};
+
+  core::Hypotheses& h = scene.hypotheses;
+  h.generation = core::HypothesisGeneration::kExplicit;
+  h.explicit_hypotheses.push_back({"h1", {{"door", "open"}, {"item", "present"}}, 0.7});
+  h.explicit_hypotheses.push_back({"h2", {{"door", "closed"}, {"item", "absent"}}, 0.3});
+  h.excluded = {{{"door", "ajar"}, {"item", "absent"}}, {{"door", "open"}, {"item", "absent"}}};
+  h.present_state = "here";
+  h.absent_state = "gone";
+
+  scene.start = {0.5, -1.5, 0.25};
+
+  core::Goal pose_goal;
+  pose_goal.name = "pose goal";
+  pose_goal.type = core::GoalRegionType::kPose;
+  pose_goal.configuration = {6.0, -1.0, -3.0};
+  pose_goal.position_tolerance = 0.3;
+  pose_goal.yaw_tolerance = 0.35;
+  pose_goal.all_hypotheses = true;
+  core::Goal box_goal;
+  box_goal.name = "box goal";
+  box_goal.type = core::GoalRegionType::kBox;
+  box_goal.box_min = {5.0, -2.0, 3.0};
+  box_goal.box_max = {6.0, -1.0, -3.0};
+  box_goal.hypotheses = {"h1", "h2"};
+  box_goal.when = {{"door", "open"}, {"item", "present"}};
+  scene.goals = {pose_goal, box_goal};
+
+  core::PlannerOptions& o = scene.planner;
+  o.time_budget = 0.0;  // explicitly 0: not the default 5
+  o.max_iterations = 1234;
+  o.seed = 99;
+  o.sampler = {0.1, 0.3, 0.6};
+  o.connection = core::ConnectionRule::kKNearest;
+  o.gamma_factor = 2.5;
+  o.max_connection_radius = 3.5;
+  o.collision_resolution = 0.01;
+  o.cost.dimension_weights = {1.0, 2.0, 0.25};
+  o.cost.observation = 0.75;
+  o.max_vertices = 5000;
+  o.max_memory_mb = 512;
+  o.shortcut_rounds = 0;  // explicitly 0: not the default 50
+  o.stop_at_first_complete = true;
+  o.observation_model = core::ObservationModelKind::kRendered;
+  return scene;
+}
+
+// ----- Field-by-field comparison ----------------------------------------------------------------
+
+void expectEq(const core::Pose& a, const core::Pose& b, const std::string& what) {
+  EXPECT_EQ(a.position, b.position) << what;
+  EXPECT_EQ(a.roll, b.roll) << what;
+  EXPECT_EQ(a.pitch, b.pitch) << what;
+  EXPECT_EQ(a.yaw, b.yaw) << what;
+}
+
+void expectEq(const core::Solid& a, const core::Solid& b, const std::string& what) {
+  EXPECT_EQ(a.name, b.name) << what;
+  EXPECT_EQ(a.shape.type, b.shape.type) << what;
+  EXPECT_EQ(a.shape.size, b.shape.size) << what;
+  EXPECT_EQ(a.shape.radius, b.shape.radius) << what;
+  EXPECT_EQ(a.shape.length, b.shape.length) << what;
+  expectEq(a.pose, b.pose, what + ".pose");
+}
+
+void expectEq(const std::vector<core::StateAssignment>& a,
+              const std::vector<core::StateAssignment>& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].object, b[i].object) << what << "[" << i << "]";
+    EXPECT_EQ(a[i].state, b[i].state) << what << "[" << i << "]";
+  }
+}
+
+void expectEq(const core::Scene& a, const core::Scene& b) {
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.description, b.description);
+
+  EXPECT_EQ(a.robot.kind, b.robot.kind);
+  EXPECT_EQ(a.robot.footprint.type, b.robot.footprint.type);
+  EXPECT_EQ(a.robot.footprint.radius, b.robot.footprint.radius);
+  EXPECT_EQ(a.robot.footprint.size, b.robot.footprint.size);
+  EXPECT_EQ(a.robot.footprint.offset, b.robot.footprint.offset);
+  EXPECT_EQ(a.robot.footprint.height, b.robot.footprint.height);
+  EXPECT_EQ(a.robot.turning_radius, b.robot.turning_radius);
+  EXPECT_EQ(a.robot.bounds.x_min, b.robot.bounds.x_min);
+  EXPECT_EQ(a.robot.bounds.x_max, b.robot.bounds.x_max);
+  EXPECT_EQ(a.robot.bounds.y_min, b.robot.bounds.y_min);
+  EXPECT_EQ(a.robot.bounds.y_max, b.robot.bounds.y_max);
+  const core::Camera& ca = a.robot.camera;
+  const core::Camera& cb = b.robot.camera;
+  expectEq(ca.mount, cb.mount, "camera.mount");
+  EXPECT_EQ(ca.horizontal_fov_deg, cb.horizontal_fov_deg);
+  EXPECT_EQ(ca.near, cb.near);
+  EXPECT_EQ(ca.far, cb.far);
+  EXPECT_EQ(ca.width, cb.width);
+  EXPECT_EQ(ca.height, cb.height);
+  EXPECT_EQ(ca.min_pixels, cb.min_pixels);
+  EXPECT_EQ(ca.probe_resolution, cb.probe_resolution);
+
+  ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
+  for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
+    expectEq(a.obstacles[i], b.obstacles[i], "obstacles[" + std::to_string(i) + "]");
+  }
+  ASSERT_EQ(a.objects.size(), b.objects.size());
+  for (std::size_t i = 0; i < a.objects.size(); ++i) {
+    const std::string what = "objects[" + std::to_string(i) + "]";
+    EXPECT_EQ(a.objects[i].id, b.objects[i].id);
+    ASSERT_EQ(a.objects[i].states.size(), b.objects[i].states.size()) << what;
+    for (std::size_t k = 0; k < a.objects[i].states.size(); ++k) {
+      const core::ObjectState& sa = a.objects[i].states[k];
+      const core::ObjectState& sb = b.objects[i].states[k];
+      EXPECT_EQ(sa.name, sb.name) << what;
+      ASSERT_EQ(sa.solids.size(), sb.solids.size()) << what;
+      for (std::size_t m = 0; m < sa.solids.size(); ++m) expectEq(sa.solids[m], sb.solids[m], what);
+    }
+    ASSERT_EQ(a.objects[i].probe.has_value(), b.objects[i].probe.has_value()) << what;
+    if (a.objects[i].probe) expectEq(*a.objects[i].probe, *b.objects[i].probe, what + ".probe");
+  }
+
+  const core::Hypotheses& ha = a.hypotheses;
+  const core::Hypotheses& hb = b.hypotheses;
+  EXPECT_EQ(ha.generation, hb.generation);
+  ASSERT_EQ(ha.explicit_hypotheses.size(), hb.explicit_hypotheses.size());
+  for (std::size_t i = 0; i < ha.explicit_hypotheses.size(); ++i) {
+    EXPECT_EQ(ha.explicit_hypotheses[i].name, hb.explicit_hypotheses[i].name);
+    EXPECT_EQ(ha.explicit_hypotheses[i].probability, hb.explicit_hypotheses[i].probability);
+    expectEq(ha.explicit_hypotheses[i].states, hb.explicit_hypotheses[i].states, "hypothesis");
+  }
+  ASSERT_EQ(ha.excluded.size(), hb.excluded.size());
+  for (std::size_t i = 0; i < ha.excluded.size(); ++i) {
+    expectEq(ha.excluded[i], hb.excluded[i], "excluded");
+  }
+  EXPECT_EQ(ha.present_state, hb.present_state);
+  EXPECT_EQ(ha.absent_state, hb.absent_state);
+
+  EXPECT_EQ(a.start, b.start);
+  ASSERT_EQ(a.goals.size(), b.goals.size());
+  for (std::size_t i = 0; i < a.goals.size(); ++i) {
+    const core::Goal& ga = a.goals[i];
+    const core::Goal& gb = b.goals[i];
+    EXPECT_EQ(ga.name, gb.name);
+    EXPECT_EQ(ga.type, gb.type);
+    EXPECT_EQ(ga.configuration, gb.configuration);
+    EXPECT_EQ(ga.position_tolerance, gb.position_tolerance);
+    EXPECT_EQ(ga.yaw_tolerance, gb.yaw_tolerance);
+    EXPECT_EQ(ga.box_min, gb.box_min);
+    EXPECT_EQ(ga.box_max, gb.box_max);
+    EXPECT_EQ(ga.all_hypotheses, gb.all_hypotheses);
+    EXPECT_EQ(ga.hypotheses, gb.hypotheses);
+    expectEq(ga.when, gb.when, "when");
+  }
+
+  const core::PlannerOptions& oa = a.planner;
+  const core::PlannerOptions& ob = b.planner;
+  EXPECT_EQ(oa.time_budget, ob.time_budget);
+  EXPECT_EQ(oa.max_iterations, ob.max_iterations);
+  EXPECT_EQ(oa.seed, ob.seed);
+  EXPECT_EQ(oa.sampler.goal, ob.sampler.goal);
+  EXPECT_EQ(oa.sampler.uniform, ob.sampler.uniform);
+  EXPECT_EQ(oa.sampler.camera, ob.sampler.camera);
+  EXPECT_EQ(oa.connection, ob.connection);
+  EXPECT_EQ(oa.gamma_factor, ob.gamma_factor);
+  EXPECT_EQ(oa.max_connection_radius, ob.max_connection_radius);
+  EXPECT_EQ(oa.collision_resolution, ob.collision_resolution);
+  EXPECT_EQ(oa.cost.dimension_weights, ob.cost.dimension_weights);
+  EXPECT_EQ(oa.cost.observation, ob.cost.observation);
+  EXPECT_EQ(oa.max_vertices, ob.max_vertices);
+  EXPECT_EQ(oa.max_memory_mb, ob.max_memory_mb);
+  EXPECT_EQ(oa.shortcut_rounds, ob.shortcut_rounds);
+  EXPECT_EQ(oa.stop_at_first_complete, ob.stop_at_first_complete);
+  EXPECT_EQ(oa.observation_model, ob.observation_model);
+}
+
+std::string failedField(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InvalidInputError& e) {
+    return e.field();
+  }
+  return "(no error)";
+}
+
+// ----- Scene round trips ------------------------------------------------------------------------
+
+TEST(SceneConversion, RoundTripKeepsEveryField) {
+  const core::Scene scene = fullScene();
+  expectEq(scene, sceneFromProto(sceneToProto(scene)));
+}
+
+TEST(SceneConversion, RoundTripKeepsDiskFootprintAndEveryEnumValue) {
+  core::Scene scene = fullScene();
+  scene.robot.footprint = core::Footprint{};
+  scene.robot.footprint.radius = 0.33;
+  for (auto kind : {core::RobotKind::kDisk, core::RobotKind::kSE2, core::RobotKind::kReedsShepp,
+                    core::RobotKind::kDubins}) {
+    scene.robot.kind = kind;
+    expectEq(scene, sceneFromProto(sceneToProto(scene)));
+  }
+  for (auto generation :
+       {core::HypothesisGeneration::kExplicit, core::HypothesisGeneration::kAllCombinations,
+        core::HypothesisGeneration::kAllCombinationsExcept,
+        core::HypothesisGeneration::kExactlyOnePresent}) {
+    scene.hypotheses.generation = generation;
+    expectEq(scene, sceneFromProto(sceneToProto(scene)));
+  }
+  scene.planner.connection = core::ConnectionRule::kRadius;
+  scene.planner.observation_model = core::ObservationModelKind::kRayCast;
+  expectEq(scene, sceneFromProto(sceneToProto(scene)));
+}
+
+TEST(SceneConversion, ProtoJsonProtoRoundTripIsExact) {
+  const pto::v1::Scene proto = sceneToProto(fullScene());
+  std::string json;
+  google::protobuf::util::JsonPrintOptions print;
+  print.preserve_proto_field_names = true;
+  ASSERT_TRUE(google::protobuf::util::MessageToJsonString(proto, &json, print).ok());
+  pto::v1::Scene parsed;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json, &parsed).ok());
+  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(proto, parsed));
+}
+
+TEST(SceneConversion, SceneJsonRoundTripKeepsEveryField) {
+  const core::Scene scene = fullScene();
+  pto::v1::Scene parsed;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(sceneToJson(scene), &parsed).ok());
+  expectEq(scene, sceneFromProto(parsed));
+}
+
+TEST(SceneConversion, EmptyProtoGivesCoreDefaults) {
+  expectEq(core::Scene{}, sceneFromProto(pto::v1::Scene{}));
+}
+
+TEST(SceneConversion, EmptySubmessagesGiveCoreDefaults) {
+  pto::v1::Scene proto;
+  proto.mutable_robot()->mutable_footprint()->mutable_disk();
+  proto.mutable_robot()->mutable_camera();
+  proto.mutable_robot()->mutable_bounds();
+  proto.mutable_planner()->mutable_sampler();
+  proto.mutable_hypotheses();
+  pto::v1::Goal* goal = proto.add_goals();
+  goal->mutable_pose();
+  core::Scene expected;
+  expected.goals.push_back(core::Goal{});
+  expectEq(expected, sceneFromProto(proto));
+}
+
+TEST(SceneConversion, ExplicitZerosAreKept) {
+  pto::v1::Scene proto;
+  proto.mutable_robot()->mutable_bounds()->set_x_min(0.0);
+  proto.mutable_planner()->set_time_budget(0.0);
+  proto.mutable_planner()->set_shortcut_rounds(0);
+  proto.mutable_planner()->mutable_sampler()->set_goal(0.0);
+  const core::Scene scene = sceneFromProto(proto);
+  EXPECT_EQ(scene.robot.bounds.x_min, 0.0);
+  EXPECT_EQ(scene.robot.bounds.x_max, core::Bounds2{}.x_max);
+  EXPECT_EQ(scene.planner.time_budget, 0.0);
+  EXPECT_EQ(scene.planner.shortcut_rounds, 0);
+  EXPECT_EQ(scene.planner.sampler.goal, 0.0);
+  EXPECT_EQ(scene.planner.sampler.uniform, core::SamplerMix{}.uniform);
+}
+
+TEST(SceneConversion, UnspecifiedEnumsMeanCoreDefaults) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_robot()->set_kind(pto::v1::Robot::KIND_UNSPECIFIED);
+  proto.mutable_hypotheses()->set_generation(pto::v1::Hypotheses::GENERATION_UNSPECIFIED);
+  proto.mutable_planner()->set_connection(pto::v1::PlannerOptions::CONNECTION_RULE_UNSPECIFIED);
+  proto.mutable_planner()->set_observation_model(
+      pto::v1::PlannerOptions::OBSERVATION_MODEL_UNSPECIFIED);
+  const core::Scene scene = sceneFromProto(proto);
+  EXPECT_EQ(scene.robot.kind, core::Robot{}.kind);
+  EXPECT_EQ(scene.hypotheses.generation, core::Hypotheses{}.generation);
+  EXPECT_EQ(scene.planner.connection, core::PlannerOptions{}.connection);
+  EXPECT_EQ(scene.planner.observation_model, core::PlannerOptions{}.observation_model);
+}
+
+// ----- Structurally invalid protos --------------------------------------------------------------
+
+TEST(SceneConversion, RejectsUnknownRobotKind) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_robot()->set_kind(static_cast<pto::v1::Robot::Kind>(17));
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "robot.kind");
+}
+
+TEST(SceneConversion, RejectsUnknownGeneration) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_hypotheses()->set_generation(static_cast<pto::v1::Hypotheses::Generation>(-3));
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "hypotheses.generation");
+}
+
+TEST(SceneConversion, RejectsUnknownConnectionRule) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_planner()->set_connection(
+      static_cast<pto::v1::PlannerOptions::ConnectionRule>(9));
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "planner.connection");
+}
+
+TEST(SceneConversion, RejectsUnknownObservationModel) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_planner()->set_observation_model(
+      static_cast<pto::v1::PlannerOptions::ObservationModel>(3));
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "planner.observation_model");
+}
+
+TEST(SceneConversion, RejectsSolidWithoutShape) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_objects(0)->mutable_states(1)->mutable_solids(1)->clear_sphere();
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "objects[0].states[1].solids[1]");
+  proto = sceneToProto(fullScene());
+  proto.mutable_obstacles(2)->clear_shape();
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "obstacles[2]");
+  proto = sceneToProto(fullScene());
+  proto.mutable_objects(1)->mutable_probe()->clear_box();
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "objects[1].probe");
+}
+
+TEST(SceneConversion, RejectsGoalWithoutRegion) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_goals(1)->clear_box();
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "goals[1]");
+}
+
+// ----- Path trees -------------------------------------------------------------------------------
+
+core::PathTree sampleTree() {
+  core::PathTree tree;
+  tree.hypothesis_names = {"open", "closed"};
+  tree.priors = {0.4, 0.6};
+  core::PathTreeNode root;
+  root.kind = core::PathTreeNodeKind::kStart;
+  root.configuration = {0.0, 0.0};
+  root.belief = {0, 1};
+  root.path = {{0.0, 0.0}};
+  root.children = {1};
+  core::PathTreeNode look;
+  look.kind = core::PathTreeNodeKind::kObservation;
+  look.configuration = {2.0, 0.5};
+  look.belief = {0, 1};
+  look.parent = 0;
+  look.path = {{0.0, 0.0}, {2.0, 0.5}};
+  look.path_cost = std::hypot(2.0, 0.5);
+  look.children = {2, 3};
+  core::PathTreeNode goal;
+  goal.kind = core::PathTreeNodeKind::kGoal;
+  goal.configuration = {8.0, 0.0};
+  goal.belief = {0};
+  goal.probability = 0.4;
+  goal.parent = 1;
+  goal.outcome = {{"door", "open"}};
+  goal.path = {{2.0, 0.5}, {8.0, 0.0}};
+  goal.path_cost = 6.02;
+  core::PathTreeNode stuck;
+  stuck.kind = core::PathTreeNodeKind::kUnsolved;
+  stuck.configuration = {2.0, 0.5};
+  stuck.belief = {1};
+  stuck.probability = 0.6;
+  stuck.parent = 1;
+  stuck.outcome = {{"door", "closed"}};
+  stuck.path = {{2.0, 0.5}};
+  tree.nodes = {root, look, goal, stuck};
+  core::HypothesisTrajectory open;
+  open.hypothesis = 0;
+  open.name = "open";
+  open.solved = true;
+  open.cost = 8.08;
+  open.leaf = 2;
+  open.waypoints = {{0.0, 0.0}, {2.0, 0.5}, {8.0, 0.0}};
+  core::HypothesisTrajectory closed;
+  closed.hypothesis = 1;
+  closed.name = "closed";
+  closed.cost = 2.06;
+  closed.leaf = 3;
+  closed.waypoints = {{0.0, 0.0}, {2.0, 0.5}};
+  tree.trajectories = {open, closed};
+  tree.expected_cost = 0.4 * 8.08 + 0.6 * 2.06;
+  tree.solved_probability = 0.4;
+  return tree;
+}
+
+TEST(PathTreeConversion, RoundTripKeepsEveryField) {
+  const core::PathTree tree = sampleTree();
+  const core::PathTree back = pathTreeFromProto(pathTreeToProto(tree));
+  EXPECT_EQ(back.hypothesis_names, tree.hypothesis_names);
+  EXPECT_EQ(back.priors, tree.priors);
+  ASSERT_EQ(back.nodes.size(), tree.nodes.size());
+  for (std::size_t i = 0; i < tree.nodes.size(); ++i) {
+    const core::PathTreeNode& a = tree.nodes[i];
+    const core::PathTreeNode& b = back.nodes[i];
+    EXPECT_EQ(a.kind, b.kind) << i;
+    EXPECT_EQ(a.configuration, b.configuration) << i;
+    EXPECT_EQ(a.belief, b.belief) << i;
+    EXPECT_EQ(a.probability, b.probability) << i;
+    EXPECT_EQ(a.parent, b.parent) << i;
+    EXPECT_EQ(a.outcome, b.outcome) << i;
+    EXPECT_EQ(a.path, b.path) << i;
+    EXPECT_EQ(a.path_cost, b.path_cost) << i;
+    EXPECT_EQ(a.children, b.children) << i;
+  }
+  ASSERT_EQ(back.trajectories.size(), tree.trajectories.size());
+  for (std::size_t i = 0; i < tree.trajectories.size(); ++i) {
+    const core::HypothesisTrajectory& a = tree.trajectories[i];
+    const core::HypothesisTrajectory& b = back.trajectories[i];
+    EXPECT_EQ(a.hypothesis, b.hypothesis);
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.solved, b.solved);
+    EXPECT_EQ(a.cost, b.cost);
+    EXPECT_EQ(a.leaf, b.leaf);
+    EXPECT_EQ(a.waypoints, b.waypoints);
+  }
+  EXPECT_EQ(back.expected_cost, tree.expected_cost);
+  EXPECT_EQ(back.solved_probability, tree.solved_probability);
+}
+
+TEST(PathTreeConversion, RejectsUnspecifiedNodeKind) {
+  pto::v1::PathTree proto = pathTreeToProto(sampleTree());
+  proto.mutable_nodes(2)->set_kind(pto::v1::PathTreeNode::KIND_UNSPECIFIED);
+  EXPECT_EQ(failedField([&] { (void)pathTreeFromProto(proto); }), "nodes[2].kind");
+  proto.mutable_nodes(2)->set_kind(static_cast<pto::v1::PathTreeNode::Kind>(40));
+  EXPECT_EQ(failedField([&] { (void)pathTreeFromProto(proto); }), "nodes[2].kind");
+}
+
+TEST(PathTreeConversion, JsonUsesProtoNamesAndPrintsDefaults) {
+  const std::string json = pathTreeToJson(sampleTree());
+  EXPECT_NE(json.find("\"hypothesis_names\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"solved_probability\""), std::string::npos);
+  EXPECT_NE(json.find("\"path_cost\": 0"), std::string::npos);  // root: a default, printed
+  EXPECT_NE(json.find("\"solved\": false"), std::string::npos);
+  EXPECT_NE(json.find("\"kind\": \"OBSERVATION\""), std::string::npos);
+  EXPECT_NE(json.find('\n'), std::string::npos);  // pretty-printed
+  pto::v1::PathTree parsed;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json, &parsed).ok());
+  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(parsed,
+                                                                 pathTreeToProto(sampleTree())));
+}
+
+// ----- Shipped scenes ---------------------------------------------------------------------------
+
+std::filesystem::path scenesDir() { return std::filesystem::path(PTO_SOURCE_DIR) / "scenes"; }
+
+TEST(ShippedScenes, EveryFileLoadsAndValidates) {
+  int count = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(scenesDir())) {
+    if (entry.path().extension() != ".json") continue;
+    ++count;
+    SCOPED_TRACE(entry.path().string());
+    core::Scene scene;
+    try {
+      scene = loadSceneFile(entry.path().string());
+    } catch (const InvalidInputError& e) {
+      ADD_FAILURE() << e.what();
+      continue;
+    }
+    EXPECT_EQ(scene.id, entry.path().stem().string());
+    EXPECT_FALSE(scene.description.empty());
+  }
+  EXPECT_GE(count, 3);
+}
+
+TEST(ShippedScenes, DoorsHasThreeDoorsInAllCombinations) {
+  const core::Scene scene = loadSceneFile((scenesDir() / "doors.json").string());
+  EXPECT_EQ(scene.robot.kind, core::RobotKind::kSE2);
+  ASSERT_EQ(scene.objects.size(), 3u);
+  EXPECT_EQ(scene.hypotheses.generation, core::HypothesisGeneration::kAllCombinations);
+  EXPECT_EQ(scene.start, (std::vector<double>{3.32, 3.32, 0.0}));
+  ASSERT_EQ(scene.goals.size(), 1u);
+  EXPECT_DOUBLE_EQ(scene.goals[0].configuration[2], -M_PI);
+  EXPECT_EQ(scene.planner.time_budget, 2.0);
+}
+
+// The parking goals put the footprint's centre on the lot: reference point + R(yaw) offset.
+TEST(ShippedScenes, ParkingGoalsCentreTheFootprintOnTheLot) {
+  const core::Scene scene = loadSceneFile((scenesDir() / "parking.json").string());
+  EXPECT_EQ(scene.robot.kind, core::RobotKind::kReedsShepp);
+  EXPECT_EQ(scene.hypotheses.generation, core::HypothesisGeneration::kAllCombinationsExcept);
+  ASSERT_EQ(scene.hypotheses.excluded.size(), 1u);
+  ASSERT_EQ(scene.goals.size(), 8u);
+  const Eigen::Vector2d offset = scene.robot.footprint.offset;
+  for (const core::Goal& goal : scene.goals) {
+    SCOPED_TRACE(goal.name);
+    ASSERT_EQ(goal.when.size(), 1u);
+    EXPECT_EQ(goal.when[0].state, "free");
+    const core::UncertainObject* lot = nullptr;
+    for (const auto& object : scene.objects) {
+      if (object.id == goal.when[0].object) lot = &object;
+    }
+    ASSERT_NE(lot, nullptr);
+    const Eigen::Vector3d car = lot->states[1].solids[0].pose.position;
+    const double yaw = goal.configuration[2];
+    const Eigen::Vector2d centre =
+        Eigen::Vector2d(goal.configuration[0], goal.configuration[1]) +
+        Eigen::Rotation2Dd(yaw) * offset;
+    EXPECT_NEAR(centre.x(), car.x(), 1e-9);
+    EXPECT_NEAR(centre.y(), car.y(), 1e-9);
+    // The parked car's long side is along the goal's heading.
+    const Eigen::Vector3d size = lot->states[1].solids[0].shape.size;
+    const bool along_x = size.x() > size.y();
+    EXPECT_NEAR(std::abs(along_x ? std::cos(yaw) : std::sin(yaw)), 1.0, 1e-9);
+  }
+}
+
+TEST(ShippedScenes, CorridorMatchesItsHandCalculation) {
+  const core::Scene scene = loadSceneFile((scenesDir() / "corridor.json").string());
+  EXPECT_EQ(scene.robot.kind, core::RobotKind::kDisk);
+  ASSERT_EQ(scene.hypotheses.explicit_hypotheses.size(), 2u);
+  ASSERT_TRUE(scene.objects[0].probe.has_value());
+  // The probe is within range exactly from x = 2 on: depth 4 - x <= far.
+  EXPECT_DOUBLE_EQ(scene.objects[0].probe->pose.position.x() - scene.robot.camera.far, 2.0);
+  const auto expected = [](double y) {
+    return std::sqrt(4 + y * y) + 0.5 * std::sqrt(36 + y * y) +
+           0.5 * (std::sqrt(4 + (2 - y) * (2 - y)) + std::sqrt(20.0));
+  };
+  double best_y = 0.0;
+  for (double y = -1.0; y <= 2.0; y += 1e-4) {
+    if (expected(y) < expected(best_y)) best_y = y;
+  }
+  EXPECT_NEAR(best_y, 0.5239, 1e-3);
+  EXPECT_NEAR(expected(best_y), 8.5578, 1e-4);
+  EXPECT_NE(scene.description.find("y* = 0.5239"), std::string::npos);
+  EXPECT_NE(scene.description.find("E* = 8.5578"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pto::server

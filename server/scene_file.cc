@@ -1,0 +1,115 @@
+#include "pto/server/scene_file.h"
+
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+
+#include <google/protobuf/util/json_util.h>
+
+#include "pto/core/errors.h"
+#include "pto/core/scene_validator.h"
+#include "pto/server/scene_conversion.h"
+#include "pto/v1/path_tree.pb.h"
+#include "pto/v1/scene.pb.h"
+
+namespace pto::server {
+namespace {
+
+using core::InvalidInputError;
+
+// The field named when the JSON parser's message names none (a syntax error).
+constexpr const char* kJsonField = "<json>";
+
+// protobuf 3.21's JSON parser names the field it failed on in one of these forms:
+//   "(robot.camera.width): invalid value 1.5 for type TYPE_INT32"
+//   "(goals[0].pose) bogus: Cannot find field."      (unknown field bogus inside goals[0].pose)
+//   "bogus: Cannot find field."                      (the same at the top level)
+//   "robot: Proto field is not repeating, cannot start list."
+//   "(goals[1].pose): invalid value Starting an object on a scalar field for type configuration"
+// Syntax errors name none: kJsonField then.
+std::string fieldOfParseError(const std::string& message) {
+  static const std::string kScalarObject = "Starting an object on a scalar field for type ";
+  const auto join = [](const std::string& parent, const std::string& name) {
+    return parent.empty() ? name : parent + "." + name;
+  };
+  std::string parent;
+  std::string rest = message;
+  if (!rest.empty() && rest[0] == '(') {
+    const std::size_t close = rest.find(')');
+    if (close == std::string::npos) return kJsonField;
+    parent = rest.substr(1, close - 1);
+    rest.erase(0, close + 1);
+  }
+  if (rest.rfind(": ", 0) == 0) {
+    const std::size_t scalar = rest.find(kScalarObject);
+    if (scalar != std::string::npos) {
+      return join(parent, rest.substr(scalar + kScalarObject.size()));
+    }
+    return parent.empty() ? kJsonField : parent;
+  }
+  if (!parent.empty()) {
+    if (rest.rfind(' ', 0) != 0) return kJsonField;
+    rest.erase(0, 1);
+  }
+  // "name: ..." where name is a field name.
+  std::size_t n = 0;
+  while (n < rest.size() && (std::isalnum(static_cast<unsigned char>(rest[n])) || rest[n] == '_')) {
+    ++n;
+  }
+  if (n == 0 || n >= rest.size() || rest[n] != ':') return kJsonField;
+  return join(parent, rest.substr(0, n));
+}
+
+std::string toJson(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = true;
+  options.always_print_primitive_fields = true;
+  options.preserve_proto_field_names = true;
+  std::string out;
+  const auto status = google::protobuf::util::MessageToJsonString(message, &out, options);
+  // Printing a message we built fails only on a bug (e.g. a name that is not UTF-8).
+  if (!status.ok()) {
+    throw std::runtime_error("printing JSON failed: " + std::string(status.message()));
+  }
+  return out;
+}
+
+}  // namespace
+
+core::Scene parseSceneJson(const std::string& json, const std::string& origin) {
+  google::protobuf::util::JsonParseOptions options;
+  options.ignore_unknown_fields = false;
+  pto::v1::Scene proto;
+  const auto status = google::protobuf::util::JsonStringToMessage(json, &proto, options);
+  if (!status.ok()) {
+    const std::string message(status.message());
+    throw InvalidInputError(fieldOfParseError(message),
+                            origin + ": not a valid scene: " + message);
+  }
+  core::Scene scene = sceneFromProto(proto);
+  core::validateScene(scene);
+  return scene;
+}
+
+core::Scene loadSceneFile(const std::string& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) {
+    throw InvalidInputError("path", "'" + path + "' is a directory, not a scene file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidInputError("path", "cannot open scene file '" + path + "'");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InvalidInputError("path", "cannot read scene file '" + path + "'");
+  return parseSceneJson(text.str(), path);
+}
+
+std::string sceneToJson(const core::Scene& scene) { return toJson(sceneToProto(scene)); }
+
+std::string pathTreeToJson(const core::PathTree& tree) { return toJson(pathTreeToProto(tree)); }
+
+}  // namespace pto::server

@@ -1,0 +1,30 @@
+#pragma once
+
+// Scene files: the JSON mapping of pto.v1.Scene (proto/pto/v1/scene.proto) with its snake_case
+// field names. See docs/scene-format.md.
+
+#include <string>
+
+#include "pto/core/path_tree.h"
+#include "pto/core/scene.h"
+
+namespace pto::server {
+
+/// Reads, parses, converts and validates the scene file at `path`. Throws core::InvalidInputError:
+/// with field "path" when the file cannot be read, otherwise as parseSceneJson.
+[[nodiscard]] core::Scene loadSceneFile(const std::string& path);
+
+/// Parses a scene from its JSON mapping (unknown fields are rejected), converts it and validates
+/// it (core::validateScene). Throws core::InvalidInputError naming the bad field by its JSON path,
+/// or with field "<json>" when the text is not valid JSON for the schema and the parser names no
+/// field; the message then includes `origin` (a file name, "request", ...).
+[[nodiscard]] core::Scene parseSceneJson(const std::string& json, const std::string& origin);
+
+/// The scene's JSON mapping, pretty-printed, with every field written.
+[[nodiscard]] std::string sceneToJson(const core::Scene& scene);
+
+/// The path tree's JSON mapping (pto.v1.PathTree), pretty-printed, with the proto's snake_case
+/// field names and every field written, defaults included.
+[[nodiscard]] std::string pathTreeToJson(const core::PathTree& tree);
+
+}  // namespace pto::server

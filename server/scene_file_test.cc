@@ -1,0 +1,198 @@
+#include "pto/server/scene_file.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "pto/core/errors.h"
+
+namespace pto::server {
+namespace {
+
+using core::InvalidInputError;
+
+// A small valid scene; tests splice one bad piece into it.
+std::string sceneJson(const std::string& robot_extra = "", const std::string& start = "[0, 0, 0]",
+                      const std::string& top_extra = "") {
+  return R"({
+  "id": "small",
+  "robot": {
+    "kind": "SE2",
+    "footprint": {"disk": {"radius": 0.2}},
+    "bounds": {"x_min": -2, "x_max": 2, "y_min": -2, "y_max": 2})" +
+         robot_extra + R"(
+  },
+  "obstacles": [{"box": {"size": {"x": 0.5, "y": 0.5, "z": 1}},
+                 "pose": {"position": {"x": 1, "y": 1, "z": 0.5}}}],
+  "objects": [{"id": "door", "states": [
+      {"name": "open"},
+      {"name": "closed", "solids": [{"box": {"size": {"x": 0.8, "y": 0.1, "z": 1}},
+                                     "pose": {"position": {"x": 0, "y": 1, "z": 0.5}}}]}]}],
+  "start": )" +
+         start + R"(,
+  "goals": [{"pose": {"configuration": [1.5, -1.5, 0]}, "all_hypotheses": true}])" +
+         top_extra + R"(
+})";
+}
+
+// The field of the InvalidInputError `f` throws, and its message in `message`.
+template <typename F>
+std::string failedField(F f, std::string* message = nullptr) {
+  try {
+    f();
+  } catch (const InvalidInputError& e) {
+    if (message != nullptr) *message = e.what();
+    return e.field();
+  }
+  return "(no error)";
+}
+
+std::string parseField(const std::string& json, std::string* message = nullptr) {
+  return failedField([&] { (void)parseSceneJson(json, "test.json"); }, message);
+}
+
+class TempFile {
+ public:
+  explicit TempFile(const std::string& contents)
+      : path_(std::filesystem::temp_directory_path() /
+              ("pto_scene_file_test_" + std::to_string(::testing::UnitTest::GetInstance()
+                                                             ->random_seed()) +
+               "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".json")) {
+    std::ofstream(path_) << contents;
+  }
+  ~TempFile() { std::filesystem::remove(path_); }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+
+  [[nodiscard]] std::string path() const { return path_.string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+TEST(SceneFile, ParsesValidScene) {
+  const core::Scene scene = parseSceneJson(sceneJson(), "test.json");
+  EXPECT_EQ(scene.id, "small");
+  EXPECT_EQ(scene.robot.kind, core::RobotKind::kSE2);
+  EXPECT_EQ(scene.robot.footprint.radius, 0.2);
+  EXPECT_EQ(scene.robot.footprint.height, core::Footprint{}.height);  // absent: the default
+  ASSERT_EQ(scene.objects.size(), 1u);
+  EXPECT_FALSE(scene.objects[0].probe.has_value());
+  EXPECT_EQ(scene.goals[0].position_tolerance, core::Goal{}.position_tolerance);
+}
+
+TEST(SceneFile, LoadsFileFromDisk) {
+  const TempFile file(sceneJson());
+  EXPECT_EQ(loadSceneFile(file.path()).id, "small");
+}
+
+TEST(SceneFile, WrittenSceneReadsBack) {
+  const core::Scene scene = parseSceneJson(sceneJson(), "test.json");
+  const core::Scene again = parseSceneJson(sceneToJson(scene), "written");
+  EXPECT_EQ(again.start, scene.start);
+  EXPECT_EQ(again.robot.bounds.x_max, scene.robot.bounds.x_max);
+  EXPECT_EQ(again.objects[0].states[1].solids[0].shape.size,
+            scene.objects[0].states[1].solids[0].shape.size);
+}
+
+TEST(SceneFile, RejectsMissingFile) {
+  std::string message;
+  EXPECT_EQ(failedField([] { (void)loadSceneFile("/nonexistent/scene.json"); }, &message), "path");
+  EXPECT_NE(message.find("/nonexistent/scene.json"), std::string::npos) << message;
+}
+
+TEST(SceneFile, RejectsDirectory) {
+  EXPECT_EQ(failedField([] {
+              (void)loadSceneFile(std::filesystem::temp_directory_path().string());
+            }),
+            "path");
+}
+
+TEST(SceneFile, RejectsMalformedJsonNamingOrigin) {
+  std::string message;
+  const std::string json = sceneJson();
+  EXPECT_EQ(parseField(json.substr(0, json.size() / 2), &message), "<json>");
+  EXPECT_NE(message.find("test.json"), std::string::npos) << message;
+}
+
+TEST(SceneFile, RejectsMalformedFileNamingThePath) {
+  const TempFile file("{\"id\": \"x\",, }");
+  std::string message;
+  EXPECT_EQ(failedField([&] { (void)loadSceneFile(file.path()); }, &message), "<json>");
+  EXPECT_NE(message.find(file.path()), std::string::npos) << message;
+}
+
+TEST(SceneFile, RejectsEmptyText) { EXPECT_EQ(parseField(""), "<json>"); }
+
+TEST(SceneFile, RejectsWrongTypeNamingTheField) {
+  EXPECT_EQ(parseField(sceneJson(R"(, "camera": {"width": "wide"})")), "robot.camera.width");
+  EXPECT_EQ(parseField(sceneJson(R"(, "camera": {"width": 22.5})")), "robot.camera.width");
+  EXPECT_EQ(parseField(sceneJson("", R"({"x": 1})")), "start");
+  EXPECT_EQ(parseField(R"({"goals": [{}, {"pose": {"configuration": {"x": 1}}}]})"),
+            "goals[1].pose.configuration");
+  EXPECT_EQ(parseField(R"({"robot": []})"), "robot");
+  EXPECT_EQ(parseField(R"({"robot": {"camera": [1]}})"), "robot.camera");
+}
+
+TEST(SceneFile, RejectsUnknownFieldNamingIt) {
+  EXPECT_EQ(parseField(sceneJson(R"(, "colour": "red")")), "robot.colour");
+  EXPECT_EQ(parseField(sceneJson("", "[0, 0, 0]", R"(, "extra": 1)")), "extra");
+  EXPECT_EQ(parseField(sceneJson(R"(, "camera": {"mount": {"position": {"w": 1}}})")),
+            "robot.camera.mount.position.w");
+}
+
+TEST(SceneFile, RejectsUnknownEnumName) {
+  EXPECT_EQ(parseField(R"({"robot": {"kind": "TANK"}})"), "robot.kind");
+}
+
+TEST(SceneFile, RejectsUnknownEnumNumber) {
+  const std::string json = sceneJson();
+  const std::string with_number =
+      std::string(json).replace(json.find("\"SE2\""), std::string("\"SE2\"").size(), "17");
+  EXPECT_EQ(parseField(with_number), "robot.kind");
+}
+
+TEST(SceneFile, RejectsTwoShapesInOneSolid) {
+  EXPECT_EQ(parseField(R"({"obstacles": [{"box": {}, "sphere": {}}]})"), "obstacles[0]");
+}
+
+// protobuf's JSON parser accepts "NaN" and "Infinity" for doubles: validation must catch them.
+TEST(SceneFile, RejectsNanStringThroughValidation) {
+  std::string message;
+  EXPECT_EQ(parseField(sceneJson("", R"([0, "NaN", 0])"), &message), "start[1]");
+  EXPECT_NE(message.find("finite"), std::string::npos) << message;
+}
+
+TEST(SceneFile, RejectsInfinityStringThroughValidation) {
+  EXPECT_EQ(parseField(sceneJson(R"(, "camera": {"far": "Infinity"})")), "robot.camera.far");
+  EXPECT_EQ(parseField(sceneJson(R"(, "camera": {"mount": {"yaw": "-Infinity"}})")),
+            "robot.camera.mount.yaw");
+}
+
+TEST(SceneFile, RejectsInvalidSceneThroughValidation) {
+  EXPECT_EQ(parseField(sceneJson("", "[3, 0, 0]")), "start[0]");
+  EXPECT_EQ(parseField(sceneJson(R"(, "turning_radius": 1, "footprint": {"box": {}}, "kind": 9)")),
+            "robot.kind");
+}
+
+TEST(PathTreeJson, PrintsSnakeCaseWithDefaults) {
+  core::PathTree tree;
+  tree.hypothesis_names = {"only"};
+  tree.priors = {1.0};
+  core::PathTreeNode root;
+  root.configuration = {0.0, 0.0, 0.0};
+  root.belief = {0};
+  tree.nodes.push_back(root);
+  const std::string json = pathTreeToJson(tree);
+  EXPECT_NE(json.find("\"hypothesis_names\": ["), std::string::npos) << json;
+  EXPECT_NE(json.find("\"expected_cost\": 0"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"parent\": -1"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"kind\": \"START\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"trajectories\": []"), std::string::npos) << json;
+}
+
+}  // namespace
+}  // namespace pto::server
