@@ -17,6 +17,7 @@ add_library(pto_core
   scene.cc
   scene_validator.cc
   shortcutter.cc
+  tree_checker.cc
 )
 add_library(pto::core ALIAS pto_core)
 target_include_directories(pto_core PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)

@@ -418,19 +418,36 @@ TEST(CollisionWorld, MotionMaskEdgeCases) {
   space.freeState(b);
 }
 
+TEST(CollisionWorld, ThinSolidCrossedFromNearContactIsFoundAtFineResolution) {
+  // A 5 mm plate of an uncertain object; a 1 cm robot starts 3 mm in front of it and crosses it
+  // (overlapping it for 15 mm of travel). Clearance stepping never steps further than the
+  // clearance unless it is below `resolution`, so with a resolution at the contact margin the
+  // crossing is found. (At the planner's default resolution of 2 cm it is stepped over, as
+  // PlannerOptions::collision_resolution allows.)
+  Scene scene = testing::emptyScene(RobotKind::kDisk);
+  scene.robot.footprint.radius = 0.005;
+  UncertainObject plate;
+  plate.id = "plate";
+  plate.states.push_back(ObjectState{"up", {testing::box(0.0, 0.0, 0.5, 0.005, 2.0, 1.0)}});
+  plate.states.push_back(ObjectState{"down", {}});
+  scene.objects.push_back(plate);
+  const HypothesisSpace hyps(scene);
+  CollisionWorld world(scene, hyps);
+  const ConfigurationSpace space(scene.robot, scene.planner.cost);
+  const double r = scene.robot.footprint.radius;
+  auto* a = space.allocState();
+  auto* b = space.allocState();
+  space.setPose2(-0.0025 - r - 0.003, 0.0, 0.0, a);
+  space.setPose2(0.0025 + r + 0.003, 0.0, 0.0, b);
+  const HypothesisSet endpoints = world.poseMask(-0.0025 - r - 0.003, 0.0, 0.0) &
+                                  world.poseMask(0.0025 + r + 0.003, 0.0, 0.0);
+  ASSERT_EQ(endpoints, hyps.all());
+  ConfigurationSpace::Motion m(space, a, b);
+  EXPECT_EQ(world.motionMask(space, m, space.sweepBound(a, b), endpoints, 1e-4),
+            hyps.stateMask(0, 1));
+  space.freeState(a);
+  space.freeState(b);
+}
+
 }  // namespace
 }  // namespace pto::core
-namespace pto::core {
-namespace {
-TEST(CollisionWorldTmp, Res) {
-  for (double res : {0.005, 0.02, 0.05}) {
-    Scene c = testing::corridorScene();
-    c.robot.bounds = Bounds2{3.6, 4.4, -1.0, 2.5};
-    checkMotionMasks(testing::twoDoorScene(), 200, res, 11);
-    checkMotionMasks(c, 400, res, 12);
-    checkMotionMasks(sevenObjectScene(RobotKind::kSE2), 200, res, 13);
-    checkMotionMasks(sevenObjectScene(RobotKind::kDubins), 200, res, 13);
-  }
-}
-}
-}

@@ -2,6 +2,14 @@
 
 #include <cmath>
 
+namespace pto::core {
+
+void PrintTo(const HypothesisSet& set, std::ostream* os) {
+  *os << set.size() << ":" << set.toString();
+}
+
+}  // namespace pto::core
+
 namespace pto::core::testing {
 
 Solid box(double x, double y, double z, double sx, double sy, double sz, double yaw) {

@@ -3,8 +3,18 @@
 // Scenes built in C++ for core's tests (core cannot read scene files: that is the server's
 // conversion layer).
 
+#include <ostream>
+
+#include "pto/core/hypothesis_set.h"
 #include "pto/core/path_tree.h"
 #include "pto/core/scene.h"
+
+namespace pto::core {
+
+/// Lets GoogleTest print hypothesis sets as "{0,3,5}" in failure messages (found by ADL).
+void PrintTo(const HypothesisSet& set, std::ostream* os);
+
+}  // namespace pto::core
 
 namespace pto::core::testing {
 

@@ -1,0 +1,64 @@
+// The shipped scenes, loaded from their files, are solved with a fixed seed: complete trees that
+// pass the independent checker.
+
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "pto/core/planner.h"
+#include "pto/core/problem.h"
+#include "pto/core/tree_checker.h"
+#include "pto/server/scene_file.h"
+
+namespace pto {
+namespace {
+
+struct Case {
+  const char* file;
+  std::uint64_t iterations;
+  int min_observations;
+};
+
+class ShippedScene : public ::testing::TestWithParam<Case> {};
+
+TEST_P(ShippedScene, IsSolvedCompletelyWithAValidTree) {
+  const Case c = GetParam();
+  core::Scene scene = server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + c.file);
+  scene.planner.time_budget = 0.0;  // deterministic: iterations only
+  scene.planner.max_iterations = c.iterations;
+  scene.planner.seed = 1;
+  const auto problem = core::Problem::create(scene);
+  const core::PlanResult r = core::Planner(problem).solve();
+  ASSERT_EQ(r.status, core::PlanStatus::kComplete) << c.file << ": " << r.message;
+  ASSERT_TRUE(r.tree);
+  EXPECT_GE(r.tree->observationCount(), c.min_observations);
+  EXPECT_LE(r.tree->expected_cost, r.dp_cost + 1e-9);
+  for (const auto& p : core::TreeChecker(problem).check(*r.tree)) ADD_FAILURE() << c.file << ": " << p;
+  std::printf("%s: expected cost %.3f, %d observations, %llu vertices, first complete %.3f s\n",
+              c.file, r.tree->expected_cost, r.tree->observationCount(),
+              static_cast<unsigned long long>(r.stats.vertices), r.stats.first_complete);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
+                         ::testing::Values(Case{"doors.json", 600, 2}, Case{"parking.json", 1500, 2},
+                                           Case{"corridor.json", 1500, 1}),
+                         [](const auto& param_info) {
+                           std::string name = param_info.param.file;
+                           return name.substr(0, name.find('.'));
+                         });
+
+TEST(ShippedScene, PathTreeJsonNamesEveryHypothesis) {
+  core::Scene scene = server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+  scene.planner.time_budget = 0.0;
+  scene.planner.max_iterations = 300;
+  const core::PlanResult r = core::Planner(core::Problem::create(scene)).solve();
+  ASSERT_TRUE(r.tree);
+  const std::string json = server::pathTreeToJson(*r.tree);
+  for (const auto& name : r.tree->hypothesis_names) {
+    EXPECT_NE(json.find("\"" + name + "\""), std::string::npos) << name;
+  }
+  EXPECT_NE(json.find("\"expected_cost\""), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pto
