@@ -70,7 +70,7 @@ void BeliefSolver::explore(int b) {
     const int u = frontier.back();
     frontier.pop_back();
     for (const auto& e : roadmap_.outEdges(u)) {
-      if (local[e.to] >= 0 || !set.isSubsetOf(roadmap_.mask(e.mask))) continue;
+      if (local[e.to] >= 0 || !roadmap_.validIn(e, set)) continue;
       visit(e.to);
     }
   }
@@ -148,7 +148,7 @@ void BeliefSolver::solveBelief(int b) {
     for (const auto& e : roadmap_.inEdges(w)) {
       const int j = belief.local(e.from);
       if (j < 0) continue;
-      if (!set.isSubsetOf(roadmap_.mask(e.mask))) continue;
+      if (!roadmap_.validIn(e, set)) continue;
       const Value cand{val.unsolved, val.cost + e.cost, val.observations};
       if (cand < belief.value[j]) {
         belief.value[j] = cand;

@@ -43,7 +43,9 @@ class ConfigurationSpace {
   /// A symmetric metric that is never larger than distance(a, b) nor distance(b, a): used for
   /// nearest-neighbour queries, whose candidates are then filtered by the exact distance.
   [[nodiscard]] double proxyDistance(const State* a, const State* b) const;
-  /// Upper bound on how far any point of the robot's footprint moves along the motion a -> b.
+  /// Upper bound on how far the robot's occupied set moves along the motion a -> b: the largest
+  /// displacement of a footprint point, where a disk centred on the reference point that turns
+  /// in place does not move at all.
   [[nodiscard]] double sweepBound(const State* a, const State* b) const;
 
   /// Interpolation along one motion; computes a car's curve once for many calls.

@@ -34,6 +34,25 @@ class HypothesisSet {
     }
     return true;
   }
+  /// isSubsetOf against raw words of a set of the same size (flat mask storage).
+  [[nodiscard]] bool isSubsetOfWords(const std::uint64_t* other) const {
+    const std::size_t n = words_.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      if ((words_[i] & ~other[i]) != 0) return false;
+    }
+    return true;
+  }
+  [[nodiscard]] const std::uint64_t* words() const { return words_.data(); }
+  [[nodiscard]] int wordCount() const { return static_cast<int>(words_.size()); }
+  /// The set's first 64 hypotheses.
+  [[nodiscard]] std::uint64_t firstWord() const { return words_.empty() ? 0 : words_[0]; }
+  /// Builds a set of `size` hypotheses from raw words (as stored from another set of that size:
+  /// bits past `size` must be clear).
+  static HypothesisSet fromWords(int size, const std::uint64_t* words) {
+    HypothesisSet s(size);
+    for (std::size_t i = 0; i < s.words_.size(); ++i) s.words_[i] = words[i];
+    return s;
+  }
   [[nodiscard]] bool intersects(const HypothesisSet& other) const {
     const std::size_t n = words_.size();
     for (std::size_t i = 0; i < n; ++i) {

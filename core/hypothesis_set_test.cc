@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "pto/core/test_scenes.h"
+
 namespace pto::core {
 namespace {
 

@@ -41,14 +41,20 @@ int Roadmap::addVertex(ConfigurationSpace::State* state, HypothesisSet valid, Hy
 
 void Roadmap::addEdge(int from, int to, double cost, HypothesisSet mask, bool both_ways) {
   PTO_ASSERT(from != to);
-  const int m = static_cast<int>(masks_.size());
-  masks_.push_back(std::move(mask));
-  out_[from].push_back(Edge{to, cost, m, false});
-  in_[to].push_back(InEdge{from, cost, m});
+  if (hypothesis_count_ < 0) {
+    hypothesis_count_ = mask.size();
+    words_per_mask_ = static_cast<std::size_t>(mask.wordCount());
+  }
+  PTO_DEMAND(mask.size() == hypothesis_count_);
+  const int m = mask_count_++;
+  mask_words_.insert(mask_words_.end(), mask.words(), mask.words() + words_per_mask_);
+  const std::uint64_t w0 = mask.firstWord();
+  out_[from].push_back(Edge{to, m, cost, w0, false});
+  in_[to].push_back(InEdge{from, m, cost, w0});
   ++edge_count_;
   if (both_ways) {
-    out_[to].push_back(Edge{from, cost, m, true});
-    in_[from].push_back(InEdge{to, cost, m});
+    out_[to].push_back(Edge{from, m, cost, w0, true});
+    in_[from].push_back(InEdge{to, m, cost, w0});
     ++edge_count_;
   }
 }
@@ -79,7 +85,7 @@ std::size_t Roadmap::memoryBytes() const {
   std::size_t bytes = vertices_.size() * (sizeof(Vertex) + 2 * set_bytes + 64 /*state*/ +
                                           2 * sizeof(std::vector<Edge>) + 48 /*NN*/);
   bytes += edge_count_ * (sizeof(Edge) + sizeof(InEdge));
-  bytes += masks_.size() * set_bytes;
+  bytes += mask_words_.size() * sizeof(std::uint64_t);
   for (const auto& p : partitions_) bytes += p.size() * (sizeof(OutcomeClass) + set_bytes + 16);
   return bytes;
 }

@@ -19,14 +19,16 @@ class Roadmap {
  public:
   struct Edge {
     int to = -1;
+    int mask = -1;          ///< index of the validity mask (maskWords)
     double cost = 0.0;
-    int mask = -1;          ///< index into masks()
+    std::uint64_t word0 = 0;  ///< the mask's first 64 hypotheses, inline for the hot loops
     bool reversed = false;  ///< the checked motion runs to -> from (symmetric spaces)
   };
   struct InEdge {
     int from = -1;
-    double cost = 0.0;
     int mask = -1;
+    double cost = 0.0;
+    std::uint64_t word0 = 0;
   };
   struct Vertex {
     ConfigurationSpace::State* state = nullptr;
@@ -56,7 +58,18 @@ class Roadmap {
   [[nodiscard]] const Vertex& vertex(int v) const { return vertices_[v]; }
   [[nodiscard]] const std::vector<Edge>& outEdges(int v) const { return out_[v]; }
   [[nodiscard]] const std::vector<InEdge>& inEdges(int v) const { return in_[v]; }
-  [[nodiscard]] const HypothesisSet& mask(int m) const { return masks_[m]; }
+  [[nodiscard]] HypothesisSet mask(int m) const {
+    return HypothesisSet::fromWords(hypothesis_count_, maskWords(m));
+  }
+  [[nodiscard]] const std::uint64_t* maskWords(int m) const {
+    return mask_words_.data() + static_cast<std::size_t>(m) * words_per_mask_;
+  }
+  /// Is the edge valid in every hypothesis of `belief`?
+  template <typename E>
+  [[nodiscard]] bool validIn(const E& e, const HypothesisSet& belief) const {
+    if (words_per_mask_ == 1) return (belief.firstWord() & ~e.word0) == 0;
+    return belief.isSubsetOfWords(maskWords(e.mask));
+  }
   [[nodiscard]] const std::vector<OutcomeClass>& partition(int p) const { return partitions_[p]; }
   [[nodiscard]] int partitionCount() const { return static_cast<int>(partitions_.size()); }
   [[nodiscard]] const ConfigurationSpace& space() const { return space_; }
@@ -68,7 +81,10 @@ class Roadmap {
   std::vector<Vertex> vertices_;
   std::vector<std::vector<Edge>> out_;
   std::vector<std::vector<InEdge>> in_;
-  std::vector<HypothesisSet> masks_;
+  std::vector<std::uint64_t> mask_words_;  // flat: words_per_mask_ words per mask
+  int hypothesis_count_ = -1;
+  std::size_t words_per_mask_ = 0;
+  int mask_count_ = 0;
   std::vector<std::vector<OutcomeClass>> partitions_;
   std::size_t edge_count_ = 0;
   std::unique_ptr<ompl::NearestNeighbors<int>> nn_;

@@ -19,6 +19,8 @@ struct Case {
   int min_observations;
 };
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.file; }
+
 class ShippedScene : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ShippedScene, IsSolvedCompletelyWithAValidTree) {
