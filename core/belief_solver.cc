@@ -24,7 +24,9 @@ int BeliefSolver::beliefId(const HypothesisSet& set) {
   return id;
 }
 
-void BeliefSolver::solve(int start_vertex) {
+bool BeliefSolver::solve(int start_vertex, std::function<bool()> interrupted) {
+  interrupted_ = std::move(interrupted);
+  solved_ = false;
   beliefs_.clear();
   ids_.clear();
   observation_edges_ = 0;
@@ -42,6 +44,7 @@ void BeliefSolver::solve(int start_vertex) {
   pending.push(b0);
   std::vector<int> order;
   while (!pending.empty()) {
+    if (interrupted_ && interrupted_()) return false;
     const int b = pending.top();
     pending.pop();
     order.push_back(b);
@@ -50,7 +53,11 @@ void BeliefSolver::solve(int start_vertex) {
     for (std::size_t c = before; c < beliefs_.size(); ++c) pending.push(static_cast<int>(c));
   }
   // Solve from finest to coarsest.
-  for (auto it = order.rbegin(); it != order.rend(); ++it) solveBelief(*it);
+  for (auto it = order.rbegin(); it != order.rend(); ++it) {
+    if (!solveBelief(*it)) return false;
+  }
+  solved_ = true;
+  return true;
 }
 
 void BeliefSolver::explore(int b) {
@@ -74,27 +81,42 @@ void BeliefSolver::explore(int b) {
       visit(e.to);
     }
   }
+  // Children per distinct partition, computed once per belief.
+  struct Split {
+    std::vector<int> children;
+    std::vector<int> classes;
+  };
+  std::unordered_map<int, Split> splits;
   std::vector<Observation> observations;
   for (int v : reach) {
     const int p = roadmap_.vertex(v).partition;
     if (p < 0) continue;
-    const auto& classes = roadmap_.partition(p);
+    auto it = splits.find(p);
+    if (it == splits.end()) {
+      Split split;
+      const auto& classes = roadmap_.partition(p);
+      std::vector<HypothesisSet> parts;
+      for (int k = 0; k < static_cast<int>(classes.size()); ++k) {
+        HypothesisSet child = set & classes[k].hypotheses;
+        if (child.empty()) continue;
+        parts.push_back(std::move(child));
+        split.classes.push_back(k);
+      }
+      if (parts.size() >= 2) {
+        for (const auto& part : parts) split.children.push_back(beliefId(part));
+      } else {
+        split.classes.clear();
+      }
+      it = splits.emplace(p, std::move(split)).first;
+    }
+    const Split& split = it->second;
+    if (split.children.empty()) continue;
     Observation obs;
     obs.vertex = v;
-    std::vector<HypothesisSet> parts;
-    for (int k = 0; k < static_cast<int>(classes.size()); ++k) {
-      HypothesisSet child = set & classes[k].hypotheses;
-      if (child.empty()) continue;
-      parts.push_back(std::move(child));
-      obs.classes.push_back(k);
-    }
-    if (parts.size() < 2) continue;
-    for (const auto& part : parts) {
-      const int c = beliefId(part);
-      beliefs_[c].entries.push_back(v);
-      obs.children.push_back(c);
-    }
-    observation_edges_ += parts.size();
+    obs.children = split.children;
+    obs.classes = split.classes;
+    for (int c : split.children) beliefs_[c].entries.push_back(v);
+    observation_edges_ += split.children.size();
     observations.push_back(std::move(obs));
   }
   Belief& belief = beliefs_[b];
@@ -103,7 +125,7 @@ void BeliefSolver::explore(int b) {
   belief.observations = std::move(observations);
 }
 
-void BeliefSolver::solveBelief(int b) {
+bool BeliefSolver::solveBelief(int b) {
   Belief& belief = beliefs_[b];
   const HypothesisSet& set = belief.hypotheses;
   const std::size_t n = belief.reach.size();
@@ -140,15 +162,31 @@ void BeliefSolver::solveBelief(int b) {
     }
     seed(belief.local(obs.vertex), q, Action::kObserve);
   }
-  while (!queue.empty()) {
+  // Only the entries' values are ever read (by coarser beliefs and the extraction, which follows
+  // successors from an entry through vertices settled before it), so the search stops once
+  // every entry is settled.
+  std::vector<char> settled(n, 0), entry(n, 0);
+  std::size_t entries_left = 0;
+  for (int v : belief.entries) {
+    const int i = belief.local(v);
+    if (!entry[i]) {
+      entry[i] = 1;
+      ++entries_left;
+    }
+  }
+  std::size_t pops = 0;
+  while (!queue.empty() && entries_left > 0) {
     const auto [val, i] = queue.top();
     queue.pop();
-    if (belief.value[i] < val) continue;  // stale
+    if (settled[i]) continue;  // stale
+    settled[i] = 1;
+    if (entry[i]) --entries_left;
+    if ((++pops & 4095U) == 0 && interrupted_ && interrupted_()) return false;
     const int w = belief.reach[i];
     for (const auto& e : roadmap_.inEdges(w)) {
       const int j = belief.local(e.from);
       if (j < 0) continue;
-      if (!roadmap_.validIn(e, set)) continue;
+      if (settled[j] || !roadmap_.validIn(e, set)) continue;
       const Value cand{val.unsolved, val.cost + e.cost, val.observations};
       if (cand < belief.value[j]) {
         belief.value[j] = cand;
@@ -158,6 +196,7 @@ void BeliefSolver::solveBelief(int b) {
       }
     }
   }
+  return true;
 }
 
 Value BeliefSolver::value(int b, int vertex) const {

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <functional>
 #include <unordered_map>
 #include <vector>
 
@@ -45,7 +46,8 @@ struct Value {
 /// belief graph.
 class BeliefSolver {
  public:
-  /// What the optimal policy does at (vertex, belief).
+  /// What the optimal policy does at (vertex, belief). Values are exact at every belief's entry
+  /// vertices and along the optimal motions from them; elsewhere they may be upper bounds.
   enum class Action : int { kGiveUp = -1, kGoal = -2, kObserve = -3 };
 
   struct Observation {
@@ -74,8 +76,11 @@ class BeliefSolver {
 
   BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses, double observation_cost);
 
-  /// Rebuilds the belief graph from the roadmap's current state and solves it.
-  void solve(int start_vertex);
+  /// Rebuilds the belief graph from the roadmap's current state and solves it. Returns false,
+  /// leaving no usable solution, when `interrupted` (polled now and then) returns true.
+  bool solve(int start_vertex, std::function<bool()> interrupted = {});
+  /// True after a solve() that ran to the end.
+  [[nodiscard]] bool solved() const { return solved_; }
 
   [[nodiscard]] const std::vector<Belief>& beliefs() const { return beliefs_; }
   [[nodiscard]] const Belief& belief(int id) const { return beliefs_[id]; }
@@ -89,7 +94,7 @@ class BeliefSolver {
  private:
   int beliefId(const HypothesisSet& set);
   void explore(int b);
-  void solveBelief(int b);
+  bool solveBelief(int b);
 
   const Roadmap& roadmap_;
   const HypothesisSpace& hypotheses_;
@@ -97,6 +102,8 @@ class BeliefSolver {
   std::vector<Belief> beliefs_;
   std::unordered_map<HypothesisSet, int, HypothesisSetHash> ids_;
   std::size_t observation_edges_ = 0;
+  std::function<bool()> interrupted_;
+  bool solved_ = false;
 };
 
 }  // namespace pto::core

@@ -173,16 +173,50 @@ HypothesisSet CollisionWorld::poseMask(double x, double y, double yaw) {
   return mask;
 }
 
+CollisionWorld::Clearance CollisionWorld::poseClearance(double x, double y, double yaw) {
+  auto& m = *impl_;
+  m.place(x, y, yaw);
+  Clearance c;
+  ++stats_.distance_queries;
+  c.static_distance = static_cast<float>(std::max(0.0, std::min(m.staticDistance(), 1e6)));
+  c.solids.resize(m.state_solids.size());
+  for (std::size_t i = 0; i < m.state_solids.size(); ++i) {
+    double d = m.lowerBound(m.state_solids[i]);
+    if (d < 1.0) {  // far solids keep the cheap bound
+      ++stats_.distance_queries;
+      d = m.distanceTo(*m.state_solids[i].object);
+    }
+    c.solids[i] = static_cast<float>(std::max(0.0, d));
+  }
+  return c;
+}
+
 HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
                                          ConfigurationSpace::Motion& motion, double sweep,
-                                         const HypothesisSet& endpoints, double resolution) {
+                                         const HypothesisSet& endpoints, double resolution,
+                                         const Clearance* from, const Clearance* to) {
   auto& m = *impl_;
   ++stats_.motion_checks;
   HypothesisSet mask = endpoints;
   if (mask.empty() || sweep <= 0.0) return mask;
+  // A geometry is out of reach when every state of the motion is closer to one of its ends
+  // than that end's clearance: sweep < clearance(from) + clearance(to). (float: keep a margin.)
+  const double reach = sweep * (1.0 + 1e-6) + 2.0 * kContactMargin;
+  const bool have_clearance = from != nullptr && to != nullptr;
+  const bool check_static =
+      !have_clearance || static_cast<double>(from->static_distance) + to->static_distance <= reach;
   m.active.clear();
   for (int i = 0; i < static_cast<int>(m.state_solids.size()); ++i) {
-    if (m.state_solids[i].hypotheses.intersects(mask)) m.active.push_back(i);
+    if (!m.state_solids[i].hypotheses.intersects(mask)) continue;
+    if (have_clearance &&
+        static_cast<double>(from->solids[i]) + to->solids[i] > reach) {
+      continue;
+    }
+    m.active.push_back(i);
+  }
+  if (!check_static && m.active.empty()) {
+    ++stats_.motions_skipped;
+    return mask;
   }
   ConfigurationSpace::State* state = space.allocState();
   double t = 0.0;
@@ -192,11 +226,14 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
     space.pose2(state, x, y, yaw);
     m.place(x, y, yaw);
     ++stats_.motion_states;
-    ++stats_.distance_queries;
-    double clearance = m.staticDistance();
-    if (clearance <= kContactMargin) {
-      mask.clear();
-      break;
+    double clearance = std::numeric_limits<double>::infinity();
+    if (check_static) {
+      ++stats_.distance_queries;
+      clearance = m.staticDistance();
+      if (clearance <= kContactMargin) {
+        mask.clear();
+        break;
+      }
     }
     for (std::size_t k = 0; k < m.active.size();) {
       const auto& s = m.state_solids[m.active[k]];
@@ -215,6 +252,7 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
       ++k;
     }
     if (mask.empty()) break;
+    if (!check_static && m.active.empty()) break;
     // Drop solids that can no longer change the answer.
     for (std::size_t k = 0; k < m.active.size();) {
       if (!m.state_solids[m.active[k]].hypotheses.intersects(mask)) {

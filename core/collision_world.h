@@ -32,12 +32,24 @@ class CollisionWorld {
   /// static obstacle).
   [[nodiscard]] HypothesisSet poseMask(double x, double y, double yaw);
 
+  /// Lower bounds on the distance from the robot at a pose to the static world and to each
+  /// uncertain object's state solid (0 where it touches). A motion whose sweep is shorter than
+  /// the sum of its end states' clearances to a geometry cannot touch that geometry.
+  struct Clearance {
+    float static_distance = 0.0F;
+    std::vector<float> solids;
+  };
+  [[nodiscard]] Clearance poseClearance(double x, double y, double yaw);
+
   /// Hypotheses in which the whole motion is free, given `endpoints`, the hypotheses in which
   /// both end states are free (the end states themselves are not checked again). `sweep` bounds
-  /// the displacement of any robot point over the whole motion.
+  /// the displacement of any robot point over the whole motion. With the end states'
+  /// clearances, geometries that the motion provably cannot reach are skipped.
   [[nodiscard]] HypothesisSet motionMask(const ConfigurationSpace& space,
                                          ConfigurationSpace::Motion& motion, double sweep,
-                                         const HypothesisSet& endpoints, double resolution);
+                                         const HypothesisSet& endpoints, double resolution,
+                                         const Clearance* from = nullptr,
+                                         const Clearance* to = nullptr);
 
   /// Counters for benchmarks and tests.
   struct Stats {
@@ -45,6 +57,7 @@ class CollisionWorld {
     std::uint64_t distance_queries = 0;
     std::uint64_t motion_checks = 0;
     std::uint64_t motion_states = 0;
+    std::uint64_t motions_skipped = 0;  ///< decided by the end states' clearances alone
   };
   [[nodiscard]] const Stats& stats() const { return stats_; }
 

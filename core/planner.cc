@@ -145,6 +145,7 @@ struct Planner::Impl {
     const int id = roadmap.addVertex(owned, valid, std::move(goal), std::move(partition));
     PTO_ASSERT(id == v);
     ScopedTimer t(stats.time_collision);
+    clearances.push_back(collision.poseClearance(x, y, yaw));
     for (int u : neighbours) connect(u, id);
     return id;
   }
@@ -160,7 +161,7 @@ struct Planner::Impl {
     auto check = [&](const ConfigurationSpace::State* a, const ConfigurationSpace::State* b) {
       ConfigurationSpace::Motion motion(space, a, b);
       return collision.motionMask(space, motion, space.sweepBound(a, b), endpoints,
-                                  options.collision_resolution);
+                                  options.collision_resolution, &clearances[u], &clearances[v]);
     };
     if (space.symmetric()) {
       const double c = space.distance(su, sv);
@@ -189,6 +190,7 @@ struct Planner::Impl {
   BeliefSolver solver;
   Sampler sampler;
   std::unique_ptr<ObservationModel> observation;
+  std::vector<CollisionWorld::Clearance> clearances;  ///< per roadmap vertex
   double gamma = 1.0;
   double dimension = 2.0;
 };
@@ -217,6 +219,7 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
     stats.pose_checks = m.collision.stats().pose_checks;
     stats.motion_checks = m.collision.stats().motion_checks;
     stats.distance_queries = m.collision.stats().distance_queries;
+    stats.motions_skipped = m.collision.stats().motions_skipped;
     stats.memory_bytes = m.roadmap.memoryBytes() + m.solver.memoryBytes();
     stats.elapsed = seconds(start_time);
   };
@@ -254,13 +257,24 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
   Value best_dp{1.0, 0.0};
   Value best_tree{1.0, 0.0};
   std::size_t next_dp = 1;
+  int solved_vertices = -1;  // roadmap size at the last completed solve
+  // A solve stops early on the caller's condition, or when it runs far past the time budget.
+  auto interrupted = [&]() {
+    if (stop()) return true;
+    if (opt.time_budget <= 0.0) return false;
+    return seconds(start_time) > opt.time_budget + std::max(0.05, 0.1 * opt.time_budget);
+  };
 
   auto solveAndReport = [&]() {
+    if (m.roadmap.vertexCount() == solved_vertices) return;
+    bool complete_solve = false;
     {
       ScopedTimer t(stats.time_dp);
-      m.solver.solve(start);
+      complete_solve = m.solver.solve(start, interrupted);
       ++stats.dp_runs;
     }
+    if (!complete_solve) return;
+    solved_vertices = m.roadmap.vertexCount();
     const Value v = m.solver.value(BeliefSolver::initialBelief(), start);
     refreshStats();
     if (v.unsolved < 1.0 - Value::kMassTolerance && v < best_dp) {

@@ -25,6 +25,7 @@ struct PlannerStats {
   std::uint64_t pose_checks = 0;
   std::uint64_t motion_checks = 0;
   std::uint64_t distance_queries = 0;
+  std::uint64_t motions_skipped = 0;  ///< motion checks decided by end-state clearances alone
   std::uint64_t dp_runs = 0;
   double connection_radius = 0.0;  ///< r(n) (radius rule) at the last connection
   std::uint64_t connection_k = 0;  ///< k(n) (k-nearest rule) at the last connection

@@ -29,8 +29,22 @@ int Roadmap::addVertex(ConfigurationSpace::State* state, HypothesisSet valid, Hy
   v.valid = std::move(valid);
   v.goal = std::move(goal);
   if (!partition.empty()) {
-    v.partition = static_cast<int>(partitions_.size());
-    partitions_.push_back(std::move(partition));
+    std::size_t key = partition.size();
+    for (const auto& c : partition) key = key * 1000003U ^ c.hypotheses.hash();
+    auto& candidates = partition_ids_[key];
+    for (int p : candidates) {
+      const auto& other = partitions_[p];
+      bool same = other.size() == partition.size();
+      for (std::size_t k = 0; same && k < other.size(); ++k) {
+        same = other[k].hypotheses == partition[k].hypotheses && other[k].seen == partition[k].seen;
+      }
+      if (same) v.partition = p;
+    }
+    if (v.partition < 0) {
+      v.partition = static_cast<int>(partitions_.size());
+      candidates.push_back(v.partition);
+      partitions_.push_back(std::move(partition));
+    }
   }
   vertices_.push_back(std::move(v));
   out_.emplace_back();

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include <ompl/datastructures/NearestNeighbors.h>
@@ -34,7 +35,7 @@ class Roadmap {
     ConfigurationSpace::State* state = nullptr;
     HypothesisSet valid;
     HypothesisSet goal;    ///< hypotheses for which this vertex lies in a goal region (and is free)
-    int partition = -1;    ///< index into partitions(), -1 when uninformative
+    int partition = -1;    ///< index into partitions() (shared by equal ones), -1 when uninformative
   };
 
   explicit Roadmap(const ConfigurationSpace& space);
@@ -86,6 +87,8 @@ class Roadmap {
   std::size_t words_per_mask_ = 0;
   int mask_count_ = 0;
   std::vector<std::vector<OutcomeClass>> partitions_;
+  /// Distinct partitions by content: many vertices see the same thing.
+  std::unordered_map<std::size_t, std::vector<int>> partition_ids_;
   std::size_t edge_count_ = 0;
   std::unique_ptr<ompl::NearestNeighbors<int>> nn_;
   // Query scratch: the NN structure compares vertex ids; id -1 stands for the query state.

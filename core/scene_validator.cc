@@ -517,6 +517,17 @@ class SceneChecker {
     }
     requireNonNegative(o.max_connection_radius, "planner.max_connection_radius");
     requirePositive(o.collision_resolution, "planner.collision_resolution");
+    {
+      // Motion checks may step this far unchecked near obstacles: never more than the robot is
+      // wide, so the robot cannot jump over an obstacle.
+      const auto& f = scene_.robot.footprint;
+      const double width = f.type == FootprintType::kDisk ? 2.0 * f.radius : f.size.minCoeff();
+      if (std::isfinite(width) && width > 0.0 && o.collision_resolution > width) {
+        fail("planner.collision_resolution",
+             "must not exceed the robot footprint's smallest width " + num(width) + ", got " +
+                 num(o.collision_resolution));
+      }
+    }
 
     const std::vector<double>& weights = o.cost.dimension_weights;
     const std::string wpath = "planner.cost.dimension_weights";

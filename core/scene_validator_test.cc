@@ -755,6 +755,16 @@ TEST(SceneValidator, RejectsZeroCollisionResolution) {
   EXPECT_TRUE(failsAt(scene, "planner.collision_resolution"));
 }
 
+TEST(SceneValidator, RejectsCollisionResolutionWiderThanTheRobot) {
+  Scene scene = validScene();
+  scene.robot.footprint.type = FootprintType::kDisk;
+  scene.robot.footprint.radius = 0.05;
+  scene.planner.collision_resolution = 0.2;
+  EXPECT_TRUE(failsAt(scene, "planner.collision_resolution"));
+  scene.planner.collision_resolution = 0.1;
+  EXPECT_NO_THROW(validateScene(scene));
+}
+
 TEST(SceneValidator, RejectsNegativeMaxConnectionRadius) {
   Scene scene = validScene();
   scene.planner.max_connection_radius = -0.1;
