@@ -108,6 +108,7 @@ struct CollisionWorld::Impl {
   double staticDistance() {
     if (static_objects.empty()) return std::numeric_limits<double>::infinity();
     fcl::DefaultDistanceData<double> data;
+    data.request.gjk_solver_type = fcl::GST_INDEP;
     static_manager.distance(robot.get(), &data, fcl::DefaultDistanceFunction<double>);
     return data.result.min_distance;
   }
@@ -120,6 +121,7 @@ struct CollisionWorld::Impl {
 
   double distanceTo(const CollisionObject& obj) {
     fcl::DistanceRequestd request;
+    request.gjk_solver_type = fcl::GST_INDEP;
     fcl::DistanceResultd result;
     return fcl::distance(robot.get(), &obj, request, result);
   }
@@ -157,7 +159,9 @@ CollisionWorld::CollisionWorld(const Scene& scene, const HypothesisSpace& hypoth
   }
 }
 
-CollisionWorld::~CollisionWorld() = default;
+CollisionWorld::~CollisionWorld() {
+  if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
+}
 
 HypothesisSet CollisionWorld::poseMask(double x, double y, double yaw) {
   auto& m = *impl_;
@@ -218,7 +222,12 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
     ++stats_.motions_skipped;
     return mask;
   }
-  ConfigurationSpace::State* state = space.allocState();
+  if (scratch_space_ != space.space()) {
+    if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
+    scratch_space_ = space.space();
+    scratch_ = scratch_space_->allocState();
+  }
+  ConfigurationSpace::State* state = scratch_;
   double t = 0.0;
   while (true) {
     motion.at(t, state);
@@ -266,7 +275,6 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
     t += step / sweep;
     if (t >= 1.0) break;  // the end state was checked as a vertex
   }
-  space.freeState(state);
   return mask;
 }
 

@@ -69,6 +69,10 @@ class CollisionWorld {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  // Scratch state for motion checks, of the OMPL space last passed to motionMask (held, so that
+  // the state can be freed whatever outlives what).
+  ompl::base::StateSpacePtr scratch_space_;
+  ConfigurationSpace::State* scratch_ = nullptr;
   Stats stats_;
 };
 

@@ -166,7 +166,21 @@ double ConfigurationSpace::proxyDistance(const State* a, const State* b) const {
   return std::hypot(ax - bx, ay - by);
 }
 
+double ConfigurationSpace::lowerBound(const State* a, const State* b) const {
+  if (kind_ == RobotKind::kDisk || kind_ == RobotKind::kSE2) return space_->distance(a, b);
+  double ax, ay, ayaw, bx, by, byaw;
+  pose2(a, ax, ay, ayaw);
+  pose2(b, bx, by, byaw);
+  return std::max(std::hypot(ax - bx, ay - by), turning_radius_ * angleDiff(ayaw, byaw));
+}
+
 double ConfigurationSpace::sweepBound(const State* a, const State* b) const {
+  return sweepBound(a, b, kind_ == RobotKind::kReedsShepp || kind_ == RobotKind::kDubins
+                              ? space_->distance(a, b)
+                              : 0.0);
+}
+
+double ConfigurationSpace::sweepBound(const State* a, const State* b, double length) const {
   double ax, ay, ayaw, bx, by, byaw;
   pose2(a, ax, ay, ayaw);
   pose2(b, bx, by, byaw);
@@ -179,7 +193,6 @@ double ConfigurationSpace::sweepBound(const State* a, const State* b) const {
     case RobotKind::kReedsShepp:
     case RobotKind::kDubins: {
       // Along a curve of length L the reference point moves at most L and turns at most L / rho.
-      const double length = space_->distance(a, b);
       return length * (1.0 + rotation_radius_ / turning_radius_);
     }
   }
@@ -190,9 +203,17 @@ ConfigurationSpace::Motion::Motion(const ConfigurationSpace& space, const State*
                                    const State* to)
     : space_(space), from_(from), to_(to) {
   if (space.kind_ == RobotKind::kReedsShepp) {
-    curve_ = new ob::ReedsSheppStateSpace::ReedsSheppPath();
+    auto* rs = space.space_->as<ob::ReedsSheppStateSpace>();
+    auto* path = new ob::ReedsSheppStateSpace::ReedsSheppPath(rs->reedsShepp(from, to));
+    curve_ = path;
+    length_ = space.turning_radius_ * path->length();
   } else if (space.kind_ == RobotKind::kDubins) {
-    curve_ = new ob::DubinsStateSpace::DubinsPath();
+    auto* du = space.space_->as<ob::DubinsStateSpace>();
+    auto* path = new ob::DubinsStateSpace::DubinsPath(du->dubins(from, to));
+    curve_ = path;
+    length_ = space.turning_radius_ * path->length();
+  } else {
+    length_ = space.distance(from, to);
   }
 }
 
@@ -208,13 +229,15 @@ void ConfigurationSpace::Motion::at(double t, State* out) {
   switch (space_.kind_) {
     case RobotKind::kReedsShepp: {
       auto* rs = space_.space_->as<ob::ReedsSheppStateSpace>();
-      rs->interpolate(from_, to_, t, first_,
+      bool first = false;  // the curve was solved in the constructor
+      rs->interpolate(from_, to_, t, first,
                       *static_cast<ob::ReedsSheppStateSpace::ReedsSheppPath*>(curve_), out);
       break;
     }
     case RobotKind::kDubins: {
       auto* du = space_.space_->as<ob::DubinsStateSpace>();
-      du->interpolate(from_, to_, t, first_, *static_cast<ob::DubinsStateSpace::DubinsPath*>(curve_),
+      bool first = false;
+      du->interpolate(from_, to_, t, first, *static_cast<ob::DubinsStateSpace::DubinsPath*>(curve_),
                       out);
       break;
     }

@@ -43,10 +43,15 @@ class ConfigurationSpace {
   /// A symmetric metric that is never larger than distance(a, b) nor distance(b, a): used for
   /// nearest-neighbour queries, whose candidates are then filtered by the exact distance.
   [[nodiscard]] double proxyDistance(const State* a, const State* b) const;
+  /// A cheap lower bound on distance(a, b) (for a car: the straight line, and the turning its
+  /// curve must do, turning radius times the heading change).
+  [[nodiscard]] double lowerBound(const State* a, const State* b) const;
   /// Upper bound on how far the robot's occupied set moves along the motion a -> b: the largest
   /// displacement of a footprint point, where a disk centred on the reference point that turns
   /// in place does not move at all.
   [[nodiscard]] double sweepBound(const State* a, const State* b) const;
+  /// The same, given the motion's length (saves solving a car's curve again).
+  [[nodiscard]] double sweepBound(const State* a, const State* b, double length) const;
 
   /// Interpolation along one motion; computes a car's curve once for many calls.
   class Motion {
@@ -57,13 +62,15 @@ class ConfigurationSpace {
     Motion& operator=(const Motion&) = delete;
     /// The state at fraction t in [0, 1] of the motion.
     void at(double t, State* out);
+    /// The motion's cost: distance(from, to), computed once (a car's curve is solved here).
+    [[nodiscard]] double length() const { return length_; }
 
    private:
     const ConfigurationSpace& space_;
     const State* from_;
     const State* to_;
-    bool first_ = true;
     void* curve_ = nullptr;  // ReedsSheppPath or DubinsPath for cars
+    double length_ = 0.0;
   };
 
   void sampleUniform(std::mt19937_64& rng, State* out) const;

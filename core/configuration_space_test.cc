@@ -157,6 +157,12 @@ TEST(ConfigurationSpace, DistanceAndProxyOnRandomPairs) {
       space.pose2(st[0], ax, ay, ayaw);
       space.pose2(st[1], bx, by, byaw);
       EXPECT_GE(ab + 1e-9, std::hypot(ax - bx, ay - by));
+      // lowerBound (straight line and heading change for cars) never exceeds the distance.
+      EXPECT_LE(space.lowerBound(st[0], st[1]), ab + 1e-9);
+      EXPECT_LE(space.lowerBound(st[1], st[0]), ba + 1e-9);
+      // Motion::length is the distance.
+      ConfigurationSpace::Motion motion(space, st[0], st[1]);
+      EXPECT_NEAR(motion.length(), ab, 1e-9 * (1.0 + ab));
     }
   }
 }

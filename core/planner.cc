@@ -158,27 +158,30 @@ struct Planner::Impl {
     const bool radius_rule = options.connection == ConnectionRule::kRadius;
     const double limit = radius_rule ? radius(roadmap.vertexCount()) :
                                        std::numeric_limits<double>::infinity();
-    auto check = [&](const ConfigurationSpace::State* a, const ConfigurationSpace::State* b) {
-      ConfigurationSpace::Motion motion(space, a, b);
-      return collision.motionMask(space, motion, space.sweepBound(a, b), endpoints,
-                                  options.collision_resolution, &clearances[u], &clearances[v]);
+    auto check = [&](ConfigurationSpace::Motion& motion, const ConfigurationSpace::State* a,
+                     const ConfigurationSpace::State* b) {
+      return collision.motionMask(space, motion, space.sweepBound(a, b, motion.length()),
+                                  endpoints, options.collision_resolution, &clearances[u],
+                                  &clearances[v]);
     };
+    if (space.lowerBound(su, sv) > limit) return;
     if (space.symmetric()) {
-      const double c = space.distance(su, sv);
+      ConfigurationSpace::Motion motion(space, su, sv);
+      const double c = motion.length();
       if (c > limit) return;
-      HypothesisSet mask = check(su, sv);
+      HypothesisSet mask = check(motion, su, sv);
       if (!mask.empty()) roadmap.addEdge(u, v, c, std::move(mask), true);
       return;
     }
-    const double c_uv = space.distance(su, sv);
-    if (c_uv <= limit) {
-      HypothesisSet mask = check(su, sv);
-      if (!mask.empty()) roadmap.addEdge(u, v, c_uv, std::move(mask), false);
+    ConfigurationSpace::Motion forward(space, su, sv);
+    if (forward.length() <= limit) {
+      HypothesisSet mask = check(forward, su, sv);
+      if (!mask.empty()) roadmap.addEdge(u, v, forward.length(), std::move(mask), false);
     }
-    const double c_vu = space.distance(sv, su);
-    if (c_vu <= limit) {
-      HypothesisSet mask = check(sv, su);
-      if (!mask.empty()) roadmap.addEdge(v, u, c_vu, std::move(mask), false);
+    ConfigurationSpace::Motion backward(space, sv, su);
+    if (backward.length() <= limit) {
+      HypothesisSet mask = check(backward, sv, su);
+      if (!mask.empty()) roadmap.addEdge(v, u, backward.length(), std::move(mask), false);
     }
   }
 
