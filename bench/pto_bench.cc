@@ -158,8 +158,8 @@ int main(int argc, char** argv) {
                 seeds, base.planner.time_budget,
                 base.planner.connection == pto::core::ConnectionRule::kRadius ? "radius" : "knearest",
                 base.planner.gamma_factor, base.planner.sampler.camera);
-    std::printf("%4s %8s %9s %9s %8s %8s %9s %7s %8s %8s\n", "seed", "complete", "first[s]", "cost",
-                "iters", "verts", "edges", "beliefs", "obsedges", "rss[MB]");
+    std::printf("%4s %8s %9s %9s %8s %8s %8s %9s %7s %8s %8s\n", "seed", "complete", "first[s]",
+                "cost", "end[s]", "iters", "verts", "edges", "beliefs", "obsedges", "rss[MB]");
     std::vector<double> firsts, costs, rss;
     std::vector<std::vector<double>> cost_at(kSampleTimes.size());
     int completes = 0;
@@ -172,8 +172,9 @@ int main(int argc, char** argv) {
         std::printf("%4d run failed\n", seed);
         continue;
       }
-      std::printf("%4d %8s %9.3f %9.3f %8llu %8llu %9llu %7llu %8llu %8.1f\n", seed,
-                  rec.complete ? "yes" : "no", rec.first_complete, rec.final_cost, rec.iterations,
+      std::printf("%4d %8s %9.3f %9.3f %8.3f %8llu %8llu %9llu %7llu %8llu %8.1f\n", seed,
+                  rec.complete ? "yes" : "no", rec.first_complete, rec.final_cost, rec.elapsed,
+                  rec.iterations,
                   rec.vertices, rec.edges, rec.beliefs, rec.observation_edges,
                   static_cast<double>(rec.peak_rss_kb) / 1024.0);
       std::fflush(stdout);

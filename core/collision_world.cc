@@ -22,6 +22,9 @@ using GeometryPtr = std::shared_ptr<fcl::CollisionGeometryd>;
 
 // Distances below this count as contact: FCL's GJK distances are not exact near contact.
 constexpr double kContactMargin = 1e-4;
+// End-state clearances are measured up to this distance (metres): enough to skip the checks of
+// any motion shorter than twice the cap.
+constexpr double kClearanceCap = 3.0;
 
 GeometryPtr makeGeometry(const Shape& shape) {
   switch (shape.type) {
@@ -105,10 +108,13 @@ struct CollisionWorld::Impl {
     return data.result.isCollision();
   }
 
-  double staticDistance() {
+  /// min(cap, distance to the static world): solids whose bounding boxes are farther than the
+  /// cap are pruned by the broad phase without a narrow-phase query.
+  double staticDistance(double cap) {
     if (static_objects.empty()) return std::numeric_limits<double>::infinity();
     fcl::DefaultDistanceData<double> data;
     data.request.gjk_solver_type = fcl::GST_INDEP;
+    data.result.min_distance = cap;
     static_manager.distance(robot.get(), &data, fcl::DefaultDistanceFunction<double>);
     return data.result.min_distance;
   }
@@ -182,7 +188,7 @@ CollisionWorld::Clearance CollisionWorld::poseClearance(double x, double y, doub
   m.place(x, y, yaw);
   Clearance c;
   ++stats_.distance_queries;
-  c.static_distance = static_cast<float>(std::max(0.0, std::min(m.staticDistance(), 1e6)));
+  c.static_distance = static_cast<float>(std::max(0.0, m.staticDistance(kClearanceCap)));
   c.solids.resize(m.state_solids.size());
   for (std::size_t i = 0; i < m.state_solids.size(); ++i) {
     double d = m.lowerBound(m.state_solids[i]);
@@ -238,7 +244,8 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
     double clearance = std::numeric_limits<double>::infinity();
     if (check_static) {
       ++stats_.distance_queries;
-      clearance = m.staticDistance();
+      // Clearance beyond the rest of the sweep is never needed.
+      clearance = m.staticDistance((1.0 - t) * sweep + resolution);
       if (clearance <= kContactMargin) {
         mask.clear();
         break;

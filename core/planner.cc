@@ -261,6 +261,7 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
   Value best_tree{1.0, 0.0};
   std::size_t next_dp = 1;
   int solved_vertices = -1;  // roadmap size at the last completed solve
+  double last_dp_seconds = 0.0;
   // A solve stops early on the caller's condition, or when it runs far past the time budget.
   auto interrupted = [&]() {
     if (stop()) return true;
@@ -272,9 +273,11 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
     if (m.roadmap.vertexCount() == solved_vertices) return;
     bool complete_solve = false;
     {
+      const auto dp_start = Clock::now();
       ScopedTimer t(stats.time_dp);
       complete_solve = m.solver.solve(start, interrupted);
       ++stats.dp_runs;
+      last_dp_seconds = seconds(dp_start);
     }
     if (!complete_solve) return;
     solved_vertices = m.roadmap.vertexCount();
@@ -312,7 +315,11 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
       result.termination = Termination::kCancelled;
       break;
     }
-    if (opt.time_budget > 0.0 && seconds(start_time) >= opt.time_budget) {
+    // Sampling stops early enough for the final solve (estimated by the last one, scaled by the
+    // growth since) to end within the budget.
+    const double final_solve =
+        solved_vertices > 0 ? last_dp_seconds * 1.2 * m.roadmap.vertexCount() / solved_vertices : 0.0;
+    if (opt.time_budget > 0.0 && seconds(start_time) + final_solve >= opt.time_budget) {
       result.termination = Termination::kTimeBudget;
       break;
     }

@@ -187,7 +187,7 @@ struct PlannerOptions {
   std::uint64_t seed = 1;
   SamplerMix sampler;
   ConnectionRule connection = ConnectionRule::kRadius;
-  double gamma_factor = 1.5;            ///< multiple of the asymptotic-optimality bound (>= 1)
+  double gamma_factor = 1.1;            ///< multiple of the asymptotic-optimality bound (>= 1)
   double max_connection_radius = 0.0;   ///< cap on r(n) in metric units; 0: no cap
   double collision_resolution = 0.02;   ///< largest unchecked motion of any robot point, metres
   CostWeights cost;
