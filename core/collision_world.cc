@@ -38,18 +38,6 @@ GeometryPtr makeGeometry(const Shape& shape) {
   return nullptr;
 }
 
-double boundingRadius(const Shape& shape) {
-  switch (shape.type) {
-    case ShapeType::kBox:
-      return 0.5 * shape.size.norm();
-    case ShapeType::kCylinder:
-      return std::hypot(shape.radius, 0.5 * shape.length);
-    case ShapeType::kSphere:
-      return shape.radius;
-  }
-  return 0.0;
-}
-
 GeometryPtr makeRobotGeometry(const Footprint& f) {
   if (f.type == FootprintType::kDisk) return std::make_shared<fcl::Cylinderd>(f.radius, f.height);
   return std::make_shared<fcl::Boxd>(f.size.x(), f.size.y(), f.height);

@@ -59,12 +59,6 @@ double rotationRadiusOf(const Footprint& f) {
   return f.offset.norm() + 0.5 * f.size.norm();
 }
 
-double angleDiff(double a, double b) {
-  double d = std::fabs(a - b);
-  d = std::fmod(d, 2.0 * M_PI);
-  return d > M_PI ? 2.0 * M_PI - d : d;
-}
-
 }  // namespace
 
 ConfigurationSpace::ConfigurationSpace(const Robot& robot, const CostWeights& weights)
@@ -171,7 +165,7 @@ double ConfigurationSpace::lowerBound(const State* a, const State* b) const {
   double ax, ay, ayaw, bx, by, byaw;
   pose2(a, ax, ay, ayaw);
   pose2(b, bx, by, byaw);
-  return std::max(std::hypot(ax - bx, ay - by), turning_radius_ * angleDiff(ayaw, byaw));
+  return std::max(std::hypot(ax - bx, ay - by), turning_radius_ * angleDistance(ayaw, byaw));
 }
 
 double ConfigurationSpace::sweepBound(const State* a, const State* b) const {
@@ -189,7 +183,7 @@ double ConfigurationSpace::sweepBound(const State* a, const State* b, double len
       return std::hypot(ax - bx, ay - by);
     case RobotKind::kSE2:
       // Linear interpolation of x, y and the shorter way round in yaw.
-      return std::hypot(ax - bx, ay - by) + rotation_radius_ * angleDiff(ayaw, byaw);
+      return std::hypot(ax - bx, ay - by) + rotation_radius_ * angleDistance(ayaw, byaw);
     case RobotKind::kReedsShepp:
     case RobotKind::kDubins: {
       // Along a curve of length L the reference point moves at most L and turns at most L / rho.

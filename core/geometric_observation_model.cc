@@ -10,18 +10,6 @@ namespace {
 
 constexpr double kProbeInset = 0.9;  // probe grid spans 90% of the probe box
 
-Eigen::Vector3d halfExtents(const Shape& shape) {
-  switch (shape.type) {
-    case ShapeType::kBox:
-      return 0.5 * shape.size;
-    case ShapeType::kCylinder:
-      return Eigen::Vector3d(shape.radius, shape.radius, 0.5 * shape.length);
-    case ShapeType::kSphere:
-      return Eigen::Vector3d::Constant(shape.radius);
-  }
-  return Eigen::Vector3d::Zero();
-}
-
 /// Probe grid over a box given by its pose and half extents.
 std::vector<Eigen::Vector3d> probeGrid(const Eigen::Isometry3d& pose, const Eigen::Vector3d& half,
                                        int resolution) {

@@ -22,11 +22,6 @@ bool yawInInterval(double yaw, double lo, double hi) {
 
 }  // namespace
 
-double angleDistance(double a, double b) {
-  double d = std::fmod(std::fabs(a - b), 2.0 * M_PI);
-  return d > M_PI ? 2.0 * M_PI - d : d;
-}
-
 Problem::Problem(Scene scene) : scene_(std::move(scene)), hypotheses_(validated(scene_)) {
   for (int g = 0; g < static_cast<int>(scene_.goals.size()); ++g) {
     goal_masks_.push_back(hypotheses_.goalMask(scene_, g));

@@ -32,7 +32,4 @@ class Problem {
   std::vector<HypothesisSet> goal_masks_;
 };
 
-/// Smallest absolute difference of two angles, in [0, pi].
-[[nodiscard]] double angleDistance(double a, double b);
-
 }  // namespace pto::core

@@ -8,18 +8,6 @@ namespace {
 
 constexpr double kEndMargin = 1e-6;  // metres kept free at both ends of a segment
 
-double boundingRadius(const Shape& shape) {
-  switch (shape.type) {
-    case ShapeType::kBox:
-      return 0.5 * shape.size.norm();
-    case ShapeType::kCylinder:
-      return std::hypot(shape.radius, 0.5 * shape.length);
-    case ShapeType::kSphere:
-      return shape.radius;
-  }
-  return 0.0;
-}
-
 // Clips [t0, t1] to the slab lo <= a + t d <= hi; false when empty.
 bool clipSlab(double a, double d, double lo, double hi, double& t0, double& t1) {
   if (std::fabs(d) < 1e-15) return a >= lo && a <= hi;

@@ -1,5 +1,7 @@
 #include "pto/core/scene.h"
 
+#include <cmath>
+
 namespace pto::core {
 
 Eigen::Isometry3d Pose::isometry() const {
@@ -13,5 +15,34 @@ Eigen::Isometry3d Pose::isometry() const {
 }
 
 int configurationDimension(RobotKind kind) { return kind == RobotKind::kDisk ? 2 : 3; }
+
+double boundingRadius(const Shape& shape) {
+  switch (shape.type) {
+    case ShapeType::kBox:
+      return 0.5 * shape.size.norm();
+    case ShapeType::kCylinder:
+      return std::hypot(shape.radius, 0.5 * shape.length);
+    case ShapeType::kSphere:
+      return shape.radius;
+  }
+  return 0.0;
+}
+
+Eigen::Vector3d halfExtents(const Shape& shape) {
+  switch (shape.type) {
+    case ShapeType::kBox:
+      return 0.5 * shape.size;
+    case ShapeType::kCylinder:
+      return Eigen::Vector3d(shape.radius, shape.radius, 0.5 * shape.length);
+    case ShapeType::kSphere:
+      return Eigen::Vector3d::Constant(shape.radius);
+  }
+  return Eigen::Vector3d::Zero();
+}
+
+double angleDistance(double a, double b) {
+  double d = std::fmod(std::fabs(a - b), 2.0 * M_PI);
+  return d > M_PI ? 2.0 * M_PI - d : d;
+}
 
 }  // namespace pto::core

@@ -213,4 +213,11 @@ struct Scene {
 /// Number of configuration coordinates of a robot kind: 2 for kDisk, 3 otherwise.
 [[nodiscard]] int configurationDimension(RobotKind kind);
 
+/// Radius of the smallest sphere about the shape's origin that holds it.
+[[nodiscard]] double boundingRadius(const Shape& shape);
+/// Half extents of the shape's bounding box in its own frame.
+[[nodiscard]] Eigen::Vector3d halfExtents(const Shape& shape);
+/// Smallest absolute difference of two angles, in [0, pi].
+[[nodiscard]] double angleDistance(double a, double b);
+
 }  // namespace pto::core
