@@ -181,6 +181,17 @@ TEST(Planner, HonoursGraphLimitAndStopAtFirstComplete) {
   EXPECT_LT(f.stats.iterations, 5000U);
 }
 
+TEST(Planner, HonoursTheMemoryLimit) {
+  Scene scene = testing::twoDoorScene();
+  scene.planner.max_iterations = 100000;
+  scene.planner.max_memory_mb = 1;
+  const PlanResult r = plan(scene);
+  EXPECT_EQ(r.termination, Termination::kMemoryLimit);
+  EXPECT_LT(r.stats.iterations, 100000U);
+  // Stopped at the first check past the limit: at most one check interval of growth beyond it.
+  EXPECT_LT(r.stats.memory_bytes, 3U * 1024U * 1024U);
+}
+
 TEST(Planner, ConnectionRadiusShrinksAboveTheBound) {
   Scene scene = testing::twoDoorScene();
   Planner planner(Problem::create(scene));
