@@ -38,6 +38,7 @@ struct RunRecord {
   double time_sampling = 0, time_collision = 0, time_observation = 0, time_dp = 0,
          time_extraction = 0;
   double cost_at[16] = {};  // NaN-free: -1 means no complete tree yet
+  unsigned long long observation_queries = 0, renders = 0;
   long peak_rss_kb = 0;
 };
 
@@ -73,6 +74,8 @@ RunRecord runChild(const pto::core::Scene& scene) {
   rec.time_observation = s.time_observation;
   rec.time_dp = s.time_dp;
   rec.time_extraction = s.time_extraction;
+  rec.observation_queries = s.observation_queries;
+  rec.renders = s.renders;
   for (std::size_t k = 0; k < kSampleTimes.size(); ++k) {
     for (const auto& [t, c] : improvements) {
       if (t <= kSampleTimes[k]) rec.cost_at[k] = c;
@@ -119,7 +122,11 @@ int main(int argc, char** argv) {
   double gamma = -1.0;
   double camera = -1.0;
   std::string csv_path;
+  std::string observation;
+  bool start_views = false;
   app.add_option("scenes", scenes, "scene files")->required();
+  app.add_option("--observation", observation, "raycast or rendered (default: the scene's)");
+  app.add_flag("--start-views", start_views, "add the camera views from the start position");
   app.add_option("--seeds", seeds, "seeds per scene (1..N)");
   app.add_option("--time", time_budget, "time budget per run, seconds (default: the scene's)");
   app.add_option("--connection", connection, "radius or knearest (default: the scene's)");
@@ -150,14 +157,21 @@ int main(int argc, char** argv) {
     if (connection == "radius") base.planner.connection = pto::core::ConnectionRule::kRadius;
     if (connection == "knearest") base.planner.connection = pto::core::ConnectionRule::kKNearest;
     if (gamma > 0.0) base.planner.gamma_factor = gamma;
+    if (observation == "raycast") base.planner.observation_model = pto::core::ObservationModelKind::kRayCast;
+    if (observation == "rendered") base.planner.observation_model = pto::core::ObservationModelKind::kRendered;
+    if (start_views) base.planner.sampler.start_views = true;
     if (camera >= 0.0) {
       base.planner.sampler.camera = camera;
       base.planner.sampler.uniform = 1.0 - base.planner.sampler.goal - camera;
     }
-    std::printf("== %s: %d seeds, %.1f s budget, %s, gamma %.2f, camera %.2f\n", base.id.c_str(),
-                seeds, base.planner.time_budget,
+    std::printf("== %s: %d seeds, %.1f s budget, %s, gamma %.2f, camera %.2f%s, %s camera\n",
+                base.id.c_str(), seeds, base.planner.time_budget,
                 base.planner.connection == pto::core::ConnectionRule::kRadius ? "radius" : "knearest",
-                base.planner.gamma_factor, base.planner.sampler.camera);
+                base.planner.gamma_factor, base.planner.sampler.camera,
+                base.planner.sampler.start_views ? " + start views" : "",
+                base.planner.observation_model == pto::core::ObservationModelKind::kRendered
+                    ? "rendered"
+                    : "ray-cast");
     std::printf("%4s %8s %9s %9s %8s %8s %8s %9s %7s %8s %8s\n", "seed", "complete", "first[s]",
                 "cost", "end[s]", "iters", "verts", "edges", "beliefs", "obsedges", "rss[MB]");
     std::vector<double> firsts, costs, rss;
@@ -190,6 +204,9 @@ int main(int argc, char** argv) {
       sum.time_observation += rec.time_observation;
       sum.time_dp += rec.time_dp;
       sum.time_extraction += rec.time_extraction;
+      sum.observation_queries += rec.observation_queries;
+      sum.renders += rec.renders;
+      sum.vertices += rec.vertices;
       sum.elapsed += rec.elapsed;
       if (csv.is_open()) {
         csv << base.id << "," << seed << "," << rec.complete << "," << rec.first_complete << ","
@@ -217,6 +234,11 @@ int main(int argc, char** argv) {
                 100 * sum.time_sampling / total, 100 * sum.time_collision / total,
                 100 * sum.time_observation / total, 100 * sum.time_dp / total,
                 100 * sum.time_extraction / total);
+    std::printf("  observation: %llu queries, %.2f renders per query, %.0f queries per second of "
+                "observation time\n",
+                sum.observation_queries,
+                static_cast<double>(sum.renders) / std::max(1ULL, sum.observation_queries),
+                static_cast<double>(sum.observation_queries) / std::max(1e-9, sum.time_observation));
   }
   return 0;
 }

@@ -1,4 +1,4 @@
-# pto::core — the planning library. Depends on OMPL, FCL, Eigen and spdlog only.
+# pto::core — the planning library. Depends on OMPL, FCL, Eigen, spdlog and (PTO_WITH_OSMESA) OSMesa.
 add_library(pto_core
   belief_solver.cc
   collision_world.cc
@@ -7,9 +7,11 @@ add_library(pto_core
   hypothesis_set.cc
   hypothesis_space.cc
   log.cc
+  observation_model.cc
   path_tree.cc
   path_tree_extractor.cc
   planner.cc
+  png_writer.cc
   problem.cc
   ray_caster.cc
   roadmap.cc
@@ -25,10 +27,20 @@ target_include_directories(pto_core SYSTEM PUBLIC ${OMPL_INCLUDE_DIRS})
 target_link_libraries(pto_core
   PUBLIC Eigen3::Eigen ${OMPL_LIBRARIES} Threads::Threads
   PRIVATE fcl spdlog::spdlog pto::build_flags)
+if(PTO_WITH_OSMESA)
+  target_sources(pto_core PRIVATE rendered_observation_model.cc)
+  target_link_libraries(pto_core PRIVATE PkgConfig::OSMESA)
+  target_compile_definitions(pto_core PRIVATE PTO_WITH_OSMESA=1)
+endif()
 
 if(PTO_BUILD_TESTS)
+  set(PTO_CORE_RENDERED_TESTS "")
+  if(PTO_WITH_OSMESA)
+    set(PTO_CORE_RENDERED_TESTS rendered_observation_model_test.cc)
+  endif()
   pto_add_test(NAME pto_core_test LABEL unit
     SOURCES
+      ${PTO_CORE_RENDERED_TESTS}
       belief_solver_test.cc
       collision_world_test.cc
       configuration_space_test.cc
@@ -37,6 +49,7 @@ if(PTO_BUILD_TESTS)
       hypothesis_space_test.cc
       planner_test.cc
       ray_caster_test.cc
+      sampler_test.cc
       scene_validator_test.cc
       test_scenes.cc
     LIBS pto::core fcl)

@@ -1,9 +1,12 @@
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
 #include "pto/core/hypothesis_set.h"
+#include "pto/core/hypothesis_space.h"
+#include "pto/core/scene.h"
 
 namespace pto::core {
 
@@ -28,6 +31,14 @@ class ObservationModel {
   /// The partition at the pose; empty when no hypothesis' outcome differs from another's (the
   /// pose is uninformative for every belief).
   [[nodiscard]] virtual std::vector<OutcomeClass> observe(double x, double y, double yaw) = 0;
+
+  /// Images rendered so far (0 for models that do not render).
+  [[nodiscard]] virtual std::uint64_t renders() const { return 0; }
 };
+
+/// The model the scene asks for (planner.observation_model). Throws InvalidInputError when it
+/// is the rendered model and this build has no OSMesa.
+[[nodiscard]] std::unique_ptr<ObservationModel> makeObservationModel(const Scene& scene,
+                                                                     const HypothesisSpace& hypotheses);
 
 }  // namespace pto::core

@@ -9,7 +9,7 @@
 #include "pto/core/collision_world.h"
 #include "pto/core/configuration_space.h"
 #include "pto/core/errors.h"
-#include "pto/core/geometric_observation_model.h"
+#include "pto/core/observation_model.h"
 #include "pto/core/path_tree_extractor.h"
 #include "pto/core/roadmap.h"
 #include "pto/core/sampler.h"
@@ -83,11 +83,7 @@ struct Planner::Impl {
         roadmap(space),
         solver(roadmap, p.hypotheses(), options.cost.observation),
         sampler(p, space, options.seed) {
-    if (options.observation_model == ObservationModelKind::kRendered) {
-      throw InvalidInputError("planner.observation_model",
-                              "the rendered camera model is not available in this build");
-    }
-    observation = std::make_unique<GeometricObservationModel>(p.scene(), p.hypotheses());
+    observation = makeObservationModel(p.scene(), p.hypotheses());
     const double d = connectionDimension(space);
     gamma = options.gamma_factor * 2.0 * std::pow(1.0 + 1.0 / d, 1.0 / d) *
             std::pow(space.measure() / unitBallVolume(space, options.cost), 1.0 / d);
@@ -223,6 +219,7 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
     stats.motion_checks = m.collision.stats().motion_checks;
     stats.distance_queries = m.collision.stats().distance_queries;
     stats.motions_skipped = m.collision.stats().motions_skipped;
+    stats.renders = m.observation->renders();
     stats.memory_bytes = m.roadmap.memoryBytes() + m.solver.memoryBytes();
     stats.elapsed = seconds(start_time);
   };
@@ -253,6 +250,12 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
   }
   const int start = m.addVertex(scratch, stats);
   PTO_DEMAND(start == 0);
+  if (opt.sampler.start_views) {
+    for (const auto& q : m.sampler.startViews()) {
+      m.space.fromConfiguration(q, scratch);
+      m.addVertex(scratch, stats);
+    }
+  }
 
   Shortcutter shortcutter(m.space, m.collision, hyps, opt.collision_resolution);
   std::mt19937_64 shortcut_rng(opt.seed ^ 0x9e3779b97f4a7c15ULL);

@@ -22,6 +22,7 @@ struct PlannerStats {
   std::uint64_t observation_edges = 0;
   std::uint64_t informative_vertices = 0;  ///< vertices where some observation is possible
   std::uint64_t observation_queries = 0;
+  std::uint64_t renders = 0;  ///< images rendered by the rendered camera model
   std::uint64_t pose_checks = 0;
   std::uint64_t motion_checks = 0;
   std::uint64_t distance_queries = 0;

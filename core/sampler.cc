@@ -68,6 +68,27 @@ void Sampler::sampleGoal(ConfigurationSpace::State* out) {
   }
 }
 
+std::vector<Configuration> Sampler::startViews() const {
+  std::vector<Configuration> out;
+  if (space_.kind() == RobotKind::kDisk) return out;
+  const Configuration& start = problem_.scene().start;
+  const Camera& cam = problem_.scene().robot.camera;
+  const Eigen::Vector3d& m = cam.mount.position;
+  for (const auto& target : centres_) {
+    // Solve for the yaw at which the camera, mounted off the reference point, faces the target:
+    // a fixed-point iteration on the camera's own position converges in a few steps.
+    double yaw = std::atan2(target.y() - start[1], target.x() - start[0]) - cam.mount.yaw;
+    for (int k = 0; k < 5; ++k) {
+      const double c = std::cos(yaw), s = std::sin(yaw);
+      const double cx = start[0] + c * m.x() - s * m.y();
+      const double cy = start[1] + s * m.x() + c * m.y();
+      yaw = std::atan2(target.y() - cy, target.x() - cx) - cam.mount.yaw;
+    }
+    out.push_back({start[0], start[1], std::remainder(yaw, 2.0 * M_PI)});
+  }
+  return out;
+}
+
 int Sampler::sampleCamera(ConfigurationSpace::State* out) {
   PTO_DEMAND(!centres_.empty());
   std::uniform_int_distribution<std::size_t> pick(0, centres_.size() - 1);

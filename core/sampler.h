@@ -31,6 +31,9 @@ class Sampler {
   void sampleUniform(ConfigurationSpace::State* out);
   /// Returns the object index aimed at.
   int sampleCamera(ConfigurationSpace::State* out);
+  /// The paper's variant: at the start's position, one pose per object with the camera facing
+  /// it (none for disk robots, which cannot turn). Uses no randomness.
+  [[nodiscard]] std::vector<Configuration> startViews() const;
 
   [[nodiscard]] std::mt19937_64& rng() { return rng_; }
   [[nodiscard]] const Eigen::Vector3d& objectCentre(int o) const { return centres_[o]; }

@@ -166,6 +166,9 @@ struct SamplerMix {
   double goal = 0.05;
   double uniform = 0.95;
   double camera = 0.0;
+  /// Before sampling, one configuration at the start's position per uncertain object, turned to
+  /// face it (mobile robots and cars; a disk robot cannot turn, so it gets none).
+  bool start_views = false;
 };
 
 struct CostWeights {

@@ -5,7 +5,7 @@
 
 #include "pto/core/collision_world.h"
 #include "pto/core/configuration_space.h"
-#include "pto/core/geometric_observation_model.h"
+#include "pto/core/observation_model.h"
 
 namespace pto::core {
 namespace {
@@ -44,7 +44,7 @@ std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
   ConfigurationSpace space(scene.robot, scene.planner.cost);
 
   // Structure: beliefs partition along the tree, outcomes are what the hypotheses look like.
-  GeometricObservationModel camera(scene, hyps);
+  const auto camera = makeObservationModel(scene, hyps);
   for (int n = 0; n < static_cast<int>(tree.nodes.size()); ++n) {
     const auto& node = tree.nodes[n];
     std::vector<int> covered;
@@ -84,17 +84,18 @@ std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
       // The camera, asked again at the node, must separate the children's hypotheses.
       double x = node.configuration[0], y = node.configuration[1];
       double yaw = node.configuration.size() > 2 ? node.configuration[2] : 0.0;
-      const auto visible = camera.visibility(x, y, yaw);
+      // The scene's own camera model, asked again: class of each hypothesis (-1: nothing seen).
+      std::vector<int> outcome(n_h, -1);
+      const auto classes = camera->observe(x, y, yaw);
+      for (int k = 0; k < static_cast<int>(classes.size()); ++k) {
+        classes[k].hypotheses.forEach([&](int h) { outcome[h] = k; });
+      }
       for (int c : node.children) {
         for (int h : tree.nodes[c].belief) {
           for (int d : node.children) {
             if (d == c) continue;
             for (int g : tree.nodes[d].belief) {
-              bool differ = false;
-              for (int o = 0; o < hyps.objectCount(); ++o) {
-                const bool sh = visible[o].test(h), sg = visible[o].test(g);
-                if (sh != sg || (sh && hyps.stateOf(h, o) != hyps.stateOf(g, o))) differ = true;
-              }
+              const bool differ = outcome[h] != outcome[g] && outcome[h] >= 0 && outcome[g] >= 0;
               if (!differ) {
                 problems.push_back("observation node " + std::to_string(n) + " cannot tell " +
                                    hyps.name(h) + " from " + hyps.name(g));
