@@ -5,6 +5,12 @@
 #include "pto/core/check.h"
 
 namespace pto::core {
+namespace {
+
+// Camera samples retry this many times for a robot pose inside the bounds.
+constexpr int kCameraAttempts = 8;
+
+}  // namespace
 
 Eigen::Vector3d objectCentre(const UncertainObject& object) {
   if (object.probe) return object.probe->pose.position;
@@ -93,6 +99,15 @@ int Sampler::sampleCamera(ConfigurationSpace::State* out) {
   PTO_DEMAND(!centres_.empty());
   std::uniform_int_distribution<std::size_t> pick(0, centres_.size() - 1);
   const int o = static_cast<int>(pick(rng_));
+  // A few tries at a camera point whose robot pose is inside the bounds.
+  for (int attempt = 0; attempt < kCameraAttempts; ++attempt) {
+    cameraPoseFor(o, out);
+    if (space_.inBounds(out)) break;
+  }
+  return o;
+}
+
+void Sampler::cameraPoseFor(int o, ConfigurationSpace::State* out) {
   const Eigen::Vector3d& target = centres_[o];
   const Camera& cam = problem_.scene().robot.camera;
   const Eigen::Vector3d& m = cam.mount.position;
@@ -105,7 +120,7 @@ int Sampler::sampleCamera(ConfigurationSpace::State* out) {
     const double cx = target.x() - depth * std::cos(bearing);
     const double cy = target.y() - depth * std::sin(bearing);
     space_.setPose2(cx - m.x(), cy - m.y(), 0.0, out);
-    return o;
+    return;
   }
   // Camera at a random point within range, looking at the target (level: yaw only).
   const double bearing = 2.0 * M_PI * u01(rng_);
@@ -114,7 +129,6 @@ int Sampler::sampleCamera(ConfigurationSpace::State* out) {
   const double yaw = bearing - cam.mount.yaw;
   const double c = std::cos(yaw), s = std::sin(yaw);
   space_.setPose2(cx - (c * m.x() - s * m.y()), cy - (s * m.x() + c * m.y()), yaw, out);
-  return o;
 }
 
 }  // namespace pto::core

@@ -39,6 +39,9 @@ class Sampler {
   [[nodiscard]] const Eigen::Vector3d& objectCentre(int o) const { return centres_[o]; }
 
  private:
+  /// One camera pose aimed at object `o` (maybe out of bounds).
+  void cameraPoseFor(int o, ConfigurationSpace::State* out);
+
   const Problem& problem_;
   const ConfigurationSpace& space_;
   SamplerMix mix_;
