@@ -236,7 +236,7 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
       int listed = 0;
       for (int h = 0; h < hyps.size() && listed < 5; ++h) {
         if (!free.test(h)) {
-          names += (listed++ ? ", " : "") + hyps.name(h);
+          names += (listed++ ? "; " : "") + hyps.name(h);
         }
       }
       m.space.freeState(scratch);
