@@ -13,6 +13,8 @@ set(PTO_PROTO_FILES
 # Protos that declare services: the gRPC plugin also generates *.grpc.pb.h / *.grpc.pb.cc for
 # these. List a service proto here (and only here) when it is added, e.g. pto/v1/planner.proto.
 set(PTO_GRPC_SERVICE_PROTO_FILES
+  pto/v1/planner_service.proto
+  pto/v1/scene_service.proto
 )
 
 set(PTO_PROTO_GEN_DIR "${CMAKE_CURRENT_BINARY_DIR}/gen")
