@@ -1,5 +1,6 @@
 # pto::server — the service side: conversion between the wire schema and core, scene files.
 add_library(pto_server
+  job_manager.cc
   scene_conversion.cc
   scene_file.cc
 )
@@ -16,6 +17,7 @@ target_link_libraries(pto-plan PRIVATE pto::server pto::build_flags)
 if(PTO_BUILD_TESTS)
   pto_add_test(NAME pto_server_test LABEL unit
     SOURCES
+      job_manager_test.cc
       scene_conversion_test.cc
       scene_file_test.cc
     LIBS pto::server)

@@ -1,0 +1,256 @@
+#include "pto/server/job_manager.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <random>
+
+#include "pto/core/log.h"
+
+namespace pto::server {
+
+const char* toString(JobState state) {
+  switch (state) {
+    case JobState::kQueued:
+      return "queued";
+    case JobState::kRunning:
+      return "running";
+    case JobState::kDone:
+      return "done";
+    case JobState::kCancelled:
+      return "cancelled";
+    case JobState::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+namespace {
+
+bool isFinal(JobState s) {
+  return s == JobState::kDone || s == JobState::kCancelled || s == JobState::kFailed;
+}
+
+}  // namespace
+
+Job::Job(std::string id, std::string label, std::shared_ptr<const core::Problem> problem)
+    : id_(std::move(id)), label_(std::move(label)), problem_(std::move(problem)) {
+  snapshot_.id = id_;
+  snapshot_.label = label_;
+  snapshot_.submitted = std::chrono::system_clock::now();
+}
+
+JobSnapshot Job::snapshot() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return snapshot_;
+}
+
+bool Job::finished() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return isFinal(snapshot_.state);
+}
+
+bool Job::waitFinished(std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return changed_.wait_for(lock, timeout, [&] { return isFinal(snapshot_.state); });
+}
+
+void Job::cancel(std::string reason) {
+  bool was_queued = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (isFinal(snapshot_.state)) return;
+    if (!cancel_.exchange(true)) snapshot_.message = std::move(reason);
+    was_queued = snapshot_.state == JobState::kQueued;
+  }
+  if (was_queued) {
+    // Not started: it ends here; the worker that pops it skips it.
+    update([](JobSnapshot& s) {
+      s.state = JobState::kCancelled;
+      s.finished = std::chrono::system_clock::now();
+    });
+  }
+}
+
+int Job::addListener(Listener listener) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const int id = next_listener_++;
+  listeners_.emplace(id, std::move(listener));
+  return id;
+}
+
+void Job::removeListener(int id) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  listeners_.erase(id);
+}
+
+template <typename F>
+void Job::update(F&& change) {
+  std::vector<Listener> to_call;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    change(snapshot_);
+    ++snapshot_.sequence;
+    for (const auto& [id, l] : listeners_) to_call.push_back(l);
+  }
+  changed_.notify_all();
+  for (const auto& l : to_call) l();
+}
+
+JobManager::JobManager(Options options) : options_(options) {
+  const int n = options_.workers > 0 ? options_.workers : 1;
+  for (int i = 0; i < n; ++i) workers_.emplace_back([this] { workerLoop(); });
+}
+
+JobManager::~JobManager() { shutdown(std::chrono::milliseconds(0)); }
+
+std::shared_ptr<Job> JobManager::submit(std::shared_ptr<const core::Problem> problem,
+                                        std::string label) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!accepting_ || queue_.size() >= options_.max_queued) return nullptr;
+  static thread_local std::mt19937_64 rng{std::random_device{}()};
+  char id[48];
+  std::snprintf(id, sizeof(id), "job-%llu-%08llx", static_cast<unsigned long long>(next_id_++),
+                static_cast<unsigned long long>(rng() & 0xffffffffULL));
+  auto job = std::make_shared<Job>(id, std::move(label), std::move(problem));
+  jobs_.emplace(job->id(), job);
+  queue_.push_back(job);
+  work_.notify_one();
+  core::log::info("job " + job->id() + " submitted");
+  return job;
+}
+
+std::shared_ptr<Job> JobManager::find(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = jobs_.find(id);
+  return it == jobs_.end() ? nullptr : it->second;
+}
+
+bool JobManager::cancel(const std::string& id, std::string reason) {
+  const auto job = find(id);
+  if (!job) return false;
+  job->cancel(std::move(reason));
+  return true;
+}
+
+std::vector<JobSnapshot> JobManager::list(std::optional<JobState> state) const {
+  std::vector<std::shared_ptr<Job>> jobs;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [id, job] : jobs_) jobs.push_back(job);
+  }
+  std::vector<JobSnapshot> out;
+  for (const auto& job : jobs) {
+    JobSnapshot s = job->snapshot();
+    if (!state || s.state == *state) out.push_back(std::move(s));
+  }
+  std::sort(out.begin(), out.end(), [](const JobSnapshot& a, const JobSnapshot& b) {
+    return a.submitted != b.submitted ? a.submitted > b.submitted : a.id > b.id;
+  });
+  return out;
+}
+
+std::size_t JobManager::queued() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return queue_.size();
+}
+
+std::size_t JobManager::running() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return running_;
+}
+
+void JobManager::shutdown(std::chrono::milliseconds grace) {
+  std::vector<std::shared_ptr<Job>> all;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    accepting_ = false;
+    for (const auto& [id, job] : jobs_) all.push_back(job);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + grace;
+  for (const auto& job : all) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0 || !job->waitFinished(left)) break;
+  }
+  for (const auto& job : all) job->cancel("the server is shutting down");
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  work_.notify_all();
+  for (auto& w : workers_) {
+    if (w.joinable()) w.join();
+  }
+}
+
+void JobManager::workerLoop() {
+  while (true) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      work_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (stopping_ && queue_.empty()) return;
+      job = queue_.front();
+      queue_.pop_front();
+      ++running_;
+    }
+    if (!job->cancelRequested()) run(job);
+    std::lock_guard<std::mutex> lock(mutex_);
+    --running_;
+    finished_order_.push_back(job->id());
+    while (finished_order_.size() > options_.max_finished) {
+      jobs_.erase(finished_order_.front());
+      finished_order_.pop_front();
+    }
+  }
+}
+
+void JobManager::run(const std::shared_ptr<Job>& job) {
+  job->update([](JobSnapshot& s) {
+    s.state = JobState::kRunning;
+    s.started = std::chrono::system_clock::now();
+  });
+  core::log::info("job " + job->id() + " started");
+  try {
+    core::Planner planner(job->problem_);
+    auto last_progress = std::chrono::steady_clock::now() - options_.progress_interval;
+    planner.onImprovement([&](const core::PathTree& tree, const core::PlannerStats& stats) {
+      auto best = std::make_shared<const core::PathTree>(tree);
+      job->update([&](JobSnapshot& s) {
+        s.best = best;
+        s.progress = stats;
+        ++s.improvements;
+      });
+      core::log::info("job " + job->id() + " improved: expected cost " +
+                      std::to_string(tree.expected_cost) + ", solved " +
+                      std::to_string(tree.solved_probability));
+    });
+    planner.onProgress([&](const core::PlannerStats& stats) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last_progress < options_.progress_interval) return;
+      last_progress = now;
+      job->update([&](JobSnapshot& s) { s.progress = stats; });
+    });
+    core::PlanResult result =
+        planner.solve(ompl::base::PlannerTerminationCondition([&] { return job->cancelRequested(); }));
+    const bool cancelled = result.termination == core::Termination::kCancelled;
+    result.tree.reset();  // the snapshot keeps it as `best`
+    job->update([&](JobSnapshot& s) {
+      s.progress = result.stats;
+      s.state = cancelled ? JobState::kCancelled : JobState::kDone;
+      s.result = std::move(result);
+      s.finished = std::chrono::system_clock::now();
+    });
+    core::log::info("job " + job->id() + " finished: " + toString(job->snapshot().state));
+  } catch (const std::exception& e) {
+    job->update([&](JobSnapshot& s) {
+      s.state = JobState::kFailed;
+      s.message = e.what();
+      s.finished = std::chrono::system_clock::now();
+    });
+    core::log::warn("job " + job->id() + " failed: " + e.what());
+  }
+}
+
+}  // namespace pto::server
