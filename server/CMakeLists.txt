@@ -1,13 +1,18 @@
-# pto::server — the service side: conversion between the wire schema and core, scene files.
+# pto::server — the service side: conversion between the wire schema and core, scene files, the
+# scene registry, the job manager.
 add_library(pto_server
+  file_scene_registry.cc
+  in_memory_scene_registry.cc
   job_manager.cc
   scene_conversion.cc
   scene_file.cc
+  scene_index.cc
+  scene_registry.cc
 )
 add_library(pto::server ALIAS pto_server)
 target_link_libraries(pto_server
   PUBLIC pto::core pto::proto
-  PRIVATE pto::build_flags)
+  PRIVATE OpenSSL::Crypto pto::build_flags)
 
 # ---- Executables ---------------------------------------------------------------------------------
 # pto-plan: plan one scene file in-process and print the path tree.
@@ -17,6 +22,7 @@ target_link_libraries(pto-plan PRIVATE pto::server pto::build_flags)
 if(PTO_BUILD_TESTS)
   pto_add_test(NAME pto_server_test LABEL unit
     SOURCES
+      file_scene_registry_test.cc
       job_manager_test.cc
       scene_conversion_test.cc
       scene_file_test.cc

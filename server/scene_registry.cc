@@ -1,0 +1,60 @@
+#include "pto/server/scene_registry.h"
+
+#include <openssl/evp.h>
+
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
+
+namespace pto::server {
+
+std::optional<RegistryError> checkSceneId(const std::string& id) {
+  const auto bad = [](std::string message) {
+    return RegistryError{RegistryErrorCode::kInvalidArgument, "scene_id", std::move(message)};
+  };
+  if (id.empty()) return bad("must not be empty");
+  if (id.size() > kMaxSceneIdLength) {
+    return bad("must have at most " + std::to_string(kMaxSceneIdLength) + " characters, has " +
+               std::to_string(id.size()));
+  }
+  for (const char c : id) {
+    const bool allowed = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') ||
+                         (c >= '0' && c <= '9') || c == '_' || c == '.' || c == '-';
+    if (!allowed) {
+      return bad("may contain only A-Z, a-z, 0-9, '_', '.' and '-', found character code " +
+                 std::to_string(static_cast<int>(static_cast<unsigned char>(c))));
+    }
+  }
+  if (id == "." || id == "..") return bad("must not be '.' or '..'");
+  return std::nullopt;
+}
+
+std::string sceneSerialization(const pto::v1::Scene& scene) {
+  std::string bytes;
+  {
+    google::protobuf::io::StringOutputStream string_stream(&bytes);
+    google::protobuf::io::CodedOutputStream coded(&string_stream);
+    coded.SetSerializationDeterministic(true);
+    PTO_DEMAND(scene.SerializePartialToCodedStream(&coded));
+  }  // the coded stream flushes into `bytes` here
+  return bytes;
+}
+
+std::string sha256Hex(const std::string& bytes) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  PTO_DEMAND(EVP_Digest(bytes.data(), bytes.size(), md, &length, EVP_sha256(), nullptr) == 1);
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string hex;
+  hex.reserve(2 * length);
+  for (unsigned int i = 0; i < length; ++i) {
+    hex.push_back(kHex[md[i] >> 4]);
+    hex.push_back(kHex[md[i] & 0xf]);
+  }
+  return hex;
+}
+
+std::string sceneDigest(const pto::v1::Scene& scene) {
+  return sha256Hex(sceneSerialization(scene));
+}
+
+}  // namespace pto::server
