@@ -36,6 +36,12 @@ class ObservationModel {
   [[nodiscard]] virtual std::uint64_t renders() const { return 0; }
 };
 
+/// The partition of all hypotheses by outcome, given per object the hypotheses in which it is
+/// seen: hypotheses agree when they see the same objects in the same states. Empty when fewer
+/// than two classes result. Shared by every model.
+[[nodiscard]] std::vector<OutcomeClass> partitionByOutcome(const HypothesisSpace& hypotheses,
+                                                           const std::vector<HypothesisSet>& seen);
+
 /// The model the scene asks for (planner.observation_model). Throws InvalidInputError when it
 /// is the rendered model and this build has no OSMesa.
 [[nodiscard]] std::unique_ptr<ObservationModel> makeObservationModel(const Scene& scene,

@@ -84,35 +84,6 @@ std::vector<Eigen::Vector3d> tessellate(const Shape& shape) {
   return t;
 }
 
-/// The partition of all hypotheses by outcome, exactly as GeometricObservationModel::observe.
-std::vector<OutcomeClass> partition(const HypothesisSpace& hypotheses,
-                                    const std::vector<HypothesisSet>& seen) {
-  bool any = false;
-  for (const auto& s : seen) any |= !s.empty();
-  if (!any) return {};
-  const int n_h = hypotheses.size();
-  const int n_o = static_cast<int>(seen.size());
-  std::map<std::vector<int>, int> class_of;
-  std::vector<OutcomeClass> classes;
-  std::vector<int> signature(n_o);
-  for (int h = 0; h < n_h; ++h) {
-    for (int o = 0; o < n_o; ++o) signature[o] = seen[o].test(h) ? hypotheses.stateOf(h, o) : -1;
-    auto it = class_of.find(signature);
-    if (it == class_of.end()) {
-      it = class_of.emplace(signature, static_cast<int>(classes.size())).first;
-      OutcomeClass oc;
-      oc.hypotheses = HypothesisSet(n_h);
-      for (int o = 0; o < n_o; ++o) {
-        if (signature[o] >= 0) oc.seen.emplace_back(o, signature[o]);
-      }
-      classes.push_back(std::move(oc));
-    }
-    classes[it->second].hypotheses.set(h);
-  }
-  if (classes.size() < 2) return {};
-  return classes;
-}
-
 void setColour(std::uint32_t c) {
   glColor4ub(static_cast<GLubyte>(c & 0xFFu), static_cast<GLubyte>((c >> 8) & 0xFFu),
              static_cast<GLubyte>((c >> 16) & 0xFFu), static_cast<GLubyte>((c >> 24) & 0xFFu));
@@ -441,7 +412,7 @@ std::vector<HypothesisSet> RenderedObservationModel::visibility(double x, double
 }
 
 std::vector<OutcomeClass> RenderedObservationModel::observe(double x, double y, double yaw) {
-  return partition(hypotheses_, visibility(x, y, yaw));
+  return partitionByOutcome(hypotheses_, visibility(x, y, yaw));
 }
 
 IdImage RenderedObservationModel::render(double x, double y, double yaw, int h) {
