@@ -1,5 +1,5 @@
 # pto::server — the service side: conversion between the wire schema and core, scene files, the
-# scene registry, the job manager.
+# scene registry and its gRPC service, the job manager.
 add_library(pto_server
   file_scene_registry.cc
   in_memory_scene_registry.cc
@@ -8,6 +8,8 @@ add_library(pto_server
   scene_file.cc
   scene_index.cc
   scene_registry.cc
+  scene_service.cc
+  status_mapping.cc
 )
 add_library(pto::server ALIAS pto_server)
 target_link_libraries(pto_server
@@ -26,5 +28,6 @@ if(PTO_BUILD_TESTS)
       job_manager_test.cc
       scene_conversion_test.cc
       scene_file_test.cc
+      scene_service_test.cc
     LIBS pto::server)
 endif()

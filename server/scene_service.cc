@@ -1,0 +1,180 @@
+#include "pto/server/scene_service.h"
+
+#include <chrono>
+#include <exception>
+#include <limits>
+#include <memory>
+
+#include "pto/core/errors.h"
+#include "pto/core/problem.h"
+#include "pto/server/scene_conversion.h"
+#include "pto/server/status_mapping.h"
+
+namespace pto::server {
+namespace {
+
+// Runs `handler` (returning a grpc::Status), finishes the call with its status and never lets an
+// exception escape to gRPC.
+template <typename Handler>
+grpc::ServerUnaryReactor* finishWith(grpc::CallbackServerContext* context, Handler&& handler) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  grpc::Status status;
+  try {
+    status = handler();
+  } catch (const std::exception& e) {
+    status = grpc::Status(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());
+  } catch (...) {
+    status = grpc::Status(grpc::StatusCode::INTERNAL, "internal error");
+  }
+  reactor->Finish(status);
+  return reactor;
+}
+
+// Converts and validates the scene; returns its hypothesis count. Throws core::InvalidInputError.
+int validatedHypothesisCount(const pto::v1::Scene& scene) {
+  const auto problem = core::Problem::create(sceneFromProto(scene));
+  return problem->hypotheses().size();
+}
+
+std::int64_t unixMillis(std::chrono::system_clock::time_point time) {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(time.time_since_epoch()).count();
+}
+
+}  // namespace
+
+grpc::ServerUnaryReactor* SceneServiceImpl::PutScene(grpc::CallbackServerContext* context,
+                                                     const pto::v1::PutSceneRequest* request,
+                                                     pto::v1::SceneInfo* response) {
+  return finishWith(context, [&] { return put(*request, *response); });
+}
+
+grpc::ServerUnaryReactor* SceneServiceImpl::GetScene(grpc::CallbackServerContext* context,
+                                                     const pto::v1::GetSceneRequest* request,
+                                                     pto::v1::GetSceneResponse* response) {
+  return finishWith(context, [&] { return get(*request, *response); });
+}
+
+grpc::ServerUnaryReactor* SceneServiceImpl::ListScenes(grpc::CallbackServerContext* context,
+                                                       const pto::v1::ListScenesRequest* request,
+                                                       pto::v1::ListScenesResponse* response) {
+  return finishWith(context, [&] { return list(*request, *response); });
+}
+
+grpc::ServerUnaryReactor* SceneServiceImpl::DeleteScene(grpc::CallbackServerContext* context,
+                                                        const pto::v1::DeleteSceneRequest* request,
+                                                        pto::v1::DeleteSceneResponse* response) {
+  return finishWith(context, [&] { return remove(*request, *response); });
+}
+
+grpc::Status SceneServiceImpl::put(const pto::v1::PutSceneRequest& request,
+                                   pto::v1::SceneInfo& response) {
+  if (const auto error = checkSceneId(request.scene_id())) return toGrpcStatus(*error);
+  if (!request.has_scene()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "scene: is required"};
+  }
+  int count = 0;
+  try {
+    count = validatedHypothesisCount(request.scene());
+  } catch (const core::InvalidInputError& e) {
+    // what() is "field: message"; an empty field gives "scene: message".
+    const std::string prefix = e.field().empty() ? "scene" : "scene.";
+    return {grpc::StatusCode::INVALID_ARGUMENT, prefix + e.what()};
+  }
+  auto stored = registry_.put(request.scene_id(), request.scene());
+  if (!stored) return toGrpcStatus(stored.error());
+  const SceneRecord& record = stored.value();
+  {
+    const std::lock_guard<std::mutex> lock(counts_mutex_);
+    hypothesis_counts_[{record.id, record.version}] = count;
+  }
+  fillInfo(record, count, response);
+  return grpc::Status::OK;
+}
+
+grpc::Status SceneServiceImpl::get(const pto::v1::GetSceneRequest& request,
+                                   pto::v1::GetSceneResponse& response) {
+  std::optional<std::int64_t> version;
+  if (request.version() != 0) version = request.version();
+  auto stored = registry_.get(request.scene_id(), version);
+  if (!stored) return toGrpcStatus(stored.error());
+  const StoredScene& scene = stored.value();
+  fillInfo(scene.record, hypothesisCount(scene.record, *scene.scene), *response.mutable_info());
+  *response.mutable_scene() = *scene.scene;
+  return grpc::Status::OK;
+}
+
+grpc::Status SceneServiceImpl::list(const pto::v1::ListScenesRequest& request,
+                                    pto::v1::ListScenesResponse& response) {
+  auto page = registry_.list(request.page_size(), request.page_token());
+  if (!page) return toGrpcStatus(page.error());
+  for (const SceneRecord& record : page.value().records) {
+    fillInfo(record, hypothesisCount(record), *response.add_scenes());
+  }
+  response.set_next_page_token(page.value().next_page_token);
+  return grpc::Status::OK;
+}
+
+grpc::Status SceneServiceImpl::remove(const pto::v1::DeleteSceneRequest& request,
+                                      pto::v1::DeleteSceneResponse& response) {
+  if (const auto error = checkSceneId(request.scene_id())) return toGrpcStatus(*error);
+  const std::string& id = request.scene_id();
+  // Count the readable versions first: remove() reports only whether the id existed.
+  auto latest = registry_.get(id);
+  if (!latest) return toGrpcStatus(latest.error());
+  std::int64_t versions = 0;
+  for (std::int64_t v = 1; v <= latest.value().record.version; ++v) {
+    if (registry_.get(id, v).ok()) ++versions;
+  }
+  auto removed = registry_.remove(id);
+  if (!removed) return toGrpcStatus(removed.error());
+  if (!removed.value()) {
+    return {grpc::StatusCode::NOT_FOUND, "scene_id: no scene '" + id + "'"};
+  }
+  {
+    const std::lock_guard<std::mutex> lock(counts_mutex_);
+    hypothesis_counts_.erase(
+        hypothesis_counts_.lower_bound({id, std::numeric_limits<std::int64_t>::min()}),
+        hypothesis_counts_.upper_bound({id, std::numeric_limits<std::int64_t>::max()}));
+  }
+  response.set_versions(versions);
+  return grpc::Status::OK;
+}
+
+int SceneServiceImpl::hypothesisCount(const SceneRecord& record, const pto::v1::Scene& scene) {
+  {
+    const std::lock_guard<std::mutex> lock(counts_mutex_);
+    const auto it = hypothesis_counts_.find({record.id, record.version});
+    if (it != hypothesis_counts_.end()) return it->second;
+  }
+  int count = 0;
+  try {
+    count = validatedHypothesisCount(scene);
+  } catch (const core::InvalidInputError&) {
+    count = 0;  // stored by a server with other rules: report 0 rather than fail the read
+  }
+  const std::lock_guard<std::mutex> lock(counts_mutex_);
+  hypothesis_counts_[{record.id, record.version}] = count;
+  return count;
+}
+
+int SceneServiceImpl::hypothesisCount(const SceneRecord& record) {
+  {
+    const std::lock_guard<std::mutex> lock(counts_mutex_);
+    const auto it = hypothesis_counts_.find({record.id, record.version});
+    if (it != hypothesis_counts_.end()) return it->second;
+  }
+  auto stored = registry_.get(record.id, record.version);
+  if (!stored) return 0;  // removed meanwhile
+  return hypothesisCount(record, *stored.value().scene);
+}
+
+void SceneServiceImpl::fillInfo(const SceneRecord& record, int hypothesis_count,
+                                pto::v1::SceneInfo& info) const {
+  info.set_scene_id(record.id);
+  info.set_version(record.version);
+  info.set_digest(record.digest);
+  info.set_created_unix_ms(unixMillis(record.created));
+  info.set_hypothesis_count(hypothesis_count);
+}
+
+}  // namespace pto::server
