@@ -18,49 +18,14 @@ namespace {
 using Eigen::Vector3d;
 using Seen = std::vector<std::pair<int, int>>;
 
-/// An SE(2) robot at the origin's height 0.4 camera: 60 degree square image, range [0.1, 5].
-Scene cameraScene() {
-  Scene scene = testing::emptyScene(RobotKind::kSE2);
-  Camera& c = scene.robot.camera;
-  c.mount = Pose{};
-  c.mount.position = Vector3d(0, 0, 0.4);
-  c.horizontal_fov_deg = 60.0;
-  c.near = 0.1;
-  c.far = 5.0;
-  c.width = 224;
-  c.height = 224;
-  c.probe_resolution = 3;
-  scene.hypotheses.generation = HypothesisGeneration::kAllCombinations;
-  return scene;
-}
-
-/// An item that may be absent (state 0) or present (state 1: a 0.2 m cube at (x, y, z)); no
-/// probe, so its probe region is the cube.
-UncertainObject item(const std::string& id, double x, double y, double z = 0.4) {
-  UncertainObject o;
-  o.id = id;
-  o.states.push_back(ObjectState{"absent", {}});
-  o.states.push_back(ObjectState{"present", {testing::box(x, y, z, 0.2, 0.2, 0.2)}});
-  return o;
-}
+using testing::cameraScene;
+using testing::door;
+using testing::item;
 
 /// An object without geometry observed at one probe point (probe_resolution 1 uses the probe's
 /// centre), so that it hides nothing.
 UncertainObject pointItem(const std::string& id, const Vector3d& at) {
-  UncertainObject o;
-  o.id = id;
-  o.states = {ObjectState{"absent", {}}, ObjectState{"present", {}}};
-  o.probe = testing::box(at.x(), at.y(), at.z(), 0.01, 0.01, 0.01);
-  return o;
-}
-
-/// A door across x = `x`, |y - y0| <= width / 2: open (state 0, nothing) or closed (state 1).
-UncertainObject door(const std::string& id, double x, double y0, double width) {
-  UncertainObject o;
-  o.id = id;
-  o.states.push_back(ObjectState{"open", {}});
-  o.states.push_back(ObjectState{"closed", {testing::box(x, y0, 0.5, 0.05, width, 1.0)}});
-  return o;
+  return testing::probeItem(id, at, 0.01);
 }
 
 /// Checks that `classes` partition all hypotheses, and that each class' `seen` list is exactly

@@ -43,6 +43,44 @@ Scene emptyScene(RobotKind kind) {
   return scene;
 }
 
+Scene cameraScene() {
+  Scene scene = emptyScene(RobotKind::kSE2);
+  Camera& c = scene.robot.camera;
+  c.mount = Pose{};
+  c.mount.position = Eigen::Vector3d(0, 0, 0.4);
+  c.horizontal_fov_deg = 60.0;
+  c.near = 0.1;
+  c.far = 5.0;
+  c.width = 224;
+  c.height = 224;
+  scene.hypotheses.generation = HypothesisGeneration::kAllCombinations;
+  return scene;
+}
+
+UncertainObject item(const std::string& id, double x, double y, double z) {
+  UncertainObject o;
+  o.id = id;
+  o.states.push_back(ObjectState{"absent", {}});
+  o.states.push_back(ObjectState{"present", {box(x, y, z, 0.2, 0.2, 0.2)}});
+  return o;
+}
+
+UncertainObject probeItem(const std::string& id, const Eigen::Vector3d& at, double size) {
+  UncertainObject o;
+  o.id = id;
+  o.states = {ObjectState{"absent", {}}, ObjectState{"present", {}}};
+  o.probe = box(at.x(), at.y(), at.z(), size, size, size);
+  return o;
+}
+
+UncertainObject door(const std::string& id, double x, double y0, double width) {
+  UncertainObject o;
+  o.id = id;
+  o.states.push_back(ObjectState{"open", {}});
+  o.states.push_back(ObjectState{"closed", {box(x, y0, 0.5, 0.05, width, 1.0)}});
+  return o;
+}
+
 Scene corridorScene() {
   Scene scene;
   scene.id = "corridor";

@@ -4,6 +4,7 @@
 // conversion layer).
 
 #include <ostream>
+#include <string>
 
 #include "pto/core/hypothesis_set.h"
 #include "pto/core/path_tree.h"
@@ -30,5 +31,16 @@ Scene twoDoorScene();
 
 /// Empty square world [-5, 5]^2 with a disk robot and a camera facing +x; no objects.
 Scene emptyScene(RobotKind kind);
+
+/// For camera tests: emptyScene(kSE2) with the camera at height 0.4 on the robot's origin,
+/// 60 degree square 224x224 image, range [0.1, 5], all combinations of the objects added.
+Scene cameraScene();
+/// Absent (state 0) or present (state 1: a 0.2 m cube at (x, y, z)); probe: the cube.
+UncertainObject item(const std::string& id, double x, double y, double z = 0.4);
+/// No geometry in either state ("absent", "present"), observed through a probe cube of side
+/// `size` centred at `at`.
+UncertainObject probeItem(const std::string& id, const Eigen::Vector3d& at, double size);
+/// A door across x = `x`, |y - y0| <= width / 2: open (state 0, nothing) or closed (state 1).
+UncertainObject door(const std::string& id, double x, double y0, double width);
 
 }  // namespace pto::core::testing
