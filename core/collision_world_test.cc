@@ -197,18 +197,6 @@ std::vector<char> perSolidCollisions(const Robot& robot, const std::vector<Solid
   return out;
 }
 
-double reachOf(const Shape& s) {
-  switch (s.type) {
-    case ShapeType::kBox:
-      return 0.5 * s.size.norm();
-    case ShapeType::kCylinder:
-      return std::hypot(s.radius, 0.5 * s.length);
-    case ShapeType::kSphere:
-      return s.radius;
-  }
-  return 0.0;
-}
-
 struct MotionStats {
   int motions = 0;
   long pairs = 0;               // (motion, hypothesis) pairs with both end states free
@@ -240,7 +228,7 @@ MotionStats checkMotionMasks(const Scene& scene, int n_motions, double resolutio
     }
   }
   std::vector<double> reach;
-  for (const auto& s : solids) reach.push_back(reachOf(s.shape));
+  for (const auto& s : solids) reach.push_back(boundingRadius(s.shape));
   std::vector<std::vector<int>> world_of(hyps.size());
   for (int h = 0; h < hyps.size(); ++h) {
     for (int i = 0; i < static_cast<int>(scene.obstacles.size()); ++i) world_of[h].push_back(i);
