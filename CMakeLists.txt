@@ -28,8 +28,13 @@ find_package(spdlog REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(PkgConfig REQUIRED)
+# cpp-httplib (Debian: libcpp-httplib-dev) ships a compiled library with a pkg-config file and no
+# CMake config. Its Cflags carry the CPPHTTPLIB_*_SUPPORT defines the library was built with,
+# which change its classes' layout, so everything that includes httplib.h must link this target.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+add_library(httplib::httplib ALIAS PkgConfig::HTTPLIB)
 if(PTO_WITH_OSMESA)
-  find_package(PkgConfig REQUIRED)
   pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 endif()
 

@@ -42,4 +42,32 @@ if(PTO_GRPC_SERVICE_PROTO_FILES)
     GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
     PLUGIN "protoc-gen-grpc=${PTO_GRPC_CPP_PLUGIN}")
   target_link_libraries(pto_proto PUBLIC gRPC::grpc++)
+
+  # The standard health service's client stub (grpc.health.v1, from Debian's grpc-proto), for
+  # clients and tests; the server side is gRPC's own default health service. (Reflection's
+  # generated code ships inside libgrpc++_reflection and must not be generated a second time.)
+  set(PTO_GRPC_PROTO_DIR "/usr/share/grpc-proto")
+  if(NOT EXISTS "${PTO_GRPC_PROTO_DIR}/grpc/health/v1/health.proto")
+    message(FATAL_ERROR "grpc/health/v1/health.proto not found in ${PTO_GRPC_PROTO_DIR}: "
+                        "install Debian's grpc-proto (scripts/install-deps.sh)")
+  endif()
+  # (protobuf_generate places outputs relative to this source folder, so it cannot take a proto
+  # from outside it: protoc runs directly.)
+  set(PTO_HEALTH_OUT
+    "${PTO_PROTO_GEN_DIR}/grpc/health/v1/health.pb.h"
+    "${PTO_PROTO_GEN_DIR}/grpc/health/v1/health.pb.cc"
+    "${PTO_PROTO_GEN_DIR}/grpc/health/v1/health.grpc.pb.h"
+    "${PTO_PROTO_GEN_DIR}/grpc/health/v1/health.grpc.pb.cc")
+  add_custom_command(
+    OUTPUT ${PTO_HEALTH_OUT}
+    COMMAND protobuf::protoc
+      --cpp_out "${PTO_PROTO_GEN_DIR}"
+      --grpc_out "${PTO_PROTO_GEN_DIR}"
+      "--plugin=protoc-gen-grpc=${PTO_GRPC_CPP_PLUGIN}"
+      -I "${PTO_GRPC_PROTO_DIR}"
+      grpc/health/v1/health.proto
+    DEPENDS "${PTO_GRPC_PROTO_DIR}/grpc/health/v1/health.proto" protobuf::protoc
+    COMMENT "Generating the grpc.health.v1 client code"
+    VERBATIM)
+  target_sources(pto_proto PRIVATE ${PTO_HEALTH_OUT})
 endif()

@@ -1,33 +1,53 @@
 # pto::server — the service side: conversion between the wire schema and core, scene files, the
 # scene registry and its gRPC service, the job manager.
 add_library(pto_server
+  bearer_auth.cc
   file_scene_registry.cc
   in_memory_scene_registry.cc
+  job_conversion.cc
   job_manager.cc
+  job_stream.cc
+  metrics.cc
+  plan_request.cc
+  planner_service.cc
+  pto_server.cc
   scene_conversion.cc
   scene_file.cc
   scene_index.cc
   scene_registry.cc
   scene_service.cc
+  server_options.cc
   status_mapping.cc
 )
 add_library(pto::server ALIAS pto_server)
 target_link_libraries(pto_server
   PUBLIC pto::core pto::proto
-  PRIVATE OpenSSL::Crypto pto::build_flags)
+  PRIVATE OpenSSL::Crypto gRPC::grpc++_reflection httplib::httplib pto::build_flags)
 
 # ---- Executables ---------------------------------------------------------------------------------
 # pto-plan: plan one scene file in-process and print the path tree.
 add_executable(pto-plan pto_plan_main.cc)
 target_link_libraries(pto-plan PRIVATE pto::server pto::build_flags)
 
+# pto-server: the planning service (flags: pto-server --help).
+add_executable(pto-server pto_server_main.cc)
+target_link_libraries(pto-server PRIVATE pto::server pto::build_flags)
+
 if(PTO_BUILD_TESTS)
   pto_add_test(NAME pto_server_test LABEL unit
     SOURCES
+      bearer_auth_test.cc
       file_scene_registry_test.cc
       job_manager_test.cc
+      metrics_test.cc
       scene_conversion_test.cc
       scene_file_test.cc
       scene_service_test.cc
+      server_options_test.cc
+    LIBS pto::server httplib::httplib)
+  # PlannerService and the whole PtoServer on loopback ports: plans, streams, TLS, tokens.
+  pto_add_test(NAME pto_service_test LABEL integration TIMEOUT 300
+    SOURCES
+      planner_service_test.cc
     LIBS pto::server)
 endif()

@@ -63,6 +63,10 @@ class FileSceneRegistry final : public SceneRegistry {
   [[nodiscard]] RegistryResult<ScenePage> list(int page_size,
                                                const std::string& page_token) const override;
   [[nodiscard]] RegistryResult<bool> remove(const std::string& id) override;
+  [[nodiscard]] std::size_t size() const override {
+    const std::lock_guard<std::mutex> lock(index_mutex_);
+    return index_.liveIds();
+  }
 
   [[nodiscard]] const std::string& dataDir() const { return data_dir_; }
   [[nodiscard]] const LoadReport& loadReport() const { return load_report_; }

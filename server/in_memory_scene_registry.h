@@ -22,6 +22,10 @@ class InMemorySceneRegistry final : public SceneRegistry {
   [[nodiscard]] RegistryResult<ScenePage> list(int page_size,
                                                const std::string& page_token) const override;
   [[nodiscard]] RegistryResult<bool> remove(const std::string& id) override;
+  [[nodiscard]] std::size_t size() const override {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return index_.liveIds();
+  }
 
  private:
   mutable std::mutex mutex_;

@@ -5,6 +5,7 @@
 #include <exception>
 #include <random>
 
+#include "pto/core/check.h"
 #include "pto/core/log.h"
 
 namespace pto::server {
@@ -31,12 +32,38 @@ bool isFinal(JobState s) {
   return s == JobState::kDone || s == JobState::kCancelled || s == JobState::kFailed;
 }
 
+// A log value in logfmt: bare when it is a plain word, quoted and escaped otherwise.
+std::string logValue(const std::string& value) {
+  const bool plain = !value.empty() && value.find_first_of(" \t\n\r\"=\\") == std::string::npos;
+  if (plain) return value;
+  std::string out = "\"";
+  for (const char c : value) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      out += ' ';
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.6g", v);
+  return buffer;
+}
+
 }  // namespace
 
-Job::Job(std::string id, std::string label, std::shared_ptr<const core::Problem> problem)
-    : id_(std::move(id)), label_(std::move(label)), problem_(std::move(problem)) {
+Job::Job(std::string id, JobMetadata meta, std::shared_ptr<const core::Problem> problem)
+    : id_(std::move(id)), problem_(std::move(problem)) {
   snapshot_.id = id_;
-  snapshot_.label = label_;
+  snapshot_.meta = std::move(meta);
   snapshot_.submitted = std::chrono::system_clock::now();
 }
 
@@ -105,18 +132,27 @@ JobManager::JobManager(Options options) : options_(options) {
 JobManager::~JobManager() { shutdown(std::chrono::milliseconds(0)); }
 
 std::shared_ptr<Job> JobManager::submit(std::shared_ptr<const core::Problem> problem,
-                                        std::string label) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!accepting_ || queue_.size() >= options_.max_queued) return nullptr;
-  static thread_local std::mt19937_64 rng{std::random_device{}()};
-  char id[48];
-  std::snprintf(id, sizeof(id), "job-%llu-%08llx", static_cast<unsigned long long>(next_id_++),
-                static_cast<unsigned long long>(rng() & 0xffffffffULL));
-  auto job = std::make_shared<Job>(id, std::move(label), std::move(problem));
-  jobs_.emplace(job->id(), job);
-  queue_.push_back(job);
-  work_.notify_one();
-  core::log::info("job " + job->id() + " submitted");
+                                        JobMetadata meta) {
+  std::shared_ptr<Job> job;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!accepting_ || queue_.size() >= options_.max_queued) return nullptr;
+    static thread_local std::mt19937_64 rng{std::random_device{}()};
+    char id[48];
+    std::snprintf(id, sizeof(id), "job-%llu-%08llx", static_cast<unsigned long long>(next_id_++),
+                  static_cast<unsigned long long>(rng() & 0xffffffffULL));
+    std::string line = "event=job_submitted job=" + std::string(id);
+    if (!meta.label.empty()) line += " label=" + logValue(meta.label);
+    if (!meta.scene_id.empty()) {
+      line += " scene=" + logValue(meta.scene_id) + " version=" + std::to_string(meta.scene_version);
+    }
+    line += " hypotheses=" + std::to_string(problem->hypotheses().size());
+    job = std::make_shared<Job>(id, std::move(meta), std::move(problem));
+    jobs_.emplace(job->id(), job);
+    queue_.push_back(job);
+    work_.notify_one();
+    core::log::info(line);
+  }
   return job;
 }
 
@@ -130,6 +166,18 @@ bool JobManager::cancel(const std::string& id, std::string reason) {
   const auto job = find(id);
   if (!job) return false;
   job->cancel(std::move(reason));
+  // A queued job ends here: take it out of the queue so that it no longer counts against the
+  // limit, and account for it as a worker would.
+  bool dequeued = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = std::find(queue_.begin(), queue_.end(), job);
+    if (it != queue_.end()) {
+      queue_.erase(it);
+      dequeued = true;
+    }
+  }
+  if (dequeued) finished(job);
   return true;
 }
 
@@ -148,6 +196,11 @@ std::vector<JobSnapshot> JobManager::list(std::optional<JobState> state) const {
     return a.submitted != b.submitted ? a.submitted > b.submitted : a.id > b.id;
   });
   return out;
+}
+
+bool JobManager::accepting() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return accepting_;
 }
 
 std::size_t JobManager::queued() const {
@@ -196,22 +249,51 @@ void JobManager::workerLoop() {
       ++running_;
     }
     if (!job->cancelRequested()) run(job);
-    std::lock_guard<std::mutex> lock(mutex_);
-    --running_;
-    finished_order_.push_back(job->id());
-    while (finished_order_.size() > options_.max_finished) {
-      jobs_.erase(finished_order_.front());
-      finished_order_.pop_front();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      --running_;
     }
+    finished(job);
+  }
+}
+
+void JobManager::finished(const std::shared_ptr<Job>& job) {
+  const JobSnapshot s = job->snapshot();
+  PTO_ASSERT(isFinal(s.state));
+  const double seconds = s.started.time_since_epoch().count() != 0
+                             ? std::chrono::duration<double>(s.finished - s.started).count()
+                             : 0.0;
+  std::string line = "event=job_finished job=" + s.id + " state=" + toString(s.state);
+  if (s.result) {
+    line += std::string(" status=") + core::toString(s.result->status) +
+            " termination=" + core::toString(s.result->termination) +
+            " expected_cost=" + number(s.progress.best_cost) +
+            " solved=" + number(s.progress.best_solved_probability);
+  }
+  line += " seconds=" + number(seconds) + " samples=" + std::to_string(s.progress.iterations);
+  if (!s.message.empty()) line += " reason=" + logValue(s.message);
+  if (s.state == JobState::kFailed) {
+    core::log::warn(line);
+  } else {
+    core::log::info(line);
+  }
+  if (options_.on_finished) options_.on_finished(s);
+  std::lock_guard<std::mutex> lock(mutex_);
+  finished_order_.push_back(job->id());
+  while (finished_order_.size() > options_.max_finished) {
+    jobs_.erase(finished_order_.front());
+    finished_order_.pop_front();
   }
 }
 
 void JobManager::run(const std::shared_ptr<Job>& job) {
   job->update([](JobSnapshot& s) {
+    if (s.state != JobState::kQueued) return;  // cancelled between the pop and here
     s.state = JobState::kRunning;
     s.started = std::chrono::system_clock::now();
   });
-  core::log::info("job " + job->id() + " started");
+  if (job->finished()) return;
+  core::log::info("event=job_started job=" + job->id());
   try {
     core::Planner planner(job->problem_);
     auto last_progress = std::chrono::steady_clock::now() - options_.progress_interval;
@@ -219,12 +301,16 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
       auto best = std::make_shared<const core::PathTree>(tree);
       job->update([&](JobSnapshot& s) {
         s.best = best;
+        s.best_elapsed = stats.elapsed;
+        s.best_found = std::chrono::system_clock::now();
         s.progress = stats;
         ++s.improvements;
       });
-      core::log::info("job " + job->id() + " improved: expected cost " +
-                      std::to_string(tree.expected_cost) + ", solved " +
-                      std::to_string(tree.solved_probability));
+      core::log::info("event=job_improved job=" + job->id() +
+                      " expected_cost=" + number(tree.expected_cost) +
+                      " solved=" + number(tree.solved_probability) +
+                      " elapsed=" + number(stats.elapsed) +
+                      " vertices=" + std::to_string(stats.vertices));
     });
     planner.onProgress([&](const core::PlannerStats& stats) {
       const auto now = std::chrono::steady_clock::now();
@@ -242,14 +328,12 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
       s.result = std::move(result);
       s.finished = std::chrono::system_clock::now();
     });
-    core::log::info("job " + job->id() + " finished: " + toString(job->snapshot().state));
   } catch (const std::exception& e) {
     job->update([&](JobSnapshot& s) {
       s.state = JobState::kFailed;
       s.message = e.what();
       s.finished = std::chrono::system_clock::now();
     });
-    core::log::warn("job " + job->id() + " failed: " + e.what());
   }
 }
 

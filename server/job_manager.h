@@ -22,18 +22,34 @@ namespace pto::server {
 
 enum class JobState { kQueued, kRunning, kDone, kCancelled, kFailed };
 
+/// What a job was asked to do, for its listing and its final status: the stored scene it runs on
+/// (empty for inline scenes) and the server limits that were imposed on its options.
+struct JobMetadata {
+  std::string label;
+  std::string scene_id;
+  std::int64_t scene_version = 0;
+  /// The server (its per-job limits or the call's deadline) lowered the time budget, the vertex
+  /// limit or the memory limit below what was asked: a job stopped by that limit before a
+  /// complete tree is reported as timed out rather than incomplete.
+  bool server_limited_time = false;
+  bool server_limited_graph = false;
+  bool server_limited_memory = false;
+};
+
 [[nodiscard]] const char* toString(JobState state);
 
 /// What a watcher of a job sees: the latest state, never a backlog. `sequence` grows with every
 /// change, `improvements` with every better tree.
 struct JobSnapshot {
   std::string id;
-  std::string label;
+  JobMetadata meta;
   JobState state = JobState::kQueued;
   std::uint64_t sequence = 0;
   std::uint64_t improvements = 0;
   core::PlannerStats progress;
   std::shared_ptr<const core::PathTree> best;  ///< the best tree so far, if any
+  double best_elapsed = 0.0;                   ///< planner time at which `best` was found
+  std::chrono::system_clock::time_point best_found;  ///< wall-clock time of the same
   std::optional<core::PlanResult> result;      ///< set once the job has finished (without tree)
   std::string message;                         ///< why it failed or was cancelled
   std::chrono::system_clock::time_point submitted, started, finished;
@@ -45,7 +61,7 @@ class Job {
  public:
   using Listener = std::function<void()>;
 
-  Job(std::string id, std::string label, std::shared_ptr<const core::Problem> problem);
+  Job(std::string id, JobMetadata meta, std::shared_ptr<const core::Problem> problem);
   Job(const Job&) = delete;
   Job& operator=(const Job&) = delete;
 
@@ -70,7 +86,6 @@ class Job {
   void update(F&& change);
 
   const std::string id_;
-  const std::string label_;
   const std::shared_ptr<const core::Problem> problem_;
   std::atomic<bool> cancel_{false};
   mutable std::mutex mutex_;
@@ -91,6 +106,9 @@ class JobManager {
     std::size_t max_finished = 1000;
     /// Progress listeners are called at most this often per job (improvements always).
     std::chrono::milliseconds progress_interval{200};
+    /// Called once per job as it reaches a final state, on the thread that finished it (a worker,
+    /// or the canceller of a queued job). Must not block; for metrics.
+    std::function<void(const JobSnapshot&)> on_finished;
   };
 
   explicit JobManager(Options options);
@@ -101,7 +119,13 @@ class JobManager {
 
   /// The new job, or nullptr when the queue is full.
   [[nodiscard]] std::shared_ptr<Job> submit(std::shared_ptr<const core::Problem> problem,
-                                            std::string label = {});
+                                            JobMetadata meta);
+  [[nodiscard]] std::shared_ptr<Job> submit(std::shared_ptr<const core::Problem> problem,
+                                            std::string label = {}) {
+    JobMetadata meta;
+    meta.label = std::move(label);
+    return submit(std::move(problem), std::move(meta));
+  }
   [[nodiscard]] std::shared_ptr<Job> find(const std::string& id) const;
   /// False when no such job exists.
   bool cancel(const std::string& id, std::string reason = "cancelled");
@@ -111,12 +135,15 @@ class JobManager {
   /// cancels what is left and waits for the workers.
   void shutdown(std::chrono::milliseconds grace);
 
+  /// False once shutdown() has begun.
+  [[nodiscard]] bool accepting() const;
   [[nodiscard]] std::size_t queued() const;
   [[nodiscard]] std::size_t running() const;
 
  private:
   void workerLoop();
   void run(const std::shared_ptr<Job>& job);
+  void finished(const std::shared_ptr<Job>& job);
 
   const Options options_;
   mutable std::mutex mutex_;

@@ -31,7 +31,7 @@ TEST(JobManager, RunsAJobToACompleteTree) {
   ASSERT_TRUE(job->waitFinished(milliseconds(60000)));
   const JobSnapshot s = job->snapshot();
   EXPECT_EQ(s.state, JobState::kDone);
-  EXPECT_EQ(s.label, "robot-7");
+  EXPECT_EQ(s.meta.label, "robot-7");
   ASSERT_TRUE(s.result);
   EXPECT_EQ(s.result->status, core::PlanStatus::kComplete);
   ASSERT_TRUE(s.best);

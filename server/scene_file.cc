@@ -80,7 +80,7 @@ std::string toJson(const google::protobuf::Message& message) {
 
 }  // namespace
 
-core::Scene parseSceneJson(const std::string& json, const std::string& origin) {
+pto::v1::Scene parseSceneProtoJson(const std::string& json, const std::string& origin) {
   google::protobuf::util::JsonParseOptions options;
   options.ignore_unknown_fields = false;
   pto::v1::Scene proto;
@@ -90,12 +90,16 @@ core::Scene parseSceneJson(const std::string& json, const std::string& origin) {
     throw InvalidInputError(fieldOfParseError(message),
                             origin + ": not a valid scene: " + message);
   }
-  core::Scene scene = sceneFromProto(proto);
+  return proto;
+}
+
+core::Scene parseSceneJson(const std::string& json, const std::string& origin) {
+  core::Scene scene = sceneFromProto(parseSceneProtoJson(json, origin));
   core::validateScene(scene);
   return scene;
 }
 
-core::Scene loadSceneFile(const std::string& path) {
+pto::v1::Scene loadSceneProtoFile(const std::string& path) {
   std::error_code error;
   if (std::filesystem::is_directory(path, error)) {
     throw InvalidInputError("path", "'" + path + "' is a directory, not a scene file");
@@ -105,7 +109,13 @@ core::Scene loadSceneFile(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw InvalidInputError("path", "cannot read scene file '" + path + "'");
-  return parseSceneJson(text.str(), path);
+  return parseSceneProtoJson(text.str(), path);
+}
+
+core::Scene loadSceneFile(const std::string& path) {
+  core::Scene scene = sceneFromProto(loadSceneProtoFile(path));
+  core::validateScene(scene);
+  return scene;
 }
 
 std::string sceneToJson(const core::Scene& scene) { return toJson(sceneToProto(scene)); }

@@ -7,6 +7,7 @@
 
 #include "pto/core/path_tree.h"
 #include "pto/core/scene.h"
+#include "pto/v1/scene.pb.h"
 
 namespace pto::server {
 
@@ -19,6 +20,13 @@ namespace pto::server {
 /// or with field "<json>" when the text is not valid JSON for the schema and the parser names no
 /// field; the message then includes `origin` (a file name, "request", ...).
 [[nodiscard]] core::Scene parseSceneJson(const std::string& json, const std::string& origin);
+
+/// Reads and parses the scene file at `path` into the wire type, without converting or
+/// validating it (for clients that send it on). Throws core::InvalidInputError as loadSceneFile
+/// does for unreadable files and text that does not parse.
+[[nodiscard]] pto::v1::Scene loadSceneProtoFile(const std::string& path);
+/// As parseSceneJson, without converting or validating.
+[[nodiscard]] pto::v1::Scene parseSceneProtoJson(const std::string& json, const std::string& origin);
 
 /// The scene's JSON mapping, pretty-printed, with every field written.
 [[nodiscard]] std::string sceneToJson(const core::Scene& scene);

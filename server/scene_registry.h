@@ -136,6 +136,9 @@ class SceneRegistry {
   /// Removes `id` with all its versions; true if it existed. Errors: kInvalidArgument
   /// "scene_id"; kStorage (then nothing changes).
   [[nodiscard]] virtual RegistryResult<bool> remove(const std::string& id) = 0;
+
+  /// Number of scene ids that have a readable version.
+  [[nodiscard]] virtual std::size_t size() const = 0;
 };
 
 /// The error for a bad id (field "scene_id"), or nothing when `id` is acceptable.

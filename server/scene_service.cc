@@ -7,28 +7,13 @@
 
 #include "pto/core/errors.h"
 #include "pto/core/problem.h"
+#include "pto/server/bearer_auth.h"
+#include "pto/server/metrics.h"
 #include "pto/server/scene_conversion.h"
 #include "pto/server/status_mapping.h"
 
 namespace pto::server {
 namespace {
-
-// Runs `handler` (returning a grpc::Status), finishes the call with its status and never lets an
-// exception escape to gRPC.
-template <typename Handler>
-grpc::ServerUnaryReactor* finishWith(grpc::CallbackServerContext* context, Handler&& handler) {
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  grpc::Status status;
-  try {
-    status = handler();
-  } catch (const std::exception& e) {
-    status = grpc::Status(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());
-  } catch (...) {
-    status = grpc::Status(grpc::StatusCode::INTERNAL, "internal error");
-  }
-  reactor->Finish(status);
-  return reactor;
-}
 
 // Converts and validates the scene; returns its hypothesis count. Throws core::InvalidInputError.
 int validatedHypothesisCount(const pto::v1::Scene& scene) {
@@ -42,28 +27,48 @@ std::int64_t unixMillis(std::chrono::system_clock::time_point time) {
 
 }  // namespace
 
+// Checks the token, runs `handler` (returning a grpc::Status), finishes the call with its status
+// and never lets an exception escape to gRPC.
+template <typename Handler>
+grpc::ServerUnaryReactor* SceneServiceImpl::finishWith(grpc::CallbackServerContext* context,
+                                                       const char* method, Handler&& handler) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  grpc::Status status;
+  try {
+    status = auth_ != nullptr ? auth_->check(context->client_metadata()) : grpc::Status::OK;
+    if (status.ok()) status = handler();
+  } catch (const std::exception& e) {
+    status = grpc::Status(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());
+  } catch (...) {
+    status = grpc::Status(grpc::StatusCode::INTERNAL, "internal error");
+  }
+  if (metrics_ != nullptr) metrics_->rpcFinished(method, status.error_code());
+  reactor->Finish(status);
+  return reactor;
+}
+
 grpc::ServerUnaryReactor* SceneServiceImpl::PutScene(grpc::CallbackServerContext* context,
                                                      const pto::v1::PutSceneRequest* request,
                                                      pto::v1::SceneInfo* response) {
-  return finishWith(context, [&] { return put(*request, *response); });
+  return finishWith(context, "PutScene", [&] { return put(*request, *response); });
 }
 
 grpc::ServerUnaryReactor* SceneServiceImpl::GetScene(grpc::CallbackServerContext* context,
                                                      const pto::v1::GetSceneRequest* request,
                                                      pto::v1::GetSceneResponse* response) {
-  return finishWith(context, [&] { return get(*request, *response); });
+  return finishWith(context, "GetScene", [&] { return get(*request, *response); });
 }
 
 grpc::ServerUnaryReactor* SceneServiceImpl::ListScenes(grpc::CallbackServerContext* context,
                                                        const pto::v1::ListScenesRequest* request,
                                                        pto::v1::ListScenesResponse* response) {
-  return finishWith(context, [&] { return list(*request, *response); });
+  return finishWith(context, "ListScenes", [&] { return list(*request, *response); });
 }
 
 grpc::ServerUnaryReactor* SceneServiceImpl::DeleteScene(grpc::CallbackServerContext* context,
                                                         const pto::v1::DeleteSceneRequest* request,
                                                         pto::v1::DeleteSceneResponse* response) {
-  return finishWith(context, [&] { return remove(*request, *response); });
+  return finishWith(context, "DeleteScene", [&] { return remove(*request, *response); });
 }
 
 grpc::Status SceneServiceImpl::put(const pto::v1::PutSceneRequest& request,

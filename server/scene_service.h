@@ -27,10 +27,16 @@
 
 namespace pto::server {
 
+class BearerTokenAuthenticator;
+class Metrics;
+
 class SceneServiceImpl final : public pto::v1::SceneService::CallbackService {
  public:
-  /// `registry` must outlive the service (and the server it is registered with).
-  explicit SceneServiceImpl(SceneRegistry& registry) : registry_(registry) {}
+  /// `registry` (and `auth`, `metrics` when given) must outlive the service and its server. With
+  /// `auth`, every call needs a bearer token it accepts.
+  explicit SceneServiceImpl(SceneRegistry& registry, const BearerTokenAuthenticator* auth = nullptr,
+                            Metrics* metrics = nullptr)
+      : registry_(registry), auth_(auth), metrics_(metrics) {}
 
   grpc::ServerUnaryReactor* PutScene(grpc::CallbackServerContext* context,
                                      const pto::v1::PutSceneRequest* request,
@@ -59,7 +65,13 @@ class SceneServiceImpl final : public pto::v1::SceneService::CallbackService {
   int hypothesisCount(const SceneRecord& record);
   void fillInfo(const SceneRecord& record, int hypothesis_count, pto::v1::SceneInfo& info) const;
 
+  template <typename Handler>
+  grpc::ServerUnaryReactor* finishWith(grpc::CallbackServerContext* context, const char* method,
+                                       Handler&& handler);
+
   SceneRegistry& registry_;
+  const BearerTokenAuthenticator* const auth_;
+  Metrics* const metrics_;
   std::mutex counts_mutex_;
   std::map<std::pair<std::string, std::int64_t>, int> hypothesis_counts_;  // guarded
 };

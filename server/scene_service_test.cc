@@ -23,6 +23,7 @@
 #include "pto/server/file_scene_registry.h"
 #include "pto/server/in_memory_scene_registry.h"
 #include "pto/server/scene_conversion.h"
+#include "pto/server/scene_file.h"
 
 namespace pto::server {
 namespace {
@@ -33,15 +34,7 @@ using google::protobuf::util::MessageDifferencer;
 constexpr auto kRpcTimeout = std::chrono::seconds(5);
 
 pto::v1::Scene loadSceneProto(const std::string& name) {
-  const std::string path = std::string(PTO_SOURCE_DIR) + "/scenes/" + name;
-  std::ifstream in(path, std::ios::binary);
-  PTO_DEMAND(static_cast<bool>(in));
-  std::ostringstream text;
-  text << in.rdbuf();
-  pto::v1::Scene scene;
-  const auto status = google::protobuf::util::JsonStringToMessage(text.str(), &scene);
-  PTO_DEMAND(status.ok());
-  return scene;
+  return loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + name);
 }
 
 const pto::v1::Scene& doors() {

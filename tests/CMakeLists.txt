@@ -6,3 +6,11 @@ endif()
 pto_add_test(NAME pto_scenes_test LABEL integration TIMEOUT 600
   SOURCES shipped_scenes_test.cc ${PTO_SCENES_RENDERED_TESTS}
   LIBS pto::server)
+
+# The pto-server binary as a process: port 0, data directory, SIGTERM, restart.
+pto_add_test(NAME pto_server_process_test LABEL integration TIMEOUT 300
+  SOURCES server_process_test.cc
+  LIBS pto::server)
+target_compile_definitions(pto_server_process_test PRIVATE
+  PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>")
+add_dependencies(pto_server_process_test pto-server)

@@ -1,0 +1,132 @@
+#include "pto/server/job_stream.h"
+
+#include <utility>
+
+#include "pto/server/job_conversion.h"
+#include "pto/server/metrics.h"
+
+namespace pto::server {
+namespace {
+
+bool isFinal(JobState s) {
+  return s == JobState::kDone || s == JobState::kCancelled || s == JobState::kFailed;
+}
+
+}  // namespace
+
+JobStream::JobStream(grpc::CallbackServerContext* context, JobManager& jobs,
+                     std::shared_ptr<Job> job, Options options)
+    : context_(context),
+      jobs_(jobs),
+      job_(std::move(job)),
+      options_(options),
+      link_(std::make_shared<Link>()) {
+  link_->stream = this;
+  if (options_.metrics != nullptr) options_.metrics->streamOpened();
+  listener_ = job_->addListener([link = link_] {
+    JobStream* stream = nullptr;
+    {
+      const std::lock_guard<std::mutex> lock(link->mutex);
+      if (link->stream == nullptr) return;
+      stream = link->stream;
+      ++link->active;
+    }
+    stream->pump();
+    bool last = false;
+    {
+      const std::lock_guard<std::mutex> lock(link->mutex);
+      --link->active;
+      last = link->done && link->active == 0;
+    }
+    if (last) delete stream;
+  });
+  pump();
+}
+
+void JobStream::pump() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (finishing_ || in_flight_) return;
+  if (cancelled_) {
+    finishing_ = true;
+    lock.unlock();
+    if (options_.metrics != nullptr) options_.metrics->rpcFinished(options_.method, grpc::CANCELLED);
+    Finish(grpc::Status(grpc::StatusCode::CANCELLED, "the call was cancelled"));
+    return;
+  }
+  const JobSnapshot snapshot = job_->snapshot();
+  message_.Clear();
+  message_.set_job_id(snapshot.id);
+  const auto now = std::chrono::steady_clock::now();
+  if (snapshot.best && snapshot.improvements > sent_improvements_) {
+    *message_.mutable_improvement() = improvementToProto(snapshot);
+    sent_improvements_ = snapshot.improvements;
+    sent_sequence_ = snapshot.sequence;
+    sending_ = Sent::kImprovement;
+  } else if (isFinal(snapshot.state)) {
+    if (final_sent_) {
+      finishing_ = true;
+      lock.unlock();
+      if (options_.metrics != nullptr) options_.metrics->rpcFinished(options_.method, grpc::OK);
+      Finish(grpc::Status::OK);
+      return;
+    }
+    pto::v1::PlanFinal final = finalToProto(snapshot);
+    *message_.mutable_final() = std::move(final);
+    final_sent_ = true;
+    sent_sequence_ = snapshot.sequence;
+    sending_ = Sent::kFinal;
+  } else if (snapshot.sequence > sent_sequence_ &&
+             now - last_progress_ >= options_.progress_interval) {
+    *message_.mutable_progress() = progressToProto(snapshot.progress);
+    sent_sequence_ = snapshot.sequence;
+    last_progress_ = now;
+    sending_ = Sent::kProgress;
+  } else {
+    return;
+  }
+  in_flight_ = true;
+  lock.unlock();
+  StartWrite(&message_);
+}
+
+void JobStream::OnWriteDone(bool ok) {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    in_flight_ = false;
+    if (!ok) cancelled_ = true;  // the stream is broken: the client is gone
+    if (ok && sending_ == Sent::kImprovement && options_.metrics != nullptr) {
+      options_.metrics->improvementSent();
+    }
+    sending_ = Sent::kNothing;
+  }
+  if (!ok && options_.owns_job) jobs_.cancel(job_->id(), "the client went away");
+  pump();
+}
+
+void JobStream::OnCancel() {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    cancelled_ = true;
+  }
+  if (options_.owns_job) {
+    const bool deadline = std::chrono::system_clock::now() >= context_->deadline();
+    jobs_.cancel(job_->id(), deadline ? "the call's deadline passed"
+                                      : "the client cancelled the call");
+  }
+  pump();
+}
+
+void JobStream::OnDone() {
+  bool last = false;
+  {
+    const std::lock_guard<std::mutex> lock(link_->mutex);
+    link_->stream = nullptr;
+    link_->done = true;
+    last = link_->active == 0;
+  }
+  job_->removeListener(listener_);
+  if (options_.metrics != nullptr) options_.metrics->streamClosed();
+  if (last) delete this;
+}
+
+}  // namespace pto::server

@@ -1,0 +1,85 @@
+#pragma once
+
+// One server stream of a job's updates (Plan and WatchJob): a ServerWriteReactor fed by the job's
+// listener.
+//
+// The stream never queues: it keeps one write in flight, and when that write completes it sends
+// whatever is newest — the latest better tree if one arrived since the last sent, else the final
+// message once the job has finished, else fresh progress (at most one per progress_interval). A
+// slow or stalled client therefore only ever skips intermediate trees and progress, and the
+// planner never waits for it: the listener runs on the planning worker and does no more than
+// take a snapshot, convert it and start a write when none is in flight.
+//
+// Lifetime: gRPC owns the reactor until OnDone; a listener call in progress holds it too (Link
+// counts them), and whichever of the two ends last deletes it. No lock is held across
+// StartWrite or Finish, whose reactions gRPC may run on the calling thread.
+//
+// A stream that owns its job (Plan) cancels it when the call is cancelled (by the client, its
+// deadline or a disconnect); a watcher's stream (WatchJob) only stops watching.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+
+#include <grpcpp/grpcpp.h>
+
+#include "pto/server/job_manager.h"
+#include "pto/v1/planner_service.pb.h"
+
+namespace pto::server {
+
+class Metrics;
+
+class JobStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
+ public:
+  struct Options {
+    bool owns_job = false;
+    std::chrono::milliseconds progress_interval{250};
+    Metrics* metrics = nullptr;  ///< optional
+    const char* method = "WatchJob";  ///< for metrics
+  };
+
+  /// Starts streaming `job` at once (its current best tree first, if any).
+  JobStream(grpc::CallbackServerContext* context, JobManager& jobs, std::shared_ptr<Job> job,
+            Options options);
+  JobStream(const JobStream&) = delete;
+  JobStream& operator=(const JobStream&) = delete;
+
+  void OnWriteDone(bool ok) override;
+  void OnCancel() override;
+  void OnDone() override;
+
+ private:
+  struct Link {
+    std::mutex mutex;
+    JobStream* stream = nullptr;  ///< null once gRPC is done with the stream
+    int active = 0;               ///< listener calls in progress
+    bool done = false;
+  };
+  enum class Sent { kNothing, kProgress, kImprovement, kFinal };
+
+  ~JobStream() override = default;
+  /// Sends the newest update, or finishes, unless a write is in flight.
+  void pump();
+
+  grpc::CallbackServerContext* const context_;
+  JobManager& jobs_;
+  const std::shared_ptr<Job> job_;
+  const Options options_;
+  const std::shared_ptr<Link> link_;
+  int listener_ = -1;
+
+  std::mutex mutex_;
+  bool in_flight_ = false;      // guarded by mutex_
+  bool finishing_ = false;      // Finish called (or about to be)
+  bool cancelled_ = false;      // the call is cancelled or broken
+  bool final_sent_ = false;
+  Sent sending_ = Sent::kNothing;
+  std::uint64_t sent_improvements_ = 0;
+  std::uint64_t sent_sequence_ = 0;
+  std::chrono::steady_clock::time_point last_progress_{};
+  pto::v1::PlanUpdate message_;  // written only while no write is in flight
+};
+
+}  // namespace pto::server

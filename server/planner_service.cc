@@ -1,0 +1,209 @@
+#include "pto/server/planner_service.h"
+
+#include <charconv>
+#include <exception>
+#include <string>
+
+#include "pto/core/errors.h"
+#include "pto/server/bearer_auth.h"
+#include "pto/server/job_conversion.h"
+#include "pto/server/job_stream.h"
+#include "pto/server/metrics.h"
+
+namespace pto::server {
+namespace {
+
+constexpr int kDefaultJobPageSize = 100;
+constexpr int kMaxJobPageSize = 1000;
+
+// A stream that only reports an error: finishes at once and deletes itself when done.
+class FailedStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
+ public:
+  explicit FailedStream(const grpc::Status& status) { Finish(status); }
+  void OnDone() override { delete this; }
+};
+
+// Runs a handler returning a status; never lets an exception escape to gRPC.
+template <typename Handler>
+grpc::Status guarded(Handler&& handler) {
+  try {
+    return handler();
+  } catch (const core::InvalidInputError& e) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
+  } catch (const std::exception& e) {
+    return {grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what()};
+  } catch (...) {
+    return {grpc::StatusCode::INTERNAL, "internal error"};
+  }
+}
+
+}  // namespace
+
+PlannerServiceImpl::PlannerServiceImpl(JobManager& jobs, const SceneRegistry& registry,
+                                       Options options)
+    : jobs_(jobs), registry_(registry), options_(options) {}
+
+grpc::Status PlannerServiceImpl::authorize(const grpc::CallbackServerContext& context) const {
+  if (options_.auth == nullptr) return grpc::Status::OK;
+  return options_.auth->check(context.client_metadata());
+}
+
+template <typename Handler>
+grpc::ServerUnaryReactor* PlannerServiceImpl::unary(grpc::CallbackServerContext* context,
+                                                    const char* method, Handler&& handler) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  grpc::Status status = authorize(*context);
+  if (status.ok()) status = guarded(handler);
+  if (options_.metrics != nullptr) options_.metrics->rpcFinished(method, status.error_code());
+  reactor->Finish(status);
+  return reactor;
+}
+
+grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::failedStream(
+    const char* method, grpc::Status status) {
+  if (options_.metrics != nullptr) options_.metrics->rpcFinished(method, status.error_code());
+  return new FailedStream(status);
+}
+
+grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::startStream(
+    grpc::CallbackServerContext* context, std::shared_ptr<Job> job, bool owns_job,
+    const char* method) {
+  JobStream::Options stream;
+  stream.owns_job = owns_job;
+  stream.progress_interval = options_.progress_interval;
+  stream.metrics = options_.metrics;
+  stream.method = method;
+  return new JobStream(context, jobs_, std::move(job), stream);
+}
+
+grpc::Status PlannerServiceImpl::submit(
+    const pto::v1::PlanRequest& request,
+    std::optional<std::chrono::system_clock::time_point> deadline, std::shared_ptr<Job>& job) {
+  ResolvedPlan plan;
+  grpc::Status status = guarded(
+      [&] { return resolvePlanRequest(request, registry_, options_.limits, deadline, plan); });
+  if (!status.ok()) return status;
+  job = jobs_.submit(plan.problem, std::move(plan.meta));
+  if (job == nullptr) {
+    if (options_.metrics != nullptr) options_.metrics->jobRejected();
+    if (!jobs_.accepting()) {
+      return {grpc::StatusCode::UNAVAILABLE, "the server is shutting down"};
+    }
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED,
+            "the job queue is full (" + std::to_string(jobs_.queued()) +
+                " jobs waiting); retry later"};
+  }
+  if (options_.metrics != nullptr) options_.metrics->jobSubmitted();
+  return grpc::Status::OK;
+}
+
+grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::Plan(
+    grpc::CallbackServerContext* context, const pto::v1::PlanRequest* request) {
+  grpc::Status status = authorize(*context);
+  std::shared_ptr<Job> job;
+  if (status.ok()) {
+    // The job lives while the call does: its time budget ends before the call's deadline.
+    std::optional<std::chrono::system_clock::time_point> deadline;
+    if (context->deadline() != std::chrono::system_clock::time_point::max()) {
+      deadline = context->deadline();
+    }
+    status = submit(*request, deadline, job);
+  }
+  if (!status.ok()) return failedStream("Plan", status);
+  return startStream(context, std::move(job), /*owns_job=*/true, "Plan");
+}
+
+grpc::ServerUnaryReactor* PlannerServiceImpl::SubmitPlan(grpc::CallbackServerContext* context,
+                                                         const pto::v1::PlanRequest* request,
+                                                         pto::v1::Job* response) {
+  return unary(context, "SubmitPlan", [&] {
+    // A submitted job outlives the call: the call's deadline does not limit it.
+    std::shared_ptr<Job> job;
+    grpc::Status status = submit(*request, std::nullopt, job);
+    if (status.ok()) *response = jobToProto(job->snapshot(), false);
+    return status;
+  });
+}
+
+grpc::Status PlannerServiceImpl::findJob(const pto::v1::JobRequest& request,
+                                         std::shared_ptr<Job>& job) const {
+  if (request.job_id().empty()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "job_id: is required"};
+  }
+  job = jobs_.find(request.job_id());
+  if (job == nullptr) {
+    return {grpc::StatusCode::NOT_FOUND,
+            "job_id: no job '" + request.job_id() + "' (finished jobs are kept for a while)"};
+  }
+  return grpc::Status::OK;
+}
+
+grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::WatchJob(
+    grpc::CallbackServerContext* context, const pto::v1::JobRequest* request) {
+  grpc::Status status = authorize(*context);
+  std::shared_ptr<Job> job;
+  if (status.ok()) status = findJob(*request, job);
+  if (!status.ok()) return failedStream("WatchJob", status);
+  return startStream(context, std::move(job), /*owns_job=*/false, "WatchJob");
+}
+
+grpc::ServerUnaryReactor* PlannerServiceImpl::CancelJob(grpc::CallbackServerContext* context,
+                                                        const pto::v1::JobRequest* request,
+                                                        pto::v1::Job* response) {
+  return unary(context, "CancelJob", [&] {
+    std::shared_ptr<Job> job;
+    grpc::Status status = findJob(*request, job);
+    if (!status.ok()) return status;
+    jobs_.cancel(job->id(), "cancelled by CancelJob");
+    *response = jobToProto(job->snapshot(), false);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* PlannerServiceImpl::GetJob(grpc::CallbackServerContext* context,
+                                                     const pto::v1::JobRequest* request,
+                                                     pto::v1::Job* response) {
+  return unary(context, "GetJob", [&] {
+    std::shared_ptr<Job> job;
+    grpc::Status status = findJob(*request, job);
+    if (!status.ok()) return status;
+    *response = jobToProto(job->snapshot(), true);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* PlannerServiceImpl::ListJobs(grpc::CallbackServerContext* context,
+                                                       const pto::v1::ListJobsRequest* request,
+                                                       pto::v1::ListJobsResponse* response) {
+  return unary(context, "ListJobs", [&] { return list(*request, *response); });
+}
+
+grpc::Status PlannerServiceImpl::list(const pto::v1::ListJobsRequest& request,
+                                      pto::v1::ListJobsResponse& response) const {
+  const std::optional<JobState> state = jobStateFromProto(request.state());
+  if (request.page_size() < 0 || request.page_size() > kMaxJobPageSize) {
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "page_size: must be between 0 and " + std::to_string(kMaxJobPageSize) + ", got " +
+                std::to_string(request.page_size())};
+  }
+  const int page_size = request.page_size() == 0 ? kDefaultJobPageSize : request.page_size();
+  // The token is the position of the next job in the newest-first listing.
+  std::size_t offset = 0;
+  const std::string& token = request.page_token();
+  if (!token.empty()) {
+    const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), offset);
+    if (ec != std::errc() || ptr != token.data() + token.size()) {
+      return {grpc::StatusCode::INVALID_ARGUMENT, "page_token: not a token from ListJobs"};
+    }
+  }
+  const std::vector<JobSnapshot> all = jobs_.list(state);
+  for (std::size_t i = offset; i < all.size() && i < offset + page_size; ++i) {
+    *response.add_jobs() = jobToProto(all[i], false);
+  }
+  if (offset + page_size < all.size()) {
+    response.set_next_page_token(std::to_string(offset + page_size));
+  }
+  return grpc::Status::OK;
+}
+
+}  // namespace pto::server

@@ -1,0 +1,77 @@
+#pragma once
+
+// pto.v1.PlannerService (proto/pto/v1/planner_service.proto) on a JobManager.
+//
+// Handlers run on gRPC's threads and never plan: they resolve the request (plan_request.h:
+// scene, overrides, parameters, limits, validation), hand the problem to the JobManager's
+// workers and answer, or start a JobStream that the job's listener feeds. Every error is a status
+// naming the field at fault; no exception leaves a handler.
+
+#include <chrono>
+#include <optional>
+
+#include <grpcpp/grpcpp.h>
+
+#include "pto/server/job_manager.h"
+#include "pto/server/plan_request.h"
+#include "pto/server/scene_registry.h"
+#include "pto/v1/planner_service.grpc.pb.h"
+
+namespace pto::server {
+
+class BearerTokenAuthenticator;
+class Metrics;
+
+class PlannerServiceImpl final : public pto::v1::PlannerService::CallbackService {
+ public:
+  struct Options {
+    JobLimits limits;
+    std::chrono::milliseconds progress_interval{250};
+    const BearerTokenAuthenticator* auth = nullptr;  ///< optional: calls need a bearer token
+    Metrics* metrics = nullptr;                      ///< optional
+  };
+
+  /// `jobs` and `registry` (and the options' pointers) must outlive the service.
+  PlannerServiceImpl(JobManager& jobs, const SceneRegistry& registry, Options options);
+
+  grpc::ServerWriteReactor<pto::v1::PlanUpdate>* Plan(grpc::CallbackServerContext* context,
+                                                      const pto::v1::PlanRequest* request) override;
+  grpc::ServerUnaryReactor* SubmitPlan(grpc::CallbackServerContext* context,
+                                       const pto::v1::PlanRequest* request,
+                                       pto::v1::Job* response) override;
+  grpc::ServerWriteReactor<pto::v1::PlanUpdate>* WatchJob(
+      grpc::CallbackServerContext* context, const pto::v1::JobRequest* request) override;
+  grpc::ServerUnaryReactor* CancelJob(grpc::CallbackServerContext* context,
+                                      const pto::v1::JobRequest* request,
+                                      pto::v1::Job* response) override;
+  grpc::ServerUnaryReactor* GetJob(grpc::CallbackServerContext* context,
+                                   const pto::v1::JobRequest* request,
+                                   pto::v1::Job* response) override;
+  grpc::ServerUnaryReactor* ListJobs(grpc::CallbackServerContext* context,
+                                     const pto::v1::ListJobsRequest* request,
+                                     pto::v1::ListJobsResponse* response) override;
+
+ private:
+  /// Resolves and submits; OK with the job, or the error.
+  grpc::Status submit(const pto::v1::PlanRequest& request,
+                      std::optional<std::chrono::system_clock::time_point> deadline,
+                      std::shared_ptr<Job>& job);
+  grpc::Status findJob(const pto::v1::JobRequest& request, std::shared_ptr<Job>& job) const;
+  grpc::Status list(const pto::v1::ListJobsRequest& request,
+                    pto::v1::ListJobsResponse& response) const;
+  grpc::Status authorize(const grpc::CallbackServerContext& context) const;
+  template <typename Handler>
+  grpc::ServerUnaryReactor* unary(grpc::CallbackServerContext* context, const char* method,
+                                  Handler&& handler);
+  grpc::ServerWriteReactor<pto::v1::PlanUpdate>* startStream(grpc::CallbackServerContext* context,
+                                                              std::shared_ptr<Job> job,
+                                                              bool owns_job, const char* method);
+  grpc::ServerWriteReactor<pto::v1::PlanUpdate>* failedStream(const char* method,
+                                                               grpc::Status status);
+
+  JobManager& jobs_;
+  const SceneRegistry& registry_;
+  const Options options_;
+};
+
+}  // namespace pto::server

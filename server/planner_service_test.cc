@@ -1,0 +1,786 @@
+// PlannerService (and the server around it) against a real PtoServer on a loopback port, driven
+// with the generated C++ stubs.
+
+#include "pto/server/planner_service.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <google/protobuf/util/json_util.h>
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "pto/core/check.h"
+#include "pto/server/pto_server.h"
+#include "pto/server/scene_conversion.h"
+#include "pto/server/scene_file.h"
+#include "pto/v1/planner_service.grpc.pb.h"
+#include "pto/v1/scene_service.grpc.pb.h"
+
+namespace pto::server {
+namespace {
+
+namespace fs = std::filesystem;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+constexpr auto kRpcTimeout = seconds(20);
+
+pto::v1::Scene loadSceneProto(const std::string& name) {
+  return loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + name);
+}
+
+const pto::v1::Scene& doors() {
+  static const pto::v1::Scene scene = loadSceneProto("doors.json");
+  return scene;
+}
+
+// A doors request: `budget` seconds of planning, at most `iterations` samples (0: no cap).
+pto::v1::PlanRequest doorsRequest(double budget, std::uint64_t iterations) {
+  pto::v1::PlanRequest request;
+  *request.mutable_inline_scene() = doors();
+  request.mutable_overrides()->set_time_budget(budget);
+  request.mutable_overrides()->set_max_iterations(iterations);
+  request.mutable_overrides()->set_seed(3);
+  request.set_label("test-robot");
+  return request;
+}
+
+std::string tempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("pto-" + name + "-" + std::to_string(::getpid()) + "-" +
+                        std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+void writeFile(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+ServerOptions localOptions() {
+  ServerOptions o;
+  o.listen = "127.0.0.1:0";
+  o.workers = 2;
+  o.max_queued = 16;
+  o.max_job_seconds = 30;
+  o.log_level = "warn";
+  return o;
+}
+
+// A PtoServer on a free loopback port, with stubs on one channel.
+class Fixture {
+ public:
+  explicit Fixture(const ServerOptions& options = localOptions(),
+                   std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials(),
+                   const std::string& host = "127.0.0.1")
+      : server_(PtoServer::start(options)) {
+    channel_ = grpc::CreateChannel(host + ":" + std::to_string(server_->port()), creds);
+    planner_ = pto::v1::PlannerService::NewStub(channel_);
+    scenes_ = pto::v1::SceneService::NewStub(channel_);
+  }
+
+  PtoServer& server() { return *server_; }
+  pto::v1::PlannerService::Stub& planner() { return *planner_; }
+  pto::v1::SceneService::Stub& scenes() { return *scenes_; }
+  std::shared_ptr<grpc::Channel> channel() { return channel_; }
+
+  static void deadline(grpc::ClientContext& context, std::chrono::milliseconds timeout = kRpcTimeout) {
+    context.set_deadline(std::chrono::system_clock::now() + timeout);
+  }
+
+  grpc::Status submit(const pto::v1::PlanRequest& request, pto::v1::Job& job) {
+    grpc::ClientContext context;
+    deadline(context);
+    return planner_->SubmitPlan(&context, request, &job);
+  }
+
+  pto::v1::Job get(const std::string& id) {
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::JobRequest request;
+    request.set_job_id(id);
+    pto::v1::Job job;
+    const grpc::Status status = planner_->GetJob(&context, request, &job);
+    PTO_DEMAND(status.ok());
+    return job;
+  }
+
+  // Polls GetJob until the job is in `state` or `timeout` passed; the last answer.
+  pto::v1::Job waitState(const std::string& id, pto::v1::JobState state,
+                         std::chrono::milliseconds timeout = milliseconds(20000)) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    pto::v1::Job job = get(id);
+    while (job.state() != state && std::chrono::steady_clock::now() < end) {
+      std::this_thread::sleep_for(milliseconds(10));
+      job = get(id);
+    }
+    return job;
+  }
+
+ private:
+  std::unique_ptr<PtoServer> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<pto::v1::PlannerService::Stub> planner_;
+  std::unique_ptr<pto::v1::SceneService::Stub> scenes_;
+};
+
+// Everything a stream delivered.
+struct StreamLog {
+  std::vector<pto::v1::PlanUpdate> updates;
+  grpc::Status status;
+  int improvements = 0;
+  int progress = 0;
+  int finals = 0;
+};
+
+StreamLog readAll(grpc::ClientReaderInterface<pto::v1::PlanUpdate>& reader) {
+  StreamLog log;
+  pto::v1::PlanUpdate update;
+  while (reader.Read(&update)) {
+    log.improvements += update.has_improvement();
+    log.progress += update.has_progress();
+    log.finals += update.has_final();
+    log.updates.push_back(update);
+  }
+  log.status = reader.Finish();
+  return log;
+}
+
+TEST(PlannerService, PlanStreamsImprovementsThenTheFinalMessage) {
+  Fixture f;
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  auto reader = f.planner().Plan(&context, doorsRequest(10.0, 1500));
+  const StreamLog log = readAll(*reader);
+  ASSERT_TRUE(log.status.ok()) << log.status.error_message();
+  EXPECT_GE(log.improvements, 2);
+  ASSERT_EQ(log.finals, 1);
+  const pto::v1::PlanUpdate& last = log.updates.back();
+  ASSERT_TRUE(last.has_final()) << "the final message comes last";
+  EXPECT_EQ(last.final().status(), pto::v1::PLAN_STATUS_COMPLETE);
+  EXPECT_EQ(last.final().termination(), "iteration_limit");
+  EXPECT_EQ(last.final().progress().iterations(), 1500u);
+  EXPECT_GT(last.final().tree().nodes_size(), 1);
+  // Strictly better trees, each with the per-hypothesis costs that make up its expected cost.
+  double previous = std::numeric_limits<double>::infinity();
+  double previous_solved = -1.0;
+  for (const auto& u : log.updates) {
+    EXPECT_EQ(u.job_id(), last.job_id());
+    if (!u.has_improvement()) continue;
+    const auto& imp = u.improvement();
+    const double solved = imp.tree().solved_probability();
+    EXPECT_TRUE(solved > previous_solved || (solved == previous_solved && imp.expected_cost() < previous));
+    previous = imp.expected_cost();
+    previous_solved = solved;
+    ASSERT_EQ(imp.hypothesis_costs_size(), imp.tree().hypothesis_names_size());
+    ASSERT_EQ(imp.tree().priors_size(), imp.tree().hypothesis_names_size());
+    double weighted = 0.0;
+    for (int h = 0; h < imp.hypothesis_costs_size(); ++h) {
+      EXPECT_EQ(imp.hypothesis_costs(h).hypothesis(), imp.tree().hypothesis_names(h));
+      weighted += imp.tree().priors(h) * imp.hypothesis_costs(h).cost();
+    }
+    EXPECT_NEAR(weighted, imp.expected_cost(), 1e-9);
+    EXPECT_GT(imp.found_unix_micros(), 0);
+  }
+  EXPECT_DOUBLE_EQ(last.final().tree().expected_cost(), previous);
+  const pto::v1::Job job = f.get(last.job_id());
+  EXPECT_EQ(job.state(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(job.label(), "test-robot");
+  EXPECT_DOUBLE_EQ(job.best().expected_cost(), previous);
+}
+
+TEST(PlannerService, PlanOnAStoredSceneRecordsItsVersion) {
+  Fixture f;
+  {
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    pto::v1::PutSceneRequest put;
+    put.set_scene_id("doors");
+    *put.mutable_scene() = doors();
+    pto::v1::SceneInfo info;
+    ASSERT_TRUE(f.scenes().PutScene(&context, put, &info).ok());
+  }
+  pto::v1::PlanRequest request;
+  request.mutable_stored()->set_scene_id("doors");
+  request.mutable_overrides()->set_max_iterations(400);
+  pto::v1::Job submitted;
+  ASSERT_TRUE(f.submit(request, submitted).ok());
+  EXPECT_EQ(submitted.scene().scene_id(), "doors");
+  EXPECT_EQ(submitted.scene().version(), 1);
+  const pto::v1::Job done = f.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(done.final().status(), pto::v1::PLAN_STATUS_COMPLETE);
+}
+
+TEST(PlannerService, TwoWatchersOneLeavesTheJobGoesOn) {
+  Fixture f;
+  pto::v1::Job submitted;
+  ASSERT_TRUE(f.submit(doorsRequest(3.0, 0), submitted).ok());
+  pto::v1::JobRequest watch;
+  watch.set_job_id(submitted.job_id());
+
+  // The first watcher leaves after its first message.
+  std::thread leaver([&] {
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    auto reader = f.planner().WatchJob(&context, watch);
+    pto::v1::PlanUpdate update;
+    EXPECT_TRUE(reader->Read(&update));
+    context.TryCancel();
+    while (reader->Read(&update)) {
+    }
+    EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  });
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  auto reader = f.planner().WatchJob(&context, watch);
+  const StreamLog log = readAll(*reader);
+  leaver.join();
+  ASSERT_TRUE(log.status.ok()) << log.status.error_message();
+  ASSERT_EQ(log.finals, 1);
+  EXPECT_GE(log.improvements, 1);
+  EXPECT_EQ(log.updates.back().final().status(), pto::v1::PLAN_STATUS_COMPLETE);
+  EXPECT_EQ(log.updates.back().final().termination(), "time_budget");
+
+  // A watcher that joins after the end gets the best tree and the final message.
+  grpc::ClientContext late_context;
+  Fixture::deadline(late_context);
+  auto late = f.planner().WatchJob(&late_context, watch);
+  const StreamLog late_log = readAll(*late);
+  ASSERT_TRUE(late_log.status.ok());
+  ASSERT_EQ(late_log.updates.size(), 2u);
+  EXPECT_TRUE(late_log.updates[0].has_improvement());
+  EXPECT_TRUE(late_log.updates[1].has_final());
+}
+
+TEST(PlannerService, CancelJobStopsTheJobPromptly) {
+  Fixture f;
+  pto::v1::Job submitted;
+  ASSERT_TRUE(f.submit(doorsRequest(25.0, 0), submitted).ok());
+  const pto::v1::Job running = f.waitState(submitted.job_id(), pto::v1::JOB_STATE_RUNNING);
+  ASSERT_EQ(running.state(), pto::v1::JOB_STATE_RUNNING);
+  std::this_thread::sleep_for(milliseconds(300));
+
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  pto::v1::JobRequest request;
+  request.set_job_id(submitted.job_id());
+  pto::v1::Job answer;
+  const auto cancel_at = std::chrono::system_clock::now();
+  ASSERT_TRUE(f.planner().CancelJob(&context, request, &answer).ok());
+  const pto::v1::Job cancelled = f.waitState(submitted.job_id(), pto::v1::JOB_STATE_CANCELLED);
+  ASSERT_EQ(cancelled.state(), pto::v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(cancelled.final().status(), pto::v1::PLAN_STATUS_CANCELLED);
+  EXPECT_EQ(cancelled.final().message(), "cancelled by CancelJob");
+  // The planner's own clock: it stopped soon after the cancel (the 25 s budget was far off).
+  const double ran_before_cancel =
+      std::chrono::duration<double>(cancel_at.time_since_epoch()).count() -
+      static_cast<double>(cancelled.started_unix_ms()) / 1000.0;
+  const double elapsed = cancelled.final().progress().elapsed();
+  EXPECT_LT(elapsed, ran_before_cancel + 1.0) << "elapsed " << elapsed;
+  EXPECT_LE(cancelled.finished_unix_ms() -
+                std::chrono::duration_cast<milliseconds>(cancel_at.time_since_epoch()).count(),
+            1000);
+  // Cancelling a finished job changes nothing.
+  grpc::ClientContext again;
+  Fixture::deadline(again);
+  ASSERT_TRUE(f.planner().CancelJob(&again, request, &answer).ok());
+  EXPECT_EQ(answer.state(), pto::v1::JOB_STATE_CANCELLED);
+}
+
+TEST(PlannerService, ClientCancellingAPlanCallCancelsItsJob) {
+  Fixture f;
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  auto reader = f.planner().Plan(&context, doorsRequest(25.0, 0));
+  pto::v1::PlanUpdate update;
+  ASSERT_TRUE(reader->Read(&update));
+  const std::string id = update.job_id();
+  context.TryCancel();
+  while (reader->Read(&update)) {
+  }
+  EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  const pto::v1::Job job = f.waitState(id, pto::v1::JOB_STATE_CANCELLED);
+  ASSERT_EQ(job.state(), pto::v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(job.final().message(), "the client cancelled the call");
+  EXPECT_LT(job.final().progress().elapsed(), 5.0);
+}
+
+TEST(PlannerService, APlanCallsDeadlineBoundsItsJobAndTheFinalArrivesInTime) {
+  Fixture f;
+  grpc::ClientContext context;
+  Fixture::deadline(context, milliseconds(1500));
+  auto reader = f.planner().Plan(&context, doorsRequest(25.0, 0));
+  const StreamLog log = readAll(*reader);
+  ASSERT_TRUE(log.status.ok()) << log.status.error_message();
+  ASSERT_EQ(log.finals, 1);
+  const pto::v1::PlanFinal& final = log.updates.back().final();
+  EXPECT_EQ(final.termination(), "time_budget");
+  EXPECT_LT(final.progress().elapsed(), 1.5);
+  EXPECT_EQ(final.status(), pto::v1::PLAN_STATUS_COMPLETE);  // doors is solved long before
+}
+
+TEST(PlannerService, TheQueueLimitRefusesWithResourceExhausted) {
+  ServerOptions options = localOptions();
+  options.workers = 1;
+  options.max_queued = 1;
+  Fixture f(options);
+  pto::v1::Job running, queued, refused;
+  ASSERT_TRUE(f.submit(doorsRequest(25.0, 0), running).ok());
+  f.waitState(running.job_id(), pto::v1::JOB_STATE_RUNNING);
+  ASSERT_TRUE(f.submit(doorsRequest(25.0, 0), queued).ok());
+  EXPECT_EQ(queued.state(), pto::v1::JOB_STATE_QUEUED);
+  const grpc::Status status = f.submit(doorsRequest(25.0, 0), refused);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << status.error_message();
+  // A Plan call is refused the same way.
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  auto reader = f.planner().Plan(&context, doorsRequest(1.0, 0));
+  const StreamLog log = readAll(*reader);
+  EXPECT_EQ(log.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_TRUE(log.updates.empty());
+  // Cancelling the queued job frees its place at once.
+  grpc::ClientContext cancel;
+  Fixture::deadline(cancel);
+  pto::v1::JobRequest request;
+  request.set_job_id(queued.job_id());
+  pto::v1::Job answer;
+  ASSERT_TRUE(f.planner().CancelJob(&cancel, request, &answer).ok());
+  EXPECT_EQ(answer.state(), pto::v1::JOB_STATE_CANCELLED);
+  EXPECT_TRUE(f.submit(doorsRequest(25.0, 0), refused).ok());
+}
+
+TEST(PlannerService, ListJobsFiltersAndPages) {
+  Fixture f;
+  std::vector<std::string> ids;
+  for (int i = 0; i < 3; ++i) {
+    pto::v1::Job job;
+    ASSERT_TRUE(f.submit(doorsRequest(5.0, 150), job).ok());
+    ids.push_back(job.job_id());
+  }
+  for (const auto& id : ids) f.waitState(id, pto::v1::JOB_STATE_DONE);
+  pto::v1::ListJobsRequest request;
+  request.set_state(pto::v1::JOB_STATE_DONE);
+  request.set_page_size(2);
+  std::vector<std::string> listed;
+  for (int page = 0; page < 3; ++page) {
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    pto::v1::ListJobsResponse response;
+    ASSERT_TRUE(f.planner().ListJobs(&context, request, &response).ok());
+    for (const auto& job : response.jobs()) {
+      EXPECT_EQ(job.state(), pto::v1::JOB_STATE_DONE);
+      EXPECT_FALSE(job.has_best());
+      listed.push_back(job.job_id());
+    }
+    if (response.next_page_token().empty()) break;
+    request.set_page_token(response.next_page_token());
+  }
+  EXPECT_EQ(listed, (std::vector<std::string>{ids[2], ids[1], ids[0]}));  // newest first
+  request.set_state(pto::v1::JOB_STATE_RUNNING);
+  request.clear_page_token();
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  pto::v1::ListJobsResponse running;
+  ASSERT_TRUE(f.planner().ListJobs(&context, request, &running).ok());
+  EXPECT_EQ(running.jobs_size(), 0);
+}
+
+// One bad request and the field its error must name.
+struct BadRequest {
+  std::string name;
+  pto::v1::PlanRequest request;
+  grpc::StatusCode code;
+  std::string field;
+};
+
+std::vector<BadRequest> badRequests() {
+  std::vector<BadRequest> cases;
+  auto add = [&](std::string name, pto::v1::PlanRequest r, std::string field,
+                 grpc::StatusCode code = grpc::StatusCode::INVALID_ARGUMENT) {
+    cases.push_back({std::move(name), std::move(r), code, std::move(field)});
+  };
+  add("no scene", pto::v1::PlanRequest{}, "scene_source");
+  {
+    pto::v1::PlanRequest r;
+    r.mutable_stored();
+    add("stored without id", r, "stored.scene_id");
+    r.mutable_stored()->set_scene_id("nowhere");
+    add("unknown stored scene", r, "stored.scene_id", grpc::StatusCode::NOT_FOUND);
+    r.mutable_stored()->set_version(-2);
+    add("negative version", r, "stored.version");
+  }
+  {
+    auto r = doorsRequest(1.0, 10);
+    r.mutable_inline_scene()->mutable_robot()->mutable_bounds()->set_x_min(100);
+    add("inline scene with empty bounds", r, "inline_scene.robot.bounds.x_min");
+  }
+  {
+    auto r = doorsRequest(1.0, 10);
+    r.mutable_inline_scene()->clear_goals();
+    add("inline scene without goals", r, "inline_scene.goals");
+  }
+  {
+    auto r = doorsRequest(-1.0, 10);
+    add("negative time budget", r, "overrides.time_budget");
+    r.mutable_overrides()->set_time_budget(std::numeric_limits<double>::quiet_NaN());
+    add("NaN time budget", r, "overrides.time_budget");
+  }
+  {
+    auto r = doorsRequest(1.0, 10);
+    r.mutable_overrides()->set_observation_model(static_cast<pto::v1::PlannerOptions::ObservationModel>(77));
+    add("unknown observation model", r, "overrides.observation_model");
+  }
+  {
+    auto r = doorsRequest(1.0, 10);
+    r.mutable_overrides()->mutable_sampler()->set_goal(2.0);
+    add("sampler fraction above 1", r, "overrides.sampler.goal");
+  }
+  auto parameter = [&](const std::string& key, const std::string& value, const std::string& field) {
+    auto r = doorsRequest(1.0, 10);
+    (*r.mutable_parameters())[key] = value;
+    add("parameter " + key + "=" + value, r, field);
+  };
+  parameter("no_such_option", "1", "parameters.no_such_option");
+  parameter("sampler.nothing", "1", "parameters.sampler.nothing");
+  parameter("gamma_factor", "abc", "parameters.gamma_factor");
+  parameter("gamma_factor", "0.5", "parameters.gamma_factor");
+  parameter("gamma_factor", "inf", "parameters.gamma_factor");
+  parameter("seed", "-3", "parameters.seed");
+  parameter("seed", "99999999999999999999999", "parameters.seed");
+  parameter("connection", "SIDEWAYS", "parameters.connection");
+  parameter("stop_at_first_complete", "maybe", "parameters.stop_at_first_complete");
+  parameter("sampler", "0.5", "parameters.sampler");
+  parameter("cost.dimension_weights", "1,x", "parameters.cost.dimension_weights");
+  parameter("shortcut_rounds", "-4", "parameters.shortcut_rounds");
+  return cases;
+}
+
+TEST(PlannerService, EveryBadRequestIsInvalidArgumentNamingTheField) {
+  Fixture f;
+  for (const BadRequest& c : badRequests()) {
+    SCOPED_TRACE(c.name);
+    pto::v1::Job job;
+    const grpc::Status submitted = f.submit(c.request, job);
+    EXPECT_EQ(submitted.error_code(), c.code) << submitted.error_message();
+    EXPECT_EQ(submitted.error_message().rfind(c.field, 0), 0u)
+        << "'" << submitted.error_message() << "' should start with '" << c.field << "'";
+    // Plan answers the same, with no update.
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    auto reader = f.planner().Plan(&context, c.request);
+    const StreamLog log = readAll(*reader);
+    EXPECT_EQ(log.status.error_code(), c.code);
+    EXPECT_EQ(log.status.error_message(), submitted.error_message());
+    EXPECT_TRUE(log.updates.empty());
+  }
+  // Bad job requests.
+  auto expectBad = [&](const grpc::Status& s, grpc::StatusCode code, const std::string& field) {
+    EXPECT_EQ(s.error_code(), code) << s.error_message();
+    EXPECT_EQ(s.error_message().rfind(field, 0), 0u) << s.error_message();
+  };
+  pto::v1::JobRequest missing;
+  pto::v1::Job job;
+  {
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    expectBad(f.planner().GetJob(&c, missing, &job), grpc::StatusCode::INVALID_ARGUMENT, "job_id");
+  }
+  missing.set_job_id("job-0-none");
+  {
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    expectBad(f.planner().CancelJob(&c, missing, &job), grpc::StatusCode::NOT_FOUND, "job_id");
+  }
+  {
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    const StreamLog log = readAll(*f.planner().WatchJob(&c, missing));
+    expectBad(log.status, grpc::StatusCode::NOT_FOUND, "job_id");
+  }
+  pto::v1::ListJobsResponse list;
+  for (const auto& [request, field] :
+       std::vector<std::pair<pto::v1::ListJobsRequest, std::string>>{
+           {[] { pto::v1::ListJobsRequest r; r.set_page_size(-1); return r; }(), "page_size"},
+           {[] { pto::v1::ListJobsRequest r; r.set_page_size(5000); return r; }(), "page_size"},
+           {[] { pto::v1::ListJobsRequest r; r.set_page_token("x9"); return r; }(), "page_token"},
+           {[] { pto::v1::ListJobsRequest r; r.set_state(static_cast<pto::v1::JobState>(42)); return r; }(), "state"}}) {
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    expectBad(f.planner().ListJobs(&c, request, &list), grpc::StatusCode::INVALID_ARGUMENT, field);
+  }
+}
+
+TEST(PlannerService, ParametersAndOverridesReachThePlanner) {
+  Fixture f;
+  auto request = doorsRequest(5.0, 300);
+  (*request.mutable_parameters())["connection"] = "k_nearest";
+  (*request.mutable_parameters())["gamma_factor"] = "1.3";
+  (*request.mutable_parameters())["max_iterations"] = "50";  // the override (300) wins
+  (*request.mutable_parameters())["sampler.goal"] = "0.1";
+  (*request.mutable_parameters())["sampler.uniform"] = "0.9";
+  pto::v1::Job submitted;
+  ASSERT_TRUE(f.submit(request, submitted).ok());
+  const pto::v1::Job done = f.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(done.final().termination(), "iteration_limit");
+  EXPECT_EQ(done.final().progress().iterations(), 300u);
+}
+
+TEST(PlannerService, ServerLimitsCapTheJobAndReportTimedOut) {
+  ServerOptions options = localOptions();
+  options.max_job_vertices = 3;
+  Fixture f(options);
+  pto::v1::Job submitted;
+  ASSERT_TRUE(f.submit(doorsRequest(20.0, 0), submitted).ok());
+  const pto::v1::Job done = f.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(done.final().termination(), "graph_limit");
+  EXPECT_EQ(done.final().status(), pto::v1::PLAN_STATUS_TIMED_OUT);
+  EXPECT_LE(done.progress().vertices(), 3u);
+}
+
+TEST(PlannerService, HealthAndReflectionAreOn) {
+  Fixture f;
+  auto health = grpc::health::v1::Health::NewStub(f.channel());
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  grpc::health::v1::HealthCheckRequest request;
+  grpc::health::v1::HealthCheckResponse response;
+  ASSERT_TRUE(health->Check(&context, request, &response).ok());
+  EXPECT_EQ(response.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+
+  // Reflection (grpc.reflection.v1alpha): list the services through a generic stream; the
+  // request is ServerReflectionRequest{list_services: ""} (field 7) on the wire.
+  grpc::GenericStub generic(f.channel());
+  grpc::CompletionQueue cq;
+  grpc::ClientContext rcontext;
+  Fixture::deadline(rcontext);
+  auto call = generic.PrepareCall(&rcontext,
+                                  "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
+  void* tag = nullptr;
+  bool ok = false;
+  call->StartCall(reinterpret_cast<void*>(1));
+  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
+  const std::string wire("\x3a\x00", 2);
+  grpc::Slice slice(wire);
+  grpc::ByteBuffer out(&slice, 1);
+  call->WriteLast(out, grpc::WriteOptions(), reinterpret_cast<void*>(2));
+  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
+  grpc::ByteBuffer in;
+  call->Read(&in, reinterpret_cast<void*>(3));
+  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
+  std::vector<grpc::Slice> slices;
+  ASSERT_TRUE(in.Dump(&slices).ok());
+  std::string answer;
+  for (const auto& s : slices) answer += std::string(reinterpret_cast<const char*>(s.begin()), s.size());
+  EXPECT_NE(answer.find("pto.v1.PlannerService"), std::string::npos);
+  EXPECT_NE(answer.find("pto.v1.SceneService"), std::string::npos);
+  EXPECT_NE(answer.find("grpc.health.v1.Health"), std::string::npos);
+  grpc::Status status;
+  call->Finish(&status, reinterpret_cast<void*>(4));
+  ASSERT_TRUE(cq.Next(&tag, &ok));
+  cq.Shutdown();
+  while (cq.Next(&tag, &ok)) {
+  }
+}
+
+class WithToken {
+ public:
+  explicit WithToken(const std::string& token) : token_(token) {}
+  void apply(grpc::ClientContext& context) const {
+    if (!token_.empty()) context.AddMetadata("authorization", token_);
+  }
+
+ private:
+  std::string token_;
+};
+
+TEST(PlannerService, BearerTokensGuardBothServicesButNotHealth) {
+  const std::string dir = tempDir("tokens");
+  writeFile(dir + "/tokens", "# robots\nsecret-one\n\nsecret-two\n");
+  ServerOptions options = localOptions();
+  options.token_file = dir + "/tokens";
+  Fixture f(options);
+  for (const auto& [header, code] : std::vector<std::pair<std::string, grpc::StatusCode>>{
+           {"", grpc::StatusCode::UNAUTHENTICATED},
+           {"Bearer wrong", grpc::StatusCode::UNAUTHENTICATED},
+           {"secret-one", grpc::StatusCode::UNAUTHENTICATED},
+           {"Bearer secret-two", grpc::StatusCode::OK}}) {
+    SCOPED_TRACE(header);
+    {
+      grpc::ClientContext context;
+      Fixture::deadline(context);
+      WithToken(header).apply(context);
+      pto::v1::ListJobsResponse response;
+      const grpc::Status s = f.planner().ListJobs(&context, pto::v1::ListJobsRequest{}, &response);
+      EXPECT_EQ(s.error_code(), code) << s.error_message();
+      if (code != grpc::StatusCode::OK) {
+        EXPECT_EQ(s.error_message().rfind("authorization", 0), 0u) << s.error_message();
+      }
+    }
+    {
+      grpc::ClientContext context;
+      Fixture::deadline(context);
+      WithToken(header).apply(context);
+      pto::v1::ListScenesResponse response;
+      EXPECT_EQ(f.scenes().ListScenes(&context, pto::v1::ListScenesRequest{}, &response).error_code(), code);
+    }
+    {
+      grpc::ClientContext context;
+      Fixture::deadline(context);
+      WithToken(header).apply(context);
+      const StreamLog log = readAll(*f.planner().Plan(&context, doorsRequest(1.0, 100)));
+      EXPECT_EQ(log.status.error_code(), code);
+    }
+  }
+  auto health = grpc::health::v1::Health::NewStub(f.channel());
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  grpc::health::v1::HealthCheckResponse response;
+  EXPECT_TRUE(health->Check(&context, grpc::health::v1::HealthCheckRequest{}, &response).ok());
+  fs::remove_all(dir);
+}
+
+// Self-signed server certificate for localhost, a client CA and a client certificate it signed,
+// made with the openssl command line.
+struct Certificates {
+  std::string dir;
+  bool made = false;
+};
+
+Certificates makeCertificates() {
+  Certificates c;
+  c.dir = tempDir("tls");
+  const std::string d = c.dir;
+  const std::string quiet = " >/dev/null 2>&1";
+  const std::vector<std::string> commands = {
+      "openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj /CN=localhost -addext "
+      "subjectAltName=DNS:localhost,IP:127.0.0.1 -keyout " + d + "/server.key -out " + d + "/server.crt",
+      "openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj /CN=pto-test-ca -keyout " + d +
+          "/ca.key -out " + d + "/ca.crt",
+      "openssl req -newkey rsa:2048 -nodes -subj /CN=robot -keyout " + d + "/client.key -out " + d +
+          "/client.csr",
+      "openssl x509 -req -in " + d + "/client.csr -CA " + d + "/ca.crt -CAkey " + d +
+          "/ca.key -CAcreateserial -days 2 -out " + d + "/client.crt",
+  };
+  for (const auto& command : commands) {
+    if (std::system((command + quiet).c_str()) != 0) return c;
+  }
+  c.made = true;
+  return c;
+}
+
+TEST(PlannerService, TlsAndMutualTls) {
+  const Certificates certs = makeCertificates();
+  ASSERT_TRUE(certs.made) << "openssl could not make test certificates in " << certs.dir;
+  const std::string d = certs.dir;
+  ServerOptions options = localOptions();
+  options.tls_cert = d + "/server.crt";
+  options.tls_key = d + "/server.key";
+  auto listScenes = [](pto::v1::SceneService::Stub& stub) {
+    grpc::ClientContext context;
+    Fixture::deadline(context, milliseconds(5000));
+    pto::v1::ListScenesResponse response;
+    return stub.ListScenes(&context, pto::v1::ListScenesRequest{}, &response);
+  };
+  grpc::SslCredentialsOptions trusting;
+  trusting.pem_root_certs = readFile(d + "/server.crt");
+  {
+    Fixture f(options, grpc::SslCredentials(trusting), "localhost");
+    EXPECT_TRUE(listScenes(f.scenes()).ok());
+    // A plaintext client cannot talk to it.
+    auto plain = pto::v1::SceneService::NewStub(grpc::CreateChannel(
+        "127.0.0.1:" + std::to_string(f.server().port()), grpc::InsecureChannelCredentials()));
+    EXPECT_EQ(listScenes(*plain).error_code(), grpc::StatusCode::UNAVAILABLE);
+  }
+  options.tls_client_ca = d + "/ca.crt";
+  {
+    // Without a client certificate the handshake fails.
+    Fixture f(options, grpc::SslCredentials(trusting), "localhost");
+    EXPECT_EQ(listScenes(f.scenes()).error_code(), grpc::StatusCode::UNAVAILABLE);
+    grpc::SslCredentialsOptions with_cert = trusting;
+    with_cert.pem_private_key = readFile(d + "/client.key");
+    with_cert.pem_cert_chain = readFile(d + "/client.crt");
+    auto mutual = pto::v1::SceneService::NewStub(grpc::CreateChannel(
+        "localhost:" + std::to_string(f.server().port()), grpc::SslCredentials(with_cert)));
+    EXPECT_TRUE(listScenes(*mutual).ok());
+  }
+  fs::remove_all(d);
+}
+
+TEST(PlannerService, StartErrorsNameTheFlag) {
+  ServerOptions options = localOptions();
+  options.tls_cert = "/nonexistent/server.crt";
+  options.tls_key = "/nonexistent/server.key";
+  try {
+    (void)PtoServer::start(options);
+    ADD_FAILURE() << "started with missing TLS files";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--tls-"), std::string::npos) << e.what();
+  }
+  options = localOptions();
+  options.token_file = "/nonexistent/tokens";
+  try {
+    (void)PtoServer::start(options);
+    ADD_FAILURE() << "started with a missing token file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--token-file"), std::string::npos) << e.what();
+  }
+  options = localOptions();
+  options.listen = "256.1.1.1:1";
+  try {
+    (void)PtoServer::start(options);
+    ADD_FAILURE() << "listened on an impossible address";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--listen"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PlannerService, ShutdownSendsEveryStreamItsFinalMessage) {
+  auto f = std::make_unique<Fixture>();
+  pto::v1::Job submitted;
+  ASSERT_TRUE(f->submit(doorsRequest(25.0, 0), submitted).ok());
+  grpc::ClientContext plan_context;
+  Fixture::deadline(plan_context);
+  auto plan = f->planner().Plan(&plan_context, doorsRequest(25.0, 0));
+  grpc::ClientContext watch_context;
+  Fixture::deadline(watch_context);
+  pto::v1::JobRequest watch;
+  watch.set_job_id(submitted.job_id());
+  auto watcher = f->planner().WatchJob(&watch_context, watch);
+  pto::v1::PlanUpdate first;
+  ASSERT_TRUE(plan->Read(&first));
+  ASSERT_TRUE(watcher->Read(&first));
+  std::thread stopper([&] { f->server().shutdown(milliseconds(200)); });
+  const StreamLog plan_log = readAll(*plan);
+  const StreamLog watch_log = readAll(*watcher);
+  stopper.join();
+  for (const StreamLog* log : {&plan_log, &watch_log}) {
+    ASSERT_TRUE(log->status.ok()) << log->status.error_message();
+    ASSERT_EQ(log->finals, 1);
+    EXPECT_EQ(log->updates.back().final().status(), pto::v1::PLAN_STATUS_CANCELLED);
+    EXPECT_EQ(log->updates.back().final().message(), "the server is shutting down");
+  }
+}
+
+}  // namespace
+}  // namespace pto::server

@@ -1,0 +1,65 @@
+#pragma once
+
+// The pto-server configuration, from command-line flags and environment variables.
+//
+// Every flag --some-name has the variable PTO_SOME_NAME; a flag wins over its variable, and an
+// empty variable counts as unset. Values are validated here, ranges and combinations, with
+// messages that name the flag or variable the value came from ("--workers: must be between 0
+// and 256", "PTO_WORKERS: not an integer: 'abc'"). Files (TLS, tokens) are only named here; the
+// server reads them at startup.
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+namespace pto::server {
+
+struct ServerOptions {
+  /// gRPC address: "host:port" ("[::1]:50051" for IPv6; port 0 picks a free port, which the
+  /// server prints), or a "unix:" / "unix-abstract:" socket. --listen, PTO_LISTEN.
+  std::string listen = "0.0.0.0:50051";
+  /// Where scenes are stored; empty keeps them in memory only. --data-dir, PTO_DATA_DIR.
+  std::string data_dir;
+  /// Planning threads, 0..256; 0 is std::thread::hardware_concurrency(). --workers.
+  int workers = 0;
+  /// Jobs that may wait for a worker before submissions are refused. --max-queued.
+  std::size_t max_queued = 64;
+  /// Planning time limit of one job, seconds, > 0. --max-job-time.
+  double max_job_seconds = 300;
+  /// Roadmap vertex limit of one job; 0 for none. --max-job-vertices.
+  std::uint64_t max_job_vertices = 0;
+  /// Memory limit of one job, MiB; 0 for none. --max-job-memory-mb.
+  std::uint64_t max_job_memory_mb = 0;
+  /// Largest gRPC message, received or sent, MiB, 1..1024. --max-message-mb.
+  int max_message_mb = 64;
+  /// PEM files. Certificate and key go together; a client CA (which makes the server require
+  /// and verify client certificates) needs both. --tls-cert, --tls-key, --tls-client-ca.
+  std::string tls_cert, tls_key, tls_client_ca;
+  /// Bearer tokens, one per line (see bearer_auth.h); empty: no authentication. --token-file.
+  std::string token_file;
+  std::string log_level = "info";   ///< trace|debug|info|warn|error|off. --log-level.
+  std::string log_format = "text";  ///< text|json. --log-format.
+  /// Prometheus endpoint "host:port", e.g. 127.0.0.1:9090; empty: off. --metrics-address.
+  std::string metrics_address;
+  /// On SIGTERM/SIGINT, how long running jobs may go on before they are cancelled, seconds.
+  /// --shutdown-grace.
+  double shutdown_grace_seconds = 10;
+};
+
+/// What parseServerOptions found. exit_code >= 0 means: print `output` and exit with that code
+/// (0 after --help, `output` being the usage text; 2 on a usage error, `output` being the
+/// message). exit_code -1: run with `options`.
+struct ParsedOptions {
+  ServerOptions options;
+  int exit_code = -1;
+  std::string output;
+};
+
+/// `getenv` returns a variable's value or nullopt (tests pass a map; main wraps std::getenv).
+[[nodiscard]] ParsedOptions parseServerOptions(
+    int argc, const char* const* argv,
+    const std::function<std::optional<std::string>(const std::string&)>& getenv);
+
+}  // namespace pto::server

@@ -1,0 +1,276 @@
+// The pto-server binary as a process: started on port 0 with a data directory, driven over gRPC,
+// stopped with SIGTERM while a job streams to a watcher, restarted on the same data directory.
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "pto/server/scene_file.h"
+#include "pto/v1/planner_service.grpc.pb.h"
+#include "pto/v1/scene_service.grpc.pb.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using std::chrono::milliseconds;
+
+// A child process running pto-server with the given flags; its standard output is read for the
+// "listening on" line, its standard error goes to a log file in the data directory's parent.
+class ServerProcess {
+ public:
+  ServerProcess(const std::vector<std::string>& flags, const std::string& log_path) {
+    int out[2];
+    if (pipe(out) != 0) return;
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(out[1], STDOUT_FILENO);
+      const int log = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (log >= 0) dup2(log, STDERR_FILENO);
+      close(out[0]);
+      close(out[1]);
+      std::vector<std::string> args = {PTO_SERVER_BINARY};
+      args.insert(args.end(), flags.begin(), flags.end());
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    close(out[1]);
+    out_ = fdopen(out[0], "r");
+  }
+  ~ServerProcess() {
+    if (pid_ > 0 && !reaped_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+    if (out_ != nullptr) fclose(out_);
+  }
+  ServerProcess(const ServerProcess&) = delete;
+  ServerProcess& operator=(const ServerProcess&) = delete;
+
+  /// The port from "pto-server listening on HOST:PORT", or 0 if the process ended first.
+  int readPort() {
+    char line[512];
+    while (out_ != nullptr && std::fgets(line, sizeof(line), out_) != nullptr) {
+      const std::string text(line);
+      const std::string marker = "pto-server listening on ";
+      if (text.rfind(marker, 0) == 0) return std::stoi(text.substr(text.rfind(':') + 1));
+    }
+    return 0;
+  }
+
+  /// Sends `signal` and waits (at most `timeout`) for the exit; the exit status, or -1.
+  int stop(int signal, milliseconds timeout) {
+    kill(pid_, signal);
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        reaped_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(milliseconds(10));
+    }
+    return -1;
+  }
+
+  /// Waits for the process to end by itself; its exit status.
+  int wait() {
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    reaped_ = true;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+
+  std::string readStdout() {
+    std::string text;
+    char buffer[512];
+    while (out_ != nullptr && std::fgets(buffer, sizeof(buffer), out_) != nullptr) text += buffer;
+    return text;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  bool reaped_ = false;
+  FILE* out_ = nullptr;
+};
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+pto::v1::Scene doors() {
+  return pto::server::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+}
+
+template <typename Context>
+void deadline(Context& context, milliseconds timeout = milliseconds(20000)) {
+  context.set_deadline(std::chrono::system_clock::now() + timeout);
+}
+
+class ServerProcessTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() /
+            ("pto-process-" + std::to_string(getpid()) + "-" +
+             std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+    fs::create_directories(root_);
+    data_ = (root_ / "data").string();
+    log_ = (root_ / "server.log").string();
+  }
+  void TearDown() override {
+    if (HasFailure() || std::getenv("PTO_SHOW_LOG") != nullptr) std::cerr << "server log:\n" << readFile(log_);
+    fs::remove_all(root_);
+  }
+
+  std::vector<std::string> flags() const {
+    return {"--listen", "127.0.0.1:0", "--data-dir", data_, "--workers", "2",
+            "--shutdown-grace", "0.3", "--log-format", "json"};
+  }
+
+  fs::path root_;
+  std::string data_;
+  std::string log_;
+};
+
+TEST_F(ServerProcessTest, ServesStopsCleanlyOnSigtermAndKeepsItsScenes) {
+  ServerProcess server(flags(), log_);
+  const int port = server.readPort();
+  ASSERT_GT(port, 0) << "pto-server did not print its port";
+  auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
+                                     grpc::InsecureChannelCredentials());
+  auto scenes = pto::v1::SceneService::NewStub(channel);
+  auto planner = pto::v1::PlannerService::NewStub(channel);
+
+  {
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::PutSceneRequest put;
+    put.set_scene_id("doors");
+    *put.mutable_scene() = doors();
+    pto::v1::SceneInfo info;
+    const grpc::Status status = scenes->PutScene(&context, put, &info);
+    ASSERT_TRUE(status.ok()) << status.error_message();
+    EXPECT_EQ(info.version(), 1);
+  }
+  {
+    // A short plan on the stored scene runs to the end.
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::PlanRequest request;
+    request.mutable_stored()->set_scene_id("doors");
+    request.mutable_overrides()->set_max_iterations(300);
+    auto reader = planner->Plan(&context, request);
+    pto::v1::PlanUpdate update, last;
+    int improvements = 0;
+    while (reader->Read(&update)) {
+      improvements += update.has_improvement();
+      last = update;
+    }
+    ASSERT_TRUE(reader->Finish().ok());
+    EXPECT_GE(improvements, 1);
+    EXPECT_EQ(last.final().status(), pto::v1::PLAN_STATUS_COMPLETE);
+  }
+
+  // A long job with a watcher, then SIGTERM: the watcher gets the final message, exit 0.
+  pto::v1::PlanRequest endless;
+  endless.mutable_stored()->set_scene_id("doors");
+  endless.mutable_overrides()->set_time_budget(60.0);
+  pto::v1::Job job;
+  {
+    grpc::ClientContext context;
+    deadline(context);
+    ASSERT_TRUE(planner->SubmitPlan(&context, endless, &job).ok());
+  }
+  grpc::ClientContext watch_context;
+  deadline(watch_context);
+  pto::v1::JobRequest watch;
+  watch.set_job_id(job.job_id());
+  auto watcher = planner->WatchJob(&watch_context, watch);
+  pto::v1::PlanUpdate update;
+  ASSERT_TRUE(watcher->Read(&update));
+
+  const auto sent = std::chrono::steady_clock::now();
+  const int code = server.stop(SIGTERM, milliseconds(10000));
+  pto::v1::PlanUpdate last;
+  while (watcher->Read(&update)) last = update;
+  EXPECT_TRUE(watcher->Finish().ok());
+  EXPECT_EQ(code, 0) << "pto-server's exit status after SIGTERM";
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - sent).count(), 5.0);
+  ASSERT_TRUE(last.has_final());
+  EXPECT_EQ(last.final().status(), pto::v1::PLAN_STATUS_CANCELLED);
+  EXPECT_EQ(last.final().message(), "the server is shutting down");
+
+  // The log is JSON lines with the job's events.
+  const std::string log = readFile(log_);
+  EXPECT_NE(log.find("\"msg\":\"event=job_submitted job=" + job.job_id()), std::string::npos);
+  EXPECT_NE(log.find("\"msg\":\"event=job_finished job=" + job.job_id() + " state=cancelled"),
+            std::string::npos);
+  EXPECT_NE(log.find("event=server_stopped"), std::string::npos);
+
+  // The data directory holds the scene; a restarted server serves it.
+  bool stored = false;
+  for (const auto& entry : fs::recursive_directory_iterator(data_)) {
+    stored = stored || entry.path().filename().string().find("doors") != std::string::npos;
+  }
+  EXPECT_TRUE(stored) << "no file for scene 'doors' under " << data_;
+  ServerProcess again(flags(), log_);
+  const int port2 = again.readPort();
+  ASSERT_GT(port2, 0);
+  auto scenes2 = pto::v1::SceneService::NewStub(grpc::CreateChannel(
+      "127.0.0.1:" + std::to_string(port2), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext context;
+  deadline(context);
+  pto::v1::GetSceneRequest get;
+  get.set_scene_id("doors");
+  pto::v1::GetSceneResponse got;
+  ASSERT_TRUE(scenes2->GetScene(&context, get, &got).ok());
+  EXPECT_EQ(got.info().version(), 1);
+  auto health = grpc::health::v1::Health::NewStub(grpc::CreateChannel(
+      "127.0.0.1:" + std::to_string(port2), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext hc;
+  deadline(hc);
+  grpc::health::v1::HealthCheckResponse hr;
+  ASSERT_TRUE(health->Check(&hc, grpc::health::v1::HealthCheckRequest{}, &hr).ok());
+  EXPECT_EQ(hr.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  EXPECT_EQ(again.stop(SIGINT, milliseconds(10000)), 0);
+}
+
+TEST_F(ServerProcessTest, BadFlagsExitWithUsageErrorsNamingTheFlag) {
+  for (const auto& [flag, value] : std::vector<std::pair<std::string, std::string>>{
+           {"--workers", "-3"}, {"--max-message-mb", "0"}, {"--log-format", "xml"}}) {
+    SCOPED_TRACE(flag);
+    fs::remove(log_);
+    ServerProcess server({"--listen", "127.0.0.1:0", flag, value}, log_);
+    EXPECT_EQ(server.wait(), 2);
+    EXPECT_NE(readFile(log_).find(flag), std::string::npos) << readFile(log_);
+  }
+  // An address it cannot listen on: exit 1 naming --listen.
+  fs::remove(log_);
+  ServerProcess server({"--listen", "256.0.0.1:1"}, log_);
+  EXPECT_EQ(server.wait(), 1);
+  EXPECT_NE(readFile(log_).find("--listen"), std::string::npos) << readFile(log_);
+}
+
+}  // namespace
