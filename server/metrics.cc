@@ -196,7 +196,7 @@ std::string Metrics::renderPrometheus() const {
   out.family("pto_improvements_sent_total", "counter",
              "Better path trees sent to watching clients.")
       .sample(improvements_sent_.load(std::memory_order_relaxed));
-  out.family("pto_active_streams", "gauge", "Open WatchJob streams.")
+  out.family("pto_active_streams", "gauge", "Open Plan and WatchJob streams.")
       .sample(active_streams_.load(std::memory_order_relaxed));
   out.family("pto_scenes_stored", "gauge", "Scenes in the scene registry.")
       .sample(gauges.scenes_stored);

@@ -23,6 +23,7 @@
 
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "pto/core/check.h"
+#include "pto/core/planner.h"
 #include "pto/server/pto_server.h"
 #include "pto/server/scene_conversion.h"
 #include "pto/server/scene_file.h"
@@ -780,6 +781,80 @@ TEST(PlannerService, ShutdownSendsEveryStreamItsFinalMessage) {
     EXPECT_EQ(log->updates.back().final().status(), pto::v1::PLAN_STATUS_CANCELLED);
     EXPECT_EQ(log->updates.back().final().message(), "the server is shutting down");
   }
+}
+
+// Resident memory of this process, kiB (from /proc/self/status).
+long residentKib() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  }
+  return -1;
+}
+
+TEST(PlannerServiceLoad, FiftyConcurrentSmallJobsFinishWithTheEnginesResults) {
+  constexpr int kThreads = 5;
+  constexpr int kJobsPerThread = 10;
+  constexpr std::uint64_t kIterations = 250;
+  constexpr int kSeeds = 5;
+  // The engine is deterministic for a seed and an iteration cap: in-process results to compare.
+  std::vector<double> expected(kSeeds);
+  std::vector<bool> expected_complete(kSeeds);
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    core::Scene scene = sceneFromProto(doors());
+    scene.planner.time_budget = 0.0;
+    scene.planner.max_iterations = kIterations;
+    scene.planner.seed = seed + 1;
+    core::Planner planner(core::Problem::create(scene));
+    const core::PlanResult result = planner.solve();
+    ASSERT_TRUE(result.tree.has_value());
+    expected[seed] = result.tree->expected_cost;
+    expected_complete[seed] = result.status == core::PlanStatus::kComplete;
+  }
+  ServerOptions options = localOptions();
+  options.max_queued = 64;
+  Fixture f(options);
+  const long rss_before = residentKib();
+  // complete: the final status agrees with the engine's (complete or not).
+  std::atomic<int> complete{0}, matching{0}, failures{0};
+  std::vector<std::thread> clients;
+  for (int t = 0; t < kThreads; ++t) {
+    clients.emplace_back([&, t] {
+      for (int j = 0; j < kJobsPerThread; ++j) {
+        const int seed = (t * kJobsPerThread + j) % kSeeds;
+        pto::v1::PlanRequest request = doorsRequest(60.0, kIterations);
+        request.mutable_overrides()->set_seed(seed + 1);
+        grpc::ClientContext context;
+        Fixture::deadline(context, milliseconds(120000));
+        const StreamLog log = readAll(*f.planner().Plan(&context, request));
+        if (!log.status.ok() || log.updates.empty() || !log.updates.back().has_final()) {
+          ++failures;
+          continue;
+        }
+        const pto::v1::PlanFinal& final = log.updates.back().final();
+        complete += (final.status() == pto::v1::PLAN_STATUS_COMPLETE) == expected_complete[seed];
+        matching += final.tree().expected_cost() == expected[seed];
+      }
+    });
+  }
+  for (auto& c : clients) c.join();
+  const long rss_after = residentKib();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(complete.load(), kThreads * kJobsPerThread);
+  EXPECT_EQ(matching.load(), kThreads * kJobsPerThread) << "trees differ from the engine's";
+  // Finished jobs keep their best tree (for GetJob), so memory grows with them, but boundedly:
+  // 50 doors trees are far below this.
+  std::cerr << "resident memory: " << rss_before / 1024 << " MiB before, " << rss_after / 1024
+            << " MiB after 50 jobs\n";
+  EXPECT_LT(rss_after - rss_before, 256 * 1024);
+  pto::v1::ListJobsRequest list;
+  list.set_state(pto::v1::JOB_STATE_DONE);
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  pto::v1::ListJobsResponse response;
+  ASSERT_TRUE(f.planner().ListJobs(&context, list, &response).ok());
+  EXPECT_EQ(response.jobs_size(), kThreads * kJobsPerThread);
 }
 
 }  // namespace

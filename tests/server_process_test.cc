@@ -1,7 +1,10 @@
 // The pto-server binary as a process: started on port 0 with a data directory, driven over gRPC,
 // stopped with SIGTERM while a job streams to a watcher, restarted on the same data directory.
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -77,6 +80,15 @@ class ServerProcess {
     return 0;
   }
 
+  /// The port from the next "metrics on HOST:PORT" line, or 0.
+  int readMetricsPort() {
+    char line[512];
+    if (out_ == nullptr || std::fgets(line, sizeof(line), out_) == nullptr) return 0;
+    const std::string text(line);
+    if (text.rfind("metrics on ", 0) != 0) return 0;
+    return std::stoi(text.substr(text.rfind(':') + 1));
+  }
+
   /// Sends `signal` and waits (at most `timeout`) for the exit; the exit status, or -1.
   int stop(int signal, milliseconds timeout) {
     kill(pid_, signal);
@@ -112,6 +124,27 @@ class ServerProcess {
   bool reaped_ = false;
   FILE* out_ = nullptr;
 };
+
+// GET http://127.0.0.1:port/path over a plain socket; the whole response, headers included.
+std::string httpGet(int port, const std::string& path) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return {};
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<std::uint16_t>(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string response;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0) {
+    const std::string request = "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
+    if (write(fd, request.data(), request.size()) == static_cast<ssize_t>(request.size())) {
+      char buffer[4096];
+      ssize_t n = 0;
+      while ((n = read(fd, buffer, sizeof(buffer))) > 0) response.append(buffer, n);
+    }
+  }
+  close(fd);
+  return response;
+}
 
 std::string readFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -155,9 +188,13 @@ class ServerProcessTest : public ::testing::Test {
 };
 
 TEST_F(ServerProcessTest, ServesStopsCleanlyOnSigtermAndKeepsItsScenes) {
-  ServerProcess server(flags(), log_);
+  std::vector<std::string> with_metrics = flags();
+  with_metrics.insert(with_metrics.end(), {"--metrics-address", "127.0.0.1:0"});
+  ServerProcess server(with_metrics, log_);
   const int port = server.readPort();
   ASSERT_GT(port, 0) << "pto-server did not print its port";
+  const int metrics_port = server.readMetricsPort();
+  ASSERT_GT(metrics_port, 0) << "pto-server did not print its metrics port";
   auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
                                      grpc::InsecureChannelCredentials());
   auto scenes = pto::v1::SceneService::NewStub(channel);
@@ -210,6 +247,15 @@ TEST_F(ServerProcessTest, ServesStopsCleanlyOnSigtermAndKeepsItsScenes) {
   auto watcher = planner->WatchJob(&watch_context, watch);
   pto::v1::PlanUpdate update;
   ASSERT_TRUE(watcher->Read(&update));
+
+  // The metrics endpoint counts what happened so far.
+  const std::string metrics = httpGet(metrics_port, "/metrics");
+  EXPECT_NE(metrics.find("200 OK"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("pto_scenes_stored 1"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("pto_jobs_submitted_total 2"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("pto_jobs{state=\"running\"} 1"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("pto_jobs_finished_total{state=\"done\"} 1"), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("pto_active_streams 1"), std::string::npos) << metrics;
 
   const auto sent = std::chrono::steady_clock::now();
   const int code = server.stop(SIGTERM, milliseconds(10000));
