@@ -23,6 +23,7 @@ JobStream::JobStream(grpc::CallbackServerContext* context, JobManager& jobs,
       link_(std::make_shared<Link>()) {
   link_->stream = this;
   if (options_.metrics != nullptr) options_.metrics->streamOpened();
+  if (options_.open_streams != nullptr) ++*options_.open_streams;
   listener_ = job_->addListener([link = link_] {
     JobStream* stream = nullptr;
     {
@@ -99,7 +100,7 @@ void JobStream::OnWriteDone(bool ok) {
     }
     sending_ = Sent::kNothing;
   }
-  if (!ok && options_.owns_job) jobs_.cancel(job_->id(), "the client went away");
+  if (!ok) cancelOwnedJob();
   pump();
 }
 
@@ -108,12 +109,15 @@ void JobStream::OnCancel() {
     const std::lock_guard<std::mutex> lock(mutex_);
     cancelled_ = true;
   }
-  if (options_.owns_job) {
-    const bool deadline = std::chrono::system_clock::now() >= context_->deadline();
-    jobs_.cancel(job_->id(), deadline ? "the call's deadline passed"
-                                      : "the client cancelled the call");
-  }
+  cancelOwnedJob();
   pump();
+}
+
+void JobStream::cancelOwnedJob() {
+  if (!options_.owns_job) return;
+  // A failed write and OnCancel both mean the call is over; the first reason given is kept.
+  const bool deadline = std::chrono::system_clock::now() >= context_->deadline();
+  jobs_.cancel(job_->id(), deadline ? "the call's deadline passed" : "the client cancelled the call");
 }
 
 void JobStream::OnDone() {
@@ -126,6 +130,7 @@ void JobStream::OnDone() {
   }
   job_->removeListener(listener_);
   if (options_.metrics != nullptr) options_.metrics->streamClosed();
+  if (options_.open_streams != nullptr) --*options_.open_streams;
   if (last) delete this;
 }
 

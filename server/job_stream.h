@@ -17,6 +17,7 @@
 // A stream that owns its job (Plan) cancels it when the call is cancelled (by the client, its
 // deadline or a disconnect); a watcher's stream (WatchJob) only stops watching.
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -38,6 +39,7 @@ class JobStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
     std::chrono::milliseconds progress_interval{250};
     Metrics* metrics = nullptr;  ///< optional
     const char* method = "WatchJob";  ///< for metrics
+    std::atomic<int>* open_streams = nullptr;  ///< optional: counts streams until OnDone
   };
 
   /// Starts streaming `job` at once (its current best tree first, if any).
@@ -62,6 +64,8 @@ class JobStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
   ~JobStream() override = default;
   /// Sends the newest update, or finishes, unless a write is in flight.
   void pump();
+  /// For a stream that owns its job: cancels it, naming the deadline or the client.
+  void cancelOwnedJob();
 
   grpc::CallbackServerContext* const context_;
   JobManager& jobs_;

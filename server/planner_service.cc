@@ -73,6 +73,7 @@ grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::startStream(
   stream.progress_interval = options_.progress_interval;
   stream.metrics = options_.metrics;
   stream.method = method;
+  stream.open_streams = &open_streams_;
   return new JobStream(context, jobs_, std::move(job), stream);
 }
 

@@ -7,6 +7,7 @@
 // workers and answer, or start a JobStream that the job's listener feeds. Every error is a status
 // naming the field at fault; no exception leaves a handler.
 
+#include <atomic>
 #include <chrono>
 #include <optional>
 
@@ -47,6 +48,9 @@ class PlannerServiceImpl final : public pto::v1::PlannerService::CallbackService
   grpc::ServerUnaryReactor* GetJob(grpc::CallbackServerContext* context,
                                    const pto::v1::JobRequest* request,
                                    pto::v1::Job* response) override;
+  /// Plan and WatchJob streams not yet done.
+  [[nodiscard]] int openStreams() const { return open_streams_.load(); }
+
   grpc::ServerUnaryReactor* ListJobs(grpc::CallbackServerContext* context,
                                      const pto::v1::ListJobsRequest* request,
                                      pto::v1::ListJobsResponse* response) override;
@@ -72,6 +76,7 @@ class PlannerServiceImpl final : public pto::v1::PlannerService::CallbackService
   JobManager& jobs_;
   const SceneRegistry& registry_;
   const Options options_;
+  std::atomic<int> open_streams_{0};
 };
 
 }  // namespace pto::server

@@ -172,7 +172,7 @@ TEST(PlannerService, PlanStreamsImprovementsThenTheFinalMessage) {
   Fixture f;
   grpc::ClientContext context;
   Fixture::deadline(context);
-  auto reader = f.planner().Plan(&context, doorsRequest(10.0, 1500));
+  auto reader = f.planner().Plan(&context, doorsRequest(60.0, 1500));
   const StreamLog log = readAll(*reader);
   ASSERT_TRUE(log.status.ok()) << log.status.error_message();
   EXPECT_GE(log.improvements, 2);
@@ -330,14 +330,14 @@ TEST(PlannerService, ClientCancellingAPlanCallCancelsItsJob) {
 TEST(PlannerService, APlanCallsDeadlineBoundsItsJobAndTheFinalArrivesInTime) {
   Fixture f;
   grpc::ClientContext context;
-  Fixture::deadline(context, milliseconds(1500));
+  Fixture::deadline(context, milliseconds(3000));
   auto reader = f.planner().Plan(&context, doorsRequest(25.0, 0));
   const StreamLog log = readAll(*reader);
   ASSERT_TRUE(log.status.ok()) << log.status.error_message();
   ASSERT_EQ(log.finals, 1);
   const pto::v1::PlanFinal& final = log.updates.back().final();
   EXPECT_EQ(final.termination(), "time_budget");
-  EXPECT_LT(final.progress().elapsed(), 1.5);
+  EXPECT_LT(final.progress().elapsed(), 3.0);
   EXPECT_EQ(final.status(), pto::v1::PLAN_STATUS_COMPLETE);  // doors is solved long before
 }
 

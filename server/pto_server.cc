@@ -40,8 +40,8 @@ std::shared_ptr<grpc::ServerCredentials> credentials(const ServerOptions& o) {
 
 const char* stateName(JobState s) { return toString(s); }
 
-// How long the calls still open after the jobs have ended may take to finish at shutdown.
-constexpr std::chrono::milliseconds kDrainTime{500};
+// How long the streams may take, after their jobs have ended, to deliver their final messages.
+constexpr std::chrono::seconds kDrainTime{5};
 
 }  // namespace
 
@@ -156,9 +156,13 @@ void PtoServer::shutdown(std::chrono::milliseconds grace) {
   // message as the job ends.
   if (jobs_) jobs_->shutdown(grace);
   if (server_) {
-    // Then the server: new calls are refused, and calls still open (a final message still on
-    // its way, a unary call in progress) get a moment before they are cancelled.
-    server_->Shutdown(std::chrono::system_clock::now() + kDrainTime);
+    // Then the server: the streams send their final messages and finish (given up to
+    // kDrainTime), then calls still open are cancelled and new ones refused.
+    const auto drain_end = std::chrono::steady_clock::now() + kDrainTime;
+    while (planner_service_->openStreams() > 0 && std::chrono::steady_clock::now() < drain_end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    server_->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(100));
   }
   metrics_http_.reset();
   core::log::info("event=server_stopped");

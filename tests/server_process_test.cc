@@ -1,24 +1,14 @@
 // The pto-server binary as a process: started on port 0 with a data directory, driven over gRPC,
 // stopped with SIGTERM while a job streams to a watcher, restarted on the same data directory.
 
-#include <arpa/inet.h>
-#include <fcntl.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <cstdio>
 #include <cstdlib>
-#include <cstring>
-#include <iostream>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
+#include <iostream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <grpcpp/grpcpp.h>
@@ -28,130 +18,16 @@
 #include "pto/server/scene_file.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 #include "pto/v1/scene_service.grpc.pb.h"
+#include "server_process.h"
 
 namespace {
 
 namespace fs = std::filesystem;
+using pto::testing::ServerProcess;
+using pto::testing::httpGet;
+using pto::testing::readFile;
 using std::chrono::milliseconds;
 
-// A child process running pto-server with the given flags; its standard output is read for the
-// "listening on" line, its standard error goes to a log file in the data directory's parent.
-class ServerProcess {
- public:
-  ServerProcess(const std::vector<std::string>& flags, const std::string& log_path) {
-    int out[2];
-    if (pipe(out) != 0) return;
-    pid_ = fork();
-    if (pid_ == 0) {
-      dup2(out[1], STDOUT_FILENO);
-      const int log = open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-      if (log >= 0) dup2(log, STDERR_FILENO);
-      close(out[0]);
-      close(out[1]);
-      std::vector<std::string> args = {PTO_SERVER_BINARY};
-      args.insert(args.end(), flags.begin(), flags.end());
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    close(out[1]);
-    out_ = fdopen(out[0], "r");
-  }
-  ~ServerProcess() {
-    if (pid_ > 0 && !reaped_) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-    if (out_ != nullptr) fclose(out_);
-  }
-  ServerProcess(const ServerProcess&) = delete;
-  ServerProcess& operator=(const ServerProcess&) = delete;
-
-  /// The port from "pto-server listening on HOST:PORT", or 0 if the process ended first.
-  int readPort() {
-    char line[512];
-    while (out_ != nullptr && std::fgets(line, sizeof(line), out_) != nullptr) {
-      const std::string text(line);
-      const std::string marker = "pto-server listening on ";
-      if (text.rfind(marker, 0) == 0) return std::stoi(text.substr(text.rfind(':') + 1));
-    }
-    return 0;
-  }
-
-  /// The port from the next "metrics on HOST:PORT" line, or 0.
-  int readMetricsPort() {
-    char line[512];
-    if (out_ == nullptr || std::fgets(line, sizeof(line), out_) == nullptr) return 0;
-    const std::string text(line);
-    if (text.rfind("metrics on ", 0) != 0) return 0;
-    return std::stoi(text.substr(text.rfind(':') + 1));
-  }
-
-  /// Sends `signal` and waits (at most `timeout`) for the exit; the exit status, or -1.
-  int stop(int signal, milliseconds timeout) {
-    kill(pid_, signal);
-    const auto end = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < end) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        reaped_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(milliseconds(10));
-    }
-    return -1;
-  }
-
-  /// Waits for the process to end by itself; its exit status.
-  int wait() {
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    reaped_ = true;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  }
-
-  std::string readStdout() {
-    std::string text;
-    char buffer[512];
-    while (out_ != nullptr && std::fgets(buffer, sizeof(buffer), out_) != nullptr) text += buffer;
-    return text;
-  }
-
- private:
-  pid_t pid_ = -1;
-  bool reaped_ = false;
-  FILE* out_ = nullptr;
-};
-
-// GET http://127.0.0.1:port/path over a plain socket; the whole response, headers included.
-std::string httpGet(int port, const std::string& path) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) return {};
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(static_cast<std::uint16_t>(port));
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  std::string response;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0) {
-    const std::string request = "GET " + path + " HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n";
-    if (write(fd, request.data(), request.size()) == static_cast<ssize_t>(request.size())) {
-      char buffer[4096];
-      ssize_t n = 0;
-      while ((n = read(fd, buffer, sizeof(buffer))) > 0) response.append(buffer, n);
-    }
-  }
-  close(fd);
-  return response;
-}
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 pto::v1::Scene doors() {
   return pto::server::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
