@@ -14,3 +14,11 @@ pto_add_test(NAME pto_server_process_test LABEL integration TIMEOUT 300
 target_compile_definitions(pto_server_process_test PRIVATE
   PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>")
 add_dependencies(pto_server_process_test pto-server)
+
+# The pto CLI against a pto-server process: every command and exit code.
+pto_add_test(NAME pto_cli_test LABEL integration TIMEOUT 300
+  SOURCES cli_test.cc server_process.cc
+  LIBS pto::proto)
+target_compile_definitions(pto_cli_test PRIVATE
+  PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>" PTO_CLI_BINARY="$<TARGET_FILE:pto>")
+add_dependencies(pto_cli_test pto-server pto)

@@ -1,0 +1,40 @@
+# pto::client — the client side: depends on the wire schema (pto::proto), never on pto::core or
+# pto::server, so the CLI does not link the planner.
+
+# Cairo (Debian: libcairo2-dev) has a pkg-config file and no CMake config.
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+
+# pto::picture — top-down pictures of a scene and a path tree (SVG, PNG).
+add_library(pto_picture
+  tree_picture.cc
+)
+add_library(pto::picture ALIAS pto_picture)
+target_include_directories(pto_picture PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
+target_link_libraries(pto_picture
+  PUBLIC pto::proto
+  PRIVATE PkgConfig::CAIRO pto::build_flags)
+
+# pto::client — the client library: a channel and one method per call of both services.
+add_library(pto_client
+  connection_options.cc
+  pto_client.cc
+)
+add_library(pto::client ALIAS pto_client)
+target_include_directories(pto_client PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
+target_link_libraries(pto_client
+  PUBLIC pto::proto
+  PRIVATE pto::build_flags)
+
+# pto — the command line client (pto --help; docs/cli.md).
+add_executable(pto
+  cli.cc
+  pto_cli_main.cc
+)
+target_link_libraries(pto PRIVATE pto::client pto::picture pto::build_flags)
+
+if(PTO_BUILD_TESTS)
+  # The test decodes the PNGs it writes with cairo.
+  pto_add_test(NAME pto_picture_test LABEL unit
+    SOURCES tree_picture_test.cc
+    LIBS pto::picture PkgConfig::CAIRO)
+endif()

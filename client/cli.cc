@@ -1,0 +1,557 @@
+#include "pto/client/cli.h"
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <google/protobuf/util/json_util.h>
+
+#include "pto/client/pto_client.h"
+#include "pto/client/tree_picture.h"
+
+namespace pto::client {
+namespace {
+
+using std::chrono::milliseconds;
+
+// An error that ends the command with an exit code and a message.
+struct CliError : std::runtime_error {
+  CliError(int code, const std::string& message) : std::runtime_error(message), exit_code(code) {}
+  int exit_code;
+};
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CliError(kExitInvalidInput, path + ": cannot read the file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void writeText(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  if (!out) throw CliError(kExitInvalidInput, path + ": cannot write the file");
+}
+
+template <typename Message>
+Message parseJsonFile(const std::string& path, const char* what) {
+  Message message;
+  google::protobuf::util::JsonParseOptions options;
+  options.ignore_unknown_fields = false;
+  const auto status = google::protobuf::util::JsonStringToMessage(readText(path), &message, options);
+  if (!status.ok()) {
+    throw CliError(kExitInvalidInput,
+                   path + ": not a valid " + what + ": " + std::string(status.message()));
+  }
+  return message;
+}
+
+std::string toJson(const google::protobuf::Message& message, bool pretty) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.preserve_proto_field_names = true;
+  options.add_whitespace = pretty;
+  std::string text;
+  (void)google::protobuf::util::MessageToJsonString(message, &text, options);
+  if (!pretty && !text.empty() && text.back() == '\n') text.pop_back();
+  return text;
+}
+
+const char* codeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
+    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::INTERNAL: return "INTERNAL";
+    default: return "ERROR";
+  }
+}
+
+// A failed call ends the command: input errors exit 4, the rest 3.
+void check(const grpc::Status& status, const std::string& what) {
+  if (status.ok()) return;
+  const grpc::StatusCode c = status.error_code();
+  const bool input = c == grpc::StatusCode::INVALID_ARGUMENT || c == grpc::StatusCode::NOT_FOUND ||
+                     c == grpc::StatusCode::FAILED_PRECONDITION;
+  throw CliError(input ? kExitInvalidInput : kExitServer,
+                 what + ": " + codeName(c) + ": " + status.error_message());
+}
+
+// "10s", "500ms", "2m", "1.5" (seconds).
+double parseDuration(const std::string& text) {
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    throw CliError(kExitUsage, "--time: not a duration: '" + text + "' (e.g. 10s, 500ms, 2m)");
+  }
+  const std::string unit = text.substr(used);
+  double factor = 1.0;
+  if (unit == "ms") {
+    factor = 0.001;
+  } else if (unit == "m" || unit == "min") {
+    factor = 60.0;
+  } else if (!unit.empty() && unit != "s") {
+    throw CliError(kExitUsage, "--time: unknown unit '" + unit + "' (s, ms or m)");
+  }
+  const double seconds = value * factor;
+  if (!std::isfinite(seconds) || seconds <= 0.0) {
+    throw CliError(kExitUsage, "--time: must be a positive duration, got '" + text + "'");
+  }
+  return seconds;
+}
+
+pto::v1::JobState parseState(const std::string& name) {
+  if (name.empty() || name == "all") return pto::v1::JOB_STATE_UNSPECIFIED;
+  for (const auto& [n, s] : std::vector<std::pair<std::string, pto::v1::JobState>>{
+           {"queued", pto::v1::JOB_STATE_QUEUED}, {"running", pto::v1::JOB_STATE_RUNNING},
+           {"done", pto::v1::JOB_STATE_DONE}, {"cancelled", pto::v1::JOB_STATE_CANCELLED},
+           {"failed", pto::v1::JOB_STATE_FAILED}}) {
+    if (n == name) return s;
+  }
+  throw CliError(kExitUsage, "--state: one of queued, running, done, cancelled, failed, all; got '" +
+                                 name + "'");
+}
+
+std::string stateName(pto::v1::JobState state) {
+  std::string name = pto::v1::JobState_Name(state);
+  name = name.substr(std::string("JOB_STATE_").size());
+  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return name;
+}
+
+std::string statusName(pto::v1::PlanStatus status) {
+  std::string name = pto::v1::PlanStatus_Name(status);
+  name = name.substr(std::string("PLAN_STATUS_").size());
+  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return name;
+}
+
+int exitCodeFor(const pto::v1::PlanFinal& final) {
+  switch (final.status()) {
+    case pto::v1::PLAN_STATUS_COMPLETE:
+      return kExitOk;
+    case pto::v1::PLAN_STATUS_FAILED:
+      return kExitInvalidInput;
+    default:
+      return kExitIncomplete;
+  }
+}
+
+std::string fixed(double value, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << value;
+  return s.str();
+}
+
+// Prints a plan's or a watch's updates: a live line on a terminal, plain lines otherwise, or one
+// JSON object per line.
+class UpdatePrinter {
+ public:
+  UpdatePrinter(std::ostream& out, bool interactive, bool json)
+      : out_(out), interactive_(interactive && !json), json_(json) {}
+
+  bool operator()(const pto::v1::PlanUpdate& update) {
+    if (json_) {
+      out_ << toJson(update, false) << "\n" << std::flush;
+      return true;
+    }
+    if (update.has_progress()) {
+      const auto& p = update.progress();
+      if (interactive_) {
+        out_ << "\r\033[K" << fixed(p.elapsed(), 1) << " s  samples " << p.iterations()
+             << "  beliefs " << p.belief_nodes() << "  best cost "
+             << (p.best_solved_probability() > 0 ? fixed(p.best_expected_cost(), 3) : "-")
+             << "  covered " << fixed(100.0 * p.best_solved_probability(), 0) << "%"
+             << std::flush;
+        live_ = true;
+      }
+      return true;
+    }
+    clearLive();
+    if (update.has_improvement()) {
+      const auto& i = update.improvement();
+      int solved = 0;
+      for (const auto& h : i.hypothesis_costs()) solved += h.solved();
+      out_ << "improvement  " << fixed(i.elapsed(), 3) << " s  expected cost "
+           << fixed(i.expected_cost(), 4) << "  solved " << solved << "/"
+           << i.hypothesis_costs_size() << " hypotheses" << "\n" << std::flush;
+    } else if (update.has_final()) {
+      const auto& f = update.final();
+      out_ << "final  " << statusName(f.status()) << "  (" << f.termination() << ")";
+      if (f.has_tree() && f.tree().nodes_size() > 0) {
+        out_ << "  expected cost " << fixed(f.tree().expected_cost(), 4);
+      }
+      out_ << "  after " << fixed(f.progress().elapsed(), 2) << " s, " << f.progress().iterations()
+           << " samples, " << f.progress().vertices() << " vertices, "
+           << f.progress().belief_nodes() << " belief nodes";
+      if (!f.message().empty()) out_ << "\n  " << f.message();
+      if (f.unsolved_hypotheses_size() > 0) {
+        out_ << "\n  unsolved:";
+        for (const auto& h : f.unsolved_hypotheses()) out_ << " " << h;
+      }
+      out_ << "\n" << std::flush;
+    }
+    return true;
+  }
+
+  void clearLive() {
+    if (live_) out_ << "\r\033[K";
+    live_ = false;
+  }
+
+ private:
+  std::ostream& out_;
+  const bool interactive_;
+  const bool json_;
+  bool live_ = false;
+};
+
+// The first branch to follow: the path from the root to its first observation (or goal), and
+// what each outcome there leads to.
+void printTreeSummary(const pto::v1::PathTree& tree, std::ostream& out) {
+  if (tree.nodes_size() == 0) return;
+  int node = 0;
+  while (tree.nodes(node).children_size() == 1) node = tree.nodes(node).children(0);
+  const auto& at = tree.nodes(node);
+  out << "tree  " << tree.nodes_size() << " nodes; first stop at (";
+  for (int i = 0; i < at.configuration().values_size(); ++i) {
+    out << (i ? ", " : "") << fixed(at.configuration().values(i), 2);
+  }
+  out << ")";
+  if (at.children_size() > 1) out << ", where it observes and branches " << at.children_size() << " ways";
+  out << "\n";
+  for (const auto& t : tree.trajectories()) {
+    out << "  " << std::left << std::setw(28) << t.name() << std::right << " cost "
+        << fixed(t.cost(), 3) << (t.solved() ? "" : "  (unsolved)") << "\n";
+  }
+}
+
+// A picture, or an input error (a tree it cannot draw, a path it cannot write).
+void drawPicture(const pto::v1::Scene& scene, const pto::v1::PathTree* tree, const std::string& path) {
+  try {
+    writeTreePicture(scene, tree, path);
+  } catch (const std::exception& e) {
+    throw CliError(kExitInvalidInput, e.what());
+  }
+}
+
+struct Global {
+  std::string server;
+  std::string token;
+  std::string token_file;
+  bool tls = false;
+  std::string ca, cert, key;
+  double timeout = 30.0;
+};
+
+ConnectionOptions connection(const Global& g, const CliEnvironment& env) {
+  ConnectionOptions o;
+  o.target = !g.server.empty() ? g.server : env.getenv("PTO_SERVER").value_or("localhost:50051");
+  o.token = g.token;
+  if (o.token.empty() && !g.token_file.empty()) {
+    std::string text = readText(g.token_file);
+    const auto end = text.find_first_of("\r\n");
+    o.token = text.substr(0, end);
+  }
+  if (o.token.empty()) o.token = env.getenv("PTO_TOKEN").value_or("");
+  o.tls = g.tls || !g.ca.empty();
+  o.ca_file = g.ca;
+  o.cert_file = g.cert;
+  o.key_file = g.key;
+  o.default_timeout = milliseconds(static_cast<long long>(g.timeout * 1000.0));
+  return o;
+}
+
+std::string sceneIdFor(const pto::v1::Scene& scene, const std::string& path) {
+  if (!scene.id().empty()) return scene.id();
+  return std::filesystem::path(path).stem().string();
+}
+
+}  // namespace
+
+int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+           const CliEnvironment& environment) {
+  CLI::App app{"pto: scenes, plans and jobs on a pto-server; pictures of path trees"};
+  app.require_subcommand(1);
+  Global g;
+  app.add_option("--server", g.server, "Server address host:port (env PTO_SERVER; default localhost:50051)");
+  app.add_option("--token", g.token, "Bearer token (env PTO_TOKEN)");
+  app.add_option("--token-file", g.token_file, "File whose first line is the bearer token");
+  app.add_flag("--tls", g.tls, "Use TLS (the system's roots unless --ca)");
+  app.add_option("--ca", g.ca, "PEM of the CA that signed the server's certificate (implies --tls)");
+  app.add_option("--cert", g.cert, "Client certificate PEM (mutual TLS)");
+  app.add_option("--key", g.key, "Client key PEM (mutual TLS)");
+  app.add_option("--timeout", g.timeout, "Deadline of each call, seconds (default 30)")
+      ->check(CLI::PositiveNumber);
+
+  // scene
+  CLI::App* scene = app.add_subcommand("scene", "Stored scenes");
+  scene->require_subcommand(1);
+  std::string file, id, out_path, picture;
+  std::int64_t version = 0;
+  CLI::App* scene_put = scene->add_subcommand("put", "Store a scene file (a new version)");
+  scene_put->add_option("file", file, "Scene JSON file")->required();
+  scene_put->add_option("--id", id, "Scene id (default: the scene's id, else the file name)");
+  CLI::App* scene_get = scene->add_subcommand("get", "Print a stored scene as JSON");
+  scene_get->add_option("id", id, "Scene id")->required();
+  scene_get->add_option("--version", version, "Version (default: the latest)");
+  scene_get->add_option("-o,--out", out_path, "Write to this file instead");
+  CLI::App* scene_ls = scene->add_subcommand("ls", "List stored scenes");
+  CLI::App* scene_rm = scene->add_subcommand("rm", "Delete every version of a scene");
+  scene_rm->add_option("id", id, "Scene id")->required();
+
+  // plan
+  CLI::App* plan = app.add_subcommand("plan", "Plan a scene file or a stored scene");
+  std::string time_text, sampler;
+  std::uint64_t seed = 0;
+  bool detach = false, json = false;
+  std::vector<std::string> settings;
+  plan->add_option("file", file, "Scene JSON file (or --scene)");
+  plan->add_option("--scene", id, "A stored scene's id");
+  plan->add_option("--version", version, "The stored scene's version (default: the latest)");
+  plan->add_option("--time", time_text, "Time budget, e.g. 10s, 500ms, 2m (default: the scene's)");
+  plan->add_option("--sampler", sampler, "camera or uniform")->check(CLI::IsMember({"camera", "uniform"}));
+  plan->add_option("--seed", seed, "Random seed");
+  plan->add_option("--set", settings, "Planner option key=value (e.g. gamma_factor=1.3), repeatable");
+  plan->add_option("--out", out_path, "Write the final tree as JSON");
+  plan->add_option("--picture", picture, "Draw the final tree: .svg or .png");
+  plan->add_flag("--detach", detach, "Submit and print the job id; do not wait");
+  plan->add_flag("--json", json, "One JSON object per update on standard output");
+
+  // job
+  CLI::App* job = app.add_subcommand("job", "Jobs");
+  job->require_subcommand(1);
+  std::string state;
+  CLI::App* job_ls = job->add_subcommand("ls", "List jobs, newest first");
+  job_ls->add_option("--state", state, "queued, running, done, cancelled, failed or all");
+  CLI::App* job_get = job->add_subcommand("get", "A job's state, statistics and best tree");
+  job_get->add_option("id", id, "Job id")->required();
+  job_get->add_option("--out", out_path, "Write the best tree as JSON");
+  job_get->add_flag("--json", json, "Print the job as JSON");
+  CLI::App* job_watch = job->add_subcommand("watch", "Stream a job's updates until it ends");
+  job_watch->add_option("id", id, "Job id")->required();
+  job_watch->add_flag("--json", json, "One JSON object per update");
+  CLI::App* job_cancel = job->add_subcommand("cancel", "Cancel a job");
+  job_cancel->add_option("id", id, "Job id")->required();
+
+  CLI::App* health = app.add_subcommand("health", "Is the server serving?");
+
+  CLI::App* render = app.add_subcommand("render", "Draw a scene file and a tree file");
+  std::string tree_file;
+  render->add_option("scene", file, "Scene JSON file")->required();
+  render->add_option("tree", tree_file, "Path tree JSON file (pto plan --out)");
+  render->add_option("-o,--out", picture, "Output .svg or .png")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    app.exit(e, out, err);
+    return kExitOk;
+  } catch (const CLI::CallForAllHelp& e) {
+    app.exit(e, out, err);
+    return kExitOk;
+  } catch (const CLI::ParseError& e) {
+    app.exit(e, out, err);
+    return kExitUsage;
+  }
+
+  try {
+    if (*render) {
+      const auto s = parseJsonFile<pto::v1::Scene>(file, "scene");
+      std::optional<pto::v1::PathTree> tree;
+      if (!tree_file.empty()) tree = parseJsonFile<pto::v1::PathTree>(tree_file, "path tree");
+      drawPicture(s, tree ? &*tree : nullptr, picture);
+      out << "wrote " << picture << "\n";
+      return kExitOk;
+    }
+
+    std::unique_ptr<PtoClient> connected;
+    try {
+      connected = std::make_unique<PtoClient>(connection(g, environment));
+    } catch (const std::runtime_error& e) {
+      throw CliError(kExitInvalidInput, e.what());  // a TLS file it cannot read
+    }
+    PtoClient& client = *connected;
+    if (*scene_put) {
+      const auto s = parseJsonFile<pto::v1::Scene>(file, "scene");
+      const std::string scene_id = id.empty() ? sceneIdFor(s, file) : id;
+      pto::v1::SceneInfo info;
+      check(client.putScene(scene_id, s, &info), "scene put " + file);
+      out << "stored " << info.scene_id() << " version " << info.version() << "  ("
+          << info.hypothesis_count() << " hypotheses, sha256 " << info.digest().substr(0, 12)
+          << ")\n";
+      return kExitOk;
+    }
+    if (*scene_get) {
+      pto::v1::GetSceneResponse response;
+      check(client.getScene(id, version, &response), "scene get " + id);
+      const std::string text = toJson(response.scene(), true);
+      if (out_path.empty()) {
+        out << text;
+      } else {
+        writeText(out_path, text);
+        out << "wrote " << out_path << " (" << id << " version " << response.info().version() << ")\n";
+      }
+      return kExitOk;
+    }
+    if (*scene_ls) {
+      std::vector<pto::v1::SceneInfo> scenes;
+      check(client.listScenes(&scenes), "scene ls");
+      out << std::left << std::setw(24) << "ID" << std::setw(9) << "VERSION" << std::setw(12)
+          << "HYPOTHESES" << "DIGEST\n";
+      for (const auto& s : scenes) {
+        out << std::left << std::setw(24) << s.scene_id() << std::setw(9) << s.version()
+            << std::setw(12) << s.hypothesis_count() << s.digest().substr(0, 12) << "\n";
+      }
+      return kExitOk;
+    }
+    if (*scene_rm) {
+      pto::v1::DeleteSceneResponse response;
+      check(client.deleteScene(id, &response), "scene rm " + id);
+      out << "deleted " << id << " (" << response.versions() << " versions)\n";
+      return kExitOk;
+    }
+    if (*plan) {
+      if (file.empty() == id.empty()) {
+        throw CliError(kExitUsage, "plan: give a scene file or --scene ID (one of them)");
+      }
+      pto::v1::PlanRequest request;
+      std::optional<pto::v1::Scene> scene_for_picture;
+      if (!file.empty()) {
+        *request.mutable_inline_scene() = parseJsonFile<pto::v1::Scene>(file, "scene");
+        scene_for_picture = request.inline_scene();
+      } else {
+        request.mutable_stored()->set_scene_id(id);
+        request.mutable_stored()->set_version(version);
+      }
+      if (!time_text.empty()) request.mutable_overrides()->set_time_budget(parseDuration(time_text));
+      if (plan->count("--seed") > 0) request.mutable_overrides()->set_seed(seed);
+      if (!sampler.empty()) {
+        auto* mix = request.mutable_overrides()->mutable_sampler();
+        mix->set_goal(0.05);
+        mix->set_uniform(sampler == "camera" ? 0.45 : 0.95);
+        mix->set_camera(sampler == "camera" ? 0.5 : 0.0);
+      }
+      for (const std::string& s : settings) {
+        const auto eq = s.find('=');
+        if (eq == std::string::npos || eq == 0) {
+          throw CliError(kExitUsage, "--set: expected key=value, got '" + s + "'");
+        }
+        (*request.mutable_parameters())[s.substr(0, eq)] = s.substr(eq + 1);
+      }
+      request.set_label("pto-cli");
+      if (detach) {
+        pto::v1::Job submitted;
+        check(client.submitPlan(request, &submitted), "plan");
+        out << submitted.job_id() << "\n";
+        return kExitOk;
+      }
+      UpdatePrinter printer(out, environment.interactive, json);
+      pto::v1::PlanFinal final;
+      check(client.plan(request, std::ref(printer), &final), "plan");
+      printer.clearLive();
+      if (!json && final.has_tree()) printTreeSummary(final.tree(), out);
+      if (!out_path.empty() && final.has_tree()) {
+        writeText(out_path, toJson(final.tree(), true));
+        if (!json) out << "wrote " << out_path << "\n";
+      }
+      if (!picture.empty()) {
+        if (!scene_for_picture) {
+          pto::v1::GetSceneResponse stored;
+          check(client.getScene(id, version, &stored), "scene get " + id);
+          scene_for_picture = stored.scene();
+        }
+        drawPicture(*scene_for_picture, final.has_tree() ? &final.tree() : nullptr, picture);
+        if (!json) out << "wrote " << picture << "\n";
+      }
+      return exitCodeFor(final);
+    }
+    if (*job_ls) {
+      std::vector<pto::v1::Job> jobs;
+      check(client.listJobs(parseState(state), &jobs), "job ls");
+      out << std::left << std::setw(22) << "JOB" << std::setw(11) << "STATE" << std::setw(14)
+          << "SCENE" << std::setw(10) << "ELAPSED" << std::setw(12) << "BEST COST" << "LABEL\n";
+      for (const auto& j : jobs) {
+        const std::string scene_name =
+            j.has_scene() ? j.scene().scene_id() + "@" + std::to_string(j.scene().version()) : "(inline)";
+        out << std::left << std::setw(22) << j.job_id() << std::setw(11) << stateName(j.state())
+            << std::setw(14) << scene_name << std::setw(10) << fixed(j.progress().elapsed(), 2)
+            << std::setw(12)
+            << (j.progress().best_solved_probability() > 0 ? fixed(j.progress().best_expected_cost(), 3) : "-")
+            << j.label() << "\n";
+      }
+      return kExitOk;
+    }
+    if (*job_get) {
+      pto::v1::Job j;
+      check(client.getJob(id, &j), "job get " + id);
+      if (json) {
+        out << toJson(j, true);
+      } else {
+        out << j.job_id() << "  " << stateName(j.state()) << "  elapsed "
+            << fixed(j.progress().elapsed(), 2) << " s  samples " << j.progress().iterations()
+            << "  vertices " << j.progress().vertices() << "  belief nodes "
+            << j.progress().belief_nodes() << "\n";
+        if (j.has_final()) {
+          out << "final  " << statusName(j.final().status()) << "  (" << j.final().termination() << ")"
+              << (j.final().message().empty() ? "" : "  " + j.final().message()) << "\n";
+        }
+        if (j.has_best()) printTreeSummary(j.best().tree(), out);
+      }
+      if (!out_path.empty() && j.has_best()) writeText(out_path, toJson(j.best().tree(), true));
+      return kExitOk;
+    }
+    if (*job_watch) {
+      UpdatePrinter printer(out, environment.interactive, json);
+      pto::v1::PlanFinal final;
+      check(client.watchJob(id, std::ref(printer), &final), "job watch " + id);
+      printer.clearLive();
+      return exitCodeFor(final);
+    }
+    if (*job_cancel) {
+      pto::v1::Job j;
+      check(client.cancelJob(id, &j), "job cancel " + id);
+      out << j.job_id() << "  " << stateName(j.state())
+          << (j.state() == pto::v1::JOB_STATE_RUNNING ? " (stopping)" : "") << "\n";
+      return kExitOk;
+    }
+    if (*health) {
+      bool serving = false;
+      check(client.health(&serving), "health");
+      out << (serving ? "SERVING" : "NOT_SERVING") << "\n";
+      return serving ? kExitOk : kExitServer;
+    }
+    err << "pto: no command\n";
+    return kExitUsage;
+  } catch (const CliError& e) {
+    err << "pto: " << e.what() << "\n";
+    return e.exit_code;
+  } catch (const std::exception& e) {
+    err << "pto: " << e.what() << "\n";
+    return kExitServer;
+  }
+}
+
+}  // namespace pto::client

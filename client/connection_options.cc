@@ -1,0 +1,42 @@
+#include "pto/client/connection_options.h"
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace pto::client {
+namespace {
+
+std::string readPem(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(std::string(what) + ": cannot read '" + path + "'");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+std::shared_ptr<grpc::Channel> makeChannel(const ConnectionOptions& options) {
+  std::shared_ptr<grpc::ChannelCredentials> credentials;
+  if (options.tls) {
+    grpc::SslCredentialsOptions ssl;
+    if (!options.ca_file.empty()) ssl.pem_root_certs = readPem(options.ca_file, "CA file");
+    if (!options.cert_file.empty() || !options.key_file.empty()) {
+      if (options.cert_file.empty() || options.key_file.empty()) {
+        throw std::runtime_error("a client certificate needs both its certificate and its key file");
+      }
+      ssl.pem_cert_chain = readPem(options.cert_file, "client certificate");
+      ssl.pem_private_key = readPem(options.key_file, "client key");
+    }
+    credentials = grpc::SslCredentials(ssl);
+  } else {
+    credentials = grpc::InsecureChannelCredentials();
+  }
+  grpc::ChannelArguments arguments;
+  arguments.SetMaxReceiveMessageSize(options.max_message_mb * 1024 * 1024);
+  arguments.SetMaxSendMessageSize(options.max_message_mb * 1024 * 1024);
+  return grpc::CreateCustomChannel(options.target, credentials, arguments);
+}
+
+}  // namespace pto::client

@@ -1,0 +1,193 @@
+// The `pto` CLI and `pto-server` binaries against each other: every command, the exit codes,
+// bad files, an unreachable server, --detach with job watch and job cancel, pictures.
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "server_process.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using pto::testing::CommandResult;
+using pto::testing::readFile;
+using pto::testing::runCommand;
+using pto::testing::ServerProcess;
+using std::chrono::milliseconds;
+
+const std::string kScenes = std::string(PTO_SOURCE_DIR) + "/scenes/";
+
+class CliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = new fs::path(fs::temp_directory_path() /
+                         ("pto-cli-" + std::to_string(getpid())));
+    fs::create_directories(*root_);
+    server_ = new ServerProcess({"--listen", "127.0.0.1:0", "--workers", "2", "--data-dir",
+                                 (*root_ / "data").string(), "--shutdown-grace", "0.2"},
+                                (*root_ / "server.log").string());
+    port_ = server_->readPort();
+  }
+  static void TearDownTestSuite() {
+    if (server_ != nullptr) server_->stop(SIGTERM, milliseconds(10000));
+    delete server_;
+    fs::remove_all(*root_);
+    delete root_;
+  }
+  void SetUp() override { ASSERT_GT(port_, 0) << "pto-server did not start"; }
+
+  // Runs pto with --server pointing at the test's server.
+  static CommandResult pto(std::vector<std::string> args) {
+    args.insert(args.begin(), {PTO_CLI_BINARY, "--server", "127.0.0.1:" + std::to_string(port_)});
+    return runCommand(args);
+  }
+  static std::string path(const std::string& name) { return (*root_ / name).string(); }
+
+  static fs::path* root_;
+  static ServerProcess* server_;
+  static int port_;
+};
+
+fs::path* CliTest::root_ = nullptr;
+ServerProcess* CliTest::server_ = nullptr;
+int CliTest::port_ = 0;
+
+TEST_F(CliTest, SceneCommands) {
+  CommandResult put = pto({"scene", "put", kScenes + "corridor.json"});
+  ASSERT_EQ(put.exit_code, 0) << put.err;
+  EXPECT_NE(put.out.find("stored corridor version 1"), std::string::npos) << put.out;
+  put = pto({"scene", "put", kScenes + "corridor.json", "--id", "hall"});
+  ASSERT_EQ(put.exit_code, 0) << put.err;
+
+  const CommandResult ls = pto({"scene", "ls"});
+  ASSERT_EQ(ls.exit_code, 0) << ls.err;
+  EXPECT_NE(ls.out.find("corridor"), std::string::npos);
+  EXPECT_NE(ls.out.find("hall"), std::string::npos);
+
+  const CommandResult get = pto({"scene", "get", "hall", "-o", path("hall.json")});
+  ASSERT_EQ(get.exit_code, 0) << get.err;
+  EXPECT_NE(readFile(path("hall.json")).find("\"goals\""), std::string::npos);
+
+  EXPECT_EQ(pto({"scene", "rm", "hall"}).exit_code, 0);
+  const CommandResult gone = pto({"scene", "get", "hall"});
+  EXPECT_EQ(gone.exit_code, 4);
+  EXPECT_NE(gone.err.find("NOT_FOUND"), std::string::npos) << gone.err;
+  EXPECT_NE(gone.err.find("scene_id"), std::string::npos) << gone.err;
+}
+
+TEST_F(CliTest, PlanAFileWritesTheTreeAndPictures) {
+  const CommandResult plan = pto({"plan", kScenes + "doors.json", "--time", "1s", "--seed", "2",
+                                  "--out", path("tree.json"), "--picture", path("doors.svg")});
+  ASSERT_EQ(plan.exit_code, 0) << plan.out << plan.err;
+  EXPECT_NE(plan.out.find("improvement"), std::string::npos) << plan.out;
+  EXPECT_NE(plan.out.find("final  complete"), std::string::npos) << plan.out;
+  EXPECT_EQ(plan.out.find("\r"), std::string::npos) << "no live line when not on a terminal";
+  EXPECT_NE(readFile(path("tree.json")).find("\"trajectories\""), std::string::npos);
+  EXPECT_GT(fs::file_size(path("doors.svg")), 10000u);
+
+  const CommandResult render =
+      pto({"render", kScenes + "doors.json", path("tree.json"), "-o", path("doors.png")});
+  ASSERT_EQ(render.exit_code, 0) << render.err;
+  const std::string png = readFile(path("doors.png"));
+  ASSERT_GT(png.size(), 10000u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+}
+
+TEST_F(CliTest, PlanJsonPrintsOneObjectPerLine) {
+  const CommandResult plan =
+      pto({"plan", kScenes + "doors.json", "--time", "0.5s", "--json", "--sampler", "uniform"});
+  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  int lines = 0, finals = 0;
+  std::size_t start = 0;
+  while (start < plan.out.size()) {
+    const std::size_t end = plan.out.find('\n', start);
+    const std::string line = plan.out.substr(start, end - start);
+    EXPECT_EQ(line.front(), '{') << line;
+    EXPECT_EQ(line.back(), '}') << line;
+    finals += line.find("\"final\"") != std::string::npos;
+    ++lines;
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  EXPECT_GE(lines, 2);
+  EXPECT_EQ(finals, 1);
+}
+
+TEST_F(CliTest, DetachThenWatchAndCancel) {
+  ASSERT_EQ(pto({"scene", "put", kScenes + "doors.json"}).exit_code, 0);
+  const CommandResult submitted = pto({"plan", "--scene", "doors", "--time", "60s", "--detach"});
+  ASSERT_EQ(submitted.exit_code, 0) << submitted.err;
+  const std::string id = submitted.out.substr(0, submitted.out.find('\n'));
+  ASSERT_EQ(id.rfind("job-", 0), 0u) << submitted.out;
+
+  const CommandResult listed = pto({"job", "ls", "--state", "running"});
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  EXPECT_NE(listed.out.find(id), std::string::npos) << listed.out;
+
+  // Watch in the background, cancel, and the watch ends with the cancelled final (exit 1).
+  CommandResult watched;
+  std::thread watcher([&] { watched = pto({"job", "watch", id}); });
+  std::this_thread::sleep_for(milliseconds(500));
+  const CommandResult cancelled = pto({"job", "cancel", id});
+  watcher.join();
+  EXPECT_EQ(cancelled.exit_code, 0) << cancelled.err;
+  EXPECT_EQ(watched.exit_code, 1) << watched.out << watched.err;
+  EXPECT_NE(watched.out.find("final  cancelled"), std::string::npos) << watched.out;
+
+  const CommandResult got = pto({"job", "get", id, "--out", path("best.json")});
+  ASSERT_EQ(got.exit_code, 0) << got.err;
+  EXPECT_NE(got.out.find("cancelled"), std::string::npos) << got.out;
+  EXPECT_NE(readFile(path("best.json")).find("\"nodes\""), std::string::npos);
+}
+
+TEST_F(CliTest, HealthAndExitCodes) {
+  EXPECT_EQ(pto({"health"}).exit_code, 0);
+  // Usage errors: 2.
+  EXPECT_EQ(pto({}).exit_code, 2);
+  EXPECT_EQ(pto({"plan"}).exit_code, 2);
+  EXPECT_EQ(pto({"plan", kScenes + "doors.json", "--time", "soon"}).exit_code, 2);
+  EXPECT_EQ(pto({"job", "ls", "--state", "sleeping"}).exit_code, 2);
+  EXPECT_EQ(pto({"--help"}).exit_code, 0);
+
+  // Bad files: 4, naming the field.
+  std::ofstream(path("broken.json")) << "{ \"robot\": ";
+  CommandResult bad = pto({"plan", path("broken.json")});
+  EXPECT_EQ(bad.exit_code, 4);
+  EXPECT_NE(bad.err.find("broken.json"), std::string::npos) << bad.err;
+  std::ofstream(path("typo.json")) << "{ \"robott\": {} }";
+  bad = pto({"scene", "put", path("typo.json")});
+  EXPECT_EQ(bad.exit_code, 4);
+  EXPECT_NE(bad.err.find("robott"), std::string::npos) << bad.err;
+  // A scene the server rejects: 4 with the field.
+  const std::string invalid = R"({"robot": {"bounds": {"x_min": 5, "x_max": 1, "y_min": 0, "y_max": 1}}, "start": [0, 0], "goals": [{"all_hypotheses": true, "pose": {"configuration": [0.5, 0.5]}}]})";
+  std::ofstream(path("invalid.json")) << invalid;
+  bad = pto({"plan", path("invalid.json")});
+  EXPECT_EQ(bad.exit_code, 4);
+  EXPECT_NE(bad.err.find("inline_scene.robot.bounds"), std::string::npos) << bad.err;
+  bad = pto({"plan", kScenes + "doors.json", "--set", "gamma_factor=fast"});
+  EXPECT_EQ(bad.exit_code, 4);
+  EXPECT_NE(bad.err.find("parameters.gamma_factor"), std::string::npos) << bad.err;
+
+  // An unreachable server: 3, within the deadline.
+  const auto start = std::chrono::steady_clock::now();
+  const CommandResult unreachable =
+      runCommand({PTO_CLI_BINARY, "--server", "127.0.0.1:1", "--timeout", "2", "scene", "ls"});
+  EXPECT_EQ(unreachable.exit_code, 3) << unreachable.err;
+  EXPECT_NE(unreachable.err.find("UNAVAILABLE"), std::string::npos) << unreachable.err;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 10.0);
+  // PTO_SERVER is read when --server is absent.
+  const CommandResult by_env = runCommand({PTO_CLI_BINARY, "health"},
+                                          {"PTO_SERVER=127.0.0.1:" + std::to_string(port_)});
+  EXPECT_EQ(by_env.exit_code, 0) << by_env.err;
+}
+
+}  // namespace
