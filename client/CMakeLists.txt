@@ -32,6 +32,10 @@ add_executable(pto
 )
 target_link_libraries(pto PRIVATE pto::client pto::picture pto::build_flags)
 
+# The README's task-layer example, built so that it keeps compiling.
+add_executable(pto-example-task-layer examples/task_layer.cc)
+target_link_libraries(pto-example-task-layer PRIVATE pto::client pto::build_flags)
+
 if(PTO_BUILD_TESTS)
   # The test decodes the PNGs it writes with cairo.
   pto_add_test(NAME pto_picture_test LABEL unit
