@@ -20,10 +20,12 @@ add_library(pto_client
   pto_client.cc
 )
 add_library(pto::client ALIAS pto_client)
-target_include_directories(pto_client PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
+target_include_directories(pto_client PUBLIC
+  $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pto_client
   PUBLIC pto::proto
-  PRIVATE pto::build_flags)
+  PRIVATE $<BUILD_INTERFACE:pto::build_flags>)
+set_target_properties(pto_client PROPERTIES EXPORT_NAME client)
 
 # pto — the command line client (pto --help; docs/cli.md).
 add_executable(pto

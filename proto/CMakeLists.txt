@@ -30,8 +30,10 @@ protobuf_generate(TARGET pto_proto LANGUAGE cpp
   IMPORT_DIRS "${CMAKE_CURRENT_SOURCE_DIR}"
   PROTOC_OUT_DIR "${PTO_PROTO_GEN_DIR}")
 
-target_include_directories(pto_proto SYSTEM PUBLIC "$<BUILD_INTERFACE:${PTO_PROTO_GEN_DIR}>")
-target_link_libraries(pto_proto PUBLIC protobuf::libprotobuf PRIVATE pto::sanitizers)
+target_include_directories(pto_proto SYSTEM PUBLIC "$<BUILD_INTERFACE:${PTO_PROTO_GEN_DIR}>"
+  "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
+target_link_libraries(pto_proto PUBLIC protobuf::libprotobuf PRIVATE $<BUILD_INTERFACE:pto::sanitizers>)
+set_target_properties(pto_proto PROPERTIES EXPORT_NAME proto)
 
 if(PTO_GRPC_SERVICE_PROTO_FILES)
   get_target_property(PTO_GRPC_CPP_PLUGIN gRPC::grpc_cpp_plugin LOCATION)

@@ -22,3 +22,8 @@ pto_add_test(NAME pto_cli_test LABEL integration TIMEOUT 300
 target_compile_definitions(pto_cli_test PRIVATE
   PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>" PTO_CLI_BINARY="$<TARGET_FILE:pto>")
 add_dependencies(pto_cli_test pto-server pto)
+
+# The installed CMake package (find_package(pto), pto::client) used by a project outside.
+add_test(NAME InstalledPackage.BuildsAConsumer
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh" "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
+set_tests_properties(InstalledPackage.BuildsAConsumer PROPERTIES LABELS integration TIMEOUT 300)
