@@ -242,9 +242,14 @@ void printTreeSummary(const pto::v1::PathTree& tree, std::ostream& out) {
   out << ")";
   if (at.children_size() > 1) out << ", where it observes and branches " << at.children_size() << " ways";
   out << "\n";
-  for (const auto& t : tree.trajectories()) {
+  constexpr int kShown = 12;  // a tree over 1024 hypotheses would fill the screen
+  for (int i = 0; i < tree.trajectories_size() && i < kShown; ++i) {
+    const auto& t = tree.trajectories(i);
     out << "  " << std::left << std::setw(28) << t.name() << std::right << " cost "
         << fixed(t.cost(), 3) << (t.solved() ? "" : "  (unsolved)") << "\n";
+  }
+  if (tree.trajectories_size() > kShown) {
+    out << "  ... and " << tree.trajectories_size() - kShown << " more hypotheses (--out for all)\n";
   }
 }
 
