@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -233,6 +234,52 @@ TEST(PlannerService, PlanOnAStoredSceneRecordsItsVersion) {
   EXPECT_EQ(done.final().status(), pto::v1::PLAN_STATUS_COMPLETE);
 }
 
+TEST(PlannerService, ASceneUpdateOrDeleteDoesNotDisturbARunningJob) {
+  Fixture f;
+  auto put = [&](const pto::v1::Scene& scene) {
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    pto::v1::PutSceneRequest request;
+    request.set_scene_id("lab");
+    *request.mutable_scene() = scene;
+    pto::v1::SceneInfo info;
+    EXPECT_TRUE(f.scenes().PutScene(&context, request, &info).ok());
+    return info.version();
+  };
+  ASSERT_EQ(put(doors()), 1);
+  pto::v1::PlanRequest request;
+  request.mutable_stored()->set_scene_id("lab");
+  request.mutable_overrides()->set_time_budget(1.5);
+  pto::v1::Job submitted;
+  ASSERT_TRUE(f.submit(request, submitted).ok());
+  f.waitState(submitted.job_id(), pto::v1::JOB_STATE_RUNNING);
+  // A new version with its goal elsewhere, then a delete, while the job runs on version 1.
+  pto::v1::Scene changed = doors();
+  changed.mutable_goals(0)->mutable_pose()->mutable_configuration()->Set(0, -3.5);
+  EXPECT_EQ(put(changed), 2);
+  {
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    pto::v1::DeleteSceneRequest remove;
+    remove.set_scene_id("lab");
+    pto::v1::DeleteSceneResponse removed;
+    EXPECT_TRUE(f.scenes().DeleteScene(&context, remove, &removed).ok());
+  }
+  const pto::v1::Job done = f.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(done.scene().version(), 1);
+  EXPECT_EQ(done.final().status(), pto::v1::PLAN_STATUS_COMPLETE);
+  EXPECT_EQ(done.final().termination(), "time_budget");
+  // Its goals are version 1's, at x = 1.8.
+  const pto::v1::PathTree& tree = f.get(submitted.job_id()).best().tree();
+  int goals = 0;
+  for (const auto& node : tree.nodes()) {
+    if (node.kind() != pto::v1::PathTreeNode::GOAL) continue;
+    ++goals;
+    EXPECT_NEAR(node.configuration().values(0), 1.8, 0.15);
+  }
+  EXPECT_GT(goals, 0);
+}
+
 TEST(PlannerService, TwoWatchersOneLeavesTheJobGoesOn) {
   Fixture f;
   pto::v1::Job submitted;
@@ -299,9 +346,11 @@ TEST(PlannerService, CancelJobStopsTheJobPromptly) {
       static_cast<double>(cancelled.started_unix_ms()) / 1000.0;
   const double elapsed = cancelled.final().progress().elapsed();
   EXPECT_LT(elapsed, ran_before_cancel + 1.0) << "elapsed " << elapsed;
-  EXPECT_LE(cancelled.finished_unix_ms() -
-                std::chrono::duration_cast<milliseconds>(cancel_at.time_since_epoch()).count(),
-            1000);
+  const auto latency_ms =
+      cancelled.finished_unix_ms() -
+      std::chrono::duration_cast<milliseconds>(cancel_at.time_since_epoch()).count();
+  std::cerr << "cancel latency (CancelJob sent to the job finished): " << latency_ms << " ms\n";
+  EXPECT_LE(latency_ms, 1000);
   // Cancelling a finished job changes nothing.
   grpc::ClientContext again;
   Fixture::deadline(again);
