@@ -270,7 +270,8 @@ TEST(PlannerService, ASceneUpdateOrDeleteDoesNotDisturbARunningJob) {
   EXPECT_EQ(done.final().status(), pto::v1::PLAN_STATUS_COMPLETE);
   EXPECT_EQ(done.final().termination(), "time_budget");
   // Its goals are version 1's, at x = 1.8.
-  const pto::v1::PathTree& tree = f.get(submitted.job_id()).best().tree();
+  const pto::v1::Job with_tree = f.get(submitted.job_id());
+  const pto::v1::PathTree& tree = with_tree.best().tree();
   int goals = 0;
   for (const auto& node : tree.nodes()) {
     if (node.kind() != pto::v1::PathTreeNode::GOAL) continue;
