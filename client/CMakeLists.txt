@@ -6,6 +6,9 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 # pto::picture — top-down pictures of a scene and a path tree (SVG, PNG).
 add_library(pto_picture
+  picture_labels.cc
+  picture_layout.cc
+  picture_model.cc
   tree_picture.cc
 )
 add_library(pto::picture ALIAS pto_picture)

@@ -8,9 +8,11 @@
 // the robot's bounds, static obstacles (grey), each uncertain object in its own hue with one style
 // per state, the start and the goals, and the tree: one colour per hypothesis, the hypotheses
 // sharing a segment drawn side by side in a dark band (so shared prefixes stand out), unsolved
-// trajectories dashed, observation nodes as diamonds with the camera's field of view, and leaves
-// labelled with their hypotheses and costs. Motions are drawn as straight segments between
-// waypoints (exact for DISK and SE2 robots; for cars, the curve between two waypoints is not).
+// trajectories dashed, observation nodes as diamonds with the camera's field of view (the view
+// frustum seen from above, out to `far` along the optical axis, fading with distance; occlusion is
+// not drawn), leaves labelled with their hypotheses and costs, and branches with what was seen.
+// Motions are drawn as straight segments between waypoints (exact for DISK and SE2 robots; for
+// cars, the curve between two waypoints is not).
 
 #include <string>
 

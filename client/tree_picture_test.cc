@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -13,6 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <cairo.h>
 #include <gtest/gtest.h>
@@ -22,7 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// ---- Hand-made inputs ----------------------------------------------------------------------------
+// ---- Hand-made inputs ---------------------------------------------------------------------------
 
 void setBox(v1::Solid* solid, double x, double y, double sx, double sy, double yaw = 0.0) {
   solid->mutable_box()->mutable_size()->set_x(sx);
@@ -127,12 +129,12 @@ v1::PathTree doorTree(const std::string& open_name = "open",
   tree.add_priors(0.5);
   addNode(tree, v1::PathTreeNode::START, -1, {0, 1}, {{0, 0, 0}});
   addNode(tree, v1::PathTreeNode::OBSERVATION, 0, {0, 1}, {{0, 0, 0}, {1, 0, 0}});
-  v1::PathTreeNode* through = addNode(tree, v1::PathTreeNode::GOAL, 1, {0},
-                                      {{1, 0, 0}, {2, -0.2, 0}, {4.5, 0, 0}});
+  v1::PathTreeNode* through =
+      addNode(tree, v1::PathTreeNode::GOAL, 1, {0}, {{1, 0, 0}, {2, -0.2, 0}, {4.5, 0, 0}});
   through->add_outcome()->set_object("door");
   through->mutable_outcome(0)->set_state("open");
-  v1::PathTreeNode* around = addNode(tree, v1::PathTreeNode::GOAL, 1, {1},
-                                     {{1, 0, 0}, {2, -1.2, -0.5}, {4.4, 0.1, 0.5}});
+  v1::PathTreeNode* around =
+      addNode(tree, v1::PathTreeNode::GOAL, 1, {1}, {{1, 0, 0}, {2, -1.2, -0.5}, {4.4, 0.1, 0.5}});
   around->add_outcome()->set_object("door");
   around->mutable_outcome(0)->set_state("closed");
   addTrajectory(tree, 0, 4.51, 2, {{0, 0, 0}, {1, 0, 0}, {2, -0.2, 0}, {4.5, 0, 0}});
@@ -142,7 +144,7 @@ v1::PathTree doorTree(const std::string& open_name = "open",
   return tree;
 }
 
-// ---- Reading the outputs -------------------------------------------------------------------------
+// ---- Reading the outputs ------------------------------------------------------------------------
 
 std::string readFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -191,7 +193,8 @@ PngStats pngStats(const fs::path& path, std::uint32_t colour = 0) {
       }
     }
     stats.distinct_colours = colours.size();
-    stats.ink_fraction = static_cast<double>(ink) / (static_cast<double>(stats.width) * stats.height);
+    stats.ink_fraction =
+        static_cast<double>(ink) / (static_cast<double>(stats.width) * stats.height);
   }
   cairo_surface_destroy(image);
   return stats;
@@ -226,7 +229,7 @@ class TreePictureTest : public ::testing::Test {
   v1::PathTree tree_ = doorTree();
 };
 
-// ---- Tests ---------------------------------------------------------------------------------------
+// ---- Tests --------------------------------------------------------------------------------------
 
 TEST(PictureFormatTest, FollowsTheExtensionInAnyCase) {
   EXPECT_EQ(pictureFormatFor("a/b.svg"), PictureFormat::kSvg);
@@ -331,8 +334,8 @@ TEST_F(TreePictureTest, FollowsTheWidthOption) {
   writeTreePicture(scene_, &tree_, png, options);
   EXPECT_EQ(pngStats(png).width, 2000);
   options.width_px = 10;
-  const std::string message = messageOf<std::invalid_argument>(
-      [&] { writeTreePicture(scene_, &tree_, png, options); });
+  const std::string message =
+      messageOf<std::invalid_argument>([&] { writeTreePicture(scene_, &tree_, png, options); });
   EXPECT_NE(message.find("options.width_px"), std::string::npos) << message;
 }
 
@@ -345,6 +348,39 @@ TEST_F(TreePictureTest, DrawsUnsolvedTreesAndTreesWithoutNodes) {
   tree_.clear_nodes();
   writeTreePicture(scene_, &tree_, file("trajectories.png"));
   EXPECT_GT(pngStats(file("trajectories.png"), 0x4e79a7u).pixels_of_colour, 100);
+}
+
+// Many hypotheses: the legend and the labels stay bounded, and drawing stays quick.
+TEST_F(TreePictureTest, DrawsALargeTree) {
+  constexpr int kHypotheses = 500;
+  v1::PathTree tree;
+  for (int h = 0; h < kHypotheses; ++h) {
+    tree.add_hypothesis_names("world_" + std::to_string(h));
+    tree.add_priors(1.0 / kHypotheses);
+  }
+  addNode(tree, v1::PathTreeNode::START, -1, {}, {{0, 0, 0}});
+  addNode(tree, v1::PathTreeNode::OBSERVATION, 0, {}, {{0, 0, 0}, {1, 0, 0}});
+  for (int h = 0; h < kHypotheses; ++h) {
+    tree.mutable_nodes(0)->add_belief(h);
+    tree.mutable_nodes(1)->add_belief(h);
+    const double x = 2.5 + 2.0 * std::cos(0.1 * h), y = 1.8 * std::sin(0.37 * h);
+    v1::PathTreeNode* leaf = addNode(tree, v1::PathTreeNode::GOAL, 1, {h}, {{1, 0, 0}, {x, y, 0}});
+    leaf->add_outcome()->set_object("door");
+    leaf->mutable_outcome(0)->set_state(h % 2 == 0 ? "open" : "closed");
+    v1::HypothesisTrajectory* t = tree.add_trajectories();
+    t->set_hypothesis(h);
+    t->set_solved(true);
+    t->set_cost(1.0 + x);
+    t->set_leaf(tree.nodes_size() - 1);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  writeTreePicture(scene_, &tree, file("large.png"));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(seconds, 10.0);
+  const PngStats stats = pngStats(file("large.png"));
+  EXPECT_EQ(stats.width, 1200);
+  EXPECT_LT(stats.height, 1800);  // 40 legend entries, not 500
 }
 
 TEST_F(TreePictureTest, ReportsAnUnwritablePath) {
@@ -424,16 +460,19 @@ TEST_F(TreePictureTest, NamesTheFieldOfASceneItCannotDraw) {
       << fieldError(fov);
 
   v1::Scene solid = scene_;
-  solid.mutable_objects(0)->mutable_states(1)->mutable_solids(0)->mutable_box()->mutable_size()->set_y(
-      std::numeric_limits<double>::infinity());
+  solid.mutable_objects(0)
+      ->mutable_states(1)
+      ->mutable_solids(0)
+      ->mutable_box()
+      ->mutable_size()
+      ->set_y(std::numeric_limits<double>::infinity());
   EXPECT_EQ(fieldError(solid).rfind("scene.objects[0].states[1].solids[0].box.size.y", 0), 0u)
       << fieldError(solid);
 
   v1::Scene goal = scene_;
   goal.mutable_goals(0)->mutable_pose()->clear_configuration();
   goal.mutable_goals(0)->mutable_pose()->add_configuration(4.5);
-  EXPECT_EQ(fieldError(goal).rfind("scene.goals[0].pose.configuration", 0), 0u)
-      << fieldError(goal);
+  EXPECT_EQ(fieldError(goal).rfind("scene.goals[0].pose.configuration", 0), 0u) << fieldError(goal);
 }
 
 }  // namespace
