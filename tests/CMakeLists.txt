@@ -27,3 +27,11 @@ add_dependencies(pto_cli_test pto-server pto)
 add_test(NAME InstalledPackage.BuildsAConsumer
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh" "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
 set_tests_properties(InstalledPackage.BuildsAConsumer PROPERTIES LABELS integration TIMEOUT 300)
+
+# Faults around a pto-server process: killed clients, SIGKILL during scene writes, many streams.
+pto_add_test(NAME pto_fault_test LABEL integration TIMEOUT 300
+  SOURCES fault_test.cc server_process.cc
+  LIBS pto::server)
+target_compile_definitions(pto_fault_test PRIVATE
+  PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>" PTO_CLI_BINARY="$<TARGET_FILE:pto>")
+add_dependencies(pto_fault_test pto-server pto)

@@ -29,6 +29,7 @@ class ServerProcess {
   int stop(int signal, std::chrono::milliseconds timeout);
   /// Waits for the process to end by itself; its exit status.
   int wait();
+  [[nodiscard]] pid_t pid() const { return pid_; }
 
  private:
   pid_t pid_ = -1;
