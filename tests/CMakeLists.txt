@@ -28,6 +28,13 @@ add_test(NAME InstalledPackage.BuildsAConsumer
   COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/install_consumer_test.sh" "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
 set_tests_properties(InstalledPackage.BuildsAConsumer PROPERTIES LABELS integration TIMEOUT 300)
 
+# The container image (deploy/build-image.sh) run with podman and driven by the host's CLI;
+# skipped (exit 77) where podman is missing or cannot run a container.
+add_test(NAME Container.ImageServesTheCli
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/container_test.sh" "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
+set_tests_properties(Container.ImageServesTheCli PROPERTIES
+  LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77)
+
 # Faults around a pto-server process: killed clients, SIGKILL during scene writes, many streams.
 pto_add_test(NAME pto_fault_test LABEL integration TIMEOUT 300
   SOURCES fault_test.cc server_process.cc

@@ -1,0 +1,28 @@
+# More replicas when planning keeps the CPUs busy (a job holds one worker for its whole time
+# budget). Scaling down stops a replica: its running jobs get --shutdown-grace (10 s) and are then
+# cancelled, so it waits for a quiet spell longer than a typical job. Scenes stay on each replica's
+# claim; see deploy/README.md, "Scaling out", for what clients must do with more than one.
+apiVersion: autoscaling/v2
+kind: HorizontalPodAutoscaler
+metadata:
+  name: pto-server
+  labels: {app.kubernetes.io/name: pto-server}
+spec:
+  scaleTargetRef:
+    apiVersion: apps/v1
+    kind: StatefulSet
+    name: pto-server
+  minReplicas: 1
+  maxReplicas: 4
+  metrics:
+    - type: Resource
+      resource:
+        name: cpu
+        target: {type: Utilization, averageUtilization: 70}
+  behavior:
+    scaleUp:
+      stabilizationWindowSeconds: 30
+      policies: [{type: Pods, value: 1, periodSeconds: 60}]
+    scaleDown:
+      stabilizationWindowSeconds: 600
+      policies: [{type: Pods, value: 1, periodSeconds: 300}]
