@@ -7,3 +7,9 @@ target_link_libraries(pto-bench PRIVATE pto::server pto::build_flags)
 
 add_executable(pto-core-benchmark core_benchmark.cc ${CMAKE_SOURCE_DIR}/core/test_scenes.cc)
 target_link_libraries(pto-core-benchmark PRIVATE pto::core benchmark::benchmark pto::build_flags)
+
+# pto-service-bench: the planning service in-process on a loopback port against the engine alone
+# (first complete tree, improvement delivery latency, small-job throughput).
+add_executable(pto-service-bench service_overhead_bench.cc)
+target_compile_definitions(pto-service-bench PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(pto-service-bench PRIVATE pto::server pto::build_flags)
