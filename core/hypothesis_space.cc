@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <unordered_set>
 
 #include "pto/core/errors.h"
@@ -74,8 +75,11 @@ HypothesisSpace::HypothesisSpace(const Scene& scene) {
       double total = 1.0;
       for (int o = 0; o < n_objects; ++o) total *= stateCount(o);
       if (total > kMaxHypotheses) {
+        // Up to 64 objects with 64 states each: the product may not fit an integer.
+        char count[32];
+        std::snprintf(count, sizeof count, total < 1e15 ? "%.0f" : "%.3g", total);
         throw InvalidInputError("hypotheses", "all combinations of the objects' states give " +
-                                                  std::to_string(static_cast<long long>(total)) +
+                                                  std::string(count) +
                                                   " hypotheses, more than the limit of " +
                                                   std::to_string(kMaxHypotheses));
       }

@@ -42,3 +42,12 @@ pto_add_test(NAME pto_fault_test LABEL integration TIMEOUT 300
 target_compile_definitions(pto_fault_test PRIVATE
   PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>" PTO_CLI_BINARY="$<TARGET_FILE:pto>")
 add_dependencies(pto_fault_test pto-server pto)
+
+# Bad input through the server's entry points: each rejected quickly, naming the field
+# (docs/bad-inputs.md); and an over-size message against a pto-server process.
+pto_add_test(NAME pto_bad_input_test LABEL integration TIMEOUT 300
+  SOURCES bad_input_test.cc server_process.cc
+  LIBS pto::server)
+target_compile_definitions(pto_bad_input_test PRIVATE
+  PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>" PTO_CLI_BINARY="$<TARGET_FILE:pto>")
+add_dependencies(pto_bad_input_test pto-server pto)
