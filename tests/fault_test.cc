@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -274,6 +275,105 @@ TEST_F(FaultTest, ManyStreamsAndABurstBeyondTheQueue) {
   EXPECT_EQ(failures.load(), 0);
   EXPECT_TRUE(waitJobs(pto::v1::JOB_STATE_DONE, 5));
   EXPECT_EQ(s->stop(SIGTERM, milliseconds(10000)), 0);
+}
+
+TEST_F(FaultTest, AFullDiskGivesAClearErrorAndLosesNothing) {
+  // A 512 KiB tmpfs as the data directory (needs root; skipped otherwise).
+  fs::create_directories(data());
+  const std::string mount = "mount -t tmpfs -o size=512k tmpfs " + data() + " 2>/dev/null";
+  if (std::system(mount.c_str()) != 0) GTEST_SKIP() << "cannot mount a small tmpfs here (not root?)";
+  struct Unmount {
+    std::string dir;
+    ~Unmount() { (void)std::system(("umount " + dir + " 2>/dev/null").c_str()); }
+  } unmount{data()};
+  const pto::v1::Scene big = pto::server::loadSceneProtoFile(kScenes + "door_chain_10.json");
+  std::int64_t acknowledged = 0;
+  grpc::Status failure;
+  {
+    auto s = start();
+    ASSERT_GT(port_, 0);
+    for (int i = 0; i < 200; ++i) {
+      grpc::ClientContext context;
+      deadline(context);
+      pto::v1::PutSceneRequest request;
+      request.set_scene_id("chain");
+      *request.mutable_scene() = big;
+      pto::v1::SceneInfo info;
+      const grpc::Status status = scenes_->PutScene(&context, request, &info);
+      if (!status.ok()) {
+        failure = status;
+        break;
+      }
+      acknowledged = info.version();
+    }
+    ASSERT_FALSE(failure.ok()) << "512 KiB never filled up";
+    EXPECT_EQ(failure.error_code(), grpc::StatusCode::INTERNAL) << failure.error_message();
+    EXPECT_NE(failure.error_message().find(data()), std::string::npos)
+        << "the error should name the path: " << failure.error_message();
+    std::cerr << "disk full after " << acknowledged << " versions: " << failure.error_message() << "\n";
+    // The server still serves what it had.
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::GetSceneRequest get;
+    get.set_scene_id("chain");
+    pto::v1::GetSceneResponse latest;
+    ASSERT_TRUE(scenes_->GetScene(&context, get, &latest).ok());
+    EXPECT_EQ(latest.info().version(), acknowledged);
+    EXPECT_EQ(s->stop(SIGTERM, milliseconds(10000)), 0);
+  }
+  // After a restart on the full disk: every acknowledged version is there.
+  auto again = start();
+  ASSERT_GT(port_, 0);
+  grpc::ClientContext context;
+  deadline(context);
+  pto::v1::GetSceneRequest get;
+  get.set_scene_id("chain");
+  pto::v1::GetSceneResponse latest;
+  ASSERT_TRUE(scenes_->GetScene(&context, get, &latest).ok());
+  EXPECT_EQ(latest.info().version(), acknowledged);
+  EXPECT_GT(latest.info().hypothesis_count(), 0);
+  EXPECT_EQ(again->stop(SIGTERM, milliseconds(10000)), 0);
+}
+
+TEST_F(FaultTest, AJobAtItsMemoryOrGraphLimitStopsWithThatStatusAndItsBestTree) {
+  pto::v1::PlanRequest request;
+  *request.mutable_inline_scene() = pto::server::loadSceneProtoFile(kScenes + "doors.json");
+  request.mutable_overrides()->set_time_budget(30.0);
+  request.mutable_overrides()->set_seed(2);
+  for (const bool memory : {false, true}) {
+    SCOPED_TRACE(memory ? "memory limit" : "graph limit");
+    // The server's own per-job limits.
+    auto s = start(memory ? std::vector<std::string>{"--max-job-memory-mb", "1"}
+                          : std::vector<std::string>{"--max-job-vertices", "400"});
+    ASSERT_GT(port_, 0);
+    pto::v1::Job job;
+    {
+      grpc::ClientContext context;
+      deadline(context);
+      ASSERT_TRUE(planner_->SubmitPlan(&context, request, &job).ok());
+    }
+    pto::v1::Job done;
+    const auto end = std::chrono::steady_clock::now() + milliseconds(30000);
+    do {
+      std::this_thread::sleep_for(milliseconds(20));
+      grpc::ClientContext context;
+      deadline(context);
+      pto::v1::JobRequest get;
+      get.set_job_id(job.job_id());
+      ASSERT_TRUE(planner_->GetJob(&context, get, &done).ok());
+    } while (done.state() != pto::v1::JOB_STATE_DONE && std::chrono::steady_clock::now() < end);
+    ASSERT_EQ(done.state(), pto::v1::JOB_STATE_DONE);
+    EXPECT_EQ(done.final().termination(), memory ? "memory_limit" : "graph_limit");
+    ASSERT_TRUE(done.has_best()) << "the best tree found before the limit";
+    EXPECT_GT(done.best().tree().nodes_size(), 1);
+    // A server limit that stops a job before a complete tree is TIMED_OUT.
+    if (done.final().status() != pto::v1::PLAN_STATUS_COMPLETE) {
+      EXPECT_EQ(done.final().status(), pto::v1::PLAN_STATUS_TIMED_OUT);
+    }
+    std::cerr << (memory ? "memory" : "graph") << " limit: " << done.progress().vertices()
+              << " vertices, status " << pto::v1::PlanStatus_Name(done.final().status()) << "\n";
+    EXPECT_EQ(s->stop(SIGTERM, milliseconds(10000)), 0);
+  }
 }
 
 }  // namespace
