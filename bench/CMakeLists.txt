@@ -1,9 +1,14 @@
 # Benchmarks. pto-bench runs whole scenes through the engine; pto-core-benchmark holds the
 # Google Benchmark micro-benchmarks of the hot paths (see docs/benchmarks.md).
 find_package(benchmark REQUIRED)
+# Cairo (Debian: libcairo2-dev) has a pkg-config file and no CMake config.
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
-add_executable(pto-bench pto_bench.cc)
-target_link_libraries(pto-bench PRIVATE pto::server pto::build_flags)
+# pto-bench: scenes x configurations x seeds, each run in a forked child; writes a table, CSV, an
+# OMPL benchmark log (bench_run, ompl_log) and cairo plots (plot).
+add_executable(pto-bench pto_bench.cc bench_run.cc ompl_log.cc plot.cc)
+target_compile_definitions(pto-bench PRIVATE PTO_VERSION="${PROJECT_VERSION}")
+target_link_libraries(pto-bench PRIVATE pto::server PkgConfig::CAIRO pto::build_flags)
 
 add_executable(pto-core-benchmark core_benchmark.cc ${CMAKE_SOURCE_DIR}/core/test_scenes.cc)
 target_link_libraries(pto-core-benchmark PRIVATE pto::core benchmark::benchmark pto::build_flags)

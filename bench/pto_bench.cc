@@ -1,149 +1,251 @@
-// pto-bench: runs scenes x seeds through the engine and reports, per run, the time to the first
-// complete path tree, the expected cost at fixed times, graph sizes and peak memory. Each run is
-// a forked child process, so its peak resident memory (ru_maxrss) is its own.
+// pto-bench: runs scenes x configurations x seeds through the engine and reports, per run, the
+// time to the first complete path tree, the expected cost and success on a time grid, graph
+// sizes, observation queries and renders, the time split and peak memory. Each run is a forked
+// child process, so its peak resident memory (ru_maxrss) is its own.
 //
 //   pto-bench [--seeds 10] [--time 5] [--connection radius|knearest] [--gamma 1.0]
-//             [--sampler-camera 0.0] [--csv out.csv] scenes/doors.json scenes/parking.json
+//             [--sampler-camera 0,0.5] [--csv out.csv] [--ompl-log out.log] [--plot out/bench]
+//             scenes/doors.json scenes/parking.json
+//
+// Every value of --sampler-camera is one configuration ("uniform" for 0, "camera_F" otherwise).
 
-#include <sys/resource.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "bench_run.h"
+#include "ompl_log.h"
+#include "plot.h"
+#include "quantile.h"
 #include "pto/core/errors.h"
 #include "pto/core/log.h"
-#include "pto/core/planner.h"
-#include "pto/core/problem.h"
 #include "pto/server/scene_file.h"
 
 namespace {
 
-// Times (seconds) at which the best expected cost is sampled.
-const std::vector<double> kSampleTimes = {0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 60.0};
+using pto::bench::Config;
+using pto::bench::ConfigRuns;
+using pto::bench::RunRecord;
+using pto::bench::quantile;
 
-struct RunRecord {
-  double first_complete = -1.0;
-  double final_cost = 0.0;
-  int complete = 0;
-  double elapsed = 0.0;
-  unsigned long long iterations = 0, vertices = 0, edges = 0, beliefs = 0, observation_edges = 0;
-  double time_sampling = 0, time_collision = 0, time_observation = 0, time_dp = 0,
-         time_extraction = 0;
-  double cost_at[16] = {};  // NaN-free: -1 means no complete tree yet
-  unsigned long long observation_queries = 0, renders = 0;
-  long peak_rss_kb = 0;
-};
 
-double median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+std::string configName(double camera) {
+  if (camera <= 0.0) return "uniform";
+  std::ostringstream name;
+  name << "camera_" << camera;
+  return name.str();
 }
 
-RunRecord runChild(const pto::core::Scene& scene) {
-  RunRecord rec;
-  for (auto& c : rec.cost_at) c = -1.0;
-  auto problem = pto::core::Problem::create(scene);
-  pto::core::Planner planner(problem);
-  std::vector<std::pair<double, double>> improvements;  // (time, cost) of complete trees
-  planner.onImprovement([&](const pto::core::PathTree& tree, const pto::core::PlannerStats& s) {
-    if (tree.complete()) improvements.emplace_back(s.elapsed, tree.expected_cost);
-  });
-  const auto r = planner.solve();
-  const auto& s = r.stats;
-  rec.first_complete = s.first_complete;
-  rec.complete = r.status == pto::core::PlanStatus::kComplete;
-  rec.final_cost = r.tree ? r.tree->expected_cost : 0.0;
-  rec.elapsed = s.elapsed;
-  rec.iterations = s.iterations;
-  rec.vertices = s.vertices;
-  rec.edges = s.edges;
-  rec.beliefs = s.belief_nodes;
-  rec.observation_edges = s.observation_edges;
-  rec.time_sampling = s.time_sampling;
-  rec.time_collision = s.time_collision;
-  rec.time_observation = s.time_observation;
-  rec.time_dp = s.time_dp;
-  rec.time_extraction = s.time_extraction;
-  rec.observation_queries = s.observation_queries;
-  rec.renders = s.renders;
-  for (std::size_t k = 0; k < kSampleTimes.size(); ++k) {
-    for (const auto& [t, c] : improvements) {
-      if (t <= kSampleTimes[k]) rec.cost_at[k] = c;
+/// A file name for one scene out of a user's path: the path itself with one scene, else the
+/// scene id before the extension ("out.log" -> "out_doors.log").
+std::string perScenePath(const std::string& path, const std::string& scene_id, bool several) {
+  if (!several) return path;
+  const auto dot = path.find_last_of('.');
+  const auto slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) {
+    return path + "_" + scene_id;
+  }
+  return path.substr(0, dot) + "_" + scene_id + path.substr(dot);
+}
+
+std::vector<std::string> settings(const pto::core::Scene& s) {
+  const auto& p = s.planner;
+  std::ostringstream gamma;
+  gamma << p.gamma_factor;
+  return {"sampler.goal = " + std::to_string(p.sampler.goal),
+          "sampler.uniform = " + std::to_string(p.sampler.uniform),
+          "sampler.camera = " + std::to_string(p.sampler.camera),
+          std::string("sampler.start_views = ") + (p.sampler.start_views ? "1" : "0"),
+          std::string("connection = ") +
+              (p.connection == pto::core::ConnectionRule::kRadius ? "radius" : "knearest"),
+          "gamma_factor = " + gamma.str(),
+          std::string("observation_model = ") +
+              (p.observation_model == pto::core::ObservationModelKind::kRendered ? "rendered"
+                                                                                  : "raycast")};
+}
+
+/// Per-run costs at grid time k, +inf for runs without a complete tree by then.
+std::vector<double> costsAt(const std::vector<RunRecord>& runs, std::size_t k) {
+  std::vector<double> costs;
+  for (const auto& r : runs) costs.push_back(r.cost_at[k] >= 0.0 ? r.cost_at[k] : INFINITY);
+  return costs;
+}
+
+void writePlots(const std::string& prefix, const pto::bench::Experiment& e) {
+  pto::bench::Figure fig;
+  std::ostringstream title;
+  title << e.name << ": " << e.run_count << " seeds per configuration, " << e.time_limit
+        << " s budget";
+  fig.title = title.str();
+  fig.x_label = "time [s] (log scale)";
+  fig.x_min = e.grid.front();
+  fig.x_max = e.grid.back();
+  fig.note = "Cost: median over all seeds, band 25-75%; a run without a complete tree counts as "
+             "infinite\n(band up to the top: 75th percentile unsolved). " +
+             pto::bench::hostName() + ", " + e.start_date + " UTC";
+  pto::bench::Panel success{"success rate", 0.0, 1.02, true, {}};
+  pto::bench::Panel cost{"expected cost of the tree", NAN, NAN, false, {}};
+  for (const auto& c : e.configs) {
+    // Success steps up at each run's first complete tree, exactly (not on the grid).
+    pto::bench::Curve s{c.config.name, {e.grid.front()}, {0.0}, {}, {}};
+    std::vector<double> firsts;
+    for (const auto& r : c.runs) {
+      if (r.stats.first_complete >= 0.0) firsts.push_back(r.stats.first_complete);
+    }
+    std::sort(firsts.begin(), firsts.end());
+    for (std::size_t i = 0; i < firsts.size(); ++i) {
+      s.x.push_back(std::max(firsts[i], e.grid.front()));
+      s.y.push_back(static_cast<double>(i + 1) / static_cast<double>(c.runs.size()));
+    }
+    s.x.push_back(e.grid.back());
+    s.y.push_back(s.y.back());
+    pto::bench::Curve m{c.config.name, e.grid, {}, {}, {}};
+    for (std::size_t k = 0; k < e.grid.size(); ++k) {
+      const auto costs = costsAt(c.runs, k);
+      const double med = quantile(costs, 0.5), lo = quantile(costs, 0.25),
+                   hi = quantile(costs, 0.75);
+      m.y.push_back(std::isfinite(med) ? med : NAN);
+      m.lo.push_back(std::isfinite(lo) ? lo : NAN);
+      m.hi.push_back(std::isfinite(lo) ? hi : NAN);
+    }
+    success.curves.push_back(s);
+    cost.curves.push_back(m);
+  }
+  fig.panels = {success, cost};
+  const std::string path = prefix + "_" + e.name;
+  if (pto::bench::writeFigure(fig, path)) {
+    std::printf("  plots: %s.svg, %s.png\n", path.c_str(), path.c_str());
+  } else {
+    std::fprintf(stderr, "cannot write %s.svg/.png\n", path.c_str());
+  }
+}
+
+void printSummary(const std::string& scene_id, const ConfigRuns& c, double budget,
+                  const std::vector<double>& grid) {
+  std::vector<double> firsts, rss;
+  int completes = 0;
+  pto::core::PlannerStats sum;  // time and observation counters summed over the runs
+  for (const auto& r : c.runs) {
+    completes += r.complete;
+    if (r.stats.first_complete >= 0.0) firsts.push_back(r.stats.first_complete);
+    rss.push_back(static_cast<double>(r.peak_rss_kb) / 1024.0);
+    sum.time_sampling += r.stats.time_sampling;
+    sum.time_collision += r.stats.time_collision;
+    sum.time_observation += r.stats.time_observation;
+    sum.time_dp += r.stats.time_dp;
+    sum.time_extraction += r.stats.time_extraction;
+    sum.observation_queries += r.stats.observation_queries;
+    sum.renders += r.stats.renders;
+    sum.elapsed += r.stats.elapsed;
+  }
+  const double worst = firsts.empty() ? NAN : *std::max_element(firsts.begin(), firsts.end());
+  std::printf("summary %s %s: %d/%zu complete; first complete tree median %.3f s, worst %.3f s; "
+              "peak RSS median %.1f MB\n",
+              scene_id.c_str(), c.config.name.c_str(), completes, c.runs.size(),
+              quantile(firsts, 0.5), worst, quantile(rss, 0.5));
+  std::printf("  success and median expected cost at t:");
+  for (double t : pto::bench::kReportTimes) {
+    if (t > budget * (1 + 1e-9)) break;
+    const int k = pto::bench::gridIndex(grid, t);
+    if (k < 0) continue;
+    const auto costs = costsAt(c.runs, static_cast<std::size_t>(k));
+    const auto solved = std::count_if(costs.begin(), costs.end(),
+                                      [](double v) { return std::isfinite(v); });
+    std::printf("  %gs %ld/%zu %.3f", t, static_cast<long>(solved), costs.size(),
+                quantile(costs, 0.5));
+  }
+  const double total = std::max(sum.elapsed, 1e-9);
+  std::printf("\n  time split: sampling+nn %.0f%%, collision %.0f%%, observation %.0f%%, "
+              "dp %.0f%%, extraction %.0f%%\n",
+              100 * sum.time_sampling / total, 100 * sum.time_collision / total,
+              100 * sum.time_observation / total, 100 * sum.time_dp / total,
+              100 * sum.time_extraction / total);
+  std::printf("  observation: %llu queries, %.2f renders per query\n",
+              static_cast<unsigned long long>(sum.observation_queries),
+              static_cast<double>(sum.renders) /
+                  static_cast<double>(std::max<std::uint64_t>(1, sum.observation_queries)));
+}
+
+void writeCsvHeader(std::ofstream& csv) {
+  csv << "scene,config,seed,hypotheses,status,complete,first_complete_s,final_cost,elapsed_s,"
+         "iterations,vertices,edges,belief_nodes,observation_edges,observation_queries,renders,"
+         "time_sampling_s,time_collision_s,time_observation_s,time_dp_s,time_extraction_s,"
+         "peak_rss_kb";
+  for (double t : pto::bench::kReportTimes) csv << ",cost_at_" << t << ",success_at_" << t;
+  csv << "\n";
+}
+
+void writeCsvRow(std::ofstream& csv, const std::string& scene_id, const std::string& config,
+                 int seed, const RunRecord& r, const std::vector<double>& grid, double budget) {
+  const auto& st = r.stats;
+  csv << scene_id << "," << config << "," << seed << "," << r.hypotheses << "," << r.status << ","
+      << r.complete << "," << st.first_complete << "," << r.final_cost << "," << st.elapsed << ","
+      << st.iterations << "," << st.vertices << "," << st.edges << "," << st.belief_nodes << ","
+      << st.observation_edges << "," << st.observation_queries << "," << st.renders << ","
+      << st.time_sampling << "," << st.time_collision << "," << st.time_observation << ","
+      << st.time_dp << "," << st.time_extraction << "," << r.peak_rss_kb;
+  for (double t : pto::bench::kReportTimes) {
+    const int k = t <= budget * (1 + 1e-9) ? pto::bench::gridIndex(grid, t) : -1;
+    if (k < 0) {
+      csv << ",,";  // beyond the budget, or before the grid
+    } else {
+      const double c = r.cost_at[k];
+      csv << "," << (c >= 0.0 ? std::to_string(c) : "") << "," << (c >= 0.0 ? 1 : 0);
     }
   }
-  return rec;
-}
-
-/// Runs one planner in a forked child and returns its record with the child's peak RSS.
-bool runForked(const pto::core::Scene& scene, RunRecord& out) {
-  int fds[2];
-  if (pipe(fds) != 0) return false;
-  const pid_t pid = fork();
-  if (pid < 0) return false;
-  if (pid == 0) {
-    close(fds[0]);
-    RunRecord rec = runChild(scene);
-    const ssize_t n = write(fds[1], &rec, sizeof(rec));
-    _exit(n == static_cast<ssize_t>(sizeof(rec)) ? 0 : 1);
-  }
-  close(fds[1]);
-  ssize_t got = 0;
-  while (got < static_cast<ssize_t>(sizeof(out))) {
-    const ssize_t n = read(fds[0], reinterpret_cast<char*>(&out) + got, sizeof(out) - got);
-    if (n <= 0) break;
-    got += n;
-  }
-  close(fds[0]);
-  int status = 0;
-  struct rusage usage {};
-  wait4(pid, &status, 0, &usage);
-  out.peak_rss_kb = usage.ru_maxrss;
-  return got == static_cast<ssize_t>(sizeof(out)) && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  csv << "\n";
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Benchmark the PTO engine over scenes and seeds"};
+  CLI::App app{"Benchmark the PTO engine over scenes, configurations and seeds"};
   std::vector<std::string> scenes;
   int seeds = 10;
   double time_budget = -1.0;
   std::string connection;
   double gamma = -1.0;
-  double camera = -1.0;
-  std::string csv_path;
+  std::vector<double> cameras;
+  std::string csv_path, ompl_path, plot_prefix;
   std::string observation;
   bool start_views = false;
+  bool stop_at_first = false;
   app.add_option("scenes", scenes, "scene files")->required();
   app.add_option("--observation", observation, "raycast or rendered (default: the scene's)");
   app.add_flag("--start-views", start_views, "add the camera views from the start position");
-  app.add_option("--seeds", seeds, "seeds per scene (1..N)");
+  app.add_flag("--stop-at-first-complete", stop_at_first,
+               "end each run at its first complete tree (the scaling study)");
+  app.add_option("--seeds", seeds, "seeds per scene and configuration (1..N)");
   app.add_option("--time", time_budget, "time budget per run, seconds (default: the scene's)");
   app.add_option("--connection", connection, "radius or knearest (default: the scene's)");
   app.add_option("--gamma", gamma, "gamma_factor (default: the scene's)");
-  app.add_option("--sampler-camera", camera,
-                 "fraction of camera samples (goal stays, uniform takes the rest)");
+  app.add_option("--sampler-camera", cameras,
+                 "fractions of camera samples, one configuration each, comma separated "
+                 "(goal keeps its share, uniform takes the rest; default: the scene's)")
+      ->delimiter(',');
   app.add_option("--csv", csv_path, "write one row per run to this CSV file");
+  app.add_option("--ompl-log", ompl_path,
+                 "write an OMPL benchmark log (one per scene: FILE, or FILE_<scene> for several)");
+  app.add_option("--plot", plot_prefix,
+                 "write PREFIX_<scene>.svg and .png: success and expected cost against time");
   CLI11_PARSE(app, argc, argv);
   pto::core::log::setLevel(pto::core::log::Level::kWarn);
+  const bool terminal = isatty(STDERR_FILENO) != 0;
 
   std::ofstream csv;
   if (!csv_path.empty()) {
     csv.open(csv_path);
-    csv << "scene,seed,complete,first_complete_s,final_cost,elapsed_s,iterations,vertices,edges,"
-           "belief_nodes,observation_edges,peak_rss_kb";
-    for (double t : kSampleTimes) csv << ",cost_at_" << t;
-    csv << "\n";
+    writeCsvHeader(csv);
   }
   for (const auto& path : scenes) {
     pto::core::Scene base;
@@ -157,88 +259,82 @@ int main(int argc, char** argv) {
     if (connection == "radius") base.planner.connection = pto::core::ConnectionRule::kRadius;
     if (connection == "knearest") base.planner.connection = pto::core::ConnectionRule::kKNearest;
     if (gamma > 0.0) base.planner.gamma_factor = gamma;
-    if (observation == "raycast") base.planner.observation_model = pto::core::ObservationModelKind::kRayCast;
-    if (observation == "rendered") base.planner.observation_model = pto::core::ObservationModelKind::kRendered;
+    using pto::core::ObservationModelKind;
+    if (observation == "raycast") base.planner.observation_model = ObservationModelKind::kRayCast;
+    if (observation == "rendered") base.planner.observation_model = ObservationModelKind::kRendered;
     if (start_views) base.planner.sampler.start_views = true;
-    if (camera >= 0.0) {
-      base.planner.sampler.camera = camera;
-      base.planner.sampler.uniform = 1.0 - base.planner.sampler.goal - camera;
+    if (stop_at_first) base.planner.stop_at_first_complete = true;
+    std::vector<Config> configs;
+    for (double c : cameras) configs.push_back({configName(c), c});
+    if (configs.empty()) {
+      configs.push_back({configName(base.planner.sampler.camera), base.planner.sampler.camera});
     }
-    std::printf("== %s: %d seeds, %.1f s budget, %s, gamma %.2f, camera %.2f%s, %s camera\n",
-                base.id.c_str(), seeds, base.planner.time_budget,
-                base.planner.connection == pto::core::ConnectionRule::kRadius ? "radius" : "knearest",
-                base.planner.gamma_factor, base.planner.sampler.camera,
-                base.planner.sampler.start_views ? " + start views" : "",
-                base.planner.observation_model == pto::core::ObservationModelKind::kRendered
-                    ? "rendered"
-                    : "ray-cast");
-    std::printf("%4s %8s %9s %9s %8s %8s %8s %9s %7s %8s %8s\n", "seed", "complete", "first[s]",
-                "cost", "end[s]", "iters", "verts", "edges", "beliefs", "obsedges", "rss[MB]");
-    std::vector<double> firsts, costs, rss;
-    std::vector<std::vector<double>> cost_at(kSampleTimes.size());
-    int completes = 0;
-    RunRecord sum{};
-    for (int seed = 1; seed <= seeds; ++seed) {
-      pto::core::Scene scene = base;
-      scene.planner.seed = static_cast<std::uint64_t>(seed);
-      RunRecord rec;
-      if (!runForked(scene, rec)) {
-        std::printf("%4d run failed\n", seed);
-        continue;
+
+    const double budget = base.planner.time_budget;
+    pto::bench::Experiment experiment;
+    experiment.name = base.id;
+    experiment.start_date = pto::bench::utcNow();
+    experiment.time_limit = budget;
+    experiment.memory_limit = static_cast<double>(base.planner.max_memory_mb);
+    experiment.run_count = seeds;
+    experiment.grid = pto::bench::progressGrid(budget);
+    experiment.setup = "scene " + path + " (" + base.id + "), seeds 1.." + std::to_string(seeds);
+    const auto started = std::chrono::steady_clock::now();
+    const int total_runs = seeds * static_cast<int>(configs.size());
+    int done = 0;
+    for (const auto& config : configs) {
+      const pto::core::Scene scene_config = pto::bench::configured(base, config);
+      ConfigRuns runs{config, settings(scene_config), {}};
+      std::printf("== %s %s: %d seeds, %.1f s budget\n", base.id.c_str(), config.name.c_str(),
+                  seeds, budget);
+      for (const auto& s : runs.settings) std::printf("   %s\n", s.c_str());
+      std::printf("%4s %8s %9s %9s %8s %8s %8s %9s %7s %8s %8s\n", "seed", "complete",
+                  "first[s]", "cost", "end[s]", "iters", "verts", "edges", "beliefs",
+                  "obsedges", "rss[MB]");
+      for (int seed = 1; seed <= seeds; ++seed) {
+        if (terminal) {
+          const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                             started).count();
+          std::fprintf(stderr, "\r\033[K[%d/%d] %s %s seed %d, %.0f s elapsed, about %.0f s left",
+                       done + 1, total_runs, base.id.c_str(), config.name.c_str(), seed, spent,
+                       (total_runs - done) * budget);
+        }
+        pto::core::Scene scene = scene_config;
+        scene.planner.seed = static_cast<std::uint64_t>(seed);
+        RunRecord rec;
+        const bool ok = pto::bench::runForked(scene, rec);
+        ++done;
+        if (terminal) std::fprintf(stderr, "\r\033[K");
+        if (!ok) {
+          std::printf("%4d run failed\n", seed);
+          continue;
+        }
+        const auto& st = rec.stats;
+        std::printf("%4d %8s %9.3f %9.3f %8.3f %8" PRIu64 " %8" PRIu64 " %9" PRIu64 " %7" PRIu64
+                    " %8" PRIu64 " %8.1f\n",
+                    seed, rec.complete ? "yes" : "no", st.first_complete, rec.final_cost,
+                    st.elapsed, st.iterations, st.vertices, st.edges, st.belief_nodes,
+                    st.observation_edges, static_cast<double>(rec.peak_rss_kb) / 1024.0);
+        std::fflush(stdout);
+        runs.runs.push_back(rec);
+        if (csv.is_open()) {
+          writeCsvRow(csv, base.id, config.name, seed, rec, experiment.grid, budget);
+        }
       }
-      std::printf("%4d %8s %9.3f %9.3f %8.3f %8llu %8llu %9llu %7llu %8llu %8.1f\n", seed,
-                  rec.complete ? "yes" : "no", rec.first_complete, rec.final_cost, rec.elapsed,
-                  rec.iterations,
-                  rec.vertices, rec.edges, rec.beliefs, rec.observation_edges,
-                  static_cast<double>(rec.peak_rss_kb) / 1024.0);
-      std::fflush(stdout);
-      completes += rec.complete;
-      if (rec.first_complete >= 0.0) firsts.push_back(rec.first_complete);
-      if (rec.complete) costs.push_back(rec.final_cost);
-      rss.push_back(static_cast<double>(rec.peak_rss_kb) / 1024.0);
-      for (std::size_t k = 0; k < kSampleTimes.size(); ++k) {
-        if (rec.cost_at[k] >= 0.0) cost_at[k].push_back(rec.cost_at[k]);
-      }
-      sum.time_sampling += rec.time_sampling;
-      sum.time_collision += rec.time_collision;
-      sum.time_observation += rec.time_observation;
-      sum.time_dp += rec.time_dp;
-      sum.time_extraction += rec.time_extraction;
-      sum.observation_queries += rec.observation_queries;
-      sum.renders += rec.renders;
-      sum.vertices += rec.vertices;
-      sum.elapsed += rec.elapsed;
-      if (csv.is_open()) {
-        csv << base.id << "," << seed << "," << rec.complete << "," << rec.first_complete << ","
-            << rec.final_cost << "," << rec.elapsed << "," << rec.iterations << "," << rec.vertices
-            << "," << rec.edges << "," << rec.beliefs << "," << rec.observation_edges << ","
-            << rec.peak_rss_kb;
-        for (std::size_t k = 0; k < kSampleTimes.size(); ++k) csv << "," << rec.cost_at[k];
-        csv << "\n";
+      printSummary(base.id, runs, budget, experiment.grid);
+      experiment.configs.push_back(std::move(runs));
+    }
+    experiment.total_time =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (!ompl_path.empty()) {
+      const std::string log = perScenePath(ompl_path, base.id, scenes.size() > 1);
+      if (pto::bench::writeOmplLog(log, experiment)) {
+        std::printf("  OMPL log: %s\n", log.c_str());
+      } else {
+        std::fprintf(stderr, "cannot write %s\n", log.c_str());
       }
     }
-    const double worst_first = firsts.empty() ? NAN : *std::max_element(firsts.begin(), firsts.end());
-    std::printf("summary %s: %d/%d complete; first complete tree median %.3f s, worst %.3f s; "
-                "final cost median %.3f; peak RSS median %.1f MB\n",
-                base.id.c_str(), completes, seeds, median(firsts), worst_first, median(costs),
-                median(rss));
-    std::printf("  median expected cost at t:");
-    for (std::size_t k = 0; k < kSampleTimes.size(); ++k) {
-      if (kSampleTimes[k] > base.planner.time_budget + 1e-9) break;
-      std::printf("  %.2gs=%.3f(%zu/%d)", kSampleTimes[k], median(cost_at[k]), cost_at[k].size(),
-                  seeds);
-    }
-    const double total = std::max(sum.elapsed, 1e-9);
-    std::printf("\n  time split: sampling+nn %.0f%%, collision %.0f%%, observation %.0f%%, "
-                "dp %.0f%%, extraction %.0f%%\n",
-                100 * sum.time_sampling / total, 100 * sum.time_collision / total,
-                100 * sum.time_observation / total, 100 * sum.time_dp / total,
-                100 * sum.time_extraction / total);
-    std::printf("  observation: %llu queries, %.2f renders per query, %.0f queries per second of "
-                "observation time\n",
-                sum.observation_queries,
-                static_cast<double>(sum.renders) / std::max(1ULL, sum.observation_queries),
-                static_cast<double>(sum.observation_queries) / std::max(1e-9, sum.time_observation));
+    if (!plot_prefix.empty()) writePlots(plot_prefix, experiment);
   }
   return 0;
 }

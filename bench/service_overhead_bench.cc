@@ -39,6 +39,7 @@
 #include <CLI/CLI.hpp>
 #include <grpcpp/grpcpp.h>
 
+#include "quantile.h"
 #include "pto/core/errors.h"
 #include "pto/core/log.h"
 #include "pto/core/planner.h"
@@ -50,6 +51,7 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using pto::bench::quantile;
 
 // A tree counts as complete when its solved prior mass is 1 up to rounding of the sum of priors.
 constexpr double kCompleteTolerance = 1e-9;
@@ -72,17 +74,6 @@ std::int64_t unixMicrosNow() {
 
 bool isComplete(double solved_probability) {
   return solved_probability >= 1.0 - kCompleteTolerance;
-}
-
-/// The q-quantile (0..1) by linear interpolation between order statistics; NaN when empty.
-double quantile(std::vector<double> values, double q) {
-  if (values.empty()) return NAN;
-  std::sort(values.begin(), values.end());
-  const double position = q * static_cast<double>(values.size() - 1);
-  const auto below = static_cast<std::size_t>(std::floor(position));
-  const std::size_t above = std::min(below + 1, values.size() - 1);
-  const double fraction = position - static_cast<double>(below);
-  return values[below] + fraction * (values[above] - values[below]);
 }
 
 double largest(const std::vector<double>& values) {
