@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -188,6 +189,51 @@ TEST_F(CliTest, HealthAndExitCodes) {
   const CommandResult by_env = runCommand({PTO_CLI_BINARY, "health"},
                                           {"PTO_SERVER=127.0.0.1:" + std::to_string(port_)});
   EXPECT_EQ(by_env.exit_code, 0) << by_env.err;
+}
+
+// A second server with TLS and bearer tokens, and the CLI's flags for them.
+TEST(CliSecurity, TlsAndTokenFlags) {
+  const fs::path dir = fs::temp_directory_path() / ("pto-cli-tls-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string d = dir.string();
+  const std::string make_cert =
+      "openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj /CN=localhost -addext "
+      "subjectAltName=DNS:localhost,IP:127.0.0.1 -keyout " + d + "/server.key -out " + d +
+      "/server.crt >/dev/null 2>&1";
+  ASSERT_EQ(std::system(make_cert.c_str()), 0) << "openssl could not make a certificate";
+  std::ofstream(d + "/tokens") << "robot-token\n";
+  ServerProcess secure({"--listen", "127.0.0.1:0", "--tls-cert", d + "/server.crt", "--tls-key",
+                        d + "/server.key", "--token-file", d + "/tokens", "--shutdown-grace", "0.2"},
+                       d + "/server.log");
+  const int port = secure.readPort();
+  ASSERT_GT(port, 0);
+  const std::string target = "localhost:" + std::to_string(port);
+  auto run = [&](std::vector<std::string> flags) {
+    std::vector<std::string> args = {PTO_CLI_BINARY, "--server", target, "--timeout", "5"};
+    args.insert(args.end(), flags.begin(), flags.end());
+    args.push_back("scene");
+    args.push_back("ls");
+    return runCommand(args);
+  };
+  const CommandResult ok = run({"--ca", d + "/server.crt", "--token", "robot-token"});
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  const CommandResult no_token = run({"--ca", d + "/server.crt"});
+  EXPECT_EQ(no_token.exit_code, 3);
+  EXPECT_NE(no_token.err.find("UNAUTHENTICATED: authorization: missing bearer token"),
+            std::string::npos) << no_token.err;
+  std::ofstream(d + "/my-token") << "robot-token\n";
+  EXPECT_EQ(run({"--ca", d + "/server.crt", "--token-file", d + "/my-token"}).exit_code, 0);
+  const CommandResult by_env = runCommand(
+      {PTO_CLI_BINARY, "--server", target, "--ca", d + "/server.crt", "scene", "ls"},
+      {"PTO_TOKEN=robot-token"});
+  EXPECT_EQ(by_env.exit_code, 0) << by_env.err;
+  const CommandResult plaintext = run({"--token", "robot-token"});
+  EXPECT_EQ(plaintext.exit_code, 3) << "a plaintext client must not get through";
+  const CommandResult missing_ca = run({"--ca", d + "/nowhere.crt", "--token", "robot-token"});
+  EXPECT_EQ(missing_ca.exit_code, 4);
+  EXPECT_NE(missing_ca.err.find("nowhere.crt"), std::string::npos) << missing_ca.err;
+  EXPECT_EQ(secure.stop(SIGTERM, milliseconds(10000)), 0);
+  fs::remove_all(dir);
 }
 
 }  // namespace
