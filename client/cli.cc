@@ -134,18 +134,19 @@ pto::v1::JobState parseState(const std::string& name) {
                                  name + "'");
 }
 
+// "JOB_STATE_DONE" without `prefix`, lower-cased: "done".
+std::string enumWord(const std::string& name, const std::string& prefix) {
+  std::string word = name.rfind(prefix, 0) == 0 ? name.substr(prefix.size()) : name;
+  for (char& c : word) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return word;
+}
+
 std::string stateName(pto::v1::JobState state) {
-  std::string name = pto::v1::JobState_Name(state);
-  name = name.substr(std::string("JOB_STATE_").size());
-  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return name;
+  return enumWord(pto::v1::JobState_Name(state), "JOB_STATE_");
 }
 
 std::string statusName(pto::v1::PlanStatus status) {
-  std::string name = pto::v1::PlanStatus_Name(status);
-  name = name.substr(std::string("PLAN_STATUS_").size());
-  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return name;
+  return enumWord(pto::v1::PlanStatus_Name(status), "PLAN_STATUS_");
 }
 
 int exitCodeFor(const pto::v1::PlanFinal& final) {

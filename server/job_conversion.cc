@@ -157,9 +157,7 @@ pto::v1::Job jobToProto(const JobSnapshot& s, bool with_best) {
   job.set_finished_unix_ms(unixMillis(s.finished));
   *job.mutable_progress() = progressToProto(s.progress);
   if (with_best && s.best) *job.mutable_best() = improvementToProto(s);
-  const bool finished = s.state == JobState::kDone || s.state == JobState::kCancelled ||
-                        s.state == JobState::kFailed;
-  if (finished) {
+  if (isFinal(s.state)) {
     pto::v1::PlanFinal final = finalToProto(s);
     if (!with_best) final.clear_tree();
     *job.mutable_final() = std::move(final);

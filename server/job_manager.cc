@@ -26,11 +26,11 @@ const char* toString(JobState state) {
   return "unknown";
 }
 
-namespace {
-
 bool isFinal(JobState s) {
   return s == JobState::kDone || s == JobState::kCancelled || s == JobState::kFailed;
 }
+
+namespace {
 
 // A log value in logfmt: bare when it is a plain word, quoted and escaped otherwise.
 std::string logValue(const std::string& value) {
@@ -260,9 +260,6 @@ void JobManager::workerLoop() {
 void JobManager::finished(const std::shared_ptr<Job>& job) {
   const JobSnapshot s = job->snapshot();
   PTO_ASSERT(isFinal(s.state));
-  const double seconds = s.started.time_since_epoch().count() != 0
-                             ? std::chrono::duration<double>(s.finished - s.started).count()
-                             : 0.0;
   std::string line = "event=job_finished job=" + s.id + " state=" + toString(s.state);
   if (s.result) {
     line += std::string(" status=") + core::toString(s.result->status) +
@@ -270,7 +267,7 @@ void JobManager::finished(const std::shared_ptr<Job>& job) {
             " expected_cost=" + number(s.progress.best_cost) +
             " solved=" + number(s.progress.best_solved_probability);
   }
-  line += " seconds=" + number(seconds) + " samples=" + std::to_string(s.progress.iterations);
+  line += " seconds=" + number(s.runSeconds()) + " samples=" + std::to_string(s.progress.iterations);
   if (!s.message.empty()) line += " reason=" + logValue(s.message);
   if (s.state == JobState::kFailed) {
     core::log::warn(line);

@@ -37,6 +37,8 @@ struct JobMetadata {
 };
 
 [[nodiscard]] const char* toString(JobState state);
+/// Done, cancelled or failed: the job will not change again.
+[[nodiscard]] bool isFinal(JobState state);
 
 /// What a watcher of a job sees: the latest state, never a backlog. `sequence` grows with every
 /// change, `improvements` with every better tree.
@@ -53,6 +55,12 @@ struct JobSnapshot {
   std::optional<core::PlanResult> result;      ///< set once the job has finished (without tree)
   std::string message;                         ///< why it failed or was cancelled
   std::chrono::system_clock::time_point submitted, started, finished;
+
+  /// Wall time from start to finish, seconds; 0 for a job that never started.
+  [[nodiscard]] double runSeconds() const {
+    if (started.time_since_epoch().count() == 0) return 0.0;
+    return std::chrono::duration<double>(finished - started).count();
+  }
 };
 
 /// One planning job: an immutable problem, a cancel flag and the latest snapshot. Shared between

@@ -6,13 +6,6 @@
 #include "pto/server/metrics.h"
 
 namespace pto::server {
-namespace {
-
-bool isFinal(JobState s) {
-  return s == JobState::kDone || s == JobState::kCancelled || s == JobState::kFailed;
-}
-
-}  // namespace
 
 JobStream::JobStream(grpc::CallbackServerContext* context, JobManager& jobs,
                      std::shared_ptr<Job> job, Options options)

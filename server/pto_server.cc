@@ -38,8 +38,6 @@ std::shared_ptr<grpc::ServerCredentials> credentials(const ServerOptions& o) {
   return grpc::SslServerCredentials(ssl);
 }
 
-const char* stateName(JobState s) { return toString(s); }
-
 // How long the streams may take, after their jobs have ended, to deliver their final messages.
 constexpr std::chrono::seconds kDrainTime{5};
 
@@ -76,11 +74,8 @@ std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
   jobs.max_queued = options.max_queued;
   Metrics* metrics = &s->metrics_;
   jobs.on_finished = [metrics](const JobSnapshot& snapshot) {
-    const double seconds =
-        snapshot.started.time_since_epoch().count() != 0
-            ? std::chrono::duration<double>(snapshot.finished - snapshot.started).count()
-            : 0.0;
-    metrics->jobFinished(stateName(snapshot.state), seconds, snapshot.progress.iterations);
+    metrics->jobFinished(toString(snapshot.state), snapshot.runSeconds(),
+                         snapshot.progress.iterations);
   };
   s->jobs_ = std::make_unique<JobManager>(jobs);
 
@@ -101,7 +96,7 @@ std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
       g.jobs_by_state[state] = 0;
     }
     for (const JobSnapshot& snapshot : job_manager->list()) {
-      ++g.jobs_by_state[stateName(snapshot.state)];
+      ++g.jobs_by_state[toString(snapshot.state)];
       if (snapshot.state == JobState::kRunning && snapshot.progress.elapsed > 0.0) {
         g.samples_per_second +=
             static_cast<double>(snapshot.progress.iterations) / snapshot.progress.elapsed;

@@ -116,6 +116,17 @@ class FaultTest : public ::testing::Test {
     return false;
   }
 
+  // GetScene of `id` (version 0: the latest) on the current server.
+  grpc::Status getScene(const std::string& id, std::int64_t version,
+                        pto::v1::GetSceneResponse& response) {
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::GetSceneRequest get;
+    get.set_scene_id(id);
+    get.set_version(version);
+    return scenes_->GetScene(&context, get, &response);
+  }
+
   std::string cli() const { return PTO_CLI_BINARY; }
   std::string server() const { return "127.0.0.1:" + std::to_string(port_); }
 
@@ -191,20 +202,13 @@ TEST_F(FaultTest, ServerKilledDuringSceneWritesKeepsAnIntactStore) {
     // After a restart: every acknowledged version is there, and the latest reads and validates.
     auto again = start();
     ASSERT_GT(port_, 0);
-    grpc::ClientContext context;
-    deadline(context);
-    pto::v1::GetSceneRequest get;
-    get.set_scene_id("churn");
     pto::v1::GetSceneResponse latest;
-    const grpc::Status status = scenes_->GetScene(&context, get, &latest);
+    const grpc::Status status = getScene("churn", 0, latest);
     ASSERT_TRUE(status.ok()) << status.error_message();
     EXPECT_GE(latest.info().version(), acknowledged) << "an acknowledged write was lost";
     EXPECT_GT(latest.info().hypothesis_count(), 0) << "the latest version does not validate";
-    grpc::ClientContext old_context;
-    deadline(old_context);
-    get.set_version(acknowledged);
     pto::v1::GetSceneResponse old;
-    EXPECT_TRUE(scenes_->GetScene(&old_context, get, &old).ok());
+    EXPECT_TRUE(getScene("churn", acknowledged, old).ok());
     EXPECT_EQ(again->stop(SIGTERM, milliseconds(10000)), 0);
     // No temporary file is left behind once the restarted server has loaded the store.
     for (const auto& entry : fs::recursive_directory_iterator(data())) {
@@ -312,24 +316,16 @@ TEST_F(FaultTest, AFullDiskGivesAClearErrorAndLosesNothing) {
         << "the error should name the path: " << failure.error_message();
     std::cerr << "disk full after " << acknowledged << " versions: " << failure.error_message() << "\n";
     // The server still serves what it had.
-    grpc::ClientContext context;
-    deadline(context);
-    pto::v1::GetSceneRequest get;
-    get.set_scene_id("chain");
     pto::v1::GetSceneResponse latest;
-    ASSERT_TRUE(scenes_->GetScene(&context, get, &latest).ok());
+    ASSERT_TRUE(getScene("chain", 0, latest).ok());
     EXPECT_EQ(latest.info().version(), acknowledged);
     EXPECT_EQ(s->stop(SIGTERM, milliseconds(10000)), 0);
   }
   // After a restart on the full disk: every acknowledged version is there.
   auto again = start();
   ASSERT_GT(port_, 0);
-  grpc::ClientContext context;
-  deadline(context);
-  pto::v1::GetSceneRequest get;
-  get.set_scene_id("chain");
   pto::v1::GetSceneResponse latest;
-  ASSERT_TRUE(scenes_->GetScene(&context, get, &latest).ok());
+  ASSERT_TRUE(getScene("chain", 0, latest).ok());
   EXPECT_EQ(latest.info().version(), acknowledged);
   EXPECT_GT(latest.info().hypothesis_count(), 0);
   EXPECT_EQ(again->stop(SIGTERM, milliseconds(10000)), 0);
