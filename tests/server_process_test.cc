@@ -124,8 +124,14 @@ TEST_F(ServerProcessTest, ServesStopsCleanlyOnSigtermAndKeepsItsScenes) {
   pto::v1::PlanUpdate update;
   ASSERT_TRUE(watcher->Read(&update));
 
-  // The metrics endpoint counts what happened so far.
-  const std::string metrics = httpGet(metrics_port, "/metrics");
+  // The metrics endpoint counts what happened so far. The finished Plan stream leaves the
+  // active-streams gauge when gRPC calls its OnDone, which may come a moment after the client
+  // saw Finish(), so the gauge is read until it settles (at most 5 s).
+  std::string metrics = httpGet(metrics_port, "/metrics");
+  for (int i = 0; i < 100 && metrics.find("pto_active_streams 1\n") == std::string::npos; ++i) {
+    usleep(50 * 1000);
+    metrics = httpGet(metrics_port, "/metrics");
+  }
   EXPECT_NE(metrics.find("200 OK"), std::string::npos) << metrics;
   EXPECT_NE(metrics.find("pto_scenes_stored 1"), std::string::npos) << metrics;
   EXPECT_NE(metrics.find("pto_jobs_submitted_total 2"), std::string::npos) << metrics;
