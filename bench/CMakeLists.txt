@@ -10,8 +10,17 @@ add_executable(pto-bench pto_bench.cc bench_run.cc ompl_log.cc plot.cc)
 target_compile_definitions(pto-bench PRIVATE PTO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(pto-bench PRIVATE pto::server PkgConfig::CAIRO pto::build_flags)
 
-add_executable(pto-core-benchmark core_benchmark.cc ${CMAKE_SOURCE_DIR}/core/test_scenes.cc)
-target_link_libraries(pto-core-benchmark PRIVATE pto::core benchmark::benchmark pto::build_flags)
+# pto-core-benchmark: core's hot paths (core_benchmark) next to the bare FCL and OSMesa costs
+# they are compared with (limits_benchmark). Scene files are read through pto::server.
+add_executable(pto-core-benchmark core_benchmark.cc limits_benchmark.cc
+  ${CMAKE_SOURCE_DIR}/core/test_scenes.cc)
+target_compile_definitions(pto-core-benchmark PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(pto-core-benchmark
+  PRIVATE pto::core pto::server fcl benchmark::benchmark pto::build_flags)
+if(PTO_WITH_OSMESA)
+  target_link_libraries(pto-core-benchmark PRIVATE PkgConfig::OSMESA)
+  target_compile_definitions(pto-core-benchmark PRIVATE PTO_WITH_OSMESA=1)
+endif()
 
 # pto-service-bench: the planning service in-process on a loopback port against the engine alone
 # (first complete tree, improvement delivery latency, small-job throughput).

@@ -60,6 +60,29 @@ Message parseJsonFile(const std::string& path, const char* what) {
   return message;
 }
 
+/// A scene file, with a URDF that its arm names by `urdf_file` (relative to the scene file)
+/// read into `urdf`: servers never read files named in requests.
+pto::v1::Scene readSceneFile(const std::string& path) {
+  auto scene = parseJsonFile<pto::v1::Scene>(path, "scene");
+  if (scene.has_robot() && !scene.robot().arm().urdf_file().empty()) {
+    pto::v1::Arm* arm = scene.mutable_robot()->mutable_arm();
+    const std::filesystem::path named(arm->urdf_file());
+    const std::filesystem::path file =
+        named.is_absolute() ? named : std::filesystem::path(path).parent_path() / named;
+    std::ifstream in(file, std::ios::binary);
+    if (!in || std::filesystem::is_directory(file)) {
+      throw CliError(kExitInvalidInput, path + ": robot.arm.urdf_file: cannot read '" +
+                                            arm->urdf_file() + "' (looked for '" + file.string() +
+                                            "')");
+    }
+    std::ostringstream text;
+    text << in.rdbuf();
+    arm->set_urdf(text.str());
+    arm->clear_urdf_file();
+  }
+  return scene;
+}
+
 std::string toJson(const google::protobuf::Message& message, bool pretty) {
   google::protobuf::util::JsonPrintOptions options;
   options.preserve_proto_field_names = true;
@@ -385,7 +408,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 
   try {
     if (*render) {
-      const auto s = parseJsonFile<pto::v1::Scene>(file, "scene");
+      const auto s = readSceneFile(file);
       std::optional<pto::v1::PathTree> tree;
       if (!tree_file.empty()) tree = parseJsonFile<pto::v1::PathTree>(tree_file, "path tree");
       drawPicture(s, tree ? &*tree : nullptr, picture);
@@ -401,7 +424,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     }
     PtoClient& client = *connected;
     if (*scene_put) {
-      const auto s = parseJsonFile<pto::v1::Scene>(file, "scene");
+      const auto s = readSceneFile(file);
       const std::string scene_id = id.empty() ? sceneIdFor(s, file) : id;
       pto::v1::SceneInfo info;
       check(client.putScene(scene_id, s, &info), "scene put " + file);
@@ -446,7 +469,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
       pto::v1::PlanRequest request;
       std::optional<pto::v1::Scene> scene_for_picture;
       if (!file.empty()) {
-        *request.mutable_inline_scene() = parseJsonFile<pto::v1::Scene>(file, "scene");
+        *request.mutable_inline_scene() = readSceneFile(file);
         scene_for_picture = request.inline_scene();
       } else {
         request.mutable_stored()->set_scene_id(id);

@@ -22,6 +22,11 @@ constexpr double kDefaultFar = 8.0;
 constexpr double kDefaultDiskRadius = 0.2;
 constexpr double kDefaultBoxLength = 0.5;
 constexpr double kDefaultBoxWidth = 0.3;
+// A MOBILE_MANIPULATOR's body is its URDF's links, which the client does not read: its picture
+// shows a base of this size (the shipped Panda's, scenes/robots/panda_mobile.urdf) centred on
+// the reference point.
+constexpr double kMobileBaseLength = 0.6;
+constexpr double kMobileBaseWidth = 0.5;
 constexpr double kDefaultPositionTolerance = 0.1;
 
 [[noreturn]] void throwInvalid(const std::string& field, const std::string& message) {
@@ -129,12 +134,22 @@ void readRobot(const v1::Robot& robot, SceneModel& model) {
   }
   model.footprint_offset = {finite(footprint.offset().x(), field + ".offset.x"),
                             finite(footprint.offset().y(), field + ".offset.y")};
+  const bool mobile_manipulator = robot.kind() == v1::Robot::MOBILE_MANIPULATOR;
+  if (mobile_manipulator) {  // the footprint is ignored: draw the base
+    model.disk_footprint = false;
+    model.footprint_size = {kMobileBaseLength, kMobileBaseWidth};
+    model.footprint_offset = {0.0, 0.0};
+  }
 
   const v1::Camera& camera = robot.camera();
   const std::string camera_field = "scene.robot.camera";
   const PlanarFrame mount(camera.mount(), camera_field + ".mount");
-  model.camera_position = mount.origin();
-  model.camera_yaw = camera.mount().yaw();
+  // A MOBILE_MANIPULATOR's mount is relative to a link of its arm, whose pose needs the URDF's
+  // kinematics: its views are drawn from the reference point along the base's heading, an
+  // approximation that ignores the arm (x, y, yaw are the first three coordinates; the joints
+  // after them are not drawn).
+  model.camera_position = mobile_manipulator ? Point{0.0, 0.0} : mount.origin();
+  model.camera_yaw = mobile_manipulator ? 0.0 : camera.mount().yaw();
   const double fov = optionalField(camera.has_horizontal_fov_deg(), camera.horizontal_fov_deg(),
                                    kDefaultFovDeg, camera_field + ".horizontal_fov_deg");
   if (!(fov > 0.0 && fov < 180.0)) {

@@ -50,22 +50,31 @@ class BeliefSolver {
   /// vertices and along the optimal motions from them; elsewhere they may be upper bounds.
   enum class Action : int { kGiveUp = -1, kGoal = -2, kObserve = -3 };
 
-  struct Observation {
-    int vertex = -1;
+  /// How a belief splits at the vertices of one partition (shared by all such vertices).
+  struct Split {
     std::vector<int> children;  ///< belief ids
     std::vector<int> classes;   ///< outcome class index in the vertex's partition, per child
+  };
+  struct Observation {
+    int vertex = -1;
+    int split = -1;  ///< index into the belief's `splits`
   };
 
   struct Belief {
     HypothesisSet hypotheses;
+    int size = 0;               ///< hypotheses.count()
     double probability = 0.0;   ///< prior mass
-    std::vector<int> entries;   ///< vertices where the belief is entered
+    /// Vertices where the belief is entered (after explore: sorted, without repeats).
+    std::vector<int> entries;
     std::vector<int> reach;     ///< vertices reachable in this belief
+    std::vector<Split> splits;
     std::vector<Observation> observations;
-    std::vector<Value> value;   ///< per entry of `reach`
+    /// The optimal value at each of `entries` (the only values anything reads: coarser beliefs
+    /// at their observation vertices, the planner at the start). Kept per entry, not per
+    /// reachable vertex, because the belief graph of many hypotheses is mostly values.
+    std::vector<Value> entry_value;
     /// Per entry of `reach`: the next vertex along the optimal motion, or an Action.
     std::vector<int> next;
-    std::vector<int> next_edge_mask;
 
     /// Index of `vertex` in `reach`, or -1.
     [[nodiscard]] int local(int vertex) const {
@@ -86,6 +95,8 @@ class BeliefSolver {
   [[nodiscard]] const Belief& belief(int id) const { return beliefs_[id]; }
   /// The initial belief's id (0) after solve().
   [[nodiscard]] static constexpr int initialBelief() { return 0; }
+  /// The optimal value at one of the belief's entry vertices; "give up" (everything unsolved)
+  /// at any other vertex.
   [[nodiscard]] Value value(int belief, int vertex) const;
   [[nodiscard]] std::size_t observationEdgeCount() const { return observation_edges_; }
   [[nodiscard]] std::size_t memoryBytes() const;
@@ -93,6 +104,8 @@ class BeliefSolver {
 
  private:
   int beliefId(const HypothesisSet& set);
+  /// Fills mask_ok_: for every distinct edge mask of the roadmap, is it valid in all of `set`?
+  void decideMasks(const HypothesisSet& set);
   void explore(int b);
   bool solveBelief(int b);
 
@@ -104,6 +117,31 @@ class BeliefSolver {
   std::size_t observation_edges_ = 0;
   std::function<bool()> interrupted_;
   bool solved_ = false;
+
+  // Scratch reused from belief to belief (no allocation per belief beyond what it keeps).
+  std::vector<char> mask_ok_;         // by roadmap mask index
+  std::vector<int> frontier_;
+  std::vector<int> reach_;
+  std::vector<int> scratch_;
+  std::vector<Observation> observations_;
+  // Entries found for beliefs not explored yet: per belief a list threaded through entry_links_
+  // (one flat array instead of a growing vector per belief).
+  struct EntryLink {
+    int vertex;
+    int next;
+  };
+  std::vector<int> entry_head_;  // by belief id, -1: none
+  std::vector<EntryLink> entry_links_;
+  std::vector<int> split_of_partition_;  // by partition index, -1 when not seen in this belief
+  std::vector<int> partitions_seen_;
+  struct QueueItem {
+    Value value;
+    int local;
+  };
+  std::vector<QueueItem> heap_;
+  std::vector<Value> values_;  // per entry of the reach of the belief being solved
+  std::vector<char> settled_;
+  std::vector<char> entry_;
 };
 
 }  // namespace pto::core

@@ -12,7 +12,10 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
+#include "pto/core/arm_model.h"
 #include "pto/core/check.h"
+#include "pto/core/fcl_geometry.h"
+#include "pto/core/self_collision.h"
 
 namespace pto::core {
 namespace {
@@ -26,17 +29,7 @@ constexpr double kContactMargin = 1e-4;
 // any motion shorter than twice the cap.
 constexpr double kClearanceCap = 3.0;
 
-GeometryPtr makeGeometry(const Shape& shape) {
-  switch (shape.type) {
-    case ShapeType::kBox:
-      return std::make_shared<fcl::Boxd>(shape.size.x(), shape.size.y(), shape.size.z());
-    case ShapeType::kCylinder:
-      return std::make_shared<fcl::Cylinderd>(shape.radius, shape.length);
-    case ShapeType::kSphere:
-      return std::make_shared<fcl::Sphered>(shape.radius);
-  }
-  return nullptr;
-}
+GeometryPtr makeGeometry(const Shape& shape) { return makeFclGeometry(shape); }
 
 GeometryPtr makeRobotGeometry(const Footprint& f) {
   if (f.type == FootprintType::kDisk) return std::make_shared<fcl::Cylinderd>(f.radius, f.height);
@@ -74,65 +67,145 @@ struct CollisionWorld::Impl {
     double radius;
     HypothesisSet hypotheses;  ///< where the object is in this state
   };
+  /// One collision shape of the robot: the footprint prism, or one shape of an arm's link.
+  struct Part {
+    std::unique_ptr<CollisionObject> object;
+    int link = -1;                                          ///< arm link, -1 for the footprint
+    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< in the link's frame
+    double radius = 0.0;                                    ///< bounding sphere about its origin
+  };
 
   Footprint footprint;
   int hypothesis_count = 0;
-  std::unique_ptr<CollisionObject> robot;
-  double robot_radius = 0.0;
+  std::vector<Part> parts;
+  std::unique_ptr<ArmModel> arm;            // mobile manipulators only
+  std::unique_ptr<SelfCollision> self;      // mobile manipulators only
+  std::vector<double> values;               // scratch: one configuration
   std::vector<std::unique_ptr<CollisionObject>> static_objects;
   fcl::DynamicAABBTreeCollisionManagerd static_manager;
   std::vector<StateSolid> state_solids;
   std::vector<int> active;  // scratch: indices of state solids still relevant in a motion check
 
   void place(double x, double y, double yaw) {
-    robot->setTransform(robotTransform(footprint, x, y, yaw));
-    robot->computeAABB();
+    PTO_ASSERT(arm == nullptr);
+    auto& robot = *parts[0].object;
+    robot.setTransform(robotTransform(footprint, x, y, yaw));
+    robot.computeAABB();
+  }
+
+  /// Places the robot (footprint or every link shape) at a state.
+  void placeState(const ConfigurationSpace& space, const ConfigurationSpace::State* s) {
+    if (arm == nullptr) {
+      double x, y, yaw;
+      space.pose2(s, x, y, yaw);
+      place(x, y, yaw);
+      return;
+    }
+    values.resize(static_cast<std::size_t>(space.dimension()));
+    space.values(s, values.data());
+    arm->place(values.data());
+    for (auto& part : parts) {
+      part.object->setTransform(arm->linkPose(part.link) * part.origin);
+      part.object->computeAABB();
+    }
+  }
+
+  bool selfCollision() { return self != nullptr && self->collides(arm->linkPoses()); }
+  /// Half the distance between the arm's checked link pairs (each point of a motion moves at
+  /// most the sweep, so two links close in by at most twice it); infinite without an arm.
+  double selfClearance(double cap) {
+    if (self == nullptr) return std::numeric_limits<double>::infinity();
+    return 0.5 * self->distance(arm->linkPoses(), 2.0 * cap);
   }
 
   bool staticCollision() {
     if (static_objects.empty()) return false;
-    fcl::DefaultCollisionData<double> data;
-    static_manager.collide(robot.get(), &data, fcl::DefaultCollisionFunction<double>);
-    return data.result.isCollision();
+    for (auto& part : parts) {
+      fcl::DefaultCollisionData<double> data;
+      static_manager.collide(part.object.get(), &data, fcl::DefaultCollisionFunction<double>);
+      if (data.result.isCollision()) return true;
+    }
+    return false;
   }
 
   /// min(cap, distance to the static world): solids whose bounding boxes are farther than the
   /// cap are pruned by the broad phase without a narrow-phase query.
   double staticDistance(double cap) {
     if (static_objects.empty()) return std::numeric_limits<double>::infinity();
-    fcl::DefaultDistanceData<double> data;
-    data.request.gjk_solver_type = fcl::GST_INDEP;
-    data.result.min_distance = cap;
-    static_manager.distance(robot.get(), &data, fcl::DefaultDistanceFunction<double>);
-    return data.result.min_distance;
+    double best = cap;
+    for (auto& part : parts) {
+      fcl::DefaultDistanceData<double> data;
+      data.request.gjk_solver_type = fcl::GST_INDEP;
+      data.result.min_distance = best;
+      static_manager.distance(part.object.get(), &data, fcl::DefaultDistanceFunction<double>);
+      best = std::min(best, data.result.min_distance);
+      if (best <= 0.0) break;
+    }
+    return best;
   }
 
-  bool collidesWith(const CollisionObject& obj) {
-    fcl::CollisionRequestd request;
-    fcl::CollisionResultd result;
-    return fcl::collide(robot.get(), &obj, request, result) > 0;
+  static double partBound(const Part& part, const StateSolid& s) {
+    return (part.object->getTranslation() - s.centre).norm() - part.radius - s.radius;
   }
 
-  double distanceTo(const CollisionObject& obj) {
-    fcl::DistanceRequestd request;
-    request.gjk_solver_type = fcl::GST_INDEP;
-    fcl::DistanceResultd result;
-    return fcl::distance(robot.get(), &obj, request, result);
+  bool collidesWith(const StateSolid& s) {
+    for (auto& part : parts) {
+      if (parts.size() > 1 && partBound(part, s) > 0.0) continue;
+      fcl::CollisionRequestd request;
+      fcl::CollisionResultd result;
+      if (fcl::collide(part.object.get(), s.object.get(), request, result) > 0) return true;
+    }
+    return false;
+  }
+
+  double distanceTo(const StateSolid& s) {
+    double best = std::numeric_limits<double>::infinity();
+    for (auto& part : parts) {
+      if (parts.size() > 1 && partBound(part, s) >= best) continue;
+      fcl::DistanceRequestd request;
+      request.gjk_solver_type = fcl::GST_INDEP;
+      fcl::DistanceResultd result;
+      best = std::min(best, fcl::distance(part.object.get(), s.object.get(), request, result));
+      if (best <= 0.0) break;
+    }
+    return best;
   }
 
   /// Cheap lower bound on the distance from the robot to a state solid.
   double lowerBound(const StateSolid& s) const {
-    return (robot->getTranslation() - s.centre).norm() - robot_radius - s.radius;
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& part : parts) best = std::min(best, partBound(part, s));
+    return best;
   }
 };
 
-CollisionWorld::CollisionWorld(const Scene& scene, const HypothesisSpace& hypotheses)
+CollisionWorld::CollisionWorld(const Scene& scene, const HypothesisSpace& hypotheses,
+                               std::shared_ptr<const KinematicChain> chain)
     : impl_(std::make_unique<Impl>()) {
   auto& m = *impl_;
   m.footprint = scene.robot.footprint;
   m.hypothesis_count = hypotheses.size();
-  m.robot = std::make_unique<CollisionObject>(makeRobotGeometry(m.footprint));
-  m.robot_radius = robotBoundingRadius(m.footprint);
+  if (scene.robot.kind == RobotKind::kMobileManipulator) {
+    PTO_DEMAND(chain != nullptr);
+    m.self = std::make_unique<SelfCollision>(*chain);
+    m.arm = std::make_unique<ArmModel>(std::move(chain), scene.robot);
+    const auto& c = m.arm->chain();
+    for (int l = 0; l < c.linkCount(); ++l) {
+      for (const auto& cs : c.collisionShapes(l)) {
+        Impl::Part part;
+        part.object = std::make_unique<CollisionObject>(makeGeometry(cs.shape));
+        part.link = l;
+        part.origin = cs.origin;
+        part.radius = boundingRadius(cs.shape);
+        m.parts.push_back(std::move(part));
+      }
+    }
+  } else {
+    Impl::Part part;
+    part.object = std::make_unique<CollisionObject>(makeRobotGeometry(m.footprint));
+    part.radius = robotBoundingRadius(m.footprint);
+    m.parts.push_back(std::move(part));
+  }
   for (const auto& solid : scene.obstacles) {
     m.static_objects.push_back(makeObject(solid));
     m.static_manager.registerObject(m.static_objects.back().get());
@@ -157,36 +230,57 @@ CollisionWorld::~CollisionWorld() {
   if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
 }
 
-HypothesisSet CollisionWorld::poseMask(double x, double y, double yaw) {
+HypothesisSet CollisionWorld::maskHere() {
   auto& m = *impl_;
   ++stats_.pose_checks;
-  m.place(x, y, yaw);
   HypothesisSet mask(m.hypothesis_count);
-  if (m.staticCollision()) return mask;
+  if (m.staticCollision() || m.selfCollision()) return mask;
   mask = HypothesisSet(m.hypothesis_count, true);
   for (const auto& s : m.state_solids) {
     if (m.lowerBound(s) > 0.0) continue;
-    if (m.collidesWith(*s.object)) mask.subtract(s.hypotheses);
+    if (m.collidesWith(s)) mask.subtract(s.hypotheses);
   }
   return mask;
 }
 
-CollisionWorld::Clearance CollisionWorld::poseClearance(double x, double y, double yaw) {
+CollisionWorld::Clearance CollisionWorld::clearanceHere() {
   auto& m = *impl_;
-  m.place(x, y, yaw);
   Clearance c;
   ++stats_.distance_queries;
-  c.static_distance = static_cast<float>(std::max(0.0, m.staticDistance(kClearanceCap)));
+  c.static_distance = static_cast<float>(
+      std::max(0.0, std::min(m.staticDistance(kClearanceCap), m.selfClearance(kClearanceCap))));
   c.solids.resize(m.state_solids.size());
   for (std::size_t i = 0; i < m.state_solids.size(); ++i) {
     double d = m.lowerBound(m.state_solids[i]);
     if (d < 1.0) {  // far solids keep the cheap bound
       ++stats_.distance_queries;
-      d = m.distanceTo(*m.state_solids[i].object);
+      d = m.distanceTo(m.state_solids[i]);
     }
     c.solids[i] = static_cast<float>(std::max(0.0, d));
   }
   return c;
+}
+
+HypothesisSet CollisionWorld::poseMask(double x, double y, double yaw) {
+  impl_->place(x, y, yaw);
+  return maskHere();
+}
+
+CollisionWorld::Clearance CollisionWorld::poseClearance(double x, double y, double yaw) {
+  impl_->place(x, y, yaw);
+  return clearanceHere();
+}
+
+HypothesisSet CollisionWorld::stateMask(const ConfigurationSpace& space,
+                                        const ConfigurationSpace::State* s) {
+  impl_->placeState(space, s);
+  return maskHere();
+}
+
+CollisionWorld::Clearance CollisionWorld::stateClearance(const ConfigurationSpace& space,
+                                                         const ConfigurationSpace::State* s) {
+  impl_->placeState(space, s);
+  return clearanceHere();
 }
 
 HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
@@ -225,15 +319,14 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
   double t = 0.0;
   while (true) {
     motion.at(t, state);
-    double x, y, yaw;
-    space.pose2(state, x, y, yaw);
-    m.place(x, y, yaw);
+    m.placeState(space, state);
     ++stats_.motion_states;
     double clearance = std::numeric_limits<double>::infinity();
     if (check_static) {
       ++stats_.distance_queries;
       // Clearance beyond the rest of the sweep is never needed.
-      clearance = m.staticDistance((1.0 - t) * sweep + resolution);
+      const double cap = (1.0 - t) * sweep + resolution;
+      clearance = std::min(m.staticDistance(cap), m.selfClearance(cap));
       if (clearance <= kContactMargin) {
         mask.clear();
         break;
@@ -244,7 +337,7 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
       double d = m.lowerBound(s);
       if (d < clearance) {
         ++stats_.distance_queries;
-        d = m.distanceTo(*s.object);
+        d = m.distanceTo(s);
       }
       if (d <= kContactMargin) {
         mask.subtract(s.hypotheses);
@@ -282,6 +375,35 @@ bool CollisionWorld::collides(const Robot& robot, const std::vector<Solid>& soli
     fcl::CollisionRequestd request;
     fcl::CollisionResultd result;
     if (fcl::collide(&body, obj.get(), request, result) > 0) return true;
+  }
+  return false;
+}
+
+bool CollisionWorld::collides(const Robot& robot, const std::shared_ptr<const KinematicChain>& chain,
+                              const std::vector<Solid>& solids, const Configuration& q,
+                              SelfCollision* self) {
+  if (robot.kind != RobotKind::kMobileManipulator) {
+    return collides(robot, solids, q[0], q[1], q.size() > 2 ? q[2] : 0.0);
+  }
+  PTO_DEMAND(chain != nullptr && static_cast<int>(q.size()) == 3 + chain->dof());
+  ArmModel arm(chain, robot);
+  arm.place(q.data());
+  std::unique_ptr<SelfCollision> own;
+  if (self == nullptr) {
+    own = std::make_unique<SelfCollision>(*chain);
+    self = own.get();
+  }
+  if (self->collides(arm.linkPoses())) return true;
+  for (int l = 0; l < chain->linkCount(); ++l) {
+    for (const auto& cs : chain->collisionShapes(l)) {
+      CollisionObject part(makeGeometry(cs.shape), arm.linkPose(l) * cs.origin);
+      for (const auto& solid : solids) {
+        auto obj = makeObject(solid);
+        fcl::CollisionRequestd request;
+        fcl::CollisionResultd result;
+        if (fcl::collide(&part, obj.get(), request, result) > 0) return true;
+      }
+    }
   }
   return false;
 }

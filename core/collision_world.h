@@ -6,9 +6,12 @@
 #include "pto/core/configuration_space.h"
 #include "pto/core/hypothesis_set.h"
 #include "pto/core/hypothesis_space.h"
+#include "pto/core/kinematic_chain.h"
 #include "pto/core/scene.h"
 
 namespace pto::core {
+
+class SelfCollision;
 
 /// Collision checking with hypothesis masks. The static geometry is checked once, and each
 /// uncertain object's state geometry once; a colliding state geometry removes the hypotheses in
@@ -23,14 +26,21 @@ namespace pto::core {
 /// make one per planner. Construction is cheap.
 class CollisionWorld {
  public:
-  CollisionWorld(const Scene& scene, const HypothesisSpace& hypotheses);
+  /// `chain`: the arm of a kMobileManipulator (required for that kind; its links are the
+  /// robot's body, and they are checked against each other too).
+  CollisionWorld(const Scene& scene, const HypothesisSpace& hypotheses,
+                 std::shared_ptr<const KinematicChain> chain = nullptr);
   ~CollisionWorld();
   CollisionWorld(const CollisionWorld&) = delete;
   CollisionWorld& operator=(const CollisionWorld&) = delete;
 
   /// Hypotheses in which the robot at pose (x, y, yaw) touches nothing (empty if it touches a
-  /// static obstacle).
+  /// static obstacle). Mobile robots and cars only (an arm needs its joints: stateMask).
   [[nodiscard]] HypothesisSet poseMask(double x, double y, double yaw);
+  /// The same for any state of `space` (an arm's links at its joints; empty when the arm
+  /// touches itself).
+  [[nodiscard]] HypothesisSet stateMask(const ConfigurationSpace& space,
+                                        const ConfigurationSpace::State* s);
 
   /// Lower bounds on the distance from the robot at a pose to the static world and to each
   /// uncertain object's state solid (0 where it touches). A motion whose sweep is shorter than
@@ -40,6 +50,10 @@ class CollisionWorld {
     std::vector<float> solids;
   };
   [[nodiscard]] Clearance poseClearance(double x, double y, double yaw);
+  /// The same for any state; for an arm the static clearance also holds half the distance
+  /// between its links (two links close in by at most twice any point's displacement).
+  [[nodiscard]] Clearance stateClearance(const ConfigurationSpace& space,
+                                         const ConfigurationSpace::State* s);
 
   /// Hypotheses in which the whole motion is free, given `endpoints`, the hypotheses in which
   /// both end states are free (the end states themselves are not checked again). `sweep` bounds
@@ -65,8 +79,17 @@ class CollisionWorld {
   /// used by tests and the trajectory checker, not by the planner).
   [[nodiscard]] static bool collides(const Robot& robot, const std::vector<Solid>& solids, double x,
                                      double y, double yaw);
+  /// The same at a configuration of any robot kind (an arm also against itself, with `self`
+  /// when given: building one costs milliseconds, so callers that check many keep one).
+  [[nodiscard]] static bool collides(const Robot& robot,
+                                     const std::shared_ptr<const KinematicChain>& chain,
+                                     const std::vector<Solid>& solids, const Configuration& q,
+                                     SelfCollision* self = nullptr);
 
  private:
+  HypothesisSet maskHere();      // the mask where the robot was last placed
+  Clearance clearanceHere();     // the clearance there
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
   // Scratch state for motion checks, of the OMPL space last passed to motionMask (held, so that

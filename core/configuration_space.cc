@@ -14,6 +14,7 @@ namespace ob = ompl::base;
 namespace {
 
 constexpr double kDefaultYawWeight = 0.5;
+constexpr double kDefaultJointWeight = 0.5;
 
 /// R^2 with distance sqrt(wx dx^2 + wy dy^2).
 class WeightedPlaneSpace : public ob::RealVectorStateSpace {
@@ -47,6 +48,41 @@ class WeightedSE2Space : public ob::SE2StateSpace {
   double wx_, wy_, wyaw_;
 };
 
+/// A mobile base with an arm: coordinates (x, y, yaw, q_1 .. q_n) in one real vector, distance
+/// sqrt(wx dx^2 + wy dy^2) + wyaw |dyaw| + sum_j w_j |dq_j| (yaw the shorter way round), and
+/// interpolation that is linear in every coordinate except yaw, which turns the shorter way.
+class MobileArmSpace : public ob::RealVectorStateSpace {
+ public:
+  MobileArmSpace(double wx, double wy, double wyaw, std::vector<double> joint_weights)
+      : ob::RealVectorStateSpace(static_cast<unsigned int>(3 + joint_weights.size())),
+        wx_(wx), wy_(wy), wyaw_(wyaw), wj_(std::move(joint_weights)) {}
+  double distance(const ob::State* a, const ob::State* b) const override {
+    const auto* p = a->as<StateType>()->values;
+    const auto* q = b->as<StateType>()->values;
+    const double dx = p[0] - q[0], dy = p[1] - q[1];
+    double d = std::sqrt(wx_ * dx * dx + wy_ * dy * dy) + wyaw_ * angleDistance(p[2], q[2]);
+    for (std::size_t j = 0; j < wj_.size(); ++j) d += wj_[j] * std::fabs(p[3 + j] - q[3 + j]);
+    return d;
+  }
+  void interpolate(const ob::State* from, const ob::State* to, double t,
+                   ob::State* out) const override {
+    const auto* p = from->as<StateType>()->values;
+    const auto* q = to->as<StateType>()->values;
+    auto* r = out->as<StateType>()->values;
+    const unsigned int n = getDimension();
+    for (unsigned int i = 0; i < n; ++i) r[i] = p[i] + t * (q[i] - p[i]);
+    double dyaw = std::remainder(q[2] - p[2], 2.0 * M_PI);
+    double yaw = std::remainder(p[2] + t * dyaw, 2.0 * M_PI);
+    if (yaw >= M_PI) yaw -= 2.0 * M_PI;
+    r[2] = yaw;
+  }
+  bool isMetricSpace() const override { return true; }
+
+ private:
+  double wx_, wy_, wyaw_;
+  std::vector<double> wj_;
+};
+
 double footprintRadiusOf(const Footprint& f) {
   if (f.type == FootprintType::kDisk) return f.offset.norm() + f.radius;
   return f.offset.norm() + 0.5 * f.size.norm();
@@ -61,7 +97,8 @@ double rotationRadiusOf(const Footprint& f) {
 
 }  // namespace
 
-ConfigurationSpace::ConfigurationSpace(const Robot& robot, const CostWeights& weights)
+ConfigurationSpace::ConfigurationSpace(const Robot& robot, const CostWeights& weights,
+                                       std::shared_ptr<const KinematicChain> chain)
     : kind_(robot.kind),
       dimension_(configurationDimension(robot.kind)),
       bounds_(robot.bounds),
@@ -102,16 +139,65 @@ ConfigurationSpace::ConfigurationSpace(const Robot& robot, const CostWeights& we
       space_ = s;
       break;
     }
+    case RobotKind::kMobileManipulator: {
+      PTO_DEMAND(chain != nullptr);
+      chain_ = std::move(chain);
+      const int dof = chain_->dof();
+      dimension_ = 3 + dof;
+      joint_weights_ = robot.arm.joint_weights;
+      if (joint_weights_.empty()) joint_weights_.assign(static_cast<std::size_t>(dof), kDefaultJointWeight);
+      PTO_DEMAND(static_cast<int>(joint_weights_.size()) == dof);
+      for (int j = 0; j < dof; ++j) joint_reach_.push_back(chain_->reachBeyond(j));
+      footprint_radius_ = chain_->maxRadius();
+      rotation_radius_ = chain_->maxRadius();
+      ob::RealVectorBounds ab(static_cast<unsigned int>(dimension_));
+      ab.setLow(0, bounds_.x_min);
+      ab.setHigh(0, bounds_.x_max);
+      ab.setLow(1, bounds_.y_min);
+      ab.setHigh(1, bounds_.y_max);
+      ab.setLow(2, -M_PI);
+      ab.setHigh(2, M_PI);
+      for (int j = 0; j < dof; ++j) {
+        ab.setLow(3 + j, chain_->lowerLimit(j));
+        ab.setHigh(3 + j, chain_->upperLimit(j));
+      }
+      auto s = std::make_shared<MobileArmSpace>(wx, wy, wyaw, joint_weights_);
+      s->setBounds(ab);
+      space_ = s;
+      break;
+    }
   }
   space_->setup();
 }
 
+void ConfigurationSpace::values(const State* s, double* out) const {
+  if (kind_ == RobotKind::kMobileManipulator) {
+    const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+    for (int i = 0; i < dimension_; ++i) out[i] = v[i];
+    return;
+  }
+  double x, y, yaw;
+  pose2(s, x, y, yaw);
+  out[0] = x;
+  out[1] = y;
+  if (dimension_ > 2) out[2] = yaw;
+}
+
 void ConfigurationSpace::fromConfiguration(const Configuration& q, State* out) const {
   PTO_DEMAND(static_cast<int>(q.size()) == dimension_);
+  if (kind_ == RobotKind::kMobileManipulator) {
+    auto* v = out->as<ob::RealVectorStateSpace::StateType>()->values;
+    for (int i = 3; i < dimension_; ++i) v[i] = q[i];
+  }
   setPose2(q[0], q[1], dimension_ > 2 ? q[2] : 0.0, out);
 }
 
 Configuration ConfigurationSpace::toConfiguration(const State* s) const {
+  if (kind_ == RobotKind::kMobileManipulator) {
+    Configuration q(static_cast<std::size_t>(dimension_));
+    values(s, q.data());
+    return q;
+  }
   double x, y, yaw;
   pose2(s, x, y, yaw);
   if (dimension_ == 2) return {x, y};
@@ -119,7 +205,12 @@ Configuration ConfigurationSpace::toConfiguration(const State* s) const {
 }
 
 void ConfigurationSpace::pose2(const State* s, double& x, double& y, double& yaw) const {
-  if (kind_ == RobotKind::kDisk) {
+  if (kind_ == RobotKind::kMobileManipulator) {
+    const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+    x = v[0];
+    y = v[1];
+    yaw = v[2];
+  } else if (kind_ == RobotKind::kDisk) {
     const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
     x = v[0];
     y = v[1];
@@ -137,6 +228,13 @@ void ConfigurationSpace::setPose2(double x, double y, double yaw, State* out) co
     auto* v = out->as<ob::RealVectorStateSpace::StateType>()->values;
     v[0] = x;
     v[1] = y;
+  } else if (kind_ == RobotKind::kMobileManipulator) {
+    auto* v = out->as<ob::RealVectorStateSpace::StateType>()->values;
+    v[0] = x;
+    v[1] = y;
+    yaw = std::remainder(yaw, 2.0 * M_PI);
+    if (yaw >= M_PI) yaw -= 2.0 * M_PI;
+    v[2] = yaw;
   } else {
     auto* se2 = out->as<ob::SE2StateSpace::StateType>();
     se2->setXY(x, y);
@@ -152,7 +250,10 @@ double ConfigurationSpace::distance(const State* a, const State* b) const {
 }
 
 double ConfigurationSpace::proxyDistance(const State* a, const State* b) const {
-  if (kind_ == RobotKind::kDisk || kind_ == RobotKind::kSE2) return space_->distance(a, b);
+  if (kind_ == RobotKind::kDisk || kind_ == RobotKind::kSE2 ||
+      kind_ == RobotKind::kMobileManipulator) {
+    return space_->distance(a, b);
+  }
   // A car's curve is at least as long as the straight line between its end points.
   double ax, ay, ayaw, bx, by, byaw;
   pose2(a, ax, ay, ayaw);
@@ -161,7 +262,10 @@ double ConfigurationSpace::proxyDistance(const State* a, const State* b) const {
 }
 
 double ConfigurationSpace::lowerBound(const State* a, const State* b) const {
-  if (kind_ == RobotKind::kDisk || kind_ == RobotKind::kSE2) return space_->distance(a, b);
+  if (kind_ == RobotKind::kDisk || kind_ == RobotKind::kSE2 ||
+      kind_ == RobotKind::kMobileManipulator) {
+    return space_->distance(a, b);
+  }
   double ax, ay, ayaw, bx, by, byaw;
   pose2(a, ax, ay, ayaw);
   pose2(b, bx, by, byaw);
@@ -188,6 +292,18 @@ double ConfigurationSpace::sweepBound(const State* a, const State* b, double len
     case RobotKind::kDubins: {
       // Along a curve of length L the reference point moves at most L and turns at most L / rho.
       return length * (1.0 + rotation_radius_ / turning_radius_);
+    }
+    case RobotKind::kMobileManipulator: {
+      // Every coordinate moves linearly (yaw the shorter way): a point moves at most the base's
+      // translation, plus its distance from the base origin times the turn, plus per joint its
+      // distance from that joint's axis times the joint's turn (KinematicChain::reachBeyond).
+      const auto* p = a->as<ob::RealVectorStateSpace::StateType>()->values;
+      const auto* q = b->as<ob::RealVectorStateSpace::StateType>()->values;
+      double d = std::hypot(ax - bx, ay - by) + rotation_radius_ * angleDistance(ayaw, byaw);
+      for (std::size_t j = 0; j < joint_reach_.size(); ++j) {
+        d += joint_reach_[j] * std::fabs(p[3 + j] - q[3 + j]);
+      }
+      return d;
     }
   }
   return 0.0;
@@ -247,18 +363,38 @@ void ConfigurationSpace::sampleUniform(std::mt19937_64& rng, State* out) const {
   const double x = ux(rng);
   const double y = uy(rng);
   const double yaw = dimension_ > 2 ? uyaw(rng) : 0.0;
+  if (kind_ == RobotKind::kMobileManipulator) {
+    auto* v = out->as<ob::RealVectorStateSpace::StateType>()->values;
+    for (int j = 0; j < chain_->dof(); ++j) {
+      std::uniform_real_distribution<double> uq(chain_->lowerLimit(j), chain_->upperLimit(j));
+      v[3 + j] = uq(rng);
+    }
+  }
   setPose2(x, y, yaw, out);
 }
 
 bool ConfigurationSpace::inBounds(const State* s) const {
   double x, y, yaw;
   pose2(s, x, y, yaw);
-  return x >= bounds_.x_min && x <= bounds_.x_max && y >= bounds_.y_min && y <= bounds_.y_max;
+  if (!(x >= bounds_.x_min && x <= bounds_.x_max && y >= bounds_.y_min && y <= bounds_.y_max)) {
+    return false;
+  }
+  if (kind_ == RobotKind::kMobileManipulator) {
+    const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+    for (int j = 0; j < chain_->dof(); ++j) {
+      if (!(v[3 + j] >= chain_->lowerLimit(j) && v[3 + j] <= chain_->upperLimit(j))) return false;
+    }
+  }
+  return true;
 }
 
 double ConfigurationSpace::measure() const {
   const double area = (bounds_.x_max - bounds_.x_min) * (bounds_.y_max - bounds_.y_min);
-  return dimension_ > 2 ? area * 2.0 * M_PI : area;
+  double m = dimension_ > 2 ? area * 2.0 * M_PI : area;
+  if (kind_ == RobotKind::kMobileManipulator) {
+    for (int j = 0; j < chain_->dof(); ++j) m *= chain_->upperLimit(j) - chain_->lowerLimit(j);
+  }
+  return m;
 }
 
 }  // namespace pto::core

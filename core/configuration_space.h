@@ -6,6 +6,7 @@
 
 #include <ompl/base/StateSpace.h>
 
+#include "pto/core/kinematic_chain.h"
 #include "pto/core/path_tree.h"
 #include "pto/core/scene.h"
 
@@ -19,7 +20,9 @@ class ConfigurationSpace {
  public:
   using State = ompl::base::State;
 
-  ConfigurationSpace(const Robot& robot, const CostWeights& weights);
+  /// `chain`: the arm of a kMobileManipulator (required for that kind, ignored otherwise).
+  ConfigurationSpace(const Robot& robot, const CostWeights& weights,
+                     std::shared_ptr<const KinematicChain> chain = nullptr);
   ConfigurationSpace(const ConfigurationSpace&) = delete;
   ConfigurationSpace& operator=(const ConfigurationSpace&) = delete;
 
@@ -77,8 +80,15 @@ class ConfigurationSpace {
   [[nodiscard]] bool inBounds(const State* s) const;
   /// Lebesgue measure of the space (area times 2 pi where yaw is a coordinate).
   [[nodiscard]] double measure() const;
-  /// Largest distance from the reference point to a point of the footprint (2-D).
+  /// Largest distance from the reference point to a point of the footprint (2-D; for a mobile
+  /// manipulator: of any point of the robot in any configuration, 3-D).
   [[nodiscard]] double footprintRadius() const { return footprint_radius_; }
+
+  /// Mobile manipulator: the arm (null for other kinds), and the metric weight of joint j.
+  [[nodiscard]] const std::shared_ptr<const KinematicChain>& chain() const { return chain_; }
+  [[nodiscard]] double jointWeight(int j) const { return joint_weights_[j]; }
+  /// The configuration's coordinates (dimension() values) of a state, without allocating.
+  void values(const State* s, double* out) const;
 
  private:
   RobotKind kind_;
@@ -88,6 +98,9 @@ class ConfigurationSpace {
   double footprint_radius_;
   double rotation_radius_;
   ompl::base::StateSpacePtr space_;
+  std::shared_ptr<const KinematicChain> chain_;
+  std::vector<double> joint_weights_;
+  std::vector<double> joint_reach_;  // KinematicChain::reachBeyond per joint
 };
 
 }  // namespace pto::core

@@ -23,6 +23,8 @@ std::string kindName(RobotKind k) {
       return "reeds_shepp";
     case RobotKind::kDubins:
       return "dubins";
+    case RobotKind::kMobileManipulator:
+      return "mobile_manipulator";
   }
   return "?";
 }

@@ -91,8 +91,13 @@ Eigen::Isometry3d GeometricObservationModel::cameraPose(double x, double y, doub
 
 std::vector<HypothesisSet> GeometricObservationModel::visibility(double x, double y,
                                                                  double yaw) const {
+  return visibilityFrom(cameraPose(x, y, yaw), {});
+}
+
+std::vector<HypothesisSet> GeometricObservationModel::visibilityFrom(
+    const Eigen::Isometry3d& cam, const std::vector<Solid>& body) const {
   const int n_h = hypotheses_.size();
-  const Eigen::Isometry3d cam = cameraPose(x, y, yaw);
+  const RayCaster own(body);
   const Eigen::Isometry3d world_to_cam = cam.inverse();
   const Eigen::Vector3d eye = cam.translation();
   std::vector<HypothesisSet> seen(objects_.size(), HypothesisSet(n_h));
@@ -107,6 +112,7 @@ std::vector<HypothesisSet> GeometricObservationModel::visibility(double x, doubl
       if (depth < camera_.near || depth > camera_.far) continue;
       if (std::fabs(pc.y()) > depth * tan_h_ || std::fabs(pc.z()) > depth * tan_v_) continue;
       if (statics_.anyBlocks(eye, p)) continue;
+      if (own.size() > 0 && own.anyBlocks(eye, p)) continue;
       HypothesisSet blocked(n_h);
       for (int i = 0; i < state_solids_.size(); ++i) {
         if (state_solid_owner_[i] == o) continue;
@@ -124,6 +130,11 @@ std::vector<HypothesisSet> GeometricObservationModel::visibility(double x, doubl
 
 std::vector<OutcomeClass> GeometricObservationModel::observe(double x, double y, double yaw) {
   return partitionByOutcome(hypotheses_, visibility(x, y, yaw));
+}
+
+std::vector<OutcomeClass> GeometricObservationModel::observeFrom(const Eigen::Isometry3d& camera,
+                                                                 const std::vector<Solid>& body) {
+  return partitionByOutcome(hypotheses_, visibilityFrom(camera, body));
 }
 
 }  // namespace pto::core

@@ -25,9 +25,14 @@ class GeometricObservationModel : public ObservationModel {
   GeometricObservationModel(const Scene& scene, const HypothesisSpace& hypotheses);
 
   [[nodiscard]] std::vector<OutcomeClass> observe(double x, double y, double yaw) override;
+  [[nodiscard]] std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
+                                                      const std::vector<Solid>& body) override;
 
   /// Per object, the hypotheses in which it is seen from the pose (exposed for tests).
   [[nodiscard]] std::vector<HypothesisSet> visibility(double x, double y, double yaw) const;
+  /// The same from a camera pose, the robot's own `body` (world solids) blocking rays.
+  [[nodiscard]] std::vector<HypothesisSet> visibilityFrom(const Eigen::Isometry3d& camera,
+                                                          const std::vector<Solid>& body) const;
   /// The camera's pose in the world for a robot pose.
   [[nodiscard]] Eigen::Isometry3d cameraPose(double x, double y, double yaw) const;
   /// Probe points of object `o` in the world frame.

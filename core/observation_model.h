@@ -4,6 +4,8 @@
 #include <memory>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "pto/core/hypothesis_set.h"
 #include "pto/core/hypothesis_space.h"
 #include "pto/core/scene.h"
@@ -31,6 +33,12 @@ class ObservationModel {
   /// The partition at the pose; empty when no hypothesis' outcome differs from another's (the
   /// pose is uninformative for every belief).
   [[nodiscard]] virtual std::vector<OutcomeClass> observe(double x, double y, double yaw) = 0;
+
+  /// The partition for a camera at `camera` (its world pose: optical axis +x, image up +z),
+  /// with the robot's own `body` (world solids: an arm's links) hiding what lies behind it.
+  /// For robots whose camera is not at a fixed mount on the base (mobile manipulators).
+  [[nodiscard]] virtual std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
+                                                              const std::vector<Solid>& body) = 0;
 
   /// Images rendered so far (0 for models that do not render).
   [[nodiscard]] virtual std::uint64_t renders() const { return 0; }

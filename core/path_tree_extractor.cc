@@ -69,12 +69,14 @@ int PathTreeExtractor::follow(PathTree& tree, int b, int vertex, int parent,
   }
   PTO_DEMAND(obs != nullptr);
   const auto& classes = roadmap_.partition(roadmap_.vertex(v).partition);
-  for (std::size_t k = 0; k < obs->children.size(); ++k) {
+  // Copied: following a child may not touch this belief, but keep no reference across calls.
+  const BeliefSolver::Split split = belief.splits[obs->split];
+  for (std::size_t k = 0; k < split.children.size(); ++k) {
     std::vector<ObservedState> seen;
-    for (const auto& [o, s] : classes[obs->classes[k]].seen) {
+    for (const auto& [o, s] : classes[split.classes[k]].seen) {
       seen.push_back({hypotheses_.objectId(o), hypotheses_.stateName(o, s)});
     }
-    const int child = follow(tree, obs->children[k], v, id, std::move(seen));
+    const int child = follow(tree, split.children[k], v, id, std::move(seen));
     tree.nodes[id].children.push_back(child);
   }
   return id;

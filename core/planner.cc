@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "pto/core/arm_model.h"
 #include "pto/core/belief_solver.h"
 #include "pto/core/check.h"
 #include "pto/core/collision_world.h"
@@ -61,6 +62,15 @@ double unitBallVolume(const ConfigurationSpace& space, const CostWeights& weight
     case RobotKind::kReedsShepp:
     case RobotKind::kDubins:
       return M_PI * M_PI / 2.0;  // unit 4-ball (see connectionDimension)
+    case RobotKind::kMobileManipulator: {
+      // {||p||_w + wyaw |dyaw| + sum_j w_j |dq_j| <= 1}: for a sum of norms over components of
+      // dimensions d_i with unit balls of volume V_i, the volume is prod(V_i d_i!) / D!.
+      const int dof = space.dimension() - 3;
+      double v = (M_PI / std::sqrt(wx * wy)) * 2.0;  // plane: V = pi / sqrt(wx wy), 2! = 2
+      v *= std::min(2.0 / wyaw, 2.0 * M_PI);         // yaw: a segment, capped at the full turn
+      for (int j = 0; j < dof; ++j) v *= 2.0 / space.jointWeight(j);
+      return v / std::tgamma(static_cast<double>(space.dimension()) + 1.0);
+    }
   }
   return 1.0;
 }
@@ -78,12 +88,16 @@ struct Planner::Impl {
   Impl(const Problem& p)
       : problem(p),
         options(p.scene().planner),
-        space(p.scene().robot, options.cost),
-        collision(p.scene(), p.hypotheses()),
+        space(p.scene().robot, options.cost, p.chain()),
+        collision(p.scene(), p.hypotheses(), p.chain()),
         roadmap(space),
         solver(roadmap, p.hypotheses(), options.cost.observation),
         sampler(p, space, options.seed) {
     observation = makeObservationModel(p.scene(), p.hypotheses());
+    if (p.chain()) {
+      arm = std::make_unique<ArmModel>(p.chain(), p.scene().robot);
+      arm_values.resize(static_cast<std::size_t>(space.dimension()));
+    }
     const double d = connectionDimension(space);
     gamma = options.gamma_factor * 2.0 * std::pow(1.0 + 1.0 / d, 1.0 / d) *
             std::pow(space.measure() / unitBallVolume(space, options.cost), 1.0 / d);
@@ -113,14 +127,21 @@ struct Planner::Impl {
     HypothesisSet valid;
     {
       ScopedTimer t(stats.time_collision);
-      valid = collision.poseMask(x, y, yaw);
+      valid = collision.stateMask(space, state);
     }
     if (valid.empty()) return -1;
     HypothesisSet goal = problem.goalMaskAt(x, y, yaw) & valid;
     std::vector<OutcomeClass> partition;
     {
       ScopedTimer t(stats.time_observation);
-      partition = observation->observe(x, y, yaw);
+      if (arm) {
+        // The camera rides on the arm, and the arm's own links can hide the view.
+        space.values(state, arm_values.data());
+        arm->place(arm_values.data());
+        partition = observation->observeFrom(arm->cameraPose(), arm->bodySolids(true));
+      } else {
+        partition = observation->observe(x, y, yaw);
+      }
       ++stats.observation_queries;
     }
     if (!partition.empty()) ++stats.informative_vertices;
@@ -141,7 +162,7 @@ struct Planner::Impl {
     const int id = roadmap.addVertex(owned, valid, std::move(goal), std::move(partition));
     PTO_ASSERT(id == v);
     ScopedTimer t(stats.time_collision);
-    clearances.push_back(collision.poseClearance(x, y, yaw));
+    clearances.push_back(collision.stateClearance(space, owned));
     for (int u : neighbours) connect(u, id);
     return id;
   }
@@ -190,6 +211,8 @@ struct Planner::Impl {
   Sampler sampler;
   std::unique_ptr<ObservationModel> observation;
   std::vector<CollisionWorld::Clearance> clearances;  ///< per roadmap vertex
+  std::unique_ptr<ArmModel> arm;                      ///< mobile manipulators: camera and body
+  std::vector<double> arm_values;                     ///< scratch configuration
   double gamma = 1.0;
   double dimension = 2.0;
 };
@@ -228,9 +251,7 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
   ConfigurationSpace::State* scratch = m.space.allocState();
   m.space.fromConfiguration(problem_->scene().start, scratch);
   {
-    double x, y, yaw;
-    m.space.pose2(scratch, x, y, yaw);
-    const HypothesisSet free = m.collision.poseMask(x, y, yaw);
+    const HypothesisSet free = m.collision.stateMask(m.space, scratch);
     if (free.count() != hyps.size()) {
       std::string names;
       int listed = 0;
@@ -265,12 +286,12 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
   std::size_t next_dp = 1;
   int solved_vertices = -1;  // roadmap size at the last completed solve
   double last_dp_seconds = 0.0;
-  // A solve stops early on the caller's condition, or when it runs far past the time budget.
-  auto interrupted = [&]() {
-    if (stop()) return true;
-    if (opt.time_budget <= 0.0) return false;
-    return seconds(start_time) > opt.time_budget + std::max(0.05, 0.1 * opt.time_budget);
+  // A solve stops early on the caller's condition, or when the time budget is spent (the best
+  // tree of the last complete solve stands).
+  auto out_of_time = [&]() {
+    return opt.time_budget > 0.0 && seconds(start_time) >= opt.time_budget;
   };
+  auto interrupted = [&]() { return stop() || out_of_time(); };
 
   auto solveAndReport = [&]() {
     if (m.roadmap.vertexCount() == solved_vertices) return;
@@ -357,7 +378,7 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
     }
   }
   m.space.freeState(scratch);
-  solveAndReport();  // the samples since the last run count too
+  if (!out_of_time()) solveAndReport();  // the samples since the last run count too
 
   refreshStats();
   if (!result.tree) {

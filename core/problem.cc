@@ -26,6 +26,10 @@ Problem::Problem(Scene scene) : scene_(std::move(scene)), hypotheses_(validated(
   for (int g = 0; g < static_cast<int>(scene_.goals.size()); ++g) {
     goal_masks_.push_back(hypotheses_.goalMask(scene_, g));
   }
+  if (scene_.robot.kind == RobotKind::kMobileManipulator) {
+    chain_ = std::make_shared<const KinematicChain>(
+        KinematicChain::fromUrdf(scene_.robot.arm.urdf, "robot.arm.urdf"));
+  }
 }
 
 std::shared_ptr<const Problem> Problem::create(Scene scene) {

@@ -5,6 +5,7 @@
 
 #include "pto/core/hypothesis_set.h"
 #include "pto/core/hypothesis_space.h"
+#include "pto/core/kinematic_chain.h"
 #include "pto/core/scene.h"
 
 namespace pto::core {
@@ -19,6 +20,8 @@ class Problem {
 
   [[nodiscard]] const Scene& scene() const { return scene_; }
   [[nodiscard]] const HypothesisSpace& hypotheses() const { return hypotheses_; }
+  /// The arm of a kMobileManipulator (parsed once, shared by every planner); null otherwise.
+  [[nodiscard]] const std::shared_ptr<const KinematicChain>& chain() const { return chain_; }
   /// Per goal of the scene, the hypotheses in which it is a goal.
   [[nodiscard]] const std::vector<HypothesisSet>& goalMasks() const { return goal_masks_; }
   /// Hypotheses for which the pose (x, y, yaw) lies in one of their goal regions.
@@ -30,6 +33,7 @@ class Problem {
   Scene scene_;
   HypothesisSpace hypotheses_;
   std::vector<HypothesisSet> goal_masks_;
+  std::shared_ptr<const KinematicChain> chain_;
 };
 
 }  // namespace pto::core

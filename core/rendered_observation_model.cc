@@ -127,22 +127,7 @@ RenderedObservationModel::RenderedObservationModel(const Scene& scene,
   tan_h_ = std::tan(half_fov);
   tan_v_ = tan_h_ * static_cast<double>(camera_.height) / static_cast<double>(camera_.width);
 
-  auto addMesh = [this](const Shape& shape, const Eigen::Isometry3d& pose) {
-    Mesh m;
-    Eigen::AlignedBox3d box;
-    std::vector<Eigen::Vector3d> world;
-    for (const auto& p : tessellate(shape)) {
-      world.push_back(pose * p);
-      box.extend(world.back());
-    }
-    m.centre = box.center();
-    for (const auto& p : world) {
-      m.radius = std::max(m.radius, (p - m.centre).norm());
-      for (int k = 0; k < 3; ++k) m.vertices.push_back(static_cast<float>(p[k]));
-    }
-    meshes_.push_back(std::move(m));
-    return static_cast<int>(meshes_.size()) - 1;
-  };
+
 
   for (const auto& solid : scene.obstacles) {
     static_meshes_.push_back(addMesh(solid.shape, solid.pose.isometry()));
@@ -185,6 +170,23 @@ RenderedObservationModel::~RenderedObservationModel() {
     }
     OSMesaDestroyContext(context_->gl);
   }
+}
+
+int RenderedObservationModel::addMesh(const Shape& shape, const Eigen::Isometry3d& pose) {
+  Mesh m;
+  Eigen::AlignedBox3d box;
+  std::vector<Eigen::Vector3d> world;
+  for (const auto& p : tessellate(shape)) {
+    world.push_back(pose * p);
+    box.extend(world.back());
+  }
+  m.centre = box.center();
+  for (const auto& p : world) {
+    m.radius = std::max(m.radius, (p - m.centre).norm());
+    for (int k = 0; k < 3; ++k) m.vertices.push_back(static_cast<float>(p[k]));
+  }
+  meshes_.push_back(std::move(m));
+  return static_cast<int>(meshes_.size()) - 1;
 }
 
 Eigen::Isometry3d RenderedObservationModel::cameraPose(double x, double y, double yaw) const {
@@ -273,6 +275,7 @@ void RenderedObservationModel::renderImage(const Eigen::Isometry3d& world_to_cam
   for (int m : static_meshes_) {
     if (inFrustum(world_to_cam, meshes_[m])) draw(m);
   }
+  for (int m : body_meshes_) draw(m);
   for (const auto& [o, s] : solid_states) {
     setColour(static_cast<std::uint32_t>(o + 1) | 0xFF000000u);
     for (int m : objects_[o].state_meshes[s]) draw(m);
@@ -332,11 +335,16 @@ void RenderedObservationModel::renderImage(const Eigen::Isometry3d& world_to_cam
 }
 
 std::vector<HypothesisSet> RenderedObservationModel::visibility(double x, double y, double yaw) {
+  return visibilityFrom(cameraPose(x, y, yaw), {});
+}
+
+std::vector<HypothesisSet> RenderedObservationModel::visibilityFrom(
+    const Eigen::Isometry3d& camera, const std::vector<Solid>& body) {
   ++stats_.queries;
   const int n_h = hypotheses_.size();
   const int n_o = static_cast<int>(objects_.size());
   std::vector<HypothesisSet> seen(n_o, HypothesisSet(n_h));
-  const Eigen::Isometry3d world_to_cam = cameraPose(x, y, yaw).inverse();
+  const Eigen::Isometry3d world_to_cam = camera.inverse();
 
   // Cull: probes in view, and the (object, state)s with solids in view (the occluders).
   std::vector<int> probe_objects;
@@ -380,6 +388,13 @@ std::vector<HypothesisSet> RenderedObservationModel::visibility(double x, double
   }
 
   makeCurrent();
+  // The robot's own body occludes like the static world, for this query only.
+  const std::size_t saved_meshes = meshes_.size();
+  body_meshes_.clear();
+  for (const auto& solid : body) {
+    const int m = addMesh(solid.shape, solid.pose.isometry());
+    if (inFrustum(world_to_cam, meshes_[m])) body_meshes_.push_back(m);
+  }
   Counts counts;
   std::vector<std::pair<int, int>> solid_states;
   std::vector<int> probes;
@@ -408,11 +423,18 @@ std::vector<HypothesisSet> RenderedObservationModel::visibility(double x, double
       }
     }
   }
+  body_meshes_.clear();
+  meshes_.resize(saved_meshes);
   return seen;
 }
 
 std::vector<OutcomeClass> RenderedObservationModel::observe(double x, double y, double yaw) {
   return partitionByOutcome(hypotheses_, visibility(x, y, yaw));
+}
+
+std::vector<OutcomeClass> RenderedObservationModel::observeFrom(const Eigen::Isometry3d& camera,
+                                                                const std::vector<Solid>& body) {
+  return partitionByOutcome(hypotheses_, visibilityFrom(camera, body));
 }
 
 IdImage RenderedObservationModel::render(double x, double y, double yaw, int h) {

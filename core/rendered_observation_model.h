@@ -63,9 +63,14 @@ class RenderedObservationModel : public ObservationModel {
   RenderedObservationModel& operator=(RenderedObservationModel&&) = delete;
 
   [[nodiscard]] std::vector<OutcomeClass> observe(double x, double y, double yaw) override;
+  [[nodiscard]] std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
+                                                      const std::vector<Solid>& body) override;
 
   /// Per object, the hypotheses in which it is seen from the pose.
   [[nodiscard]] std::vector<HypothesisSet> visibility(double x, double y, double yaw);
+  /// The same from a camera pose, with the robot's own `body` (world solids) in the images.
+  [[nodiscard]] std::vector<HypothesisSet> visibilityFrom(const Eigen::Isometry3d& camera,
+                                                          const std::vector<Solid>& body);
   /// The id image of hypothesis `h`'s world from the pose (for pictures and tests; not counted in
   /// the stats).
   [[nodiscard]] IdImage render(double x, double y, double yaw, int h);
@@ -83,6 +88,8 @@ class RenderedObservationModel : public ObservationModel {
   struct Counts;
 
   void makeCurrent();
+  /// Tessellates a shape placed at `pose` into meshes_; returns its index.
+  int addMesh(const Shape& shape, const Eigen::Isometry3d& pose);
   /// Renders statics, the solids of `solid_states` ((object, state) pairs) and the probes of
   /// `probe_objects`; counts pixels per object, optionally filling `image`.
   void renderImage(const Eigen::Isometry3d& world_to_cam,
@@ -97,6 +104,7 @@ class RenderedObservationModel : public ObservationModel {
   double tan_v_ = 0.0;
   std::vector<Mesh> meshes_;
   std::vector<int> static_meshes_;
+  std::vector<int> body_meshes_;  // the robot's body in view, during one query
   std::vector<ObjectInfo> objects_;
   std::unique_ptr<Context> context_;
   Stats stats_;

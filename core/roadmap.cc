@@ -60,8 +60,14 @@ void Roadmap::addEdge(int from, int to, double cost, HypothesisSet mask, bool bo
     words_per_mask_ = static_cast<std::size_t>(mask.wordCount());
   }
   PTO_DEMAND(mask.size() == hypothesis_count_);
-  const int m = mask_count_++;
-  mask_words_.insert(mask_words_.end(), mask.words(), mask.words() + words_per_mask_);
+  // Edges share masks by content: a roadmap has few distinct masks (the door an edge passes,
+  // the cars it touches), and the belief solver decides each mask once per belief.
+  auto [it, inserted] = mask_ids_.try_emplace(mask, mask_count_);
+  if (inserted) {
+    ++mask_count_;
+    mask_words_.insert(mask_words_.end(), mask.words(), mask.words() + words_per_mask_);
+  }
+  const int m = it->second;
   const std::uint64_t w0 = mask.firstWord();
   out_[from].push_back(Edge{to, m, cost, w0, false});
   in_[to].push_back(InEdge{from, m, cost, w0});
@@ -99,7 +105,7 @@ std::size_t Roadmap::memoryBytes() const {
   std::size_t bytes = vertices_.size() * (sizeof(Vertex) + 2 * set_bytes + 64 /*state*/ +
                                           2 * sizeof(std::vector<Edge>) + 48 /*NN*/);
   bytes += edge_count_ * (sizeof(Edge) + sizeof(InEdge));
-  bytes += mask_words_.size() * sizeof(std::uint64_t);
+  bytes += mask_words_.size() * sizeof(std::uint64_t) + mask_ids_.size() * (set_bytes + 16);
   for (const auto& p : partitions_) bytes += p.size() * (sizeof(OutcomeClass) + set_bytes + 16);
   return bytes;
 }

@@ -62,6 +62,8 @@ class Roadmap {
   [[nodiscard]] HypothesisSet mask(int m) const {
     return HypothesisSet::fromWords(hypothesis_count_, maskWords(m));
   }
+  /// Number of distinct edge masks (edges with equal masks share one index).
+  [[nodiscard]] int maskCount() const { return mask_count_; }
   [[nodiscard]] const std::uint64_t* maskWords(int m) const {
     return mask_words_.data() + static_cast<std::size_t>(m) * words_per_mask_;
   }
@@ -86,6 +88,7 @@ class Roadmap {
   int hypothesis_count_ = -1;
   std::size_t words_per_mask_ = 0;
   int mask_count_ = 0;
+  std::unordered_map<HypothesisSet, int, HypothesisSetHash> mask_ids_;  // mask -> index
   std::vector<std::vector<OutcomeClass>> partitions_;
   /// Distinct partitions by content: many vertices see the same thing.
   std::unordered_map<std::size_t, std::vector<int>> partition_ids_;

@@ -3,12 +3,18 @@
 #include <cmath>
 
 #include "pto/core/check.h"
+#include "pto/core/inverse_kinematics.h"
 
 namespace pto::core {
 namespace {
 
 // Camera samples retry this many times for a robot pose inside the bounds.
 constexpr int kCameraAttempts = 8;
+// Mobile manipulators: the camera point's height range (metres above the floor), and the IK's
+// iteration budget per camera sample (a few restarts; a failed sample becomes a uniform one).
+constexpr double kArmCameraMinHeight = 0.3;
+constexpr double kArmCameraMaxHeight = 1.6;
+constexpr int kArmIkIterations = 600;
 
 }  // namespace
 
@@ -30,7 +36,19 @@ Sampler::Sampler(const Problem& problem, const ConfigurationSpace& space, std::u
     mix_.uniform += mix_.camera;
     mix_.camera = 0.0;
   }
+  if (space.kind() == RobotKind::kMobileManipulator) {
+    const Robot& robot = problem.scene().robot;
+    const auto& chain = space.chain();
+    PTO_DEMAND(chain != nullptr);
+    CameraIkOptions options;
+    options.base_bounds = robot.bounds;
+    options.max_iterations = kArmIkIterations;
+    ik_ = std::make_unique<CameraIk>(*chain, chain->linkIndex(robot.arm.camera_link),
+                                     robot.camera.mount.isometry(), options);
+  }
 }
+
+Sampler::~Sampler() = default;
 
 Sampler::Kind Sampler::sample(ConfigurationSpace::State* out) {
   std::uniform_real_distribution<double> u01(0.0, 1.0);
@@ -55,6 +73,14 @@ void Sampler::sampleGoal(ConfigurationSpace::State* out) {
   const Goal& g = goals[pick(rng_)];
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   const bool has_yaw = space_.dimension() > 2;
+  if (space_.kind() == RobotKind::kMobileManipulator) {
+    // The arm: the start's posture (a safe travelling pose) or uniform within the limits.
+    if (u01(rng_) < 0.5) {
+      space_.fromConfiguration(problem_.scene().start, out);
+    } else {
+      space_.sampleUniform(rng_, out);
+    }
+  }
   if (g.type == GoalRegionType::kPose) {
     const double radius = g.position_tolerance * std::sqrt(u01(rng_));
     const double angle = 2.0 * M_PI * u01(rng_);
@@ -76,7 +102,10 @@ void Sampler::sampleGoal(ConfigurationSpace::State* out) {
 
 std::vector<Configuration> Sampler::startViews() const {
   std::vector<Configuration> out;
-  if (space_.kind() == RobotKind::kDisk) return out;
+  // A disk cannot turn; an arm's views come from the camera sampler's IK instead.
+  if (space_.kind() == RobotKind::kDisk || space_.kind() == RobotKind::kMobileManipulator) {
+    return out;
+  }
   const Configuration& start = problem_.scene().start;
   const Camera& cam = problem_.scene().robot.camera;
   const Eigen::Vector3d& m = cam.mount.position;
@@ -99,6 +128,10 @@ int Sampler::sampleCamera(ConfigurationSpace::State* out) {
   PTO_DEMAND(!centres_.empty());
   std::uniform_int_distribution<std::size_t> pick(0, centres_.size() - 1);
   const int o = static_cast<int>(pick(rng_));
+  if (ik_) {
+    if (!armCameraPoseFor(o, out)) space_.sampleUniform(rng_, out);
+    return o;
+  }
   // A few tries at a camera point whose robot pose is inside the bounds.
   for (int attempt = 0; attempt < kCameraAttempts; ++attempt) {
     cameraPoseFor(o, out);
@@ -129,6 +162,25 @@ void Sampler::cameraPoseFor(int o, ConfigurationSpace::State* out) {
   const double yaw = bearing - cam.mount.yaw;
   const double c = std::cos(yaw), s = std::sin(yaw);
   space_.setPose2(cx - (c * m.x() - s * m.y()), cy - (s * m.x() + c * m.y()), yaw, out);
+}
+
+bool Sampler::armCameraPoseFor(int o, ConfigurationSpace::State* out) {
+  const Eigen::Vector3d& target = centres_[o];
+  const Camera& cam = problem_.scene().robot.camera;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  // Paper, Algorithm 1: a random workspace point for the camera within its range of the object,
+  // and the frame there that looks at the object, level.
+  const double bearing = 2.0 * M_PI * u01(rng_);
+  const double height = kArmCameraMinHeight + (kArmCameraMaxHeight - kArmCameraMinHeight) * u01(rng_);
+  const double dz = height - target.z();
+  const double range = std::max(cam.near, std::sqrt(std::max(0.0, cam.far * cam.far - dz * dz)));
+  const double horizontal = cam.near + (range - cam.near) * u01(rng_);
+  const Eigen::Vector3d point(target.x() - horizontal * std::cos(bearing),
+                              target.y() - horizontal * std::sin(bearing), height);
+  const CameraIkResult r = ik_->solve(point, target, rng_);
+  if (r.status != CameraIkResult::Status::kSolved) return false;
+  space_.fromConfiguration(r.configuration, out);
+  return true;
 }
 
 }  // namespace pto::core

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -10,19 +11,25 @@
 
 namespace pto::core {
 
+class CameraIk;
+
 /// Draws roadmap samples from a mix of samplers (fractions from SamplerMix):
 /// - goal: uniform in a goal region chosen at random;
 /// - uniform: uniform in the configuration space bounds;
 /// - camera (paper, Algorithm 1, for mobile robots and cars): pick an uncertain object, put the
 ///   camera at a random point within its range of the object, and turn the robot so that the
 ///   camera faces it (a disk robot cannot turn: the point is drawn inside the camera's fixed
-///   field of view instead).
+///   field of view instead; a mobile manipulator reaches the camera point with its arm: CameraIk
+///   on the whole chain and base, the point drawn at a random bearing, distance and height);
 /// Deterministic for a given seed. Not thread safe (one per planner).
 class Sampler {
  public:
   enum class Kind { kGoal, kUniform, kCamera };
 
   Sampler(const Problem& problem, const ConfigurationSpace& space, std::uint64_t seed);
+  ~Sampler();
+  Sampler(const Sampler&) = delete;
+  Sampler& operator=(const Sampler&) = delete;
 
   /// Writes a sample to `out` and says which sampler drew it. The sample may be out of bounds
   /// or in collision; the caller checks.
@@ -41,12 +48,16 @@ class Sampler {
  private:
   /// One camera pose aimed at object `o` (maybe out of bounds).
   void cameraPoseFor(int o, ConfigurationSpace::State* out);
+  /// Mobile manipulator: a camera point within range of object `o` and the configuration that
+  /// puts the camera there looking at it, level (CameraIk); false when the IK finds none.
+  bool armCameraPoseFor(int o, ConfigurationSpace::State* out);
 
   const Problem& problem_;
   const ConfigurationSpace& space_;
   SamplerMix mix_;
   std::mt19937_64 rng_;
   std::vector<Eigen::Vector3d> centres_;
+  std::unique_ptr<CameraIk> ik_;  // mobile manipulators only
 };
 
 /// The centre of an object's probe region (its probe solid, or the centre of the bounding box of

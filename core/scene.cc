@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "pto/core/kinematic_chain.h"
+
 namespace pto::core {
 
 Eigen::Isometry3d Pose::isometry() const {
@@ -15,6 +17,11 @@ Eigen::Isometry3d Pose::isometry() const {
 }
 
 int configurationDimension(RobotKind kind) { return kind == RobotKind::kDisk ? 2 : 3; }
+
+int configurationDimension(const Robot& robot) {
+  if (robot.kind != RobotKind::kMobileManipulator) return configurationDimension(robot.kind);
+  return 3 + KinematicChain::fromUrdf(robot.arm.urdf, "robot.arm.urdf").dof();
+}
 
 double boundingRadius(const Shape& shape) {
   switch (shape.type) {

@@ -50,6 +50,9 @@ enum class RobotKind {
   kSE2,         ///< configuration (x, y, yaw); holonomic rigid body
   kReedsShepp,  ///< configuration (x, y, yaw); car that drives forwards and backwards
   kDubins,      ///< configuration (x, y, yaw); car that only drives forwards
+  /// configuration (x, y, yaw, q_1 .. q_n): a mobile base (x, y, yaw) carrying the kinematic
+  /// chain of `Robot::arm` (n = its movable joints); the chain's root link is the base's body
+  kMobileManipulator,
 };
 
 enum class FootprintType { kDisk, kBox };
@@ -84,9 +87,18 @@ struct Camera {
   int probe_resolution = 3;         ///< ray-cast model: probe points per axis of a probe box
 };
 
+/// The articulated part of a kMobileManipulator, described by a URDF document.
+struct Arm {
+  std::string urdf;         ///< the URDF document (XML text); scene files may name a file instead
+  std::string camera_link;  ///< the link the camera is mounted on (Camera::mount is relative to it)
+  /// Metric weight per movable joint (cost per radian or metre); empty: 0.5 for every joint.
+  std::vector<double> joint_weights;
+};
+
 struct Robot {
   RobotKind kind = RobotKind::kSE2;
-  Footprint footprint;
+  Footprint footprint;  ///< ignored by kMobileManipulator (its links are its body)
+  Arm arm;              ///< kMobileManipulator only
   double turning_radius = 1.0;  ///< cars only
   Bounds2 bounds;
   Camera camera;
@@ -213,8 +225,13 @@ struct Scene {
   PlannerOptions planner;
 };
 
-/// Number of configuration coordinates of a robot kind: 2 for kDisk, 3 otherwise.
+/// Number of configuration coordinates of a robot kind: 2 for kDisk, 3 otherwise (for
+/// kMobileManipulator: the base's 3; the joints come on top, see armDegreesOfFreedom).
 [[nodiscard]] int configurationDimension(RobotKind kind);
+/// Number of configuration coordinates of a robot: configurationDimension(kind), plus the arm's
+/// movable joints for kMobileManipulator (parses the URDF: throws InvalidInputError naming
+/// robot.arm.urdf when it is not valid).
+[[nodiscard]] int configurationDimension(const Robot& robot);
 
 /// Radius of the smallest sphere about the shape's origin that holds it.
 [[nodiscard]] double boundingRadius(const Shape& shape);

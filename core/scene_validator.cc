@@ -5,12 +5,14 @@
 #include <cstddef>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "pto/core/errors.h"
+#include "pto/core/kinematic_chain.h"
 #include "pto/core/limits.h"
 
 namespace pto::core {
@@ -104,10 +106,21 @@ void checkSolid(const Solid& solid, const std::string& path) {
 
 bool isCar(RobotKind kind) { return kind == RobotKind::kReedsShepp || kind == RobotKind::kDubins; }
 
+// The first `count` link names of the chain, for messages.
+std::string someLinkNames(const KinematicChain& chain, int count) {
+  std::string out;
+  for (int link = 0; link < chain.linkCount() && link < count; ++link) {
+    out += (link == 0 ? "" : ", ") + quoted(chain.linkName(link));
+  }
+  if (chain.linkCount() > count) out += ", ...";
+  return out;
+}
+
 // ----- The scene --------------------------------------------------------------------------------
 
 class SceneChecker {
  public:
+  // For kMobileManipulator, dimension_ is the base's 3 until checkArm has parsed the chain.
   explicit SceneChecker(const Scene& scene)
       : scene_(scene), dimension_(configurationDimension(scene.robot.kind)) {}
 
@@ -178,6 +191,41 @@ class SceneChecker {
     requireIntInRange(c.min_pixels, 1, c.width * c.height, "robot.camera.min_pixels");
     requireIntInRange(c.probe_resolution, 1, limits::kMaxProbeResolution,
                       "robot.camera.probe_resolution");
+
+    if (robot.kind == RobotKind::kMobileManipulator) checkArm();
+  }
+
+  // Parses the URDF (once) and sets dimension_ to the base's 3 plus the movable joints.
+  void checkArm() {
+    const Arm& arm = scene_.robot.arm;
+    if (arm.urdf.empty()) {
+      fail("robot.arm.urdf",
+           "is required for kind MOBILE_MANIPULATOR: the URDF document (scene files may name a "
+           "file in robot.arm.urdf_file instead)");
+    }
+    chain_.emplace(KinematicChain::fromUrdf(arm.urdf, "robot.arm.urdf"));
+    dimension_ = configurationDimension(RobotKind::kMobileManipulator) + chain_->dof();
+
+    if (arm.camera_link.empty()) {
+      fail("robot.arm.camera_link", "is required for kind MOBILE_MANIPULATOR: the name of the "
+                                    "URDF link the camera is mounted on");
+    }
+    if (chain_->linkIndex(arm.camera_link) < 0) {
+      fail("robot.arm.camera_link", "robot.arm.urdf has no link " + quoted(arm.camera_link) +
+                                        " (its links: " + someLinkNames(*chain_, 12) + ")");
+    }
+
+    const std::string wpath = "robot.arm.joint_weights";
+    if (!arm.joint_weights.empty()) {
+      if (static_cast<int>(arm.joint_weights.size()) != chain_->dof()) {
+        fail(wpath, "must have one weight per movable joint of robot.arm.urdf (" +
+                        std::to_string(chain_->dof()) + "), got " +
+                        std::to_string(arm.joint_weights.size()));
+      }
+      for (std::size_t k = 0; k < arm.joint_weights.size(); ++k) {
+        requirePositive(arm.joint_weights[k], item(wpath, k));
+      }
+    }
   }
 
   // Caps first, so that an oversized scene is rejected before it is walked.
@@ -391,6 +439,18 @@ class SceneChecker {
       fail("start[1]", "y " + num(start[1]) + " is outside robot.bounds [" + num(b.y_min) + ", " +
                            num(b.y_max) + "]");
     }
+    if (chain_) {
+      const std::size_t base = static_cast<std::size_t>(dimension_ - chain_->dof());
+      for (int j = 0; j < chain_->dof(); ++j) {
+        const double q = start[base + static_cast<std::size_t>(j)];
+        if (q < chain_->lowerLimit(j) || q > chain_->upperLimit(j)) {
+          fail(item("start", base + static_cast<std::size_t>(j)),
+               "joint " + quoted(chain_->jointName(j)) + " at " + num(q) +
+                   " is outside its limits [" + num(chain_->lowerLimit(j)) + ", " +
+                   num(chain_->upperLimit(j)) + "]");
+        }
+      }
+    }
   }
 
   void checkCoordinates(const std::vector<double>& q, const std::string& path) const {
@@ -517,9 +577,10 @@ class SceneChecker {
     }
     requireNonNegative(o.max_connection_radius, "planner.max_connection_radius");
     requirePositive(o.collision_resolution, "planner.collision_resolution");
-    {
+    if (scene_.robot.kind != RobotKind::kMobileManipulator) {
       // Motion checks may step this far unchecked near obstacles: never more than the robot is
-      // wide, so the robot cannot jump over an obstacle.
+      // wide, so the robot cannot jump over an obstacle. (A mobile manipulator's body is its
+      // links, not the footprint.)
       const auto& f = scene_.robot.footprint;
       const double width = f.type == FootprintType::kDisk ? 2.0 * f.radius : f.size.minCoeff();
       if (std::isfinite(width) && width > 0.0 && o.collision_resolution > width) {
@@ -535,8 +596,11 @@ class SceneChecker {
       if (isCar(scene_.robot.kind)) {
         fail(wpath, "cars take no weights: their cost is the length of their curve");
       }
-      if (static_cast<int>(weights.size()) != dimension_) {
-        fail(wpath, "must have " + std::to_string(dimension_) + " weights, got " +
+      // A mobile manipulator's weights are its base's (x, y, yaw); robot.arm.joint_weights
+      // weigh the joints.
+      const int weighted = configurationDimension(scene_.robot.kind);
+      if (static_cast<int>(weights.size()) != weighted) {
+        fail(wpath, "must have " + std::to_string(weighted) + " weights, got " +
                         std::to_string(weights.size()));
       }
       for (std::size_t k = 0; k < weights.size(); ++k) requirePositive(weights[k], item(wpath, k));
@@ -548,7 +612,8 @@ class SceneChecker {
   }
 
   const Scene& scene_;
-  const int dimension_;
+  int dimension_;
+  std::optional<KinematicChain> chain_;  // kMobileManipulator: robot.arm.urdf, set by checkArm
   // Filled by checkObjects: object index by id, and state index by name per object.
   std::unordered_map<std::string, std::size_t> object_index_;
   std::vector<std::unordered_map<std::string, std::size_t>> state_index_;

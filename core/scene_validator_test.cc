@@ -1,7 +1,9 @@
 #include "pto/core/scene_validator.h"
 
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -844,6 +846,196 @@ TEST(SceneValidator, RejectsTooManyGoals) {
   Scene scene = validScene();
   scene.goals.resize(limits::kMaxGoals + 1, scene.goals[1]);
   EXPECT_TRUE(failsAt(scene, "goals"));
+}
+
+// ----- Mobile manipulator -----------------------------------------------------------------------
+
+// A base box, a shoulder (revolute about z, [-1, 1]), a slider (prismatic along x, [0, 0.3]) and
+// a fixed camera link: configurations (x, y, yaw, shoulder, slider).
+constexpr const char* kArmUrdf = R"(<?xml version="1.0"?>
+<robot name="arm">
+  <link name="base_link">
+    <collision><origin xyz="0 0 0.15"/><geometry><box size="0.4 0.3 0.3"/></geometry></collision>
+  </link>
+  <link name="turret"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <link name="slide"><collision><geometry><sphere radius="0.04"/></geometry></collision></link>
+  <link name="camera_link"/>
+  <joint name="shoulder" type="revolute">
+    <parent link="base_link"/><child link="turret"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <joint name="slider" type="prismatic">
+    <parent link="turret"/><child link="slide"/>
+    <origin xyz="0 0 0.1"/><axis xyz="1 0 0"/><limit lower="0" upper="0.3" effort="1" velocity="1"/>
+  </joint>
+  <joint name="camera_joint" type="fixed">
+    <parent link="slide"/><child link="camera_link"/><origin xyz="0.05 0 0"/>
+  </joint>
+</robot>
+)";
+
+// validScene with a two-joint mobile manipulator: every configuration gains two joint values.
+Scene armScene() {
+  Scene scene = validScene();
+  scene.robot.kind = RobotKind::kMobileManipulator;
+  scene.robot.arm.urdf = kArmUrdf;
+  scene.robot.arm.camera_link = "camera_link";
+  scene.robot.arm.joint_weights = {0.5, 2.0};
+  scene.robot.camera.mount = Pose{};
+  scene.start = {-3.0, -3.0, 0.0, 0.5, 0.1};
+  scene.goals[0].configuration = {3.0, 3.0, M_PI, 0.0, 0.0};
+  scene.goals[1].box_min = {3.0, -1.0, -0.5, -1.0, 0.0};
+  scene.goals[1].box_max = {4.0, 1.0, 0.5, 1.0, 0.3};
+  scene.goals[2].configuration = {1.0, -3.0, 0.0, 7.0, -7.0};  // joints free: not checked
+  return scene;
+}
+
+std::string readTextFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+TEST(SceneValidator, AcceptsMobileManipulator) { EXPECT_NO_THROW(validateScene(armScene())); }
+
+TEST(SceneValidator, AcceptsMobileManipulatorWithDefaultJointWeights) {
+  Scene scene = armScene();
+  scene.robot.arm.joint_weights.clear();
+  EXPECT_NO_THROW(validateScene(scene));
+}
+
+TEST(SceneValidator, AcceptsShippedPandaWithForwardLookingStart) {
+  Scene scene = validScene();
+  scene.robot.kind = RobotKind::kMobileManipulator;
+  scene.robot.arm.urdf = readTextFile(PTO_SOURCE_DIR "/scenes/robots/panda_mobile.urdf");
+  scene.robot.arm.camera_link = "camera_link";
+  scene.start = {-3.0, -3.0, 0.0, 0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8};
+  for (Goal& goal : scene.goals) {
+    goal.configuration.resize(10, 0.0);
+    goal.box_min.resize(goal.box_min.empty() ? 0 : 10, -1.0);
+    goal.box_max.resize(goal.box_max.empty() ? 0 : 10, 1.0);
+  }
+  EXPECT_NO_THROW(validateScene(scene));
+  scene.start[6] = -0.05;  // panda_joint4 must stay below -0.0698
+  EXPECT_TRUE(failsAt(scene, "start[6]"));
+}
+
+TEST(SceneValidator, RejectsMobileManipulatorWithoutUrdf) {
+  Scene scene = armScene();
+  scene.robot.arm.urdf.clear();
+  EXPECT_TRUE(failsAt(scene, "robot.arm.urdf"));
+}
+
+TEST(SceneValidator, RejectsMalformedUrdf) {
+  Scene scene = armScene();
+  scene.robot.arm.urdf = "<robot name=\"arm\"><link name=\"a\">";
+  EXPECT_TRUE(failsAt(scene, "robot.arm.urdf"));
+}
+
+TEST(SceneValidator, RejectsMissingCameraLink) {
+  Scene scene = armScene();
+  scene.robot.arm.camera_link.clear();
+  EXPECT_TRUE(failsAt(scene, "robot.arm.camera_link"));
+}
+
+TEST(SceneValidator, RejectsUnknownCameraLink) {
+  Scene scene = armScene();
+  scene.robot.arm.camera_link = "wrist_camera";
+  EXPECT_TRUE(failsAt(scene, "robot.arm.camera_link"));
+}
+
+TEST(SceneValidator, AcceptsCameraOnTheRootLink) {
+  Scene scene = armScene();
+  scene.robot.arm.camera_link = "base_link";
+  EXPECT_NO_THROW(validateScene(scene));
+}
+
+TEST(SceneValidator, RejectsJointWeightsOfWrongCount) {
+  Scene scene = armScene();
+  scene.robot.arm.joint_weights = {0.5, 0.5, 0.5};
+  EXPECT_TRUE(failsAt(scene, "robot.arm.joint_weights"));
+}
+
+TEST(SceneValidator, RejectsNonPositiveJointWeight) {
+  Scene scene = armScene();
+  scene.robot.arm.joint_weights[1] = 0.0;
+  EXPECT_TRUE(failsAt(scene, "robot.arm.joint_weights[1]"));
+  scene.robot.arm.joint_weights[1] = kNan;
+  EXPECT_TRUE(failsAt(scene, "robot.arm.joint_weights[1]"));
+  scene.robot.arm.joint_weights[0] = kInf;
+  EXPECT_TRUE(failsAt(scene, "robot.arm.joint_weights[0]"));
+}
+
+TEST(SceneValidator, RejectsArmStartWithoutJoints) {
+  Scene scene = armScene();
+  scene.start = {-3.0, -3.0, 0.0};
+  EXPECT_TRUE(failsAt(scene, "start"));
+}
+
+TEST(SceneValidator, RejectsArmStartJointOutsideItsLimits) {
+  Scene scene = armScene();
+  scene.start[3] = 1.01;
+  EXPECT_TRUE(failsAt(scene, "start[3]"));
+  scene = armScene();
+  scene.start[4] = -0.001;
+  EXPECT_TRUE(failsAt(scene, "start[4]"));
+  scene.start[4] = 0.3;  // the limits themselves are inside
+  scene.start[3] = -1.0;
+  EXPECT_NO_THROW(validateScene(scene));
+}
+
+TEST(SceneValidator, RejectsNanInArmStartJoint) {
+  Scene scene = armScene();
+  scene.start[4] = kNan;
+  EXPECT_TRUE(failsAt(scene, "start[4]"));
+}
+
+TEST(SceneValidator, RejectsArmGoalsWithoutJoints) {
+  Scene scene = armScene();
+  scene.goals[0].configuration = {3.0, 3.0, M_PI};
+  EXPECT_TRUE(failsAt(scene, "goals[0].pose.configuration"));
+  scene = armScene();
+  scene.goals[1].box_min = {3.0, -1.0, -0.5};
+  EXPECT_TRUE(failsAt(scene, "goals[1].box.min"));
+  scene = armScene();
+  scene.goals[1].box_max.push_back(0.0);
+  EXPECT_TRUE(failsAt(scene, "goals[1].box.max"));
+}
+
+TEST(SceneValidator, RejectsNanInArmGoalJoint) {
+  Scene scene = armScene();
+  scene.goals[0].configuration[4] = kNan;
+  EXPECT_TRUE(failsAt(scene, "goals[0].pose.configuration[4]"));
+}
+
+// The metric's dimension_weights weigh the base (x, y, yaw); the joints' are the arm's.
+TEST(SceneValidator, ArmDimensionWeightsAreTheBasesThree) {
+  Scene scene = armScene();
+  scene.planner.cost.dimension_weights = {1.0, 1.0, 0.5};
+  EXPECT_NO_THROW(validateScene(scene));
+  scene.planner.cost.dimension_weights = {1.0, 1.0, 0.5, 0.5, 0.5};
+  EXPECT_TRUE(failsAt(scene, "planner.cost.dimension_weights"));
+}
+
+// The footprint is not a mobile manipulator's body: a thin one does not limit the resolution.
+TEST(SceneValidator, ArmIgnoresFootprintWidthForCollisionResolution) {
+  Scene scene = armScene();
+  scene.robot.footprint.radius = 0.01;
+  scene.planner.collision_resolution = 0.05;
+  EXPECT_NO_THROW(validateScene(scene));
+  scene = validScene();
+  scene.robot.footprint.radius = 0.01;
+  scene.planner.collision_resolution = 0.05;
+  EXPECT_TRUE(failsAt(scene, "planner.collision_resolution"));
+}
+
+TEST(SceneValidator, OtherKindsIgnoreTheArm) {
+  Scene scene = validScene();
+  scene.robot.arm.urdf = "not a URDF";
+  scene.robot.arm.camera_link = "nowhere";
+  scene.robot.arm.joint_weights = {-1.0};
+  EXPECT_NO_THROW(validateScene(scene));
 }
 
 }  // namespace

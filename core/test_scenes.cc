@@ -1,6 +1,8 @@
 #include "pto/core/test_scenes.h"
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 namespace pto::core {
 
@@ -19,6 +21,13 @@ Solid box(double x, double y, double z, double sx, double sy, double sz, double 
   s.pose.position = Eigen::Vector3d(x, y, z);
   s.pose.yaw = yaw;
   return s;
+}
+
+std::string pandaUrdf() {
+  std::ifstream in(PTO_SOURCE_DIR "/scenes/robots/panda_mobile.urdf");
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 Scene emptyScene(RobotKind kind) {

@@ -21,6 +21,9 @@ namespace pto::core::testing {
 
 Solid box(double x, double y, double z, double sx, double sy, double sz, double yaw = 0.0);
 
+/// The shipped Panda-on-a-base URDF (scenes/robots/panda_mobile.urdf) as text.
+std::string pandaUrdf();
+
 /// The corridor of scenes/corridor.json: disk robot, one door in a wall at x = 4, an always open
 /// gap at the wall's top end, camera facing +x with range 2. Optimal expected cost 8.558
 /// (docs/scene-format.md).

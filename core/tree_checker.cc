@@ -3,9 +3,11 @@
 #include <cmath>
 #include <sstream>
 
+#include "pto/core/arm_model.h"
 #include "pto/core/collision_world.h"
 #include "pto/core/configuration_space.h"
 #include "pto/core/observation_model.h"
+#include "pto/core/self_collision.h"
 
 namespace pto::core {
 namespace {
@@ -41,7 +43,13 @@ std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
                        " != hypothesis count " + std::to_string(n_h));
     return problems;
   }
-  ConfigurationSpace space(scene.robot, scene.planner.cost);
+  ConfigurationSpace space(scene.robot, scene.planner.cost, problem_->chain());
+  std::unique_ptr<ArmModel> arm;
+  std::unique_ptr<SelfCollision> self;
+  if (problem_->chain()) {
+    arm = std::make_unique<ArmModel>(problem_->chain(), scene.robot);
+    self = std::make_unique<SelfCollision>(*problem_->chain());
+  }
 
   // Structure: beliefs partition along the tree, outcomes are what the hypotheses look like.
   const auto camera = makeObservationModel(scene, hyps);
@@ -86,7 +94,13 @@ std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
       double yaw = node.configuration.size() > 2 ? node.configuration[2] : 0.0;
       // The scene's own camera model, asked again: class of each hypothesis (-1: nothing seen).
       std::vector<int> outcome(n_h, -1);
-      const auto classes = camera->observe(x, y, yaw);
+      std::vector<OutcomeClass> classes;
+      if (arm) {
+        arm->place(node.configuration.data());
+        classes = camera->observeFrom(arm->cameraPose(), arm->bodySolids(true));
+      } else {
+        classes = camera->observe(x, y, yaw);
+      }
       for (int k = 0; k < static_cast<int>(classes.size()); ++k) {
         classes[k].hypotheses.forEach([&](int h) { outcome[h] = k; });
       }
@@ -134,11 +148,9 @@ std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
       ConfigurationSpace::Motion motion(space, a, b);
       for (int i = 0; i <= steps && !reported; ++i) {
         motion.at(static_cast<double>(i) / steps, s);
-        double x, y, yaw;
-        space.pose2(s, x, y, yaw);
-        if (CollisionWorld::collides(scene.robot, world, x, y, yaw)) {
-          problems.push_back(t.name + ": collision at (" + std::to_string(x) + ", " +
-                             std::to_string(y) + ", " + std::to_string(yaw) + ") between " +
+        const Configuration here = space.toConfiguration(s);
+        if (CollisionWorld::collides(scene.robot, problem_->chain(), world, here, self.get())) {
+          problems.push_back(t.name + ": collision at " + str(here) + " between " +
                              str(t.waypoints[k - 1]) + " and " + str(t.waypoints[k]));
           reported = true;
         }

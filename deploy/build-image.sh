@@ -81,6 +81,7 @@ EOF
 
 mkdir -p "$root/usr/share/pto/scenes"
 cp "$here"/scenes/*.json "$root/usr/share/pto/scenes/"
+cp -r "$here"/scenes/robots "$root/usr/share/pto/scenes/"
 
 cat > "$root/etc/passwd" <<'EOF'
 root:x:0:0:root:/root:/usr/sbin/nologin

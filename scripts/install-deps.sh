@@ -9,7 +9,7 @@ packages=(
   libfcl-dev libeigen3-dev libosmesa6-dev libspdlog-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto openssl
   libgtest-dev libgmock-dev libbenchmark-dev
-  nlohmann-json3-dev libcli11-dev libcpp-httplib-dev libcairo2-dev libssl-dev
+  nlohmann-json3-dev libcli11-dev libcpp-httplib-dev libcairo2-dev libssl-dev liburdfdom-dev
 )
 
 missing=()

@@ -120,6 +120,8 @@ core::RobotKind fromProto(pb::Robot::Kind kind, const std::string& field) {
       return core::RobotKind::kReedsShepp;
     case pb::Robot::DUBINS:
       return core::RobotKind::kDubins;
+    case pb::Robot::MOBILE_MANIPULATOR:
+      return core::RobotKind::kMobileManipulator;
     default:
       unknownEnum(field, kind);
   }
@@ -135,6 +137,8 @@ pb::Robot::Kind toProto(core::RobotKind kind) {
       return pb::Robot::REEDS_SHEPP;
     case core::RobotKind::kDubins:
       return pb::Robot::DUBINS;
+    case core::RobotKind::kMobileManipulator:
+      return pb::Robot::MOBILE_MANIPULATOR;
   }
   return pb::Robot::KIND_UNSPECIFIED;
 }
@@ -178,6 +182,19 @@ core::Robot fromProto(const pb::Robot& r) {
   if (c.has_height()) camera.height = c.height();
   if (c.has_min_pixels()) camera.min_pixels = c.min_pixels();
   if (c.has_probe_resolution()) camera.probe_resolution = c.probe_resolution();
+
+  const pb::Arm& a = r.arm();
+  // Only a scene-file loader resolves a file name (loadSceneProtoFile); a scene that still names
+  // one came from elsewhere (a request), and the server reads no files for it.
+  if (!a.urdf_file().empty()) {
+    throw InvalidInputError("robot.arm.urdf_file",
+                            "names the file '" + a.urdf_file() +
+                                "', which only a scene-file loader (pto CLI, pto-plan) reads; "
+                                "send the URDF document itself in robot.arm.urdf");
+  }
+  robot.arm.urdf = a.urdf();
+  robot.arm.camera_link = a.camera_link();
+  robot.arm.joint_weights = doubles(a.joint_weights());
   return robot;
 }
 
@@ -215,6 +232,11 @@ void toProto(const core::Robot& robot, pb::Robot* out) {
   c->set_height(camera.height);
   c->set_min_pixels(camera.min_pixels);
   c->set_probe_resolution(camera.probe_resolution);
+
+  pb::Arm* a = out->mutable_arm();
+  a->set_urdf(robot.arm.urdf);
+  a->set_camera_link(robot.arm.camera_link);
+  setDoubles(robot.arm.joint_weights, a->mutable_joint_weights());
 }
 
 // ----- Objects and hypotheses -------------------------------------------------------------------

@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "pto/core/errors.h"
+#include "pto/core/kinematic_chain.h"
 #include "pto/core/scene_validator.h"
 #include "pto/server/scene_file.h"
 
@@ -76,6 +79,10 @@ core::Scene fullScene() {
   robot.camera.height = 240;
   robot.camera.min_pixels = 7;
   robot.camera.probe_resolution = 5;
+  // Not a MOBILE_MANIPULATOR: conversion keeps the arm all the same (the validator ignores it).
+  robot.arm.urdf = "<robot name=\"r\"><link name=\"base\"/></robot>";
+  robot.arm.camera_link = "base";
+  robot.arm.joint_weights = {0.25, 0.75, 2.0};
 
   scene.obstacles.push_back(box("wall", 1.0, 0.2, 1.5, pose(1, 2, 0.75, 0, 0, 0.4)));
   scene.obstacles.push_back(cylinder(0.3, 2.0, pose(-1, -1, 1, 0.1, 0.2, 0.3)));
@@ -191,6 +198,9 @@ void expectEq(const core::Scene& a, const core::Scene& b) {
   EXPECT_EQ(ca.height, cb.height);
   EXPECT_EQ(ca.min_pixels, cb.min_pixels);
   EXPECT_EQ(ca.probe_resolution, cb.probe_resolution);
+  EXPECT_EQ(a.robot.arm.urdf, b.robot.arm.urdf);
+  EXPECT_EQ(a.robot.arm.camera_link, b.robot.arm.camera_link);
+  EXPECT_EQ(a.robot.arm.joint_weights, b.robot.arm.joint_weights);
 
   ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
   for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
@@ -288,7 +298,7 @@ TEST(SceneConversion, RoundTripKeepsDiskFootprintAndEveryEnumValue) {
   scene.robot.footprint = core::Footprint{};
   scene.robot.footprint.radius = 0.33;
   for (auto kind : {core::RobotKind::kDisk, core::RobotKind::kSE2, core::RobotKind::kReedsShepp,
-                    core::RobotKind::kDubins}) {
+                    core::RobotKind::kDubins, core::RobotKind::kMobileManipulator}) {
     scene.robot.kind = kind;
     expectEq(scene, sceneFromProto(sceneToProto(scene)));
   }
@@ -302,6 +312,56 @@ TEST(SceneConversion, RoundTripKeepsDiskFootprintAndEveryEnumValue) {
   scene.planner.connection = core::ConnectionRule::kRadius;
   scene.planner.observation_model = core::ObservationModelKind::kRayCast;
   expectEq(scene, sceneFromProto(sceneToProto(scene)));
+}
+
+// A mobile manipulator with the shipped Panda: 3 + 7 coordinates, the arm's fields both ways.
+TEST(SceneConversion, RoundTripKeepsMobileManipulatorAndItsArm) {
+  core::Scene scene = fullScene();
+  scene.robot.kind = core::RobotKind::kMobileManipulator;
+  std::ifstream in(std::string(PTO_SOURCE_DIR) + "/scenes/robots/panda_mobile.urdf");
+  std::ostringstream urdf;
+  urdf << in.rdbuf();
+  ASSERT_FALSE(urdf.str().empty());
+  scene.robot.arm.urdf = urdf.str();
+  scene.robot.arm.camera_link = "camera_link";
+  scene.robot.arm.joint_weights = {0.5, 0.5, 0.4, 0.4, 0.3, 0.3, 0.2};
+  scene.start = {1.0, -1.5, 0.3, 0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8};
+  const pto::v1::Scene proto = sceneToProto(scene);
+  EXPECT_EQ(proto.robot().kind(), pto::v1::Robot::MOBILE_MANIPULATOR);
+  EXPECT_EQ(proto.robot().arm().urdf(), urdf.str());
+  EXPECT_EQ(proto.robot().arm().camera_link(), "camera_link");
+  EXPECT_EQ(proto.robot().arm().joint_weights_size(), 7);
+  EXPECT_TRUE(proto.robot().arm().urdf_file().empty());
+  EXPECT_EQ(proto.start_size(), 10);
+  const core::Scene back = sceneFromProto(proto);
+  expectEq(scene, back);
+  EXPECT_EQ(back.start, scene.start);
+
+  // Through the JSON mapping too.
+  pto::v1::Scene parsed;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(sceneToJson(scene), &parsed).ok());
+  expectEq(scene, sceneFromProto(parsed));
+}
+
+TEST(SceneConversion, MobileManipulatorKindMapsFromTheWire) {
+  pto::v1::Scene proto;
+  proto.mutable_robot()->set_kind(pto::v1::Robot::MOBILE_MANIPULATOR);
+  proto.mutable_robot()->mutable_arm()->set_urdf("<robot/>");
+  proto.mutable_robot()->mutable_arm()->set_camera_link("cam");
+  proto.mutable_robot()->mutable_arm()->add_joint_weights(0.7);
+  const core::Scene scene = sceneFromProto(proto);
+  EXPECT_EQ(scene.robot.kind, core::RobotKind::kMobileManipulator);
+  EXPECT_EQ(scene.robot.arm.urdf, "<robot/>");
+  EXPECT_EQ(scene.robot.arm.camera_link, "cam");
+  EXPECT_EQ(scene.robot.arm.joint_weights, std::vector<double>{0.7});
+}
+
+// A server reads no file a request names: a scene that still names one is rejected.
+TEST(SceneConversion, RejectsUrdfFileLeftUnresolved) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_robot()->set_kind(pto::v1::Robot::MOBILE_MANIPULATOR);
+  proto.mutable_robot()->mutable_arm()->set_urdf_file("robots/panda_mobile.urdf");
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "robot.arm.urdf_file");
 }
 
 TEST(SceneConversion, ProtoJsonProtoRoundTripIsExact) {
@@ -612,6 +672,100 @@ TEST(ShippedScenes, CorridorMatchesItsHandCalculation) {
   EXPECT_NEAR(expected(best_y), 8.5578, 1e-4);
   EXPECT_NE(scene.description.find("y* = 0.5239"), std::string::npos);
   EXPECT_NE(scene.description.find("E* = 8.5578"), std::string::npos);
+}
+
+// The mobile-manipulator scenes: the URDF file is read, configurations have 3 + 7 coordinates, the
+// start's camera looks level along the base's heading about 1 m above the floor.
+void expectPandaStart(const core::Scene& scene) {
+  EXPECT_EQ(scene.robot.kind, core::RobotKind::kMobileManipulator);
+  EXPECT_NE(scene.robot.arm.urdf.find("<robot name=\"panda_mobile\">"), std::string::npos);
+  EXPECT_EQ(scene.robot.arm.camera_link, "camera_link");
+  EXPECT_EQ(core::configurationDimension(scene.robot), 10);
+  ASSERT_EQ(scene.start.size(), 10u);
+  for (const core::Goal& goal : scene.goals) {
+    SCOPED_TRACE(goal.name);
+    EXPECT_EQ(goal.type, core::GoalRegionType::kPose);
+    EXPECT_EQ(goal.configuration.size(), 10u);
+    EXPECT_GE(goal.yaw_tolerance, 0.5);  // a base goal: generous in yaw
+    ASSERT_EQ(goal.when.size(), 1u);
+    EXPECT_EQ(goal.when[0].state, "present");
+  }
+  const auto chain = core::KinematicChain::fromUrdf(scene.robot.arm.urdf, "robot.arm.urdf");
+  const Eigen::Isometry3d base = Eigen::Translation3d(scene.start[0], scene.start[1], 0.0) *
+                                 Eigen::AngleAxisd(scene.start[2], Eigen::Vector3d::UnitZ());
+  std::vector<Eigen::Isometry3d> links(static_cast<std::size_t>(chain.linkCount()));
+  chain.forward(base, scene.start.data() + 3, links.data());
+  const Eigen::Isometry3d camera =
+      links[static_cast<std::size_t>(chain.linkIndex("camera_link"))] *
+      scene.robot.camera.mount.isometry();
+  const Eigen::Vector3d heading(std::cos(scene.start[2]), std::sin(scene.start[2]), 0.0);
+  EXPECT_NEAR(camera.translation().z(), 1.0, 0.1);
+  EXPECT_GT(camera.linear().col(0).dot(heading), 0.99);  // optical axis: forward and level
+  EXPECT_GT(camera.linear().col(2).z(), 0.99);           // image up: up
+  EXPECT_EQ(scene.hypotheses.generation, core::HypothesisGeneration::kExactlyOnePresent);
+  EXPECT_EQ(scene.planner.observation_model, core::ObservationModelKind::kRayCast);
+  EXPECT_DOUBLE_EQ(scene.planner.sampler.camera, 0.5);
+  EXPECT_DOUBLE_EQ(scene.planner.sampler.uniform, 0.45);
+  EXPECT_DOUBLE_EQ(scene.robot.camera.horizontal_fov_deg, 60.0);
+  EXPECT_DOUBLE_EQ(scene.robot.camera.far, 6.0);
+}
+
+TEST(ShippedScenes, SearchAndRescueHasADogInOneOfFourRooms) {
+  const core::Scene scene = loadSceneFile((scenesDir() / "search_and_rescue.json").string());
+  expectPandaStart(scene);
+  ASSERT_EQ(scene.objects.size(), 4u);
+  ASSERT_EQ(scene.goals.size(), 4u);
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    const core::UncertainObject& dog = scene.objects[i];
+    SCOPED_TRACE(dog.id);
+    EXPECT_EQ(dog.id, std::string("dog_") + static_cast<char>('a' + i));
+    ASSERT_TRUE(dog.probe.has_value());
+    ASSERT_EQ(dog.states.size(), 2u);
+    ASSERT_EQ(dog.states[0].solids.size(), 1u);
+    const core::Solid& body = dog.states[0].solids[0];
+    EXPECT_EQ(body.shape.size, Eigen::Vector3d(0.5, 0.3, 0.4));
+    EXPECT_DOUBLE_EQ(body.pose.position.z(), 0.2);  // on the floor
+    EXPECT_EQ(scene.goals[i].when[0].object, dog.id);
+    // The goal stands next to the dog, facing it.
+    const core::Goal& goal = scene.goals[i];
+    const Eigen::Vector2d stand(goal.configuration[0], goal.configuration[1]);
+    const Eigen::Vector2d to_dog = body.pose.position.head<2>() - stand;
+    EXPECT_LT(to_dog.norm(), 1.5);
+    EXPECT_GT(to_dog.normalized().dot(Eigen::Vector2d(std::cos(goal.configuration[2]),
+                                                      std::sin(goal.configuration[2]))),
+              0.99);
+  }
+  // The start is in the corridor (y in [3, 5]).
+  EXPECT_GT(scene.start[1], 3.5);
+  EXPECT_LT(scene.start[1], 4.5);
+}
+
+TEST(ShippedScenes, WarehouseWindowIsAtCameraHeightAndTooLowToDriveThrough) {
+  const core::Scene scene = loadSceneFile((scenesDir() / "warehouse.json").string());
+  expectPandaStart(scene);
+  ASSERT_EQ(scene.objects.size(), 2u);
+  EXPECT_EQ(scene.objects[0].id, "item_left");
+  EXPECT_EQ(scene.objects[1].id, "item_right");
+  const auto solid = [&](const std::string& name) -> const core::Solid& {
+    for (const core::Solid& s : scene.obstacles) {
+      if (s.name == name) return s;
+    }
+    ADD_FAILURE() << "no obstacle " << name;
+    return scene.obstacles.front();
+  };
+  const core::Solid& sill = solid("window_sill");
+  const core::Solid& lintel = solid("window_lintel");
+  const double sill_top = sill.pose.position.z() + 0.5 * sill.shape.size.z();
+  const double lintel_bottom = lintel.pose.position.z() - 0.5 * lintel.shape.size.z();
+  EXPECT_GT(sill_top, 0.35);  // above the base box: the base cannot pass
+  EXPECT_LT(sill_top, 0.9);
+  EXPECT_GT(lintel_bottom, 1.1);  // the camera (about 1 m) sees through
+  // Both items are behind the wall, the start in front of it.
+  const double wall_y = sill.pose.position.y();
+  EXPECT_LT(scene.start[1], wall_y);
+  for (const core::UncertainObject& item : scene.objects) {
+    EXPECT_GT(item.states[0].solids[0].pose.position.y(), wall_y) << item.id;
+  }
 }
 
 }  // namespace

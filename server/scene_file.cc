@@ -3,10 +3,12 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <system_error>
+#include <utility>
 
 #include <google/protobuf/util/json_util.h>
 
@@ -78,6 +80,36 @@ std::string toJson(const google::protobuf::Message& message) {
   return out;
 }
 
+// The whole file at `path`, or nullopt when it cannot be opened or read.
+std::optional<std::string> readFile(const std::filesystem::path& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error)) return std::nullopt;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return std::nullopt;
+  return text.str();
+}
+
+// Replaces the files a scene file names (robot.arm.urdf_file) by their contents; relative paths
+// are relative to the directory of the scene file at `scene_path`.
+void resolveFileReferences(const std::string& scene_path, pto::v1::Scene* scene) {
+  if (!scene->has_robot() || scene->robot().arm().urdf_file().empty()) return;
+  pto::v1::Arm* arm = scene->mutable_robot()->mutable_arm();
+  const std::filesystem::path named(arm->urdf_file());
+  const std::filesystem::path file =
+      named.is_absolute() ? named : std::filesystem::path(scene_path).parent_path() / named;
+  std::optional<std::string> urdf = readFile(file);
+  if (!urdf) {
+    throw InvalidInputError("robot.arm.urdf_file",
+                            scene_path + ": cannot read the URDF file '" + arm->urdf_file() +
+                                "' (looked for '" + file.string() + "')");
+  }
+  arm->set_urdf(std::move(*urdf));
+  arm->clear_urdf_file();
+}
+
 }  // namespace
 
 pto::v1::Scene parseSceneProtoJson(const std::string& json, const std::string& origin) {
@@ -109,7 +141,9 @@ pto::v1::Scene loadSceneProtoFile(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw InvalidInputError("path", "cannot read scene file '" + path + "'");
-  return parseSceneProtoJson(text.str(), path);
+  pto::v1::Scene scene = parseSceneProtoJson(text.str(), path);
+  resolveFileReferences(path, &scene);
+  return scene;
 }
 
 core::Scene loadSceneFile(const std::string& path) {

@@ -11,8 +11,9 @@
 
 namespace pto::server {
 
-/// Reads, parses, converts and validates the scene file at `path`. Throws core::InvalidInputError:
-/// with field "path" when the file cannot be read, otherwise as parseSceneJson.
+/// Reads, parses, converts and validates the scene file at `path`, reading the files it names as
+/// loadSceneProtoFile does. Throws core::InvalidInputError: with field "path" when the file cannot
+/// be read, "robot.arm.urdf_file" when a file it names cannot be, otherwise as parseSceneJson.
 [[nodiscard]] core::Scene loadSceneFile(const std::string& path);
 
 /// Parses a scene from its JSON mapping (unknown fields are rejected), converts it and validates
@@ -22,10 +23,13 @@ namespace pto::server {
 [[nodiscard]] core::Scene parseSceneJson(const std::string& json, const std::string& origin);
 
 /// Reads and parses the scene file at `path` into the wire type, without converting or
-/// validating it (for clients that send it on). Throws core::InvalidInputError as loadSceneFile
-/// does for unreadable files and text that does not parse.
+/// validating it (for clients that send it on). A file the scene names is read and inlined: a
+/// non-empty robot.arm.urdf_file (relative to the scene file's directory, or absolute) is replaced
+/// by the file's contents in robot.arm.urdf. Throws core::InvalidInputError as loadSceneFile does
+/// for unreadable files and text that does not parse.
 [[nodiscard]] pto::v1::Scene loadSceneProtoFile(const std::string& path);
-/// As parseSceneJson, without converting or validating.
+/// As parseSceneJson, without converting or validating. Reads no files: a robot.arm.urdf_file is
+/// left as it is (and sceneFromProto rejects it).
 [[nodiscard]] pto::v1::Scene parseSceneProtoJson(const std::string& json, const std::string& origin);
 
 /// The scene's JSON mapping, pretty-printed, with every field written.

@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -176,6 +178,137 @@ TEST(SceneFile, RejectsInvalidSceneThroughValidation) {
   EXPECT_EQ(parseField(sceneJson("", "[3, 0, 0]")), "start[0]");
   EXPECT_EQ(parseField(sceneJson(R"(, "turning_radius": 1, "footprint": {"box": {}}, "kind": 9)")),
             "robot.kind");
+}
+
+// ----- Files a scene file names (robot.arm.urdf_file) --------------------------------------------
+
+// A two-joint arm on a box base: configurations have 3 + 2 coordinates.
+constexpr const char* kTwoJointUrdf = R"(<?xml version="1.0"?>
+<robot name="two_joints">
+  <link name="base_link">
+    <collision><origin xyz="0 0 0.15"/><geometry><box size="0.4 0.3 0.3"/></geometry></collision>
+  </link>
+  <link name="upper"><collision><geometry><sphere radius="0.05"/></geometry></collision></link>
+  <link name="camera_link"/>
+  <joint name="shoulder" type="revolute">
+    <parent link="base_link"/><child link="upper"/>
+    <origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <joint name="elbow" type="revolute">
+    <parent link="upper"/><child link="camera_link"/>
+    <origin xyz="0 0 0.4"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+</robot>
+)";
+
+std::string armSceneJson(const std::string& urdf_file) {
+  return R"({
+  "id": "arm",
+  "robot": {
+    "kind": "MOBILE_MANIPULATOR",
+    "arm": {"urdf_file": ")" +
+         urdf_file + R"(", "camera_link": "camera_link", "joint_weights": [0.5, 0.25]},
+    "bounds": {"x_min": -2, "x_max": 2, "y_min": -2, "y_max": 2}
+  },
+  "objects": [{"id": "door", "states": [
+      {"name": "open"},
+      {"name": "closed", "solids": [{"box": {"size": {"x": 0.8, "y": 0.1, "z": 1}},
+                                     "pose": {"position": {"x": 0, "y": 1, "z": 0.5}}}]}]}],
+  "start": [0, 0, 0, 0.5, -1.0],
+  "goals": [{"pose": {"configuration": [1.5, -1.5, 0, 0, 0]}, "all_hypotheses": true}]
+})";
+}
+
+// A directory of its own per test, removed with everything in it.
+class TempDir {
+ public:
+  TempDir()
+      : path_(std::filesystem::temp_directory_path() /
+              ("pto_scene_file_test_" +
+               std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+               ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  // Writes `contents` to `relative` (creating its directories); returns the file's path.
+  std::string write(const std::string& relative, const std::string& contents) const {
+    const std::filesystem::path file = path_ / relative;
+    std::filesystem::create_directories(file.parent_path());
+    std::ofstream(file, std::ios::binary) << contents;
+    return file.string();
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+TEST(SceneFile, ReadsUrdfFileRelativeToTheSceneFile) {
+  const TempDir dir;
+  dir.write("robots/two.urdf", kTwoJointUrdf);
+  const std::string scene_path = dir.write("scenes/arm.json", armSceneJson("../robots/two.urdf"));
+
+  const pto::v1::Scene proto = loadSceneProtoFile(scene_path);
+  EXPECT_EQ(proto.robot().arm().urdf(), kTwoJointUrdf);
+  EXPECT_TRUE(proto.robot().arm().urdf_file().empty());
+
+  const core::Scene scene = loadSceneFile(scene_path);  // converted and validated
+  EXPECT_EQ(scene.robot.kind, core::RobotKind::kMobileManipulator);
+  EXPECT_EQ(scene.robot.arm.urdf, kTwoJointUrdf);
+  EXPECT_EQ(scene.robot.arm.camera_link, "camera_link");
+  EXPECT_EQ(scene.robot.arm.joint_weights, (std::vector<double>{0.5, 0.25}));
+  EXPECT_EQ(scene.start, (std::vector<double>{0, 0, 0, 0.5, -1.0}));
+}
+
+TEST(SceneFile, ReadsUrdfFileBesideTheSceneFile) {
+  const TempDir dir;
+  dir.write("two.urdf", kTwoJointUrdf);
+  EXPECT_EQ(loadSceneFile(dir.write("arm.json", armSceneJson("two.urdf"))).robot.arm.urdf,
+            kTwoJointUrdf);
+}
+
+TEST(SceneFile, RejectsMissingUrdfFileNamingTheFieldAndThePath) {
+  const TempDir dir;
+  const std::string scene_path = dir.write("arm.json", armSceneJson("robots/none.urdf"));
+  for (const bool proto_only : {false, true}) {
+    std::string message;
+    EXPECT_EQ(failedField(
+                  [&] {
+                    if (proto_only) {
+                      (void)loadSceneProtoFile(scene_path);
+                    } else {
+                      (void)loadSceneFile(scene_path);
+                    }
+                  },
+                  &message),
+              "robot.arm.urdf_file");
+    EXPECT_NE(message.find("robots/none.urdf"), std::string::npos) << message;
+  }
+}
+
+TEST(SceneFile, RejectsUrdfFileThatIsADirectory) {
+  const TempDir dir;
+  dir.write("robots/placeholder", "");
+  const std::string scene_path = dir.write("arm.json", armSceneJson("robots"));
+  EXPECT_EQ(failedField([&] { (void)loadSceneFile(scene_path); }), "robot.arm.urdf_file");
+}
+
+// JSON text that is not a file (a request) has no directory: its file names are not read.
+TEST(SceneFile, ParsedTextReadsNoUrdfFile) {
+  EXPECT_EQ(parseField(armSceneJson("/etc/hostname")), "robot.arm.urdf_file");
+  EXPECT_EQ(parseSceneProtoJson(armSceneJson("x.urdf"), "request").robot().arm().urdf_file(),
+            "x.urdf");
+}
+
+TEST(SceneFile, RejectsMobileManipulatorWithoutUrdf) {
+  std::string message;
+  EXPECT_EQ(parseField(armSceneJson(""), &message), "robot.arm.urdf");  // urdf_file "": unset
+  EXPECT_NE(message.find("required"), std::string::npos) << message;
 }
 
 TEST(PathTreeJson, PrintsSnakeCaseWithDefaults) {

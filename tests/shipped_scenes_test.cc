@@ -15,8 +15,10 @@ namespace {
 
 struct Case {
   const char* file;
-  std::uint64_t iterations;
+  std::uint64_t iterations;  ///< the sample budget (a cap when stopping at the first tree)
   int min_observations;
+  bool stop_at_first_complete = false;  ///< the 10-DoF arm scenes: the first complete tree
+  double checker_step = 0.005;          ///< the independent checker's step, metres
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.file; }
@@ -29,13 +31,18 @@ TEST_P(ShippedScene, IsSolvedCompletelyWithAValidTree) {
   scene.planner.time_budget = 0.0;  // deterministic: iterations only
   scene.planner.max_iterations = c.iterations;
   scene.planner.seed = 1;
+  scene.planner.stop_at_first_complete = c.stop_at_first_complete;
   const auto problem = core::Problem::create(scene);
   const core::PlanResult r = core::Planner(problem).solve();
   ASSERT_EQ(r.status, core::PlanStatus::kComplete) << c.file << ": " << r.message;
   ASSERT_TRUE(r.tree);
   EXPECT_GE(r.tree->observationCount(), c.min_observations);
   EXPECT_LE(r.tree->expected_cost, r.dp_cost + 1e-9);
-  for (const auto& p : core::TreeChecker(problem).check(*r.tree)) ADD_FAILURE() << c.file << ": " << p;
+  // Every hypothesis' trajectory is collision-free in its own world (for the arm: every link,
+  // and the links against each other), the observations tell the branches apart.
+  for (const auto& p : core::TreeChecker(problem, c.checker_step).check(*r.tree)) {
+    ADD_FAILURE() << c.file << ": " << p;
+  }
   std::printf("%s: expected cost %.3f, %d observations, %llu vertices, first complete %.3f s\n",
               c.file, r.tree->expected_cost, r.tree->observationCount(),
               static_cast<unsigned long long>(r.stats.vertices), r.stats.first_complete);
@@ -43,7 +50,9 @@ TEST_P(ShippedScene, IsSolvedCompletelyWithAValidTree) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
                          ::testing::Values(Case{"doors.json", 600, 2}, Case{"parking.json", 1500, 2},
-                                           Case{"corridor.json", 1500, 1}),
+                                           Case{"corridor.json", 1500, 1},
+                                           Case{"warehouse.json", 3000, 1, true, 0.01},
+                                           Case{"search_and_rescue.json", 3000, 2, true, 0.01}),
                          [](const auto& param_info) {
                            std::string name = param_info.param.file;
                            return name.substr(0, name.find('.'));
