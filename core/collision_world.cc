@@ -85,6 +85,8 @@ struct CollisionWorld::Impl {
   fcl::DynamicAABBTreeCollisionManagerd static_manager;
   std::vector<StateSolid> state_solids;
   std::vector<int> active;  // scratch: indices of state solids still relevant in a motion check
+  std::vector<double> part_lb;  // scratch: per part, a lower bound on its static distance
+  std::vector<int> part_order;  // scratch: parts by that bound
 
   void place(double x, double y, double yaw) {
     PTO_ASSERT(arm == nullptr);
@@ -142,6 +144,38 @@ struct CollisionWorld::Impl {
       if (best <= 0.0) break;
     }
     return best;
+  }
+
+  /// staticDistance along a motion: each part keeps a lower bound on its distance (its last
+  /// answer, less `moved`, the most any robot point has moved since), and only the parts whose
+  /// bound is below the running minimum are asked again, nearest first. An arm's far links cost
+  /// nothing while its hand passes a wall.
+  double staticDistanceAlong(double cap, double moved) {
+    if (static_objects.empty()) return std::numeric_limits<double>::infinity();
+    if (parts.size() == 1) return staticDistance(cap);
+    for (auto& lb : part_lb) lb = std::max(0.0, lb - moved);
+    std::sort(part_order.begin(), part_order.end(),
+              [this](int a, int b) { return part_lb[a] < part_lb[b]; });
+    double best = cap;
+    for (int p : part_order) {
+      if (part_lb[p] >= best) break;  // sorted: no later part can be nearer
+      fcl::DefaultDistanceData<double> data;
+      data.request.gjk_solver_type = fcl::GST_INDEP;
+      data.result.min_distance = best;
+      static_manager.distance(parts[p].object.get(), &data, fcl::DefaultDistanceFunction<double>);
+      // FCL answers min(best, the part's distance): a lower bound either way.
+      part_lb[p] = data.result.min_distance;
+      best = std::min(best, data.result.min_distance);
+      if (best <= 0.0) break;
+    }
+    return best;
+  }
+
+  /// Starts a motion: every part's bound is unknown.
+  void resetPartBounds() {
+    part_lb.assign(parts.size(), 0.0);
+    part_order.resize(parts.size());
+    for (std::size_t i = 0; i < parts.size(); ++i) part_order[i] = static_cast<int>(i);
   }
 
   static double partBound(const Part& part, const StateSolid& s) {
@@ -317,6 +351,8 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
   }
   ConfigurationSpace::State* state = scratch_;
   double t = 0.0;
+  double t_before = 0.0;
+  m.resetPartBounds();
   while (true) {
     motion.at(t, state);
     m.placeState(space, state);
@@ -326,7 +362,8 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
       ++stats_.distance_queries;
       // Clearance beyond the rest of the sweep is never needed.
       const double cap = (1.0 - t) * sweep + resolution;
-      clearance = std::min(m.staticDistance(cap), m.selfClearance(cap));
+      clearance = m.staticDistanceAlong(cap, (t - t_before) * sweep);
+      if (clearance > kContactMargin) clearance = std::min(clearance, m.selfClearance(cap));
       if (clearance <= kContactMargin) {
         mask.clear();
         break;
@@ -360,6 +397,7 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
       }
     }
     const double step = std::max(clearance - kContactMargin, resolution);
+    t_before = t;
     t += step / sweep;
     if (t >= 1.0) break;  // the end state was checked as a vertex
   }

@@ -96,6 +96,22 @@ TEST(RenderedObservationModel, StaticWallHides) {
   EXPECT_EQ(model.visibility(0, 2.5, -M_PI / 4)[0], hyps.all());
 }
 
+TEST(RenderedObservationModel, TheRobotsOwnBodyHidesWhatIsBehindIt) {
+  // observeFrom: a camera pose given directly (an arm's hand) and the robot's body as solids.
+  Scene scene = cameraScene();
+  scene.objects.push_back(item("cup", 2.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  const Eigen::Isometry3d camera = model.cameraPose(0, 0, 0);
+  EXPECT_EQ(model.visibilityFrom(camera, {})[0], hyps.all());
+  const std::vector<Solid> arm = {testing::box(0.5, 0.0, 0.4, 0.1, 0.6, 0.6)};
+  EXPECT_TRUE(model.visibilityFrom(camera, arm)[0].empty());
+  EXPECT_TRUE(model.observeFrom(camera, arm).empty());
+  // The body is drawn for that query only: the next one sees the cup again.
+  EXPECT_EQ(model.observeFrom(camera, {}).size(), 2U);
+  EXPECT_EQ(model.visibility(0, 0, 0)[0], hyps.all());
+}
+
 TEST(RenderedObservationModel, OutsideTheFieldOfViewIsNotSeen) {
   Scene scene = cameraScene();
   scene.objects.push_back(item("cup", 2.0, 0.0));

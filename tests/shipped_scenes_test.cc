@@ -58,6 +58,28 @@ INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
                            return name.substr(0, name.find('.'));
                          });
 
+TEST(ShippedScene, WarehouseTreeLooksThroughTheWindowFirst) {
+  // The window: x in [3.4, 4.6] in the wall y = 3 (sill 0.6 m, lintel 1.4 m). The tree's first
+  // observation is taken in front of it, before the robot drives round the wall.
+  core::Scene scene = server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/warehouse.json");
+  scene.planner.time_budget = 0.0;
+  scene.planner.max_iterations = 3000;
+  scene.planner.seed = 1;
+  scene.planner.stop_at_first_complete = true;
+  const core::PlanResult r = core::Planner(core::Problem::create(scene)).solve();
+  ASSERT_EQ(r.status, core::PlanStatus::kComplete) << r.message;
+  int first = -1;
+  for (int n = 0; n < static_cast<int>(r.tree->nodes.size()) && first < 0; ++n) {
+    if (r.tree->nodes[n].kind == core::PathTreeNodeKind::kObservation) first = n;
+  }
+  ASSERT_GE(first, 0);
+  const auto& q = r.tree->nodes[first].configuration;
+  EXPECT_GT(q[0], 3.0);
+  EXPECT_LT(q[0], 5.0);
+  EXPECT_LT(q[1], 3.0) << "the first look is from the robot's side of the wall";
+  EXPECT_EQ(r.tree->nodes[first].parent, 0) << "nothing is observed before it";
+}
+
 TEST(ShippedScene, PathTreeJsonNamesEveryHypothesis) {
   core::Scene scene = server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
   scene.planner.time_budget = 0.0;
