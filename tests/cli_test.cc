@@ -85,6 +85,31 @@ TEST_F(CliTest, SceneCommands) {
   EXPECT_NE(gone.err.find("scene_id"), std::string::npos) << gone.err;
 }
 
+TEST_F(CliTest, SceneWithAnArmSendsItsUrdfFile) {
+  // warehouse.json names robots/panda_mobile.urdf; the CLI reads it (servers read no files
+  // named in requests) and the stored scene carries the URDF itself.
+  const CommandResult put = pto({"scene", "put", kScenes + "warehouse.json"});
+  ASSERT_EQ(put.exit_code, 0) << put.err;
+  const CommandResult get = pto({"scene", "get", "warehouse", "-o", path("warehouse.json")});
+  ASSERT_EQ(get.exit_code, 0) << get.err;
+  const std::string stored = readFile(path("warehouse.json"));
+  EXPECT_NE(stored.find("panda_joint7"), std::string::npos);
+  EXPECT_EQ(stored.find("urdf_file"), std::string::npos);
+
+  // A scene whose URDF file is missing: exit 4, the field and the path named.
+  std::string text = readFile(kScenes + "warehouse.json");
+  const std::string named = "robots/panda_mobile.urdf";
+  text.replace(text.find(named), named.size(), "robots/missing.urdf");
+  {
+    std::ofstream out(path("no_urdf.json"));
+    out << text;
+  }
+  const CommandResult bad = pto({"scene", "put", path("no_urdf.json")});
+  EXPECT_EQ(bad.exit_code, 4);
+  EXPECT_NE(bad.err.find("robot.arm.urdf_file"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("missing.urdf"), std::string::npos) << bad.err;
+}
+
 TEST_F(CliTest, PlanAFileWritesTheTreeAndPictures) {
   const CommandResult plan = pto({"plan", kScenes + "doors.json", "--time", "1s", "--seed", "2",
                                   "--out", path("tree.json"), "--picture", path("doors.svg")});
