@@ -98,16 +98,13 @@ TEST(CameraIk, UnreachableTargetFailsWithinTheBudget) {
   const KinematicChain chain = panda();
   CameraIk ik(chain, chain.linkIndex("camera_link"), Eigen::Isometry3d::Identity(), options());
   std::mt19937_64 rng(1);
-  const auto start = std::chrono::steady_clock::now();
+  // The budget is counted in iterations (no wall-clock assertion in a unit test).
   const CameraIkResult r =
       ik.solve(Eigen::Vector3d(0.0, 0.0, 10.0), Eigen::Vector3d(1.0, 0.0, 10.0), rng);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(r.status, CameraIkResult::Status::kFailed);
   EXPECT_TRUE(r.configuration.empty());
   EXPECT_LE(r.iterations, ik.options().max_iterations);
   EXPECT_GT(r.restarts, 0);
-  EXPECT_LT(seconds, 1.0);
 }
 
 TEST(CameraIk, BaseBoundsAndAcceptPredicateAreHonoured) {
