@@ -126,9 +126,15 @@ TEST_F(ServerProcessTest, ServesStopsCleanlyOnSigtermAndKeepsItsScenes) {
 
   // The metrics endpoint counts what happened so far. The finished Plan stream leaves the
   // active-streams gauge when gRPC calls its OnDone, which may come a moment after the client
-  // saw Finish(), so the gauge is read until it settles (at most 5 s).
+  // saw Finish(), and a loaded machine may show the watched job as queued for a moment, so the
+  // gauges are read until they settle (at most 5 s).
+  auto settled = [](const std::string& m) {
+    return m.find("pto_active_streams 1\n") != std::string::npos &&
+           m.find("pto_jobs{state=\"running\"} 1\n") != std::string::npos &&
+           m.find("pto_jobs_finished_total{state=\"done\"} 1\n") != std::string::npos;
+  };
   std::string metrics = httpGet(metrics_port, "/metrics");
-  for (int i = 0; i < 100 && metrics.find("pto_active_streams 1\n") == std::string::npos; ++i) {
+  for (int i = 0; i < 100 && !settled(metrics); ++i) {
     usleep(50 * 1000);
     metrics = httpGet(metrics_port, "/metrics");
   }
