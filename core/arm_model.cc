@@ -28,15 +28,8 @@ ArmModel::ArmModel(std::shared_ptr<const KinematicChain> chain, const Robot& rob
   }
 }
 
-Eigen::Isometry3d ArmModel::basePose(double x, double y, double yaw) {
-  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
-  base.translation() = Eigen::Vector3d(x, y, 0.0);
-  base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return base;
-}
-
 void ArmModel::place(const double* configuration) {
-  chain_->forward(basePose(configuration[0], configuration[1], configuration[2]),
+  chain_->forward(planarPose(configuration[0], configuration[1], configuration[2]),
                   configuration + 3, link_poses_.data());
 }
 

@@ -38,9 +38,6 @@ class ArmModel {
   /// True when `link` is rigidly attached (through fixed joints only) to the camera's link.
   [[nodiscard]] bool inCameraBody(int link) const { return camera_body_[link] != 0; }
 
-  /// Base pose of a configuration: (x, y) on the floor, turned by yaw.
-  [[nodiscard]] static Eigen::Isometry3d basePose(double x, double y, double yaw);
-
  private:
   std::shared_ptr<const KinematicChain> chain_;
   int camera_link_ = 0;

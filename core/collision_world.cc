@@ -404,17 +404,33 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
   return mask;
 }
 
-bool CollisionWorld::collides(const Robot& robot, const std::vector<Solid>& solids, double x,
-                              double y, double yaw) {
-  CollisionObject body(makeRobotGeometry(robot.footprint),
-                       robotTransform(robot.footprint, x, y, yaw));
-  for (const auto& solid : solids) {
-    auto obj = makeObject(solid);
+namespace {
+
+/// The independent checks' world: one FCL object per solid, made once per call.
+std::vector<std::unique_ptr<CollisionObject>> makeObjects(const std::vector<Solid>& solids) {
+  std::vector<std::unique_ptr<CollisionObject>> objects;
+  objects.reserve(solids.size());
+  for (const auto& solid : solids) objects.push_back(makeObject(solid));
+  return objects;
+}
+
+bool touchesAny(const CollisionObject& body,
+                const std::vector<std::unique_ptr<CollisionObject>>& objects) {
+  for (const auto& obj : objects) {
     fcl::CollisionRequestd request;
     fcl::CollisionResultd result;
     if (fcl::collide(&body, obj.get(), request, result) > 0) return true;
   }
   return false;
+}
+
+}  // namespace
+
+bool CollisionWorld::collides(const Robot& robot, const std::vector<Solid>& solids, double x,
+                              double y, double yaw) {
+  const CollisionObject body(makeRobotGeometry(robot.footprint),
+                             robotTransform(robot.footprint, x, y, yaw));
+  return touchesAny(body, makeObjects(solids));
 }
 
 bool CollisionWorld::collides(const Robot& robot, const std::shared_ptr<const KinematicChain>& chain,
@@ -432,15 +448,11 @@ bool CollisionWorld::collides(const Robot& robot, const std::shared_ptr<const Ki
     self = own.get();
   }
   if (self->collides(arm.linkPoses())) return true;
+  const auto objects = makeObjects(solids);
   for (int l = 0; l < chain->linkCount(); ++l) {
     for (const auto& cs : chain->collisionShapes(l)) {
-      CollisionObject part(makeGeometry(cs.shape), arm.linkPose(l) * cs.origin);
-      for (const auto& solid : solids) {
-        auto obj = makeObject(solid);
-        fcl::CollisionRequestd request;
-        fcl::CollisionResultd result;
-        if (fcl::collide(&part, obj.get(), request, result) > 0) return true;
-      }
+      const CollisionObject part(makeGeometry(cs.shape), arm.linkPose(l) * cs.origin);
+      if (touchesAny(part, objects)) return true;
     }
   }
   return false;

@@ -83,10 +83,7 @@ GeometricObservationModel::GeometricObservationModel(const Scene& scene,
 }
 
 Eigen::Isometry3d GeometricObservationModel::cameraPose(double x, double y, double yaw) const {
-  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
-  base.translation() = Eigen::Vector3d(x, y, 0.0);
-  base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return base * mount_;
+  return planarPose(x, y, yaw) * mount_;
 }
 
 std::vector<HypothesisSet> GeometricObservationModel::visibility(double x, double y,

@@ -42,15 +42,8 @@ CameraIk::CameraIk(const KinematicChain& chain, int camera_link, const Eigen::Is
   out_.assign(static_cast<std::size_t>(n), 0.0);
 }
 
-Eigen::Isometry3d CameraIk::basePose(double x, double y, double yaw) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.translation() = Eigen::Vector3d(x, y, 0.0);
-  t.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return t;
-}
-
 Eigen::Isometry3d CameraIk::cameraPose(const double* configuration) {
-  chain_->forward(basePose(configuration[0], configuration[1], configuration[2]), configuration + 3,
+  chain_->forward(planarPose(configuration[0], configuration[1], configuration[2]), configuration + 3,
                   poses_.data());
   return poses_[camera_link_] * mount_;
 }

@@ -80,8 +80,6 @@ class CameraIk {
   /// World pose of the camera frame at a configuration (x, y, yaw, q...).
   [[nodiscard]] Eigen::Isometry3d cameraPose(const double* configuration);
 
-  /// Pose of the root link for base coordinates (x, y, yaw).
-  [[nodiscard]] static Eigen::Isometry3d basePose(double x, double y, double yaw);
 
   [[nodiscard]] const CameraIkOptions& options() const { return options_; }
   /// Number of unknowns: 3 + chain.dof().

@@ -121,7 +121,7 @@ TEST(CameraIk, BaseBoundsAndAcceptPredicateAreHonoured) {
   int calls = 0;
   const CameraIk::Accept free = [&](const std::vector<double>& c) {
     ++calls;
-    chain.forward(CameraIk::basePose(c[0], c[1], c[2]), c.data() + 3, poses.data());
+    chain.forward(planarPose(c[0], c[1], c[2]), c.data() + 3, poses.data());
     return !self.collides(poses.data());
   };
   const CameraIkResult r = ik.solve(p, look_at, rng, free);
@@ -130,7 +130,7 @@ TEST(CameraIk, BaseBoundsAndAcceptPredicateAreHonoured) {
   EXPECT_GE(r.configuration[0], 0.0);
   EXPECT_LE(r.configuration[0], 0.2);
   EXPECT_LE(std::abs(r.configuration[1]), 0.1);
-  chain.forward(CameraIk::basePose(r.configuration[0], r.configuration[1], r.configuration[2]),
+  chain.forward(planarPose(r.configuration[0], r.configuration[1], r.configuration[2]),
                 r.configuration.data() + 3, poses.data());
   EXPECT_FALSE(self.collides(poses.data()));
 

@@ -190,10 +190,7 @@ int RenderedObservationModel::addMesh(const Shape& shape, const Eigen::Isometry3
 }
 
 Eigen::Isometry3d RenderedObservationModel::cameraPose(double x, double y, double yaw) const {
-  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
-  base.translation() = Eigen::Vector3d(x, y, 0.0);
-  base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return base * mount_;
+  return planarPose(x, y, yaw) * mount_;
 }
 
 void RenderedObservationModel::makeCurrent() {

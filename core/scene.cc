@@ -2,8 +2,6 @@
 
 #include <cmath>
 
-#include "pto/core/kinematic_chain.h"
-
 namespace pto::core {
 
 Eigen::Isometry3d Pose::isometry() const {
@@ -18,9 +16,11 @@ Eigen::Isometry3d Pose::isometry() const {
 
 int configurationDimension(RobotKind kind) { return kind == RobotKind::kDisk ? 2 : 3; }
 
-int configurationDimension(const Robot& robot) {
-  if (robot.kind != RobotKind::kMobileManipulator) return configurationDimension(robot.kind);
-  return 3 + KinematicChain::fromUrdf(robot.arm.urdf, "robot.arm.urdf").dof();
+Eigen::Isometry3d planarPose(double x, double y, double yaw) {
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+  base.translation() = Eigen::Vector3d(x, y, 0.0);
+  base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return base;
 }
 
 double boundingRadius(const Shape& shape) {

@@ -28,6 +28,9 @@ struct Pose {
   [[nodiscard]] Eigen::Isometry3d isometry() const;
 };
 
+/// A robot base's frame: at (x, y) on the floor (z = 0), turned by yaw about the vertical.
+[[nodiscard]] Eigen::Isometry3d planarPose(double x, double y, double yaw);
+
 enum class ShapeType { kBox, kCylinder, kSphere };
 
 /// A collision primitive in its own frame, centred on the origin.
@@ -226,12 +229,8 @@ struct Scene {
 };
 
 /// Number of configuration coordinates of a robot kind: 2 for kDisk, 3 otherwise (for
-/// kMobileManipulator: the base's 3; the joints come on top, see armDegreesOfFreedom).
+/// kMobileManipulator: the base's 3; one per movable joint of its arm comes on top).
 [[nodiscard]] int configurationDimension(RobotKind kind);
-/// Number of configuration coordinates of a robot: configurationDimension(kind), plus the arm's
-/// movable joints for kMobileManipulator (parses the URDF: throws InvalidInputError naming
-/// robot.arm.urdf when it is not valid).
-[[nodiscard]] int configurationDimension(const Robot& robot);
 
 /// Radius of the smallest sphere about the shape's origin that holds it.
 [[nodiscard]] double boundingRadius(const Shape& shape);

@@ -680,7 +680,7 @@ void expectPandaStart(const core::Scene& scene) {
   EXPECT_EQ(scene.robot.kind, core::RobotKind::kMobileManipulator);
   EXPECT_NE(scene.robot.arm.urdf.find("<robot name=\"panda_mobile\">"), std::string::npos);
   EXPECT_EQ(scene.robot.arm.camera_link, "camera_link");
-  EXPECT_EQ(core::configurationDimension(scene.robot), 10);
+  EXPECT_EQ(core::KinematicChain::fromUrdf(scene.robot.arm.urdf, "robot.arm.urdf").dof(), 7);
   ASSERT_EQ(scene.start.size(), 10u);
   for (const core::Goal& goal : scene.goals) {
     SCOPED_TRACE(goal.name);
