@@ -13,10 +13,10 @@ target_link_libraries(pto-bench PRIVATE pto::server PkgConfig::CAIRO pto::build_
 # pto-core-benchmark: core's hot paths (core_benchmark) next to the bare FCL and OSMesa costs
 # they are compared with (limits_benchmark). Scene files are read through pto::server.
 add_executable(pto-core-benchmark core_benchmark.cc limits_benchmark.cc
-  ${CMAKE_SOURCE_DIR}/core/test_scenes.cc)
+)
 target_compile_definitions(pto-core-benchmark PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(pto-core-benchmark
-  PRIVATE pto::core pto::server fcl benchmark::benchmark pto::build_flags)
+  PRIVATE pto::core pto::core_testing pto::server fcl benchmark::benchmark pto::build_flags)
 if(PTO_WITH_OSMESA)
   target_link_libraries(pto-core-benchmark PRIVATE PkgConfig::OSMESA)
   target_compile_definitions(pto-core-benchmark PRIVATE PTO_WITH_OSMESA=1)

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <utility>
 
-#include "pto/core/problem.h"
+#include "pto/core/planning/problem.h"
 
 namespace pto::bench {
 

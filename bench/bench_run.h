@@ -9,8 +9,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "pto/core/planner.h"
-#include "pto/core/scene.h"
+#include "pto/core/planning/planner.h"
+#include "pto/core/world/scene.h"
 
 namespace pto::bench {
 

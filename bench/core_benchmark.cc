@@ -12,22 +12,22 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pto/core/belief_solver.h"
-#include "pto/core/collision_world.h"
-#include "pto/core/configuration_space.h"
-#include "pto/core/geometric_observation_model.h"
-#include "pto/core/hypothesis_space.h"
-#include "pto/core/observation_model.h"
-#include "pto/core/path_tree_extractor.h"
-#include "pto/core/planner.h"
-#include "pto/core/problem.h"
-#include "pto/core/roadmap.h"
-#include "pto/core/sampler.h"
-#include "pto/core/shortcutter.h"
-#include "pto/core/test_scenes.h"
+#include "pto/core/planning/belief_solver.h"
+#include "pto/core/collision/collision_world.h"
+#include "pto/core/robot/configuration_space.h"
+#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/world/hypothesis_space.h"
+#include "pto/core/sensing/observation_model.h"
+#include "pto/core/planning/path_tree_extractor.h"
+#include "pto/core/planning/planner.h"
+#include "pto/core/planning/problem.h"
+#include "pto/core/planning/roadmap.h"
+#include "pto/core/planning/sampler.h"
+#include "pto/core/planning/shortcutter.h"
+#include "pto/core/testing/test_scenes.h"
 #include "pto/server/scene_file.h"
 #ifdef PTO_WITH_OSMESA
-#include "pto/core/rendered_observation_model.h"
+#include "pto/core/sensing/rendered_observation_model.h"
 #endif
 
 namespace pto::core {

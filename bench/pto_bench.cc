@@ -27,8 +27,8 @@
 #include "ompl_log.h"
 #include "plot.h"
 #include "quantile.h"
-#include "pto/core/errors.h"
-#include "pto/core/log.h"
+#include "pto/core/base/errors.h"
+#include "pto/core/base/log.h"
 #include "pto/server/scene_file.h"
 
 namespace {

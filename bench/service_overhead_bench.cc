@@ -40,10 +40,10 @@
 #include <grpcpp/grpcpp.h>
 
 #include "quantile.h"
-#include "pto/core/errors.h"
-#include "pto/core/log.h"
-#include "pto/core/planner.h"
-#include "pto/core/problem.h"
+#include "pto/core/base/errors.h"
+#include "pto/core/base/log.h"
+#include "pto/core/planning/planner.h"
+#include "pto/core/planning/problem.h"
 #include "pto/server/pto_server.h"
 #include "pto/server/scene_file.h"
 #include "pto/v1/planner_service.grpc.pb.h"

@@ -1,5 +1,5 @@
-# Headers sit beside their sources (core/foo.h, core/foo.cc) but are included with full paths
-# (#include "pto/core/foo.h"). A small tree of links in the build folder maps one onto the other.
+# Headers sit beside their sources (core/world/scene.h, core/world/scene.cc) but are included with full
+# paths (#include "pto/core/world/scene.h"). A small tree of links in the build folder maps one onto the other.
 set(PTO_INCLUDE_TREE "${CMAKE_BINARY_DIR}/include")
 file(MAKE_DIRECTORY "${PTO_INCLUDE_TREE}/pto")
 foreach(part core server client)

@@ -1,30 +1,30 @@
 # pto::core — the planning library. Depends on OMPL, FCL, Eigen, spdlog and (PTO_WITH_OSMESA) OSMesa.
+# Its folders are its layers (docs/architecture.md): base <- world <- robot <- collision, sensing
+# <- planning. testing/ is not part of it: pto::core_testing holds the test oracles.
 add_library(pto_core
-  arm_model.cc
-  belief_solver.cc
-  collision_world.cc
-  configuration_space.cc
-  fcl_geometry.cc
-  geometric_observation_model.cc
-  hypothesis_set.cc
-  hypothesis_space.cc
-  inverse_kinematics.cc
-  kinematic_chain.cc
-  log.cc
-  observation_model.cc
-  path_tree.cc
-  path_tree_extractor.cc
-  planner.cc
-  png_writer.cc
-  problem.cc
-  ray_caster.cc
-  roadmap.cc
-  sampler.cc
-  scene.cc
-  scene_validator.cc
-  self_collision.cc
-  shortcutter.cc
-  tree_checker.cc
+  base/log.cc
+  world/hypothesis_set.cc
+  world/hypothesis_space.cc
+  world/scene.cc
+  world/scene_validator.cc
+  robot/arm_model.cc
+  robot/camera_ik.cc
+  robot/configuration_space.cc
+  robot/kinematic_chain.cc
+  robot/self_collision.cc
+  collision/collision_world.cc
+  collision/fcl_geometry.cc
+  sensing/geometric_observation_model.cc
+  sensing/observation_model.cc
+  sensing/ray_caster.cc
+  planning/belief_solver.cc
+  planning/path_tree.cc
+  planning/path_tree_extractor.cc
+  planning/planner.cc
+  planning/problem.cc
+  planning/roadmap.cc
+  planning/sampler.cc
+  planning/shortcutter.cc
 )
 add_library(pto::core ALIAS pto_core)
 target_include_directories(pto_core PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
@@ -35,33 +35,45 @@ target_link_libraries(pto_core
 # URDF parsing (kinematic_chain.cc) only; no urdfdom types in core's headers.
 target_link_libraries(pto_core PRIVATE urdfdom::urdfdom_model)
 if(PTO_WITH_OSMESA)
-  target_sources(pto_core PRIVATE rendered_observation_model.cc)
+  target_sources(pto_core PRIVATE sensing/rendered_observation_model.cc)
   target_link_libraries(pto_core PRIVATE PkgConfig::OSMESA)
   target_compile_definitions(pto_core PRIVATE PTO_WITH_OSMESA=1)
 endif()
 
+# pto::core_testing — independent oracles and fixtures for tests, benchmarks and result validation:
+# the exact tree checker, the built-in test scenes, a PNG writer for test artefacts. Not installed
+# with the client package; nothing in pto_core depends on it.
+add_library(pto_core_testing
+  testing/png_writer.cc
+  testing/test_scenes.cc
+  testing/tree_checker.cc
+)
+add_library(pto::core_testing ALIAS pto_core_testing)
+target_link_libraries(pto_core_testing
+  PUBLIC pto::core
+  PRIVATE fcl pto::build_flags)
+
 if(PTO_BUILD_TESTS)
   set(PTO_CORE_RENDERED_TESTS "")
   if(PTO_WITH_OSMESA)
-    set(PTO_CORE_RENDERED_TESTS rendered_observation_model_test.cc)
+    set(PTO_CORE_RENDERED_TESTS sensing/rendered_observation_model_test.cc)
   endif()
   pto_add_test(NAME pto_core_test LABEL unit
     SOURCES
       ${PTO_CORE_RENDERED_TESTS}
-      arm_planning_test.cc
-      belief_solver_test.cc
-      collision_world_test.cc
-      configuration_space_test.cc
-      geometric_observation_model_test.cc
-      hypothesis_set_test.cc
-      hypothesis_space_test.cc
-      inverse_kinematics_test.cc
-      kinematic_chain_test.cc
-      planner_test.cc
-      ray_caster_test.cc
-      sampler_test.cc
-      scene_validator_test.cc
-      self_collision_test.cc
-      test_scenes.cc
-    LIBS pto::core fcl)
+      world/hypothesis_set_test.cc
+      world/hypothesis_space_test.cc
+      world/scene_validator_test.cc
+      robot/camera_ik_test.cc
+      robot/configuration_space_test.cc
+      robot/kinematic_chain_test.cc
+      robot/self_collision_test.cc
+      collision/collision_world_test.cc
+      sensing/geometric_observation_model_test.cc
+      sensing/ray_caster_test.cc
+      planning/arm_planning_test.cc
+      planning/belief_solver_test.cc
+      planning/planner_test.cc
+      planning/sampler_test.cc
+    LIBS pto::core pto::core_testing fcl)
 endif()

@@ -10,7 +10,7 @@
 
 #include <google/protobuf/stubs/logging.h>
 
-#include "pto/core/errors.h"
+#include "pto/core/base/errors.h"
 
 namespace pto::fuzz {
 

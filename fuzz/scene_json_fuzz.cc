@@ -6,7 +6,7 @@
 #include <string>
 
 #include "fuzz_support.h"
-#include "pto/core/problem.h"
+#include "pto/core/planning/problem.h"
 #include "pto/server/scene_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -5,7 +5,7 @@
 #include <cstdint>
 
 #include "fuzz_support.h"
-#include "pto/core/problem.h"
+#include "pto/core/planning/problem.h"
 #include "pto/server/scene_conversion.h"
 #include "pto/v1/scene.pb.h"
 

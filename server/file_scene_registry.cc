@@ -18,7 +18,7 @@
 #include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <google/protobuf/wire_format_lite.h>
 
-#include "pto/core/log.h"
+#include "pto/core/base/log.h"
 
 namespace pto::server {
 namespace {

@@ -3,8 +3,8 @@
 #include <chrono>
 #include <string>
 
-#include "pto/core/check.h"
-#include "pto/core/errors.h"
+#include "pto/core/base/check.h"
+#include "pto/core/base/errors.h"
 #include "pto/server/scene_conversion.h"
 
 namespace pto::server {

@@ -9,8 +9,8 @@
 // otherwise INCOMPLETE when some hypothesis is solved and NO_SOLUTION when none is. Cancelled
 // and failed jobs are CANCELLED and FAILED with the reason.
 
-#include "pto/core/path_tree.h"
-#include "pto/core/planner.h"
+#include "pto/core/planning/path_tree.h"
+#include "pto/core/planning/planner.h"
 #include "pto/server/job_manager.h"
 #include "pto/v1/planner_service.pb.h"
 

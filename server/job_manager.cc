@@ -5,8 +5,8 @@
 #include <exception>
 #include <random>
 
-#include "pto/core/check.h"
-#include "pto/core/log.h"
+#include "pto/core/base/check.h"
+#include "pto/core/base/log.h"
 
 namespace pto::server {
 

@@ -14,9 +14,9 @@
 #include <thread>
 #include <vector>
 
-#include "pto/core/path_tree.h"
-#include "pto/core/planner.h"
-#include "pto/core/problem.h"
+#include "pto/core/planning/path_tree.h"
+#include "pto/core/planning/planner.h"
+#include "pto/core/planning/problem.h"
 
 namespace pto::server {
 

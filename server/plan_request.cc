@@ -11,7 +11,7 @@
 #include <google/protobuf/descriptor.h>
 #include <google/protobuf/message.h>
 
-#include "pto/core/errors.h"
+#include "pto/core/base/errors.h"
 #include "pto/server/scene_conversion.h"
 #include "pto/server/status_mapping.h"
 

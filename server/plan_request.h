@@ -26,7 +26,7 @@
 
 #include <grpcpp/support/status.h>
 
-#include "pto/core/problem.h"
+#include "pto/core/planning/problem.h"
 #include "pto/server/job_manager.h"
 #include "pto/server/scene_registry.h"
 #include "pto/v1/planner_service.pb.h"

@@ -4,7 +4,7 @@
 #include <exception>
 #include <string>
 
-#include "pto/core/errors.h"
+#include "pto/core/base/errors.h"
 #include "pto/server/bearer_auth.h"
 #include "pto/server/job_conversion.h"
 #include "pto/server/job_stream.h"

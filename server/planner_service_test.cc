@@ -23,8 +23,8 @@
 #include <gtest/gtest.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
-#include "pto/core/check.h"
-#include "pto/core/planner.h"
+#include "pto/core/base/check.h"
+#include "pto/core/planning/planner.h"
 #include "pto/server/pto_server.h"
 #include "pto/server/scene_conversion.h"
 #include "pto/server/scene_file.h"

@@ -9,10 +9,10 @@
 
 #include <CLI/CLI.hpp>
 
-#include "pto/core/errors.h"
-#include "pto/core/log.h"
-#include "pto/core/planner.h"
-#include "pto/core/problem.h"
+#include "pto/core/base/errors.h"
+#include "pto/core/base/log.h"
+#include "pto/core/planning/planner.h"
+#include "pto/core/planning/problem.h"
 #include "pto/server/scene_file.h"
 
 namespace {

@@ -14,7 +14,7 @@
 
 #include <pthread.h>
 
-#include "pto/core/log.h"
+#include "pto/core/base/log.h"
 #include "pto/server/pto_server.h"
 #include "pto/server/server_options.h"
 

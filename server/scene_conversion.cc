@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "pto/core/errors.h"
+#include "pto/core/base/errors.h"
 
 namespace pto::server {
 namespace {

@@ -13,8 +13,8 @@
 // the reader's defaults. Only the active alternative of a oneof is written (a disk footprint's
 // box size, a box's radius and the like are dropped).
 
-#include "pto/core/path_tree.h"
-#include "pto/core/scene.h"
+#include "pto/core/planning/path_tree.h"
+#include "pto/core/world/scene.h"
 #include "pto/v1/path_tree.pb.h"
 #include "pto/v1/scene.pb.h"
 

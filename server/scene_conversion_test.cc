@@ -12,9 +12,9 @@
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
-#include "pto/core/errors.h"
-#include "pto/core/kinematic_chain.h"
-#include "pto/core/scene_validator.h"
+#include "pto/core/base/errors.h"
+#include "pto/core/robot/kinematic_chain.h"
+#include "pto/core/world/scene_validator.h"
 #include "pto/server/scene_file.h"
 
 namespace pto::server {

@@ -12,8 +12,8 @@
 
 #include <google/protobuf/util/json_util.h>
 
-#include "pto/core/errors.h"
-#include "pto/core/scene_validator.h"
+#include "pto/core/base/errors.h"
+#include "pto/core/world/scene_validator.h"
 #include "pto/server/scene_conversion.h"
 #include "pto/v1/path_tree.pb.h"
 #include "pto/v1/scene.pb.h"

@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "pto/core/path_tree.h"
-#include "pto/core/scene.h"
+#include "pto/core/planning/path_tree.h"
+#include "pto/core/world/scene.h"
 #include "pto/v1/scene.pb.h"
 
 namespace pto::server {

@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "pto/core/errors.h"
+#include "pto/core/base/errors.h"
 
 namespace pto::server {
 namespace {

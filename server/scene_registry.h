@@ -23,7 +23,7 @@
 #include <variant>
 #include <vector>
 
-#include "pto/core/check.h"
+#include "pto/core/base/check.h"
 #include "pto/v1/scene.pb.h"
 
 namespace pto::server {

@@ -5,8 +5,8 @@
 #include <limits>
 #include <memory>
 
-#include "pto/core/errors.h"
-#include "pto/core/problem.h"
+#include "pto/core/base/errors.h"
+#include "pto/core/planning/problem.h"
 #include "pto/server/bearer_auth.h"
 #include "pto/server/metrics.h"
 #include "pto/server/scene_conversion.h"

@@ -19,7 +19,7 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
-#include "pto/core/problem.h"
+#include "pto/core/planning/problem.h"
 #include "pto/server/file_scene_registry.h"
 #include "pto/server/in_memory_scene_registry.h"
 #include "pto/server/scene_conversion.h"

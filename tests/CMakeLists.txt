@@ -5,7 +5,7 @@ if(PTO_WITH_OSMESA)
 endif()
 pto_add_test(NAME pto_scenes_test LABEL integration TIMEOUT 600
   SOURCES shipped_scenes_test.cc ${PTO_SCENES_RENDERED_TESTS}
-  LIBS pto::server)
+  LIBS pto::server pto::core_testing)
 
 # The pto-server binary as a process: port 0, data directory, SIGTERM, restart.
 pto_add_test(NAME pto_server_process_test LABEL integration TIMEOUT 300

@@ -16,8 +16,8 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
-#include "pto/core/errors.h"
-#include "pto/core/problem.h"
+#include "pto/core/base/errors.h"
+#include "pto/core/planning/problem.h"
 #include "pto/server/in_memory_scene_registry.h"
 #include "pto/server/plan_request.h"
 #include "pto/server/scene_conversion.h"

@@ -24,10 +24,10 @@
 
 #include <gtest/gtest.h>
 
-#include "pto/core/collision_world.h"
-#include "pto/core/geometric_observation_model.h"
-#include "pto/core/problem.h"
-#include "pto/core/rendered_observation_model.h"
+#include "pto/core/collision/collision_world.h"
+#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/planning/problem.h"
+#include "pto/core/sensing/rendered_observation_model.h"
 #include "pto/server/scene_file.h"
 
 namespace pto {

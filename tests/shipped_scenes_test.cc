@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "pto/core/planner.h"
-#include "pto/core/problem.h"
-#include "pto/core/tree_checker.h"
+#include "pto/core/planning/planner.h"
+#include "pto/core/planning/problem.h"
+#include "pto/core/testing/tree_checker.h"
 #include "pto/server/scene_file.h"
 
 namespace pto {

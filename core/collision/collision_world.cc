@@ -1,0 +1,461 @@
+#include "pto/core/collision/collision_world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
+#include <fcl/broadphase/default_broadphase_callbacks.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
+
+#include "pto/core/robot/arm_model.h"
+#include "pto/core/base/check.h"
+#include "pto/core/collision/fcl_geometry.h"
+#include "pto/core/robot/self_collision.h"
+
+namespace pto::core {
+namespace {
+
+using CollisionObject = fcl::CollisionObjectd;
+using GeometryPtr = std::shared_ptr<fcl::CollisionGeometryd>;
+
+// Distances below this count as contact: FCL's GJK distances are not exact near contact.
+constexpr double kContactMargin = 1e-4;
+// End-state clearances are measured up to this distance (metres): enough to skip the checks of
+// any motion shorter than twice the cap.
+constexpr double kClearanceCap = 3.0;
+
+GeometryPtr makeGeometry(const Shape& shape) { return makeFclGeometry(shape); }
+
+GeometryPtr makeRobotGeometry(const Footprint& f) {
+  if (f.type == FootprintType::kDisk) return std::make_shared<fcl::Cylinderd>(f.radius, f.height);
+  return std::make_shared<fcl::Boxd>(f.size.x(), f.size.y(), f.height);
+}
+
+double robotBoundingRadius(const Footprint& f) {
+  const double half_h = 0.5 * f.height;
+  if (f.type == FootprintType::kDisk) return std::hypot(f.radius, half_h);
+  return std::hypot(0.5 * f.size.norm(), half_h);
+}
+
+fcl::Transform3d robotTransform(const Footprint& f, double x, double y, double yaw) {
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  t.translation() = Eigen::Vector3d(x + c * f.offset.x() - s * f.offset.y(),
+                                    y + s * f.offset.x() + c * f.offset.y(), 0.5 * f.height);
+  t.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return t;
+}
+
+std::unique_ptr<CollisionObject> makeObject(const Solid& solid) {
+  auto obj = std::make_unique<CollisionObject>(makeGeometry(solid.shape), solid.pose.isometry());
+  obj->computeAABB();
+  return obj;
+}
+
+}  // namespace
+
+struct CollisionWorld::Impl {
+  /// One solid of an uncertain object's state.
+  struct StateSolid {
+    std::unique_ptr<CollisionObject> object;
+    Eigen::Vector3d centre;
+    double radius;
+    HypothesisSet hypotheses;  ///< where the object is in this state
+  };
+  /// One collision shape of the robot: the footprint prism, or one shape of an arm's link.
+  struct Part {
+    std::unique_ptr<CollisionObject> object;
+    int link = -1;                                          ///< arm link, -1 for the footprint
+    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< in the link's frame
+    double radius = 0.0;                                    ///< bounding sphere about its origin
+  };
+
+  Footprint footprint;
+  int hypothesis_count = 0;
+  std::vector<Part> parts;
+  std::unique_ptr<ArmModel> arm;            // mobile manipulators only
+  std::unique_ptr<SelfCollision> self;      // mobile manipulators only
+  std::vector<double> values;               // scratch: one configuration
+  std::vector<std::unique_ptr<CollisionObject>> static_objects;
+  fcl::DynamicAABBTreeCollisionManagerd static_manager;
+  std::vector<StateSolid> state_solids;
+  std::vector<int> active;  // scratch: indices of state solids still relevant in a motion check
+  std::vector<double> part_lb;  // scratch: per part, a lower bound on its static distance
+  std::vector<int> part_order;  // scratch: parts by that bound
+
+  void place(double x, double y, double yaw) {
+    PTO_ASSERT(arm == nullptr);
+    auto& robot = *parts[0].object;
+    robot.setTransform(robotTransform(footprint, x, y, yaw));
+    robot.computeAABB();
+  }
+
+  /// Places the robot (footprint or every link shape) at a state.
+  void placeState(const ConfigurationSpace& space, const ConfigurationSpace::State* s) {
+    if (arm == nullptr) {
+      double x, y, yaw;
+      space.pose2(s, x, y, yaw);
+      place(x, y, yaw);
+      return;
+    }
+    values.resize(static_cast<std::size_t>(space.dimension()));
+    space.values(s, values.data());
+    arm->place(values.data());
+    for (auto& part : parts) {
+      part.object->setTransform(arm->linkPose(part.link) * part.origin);
+      part.object->computeAABB();
+    }
+  }
+
+  bool selfCollision() { return self != nullptr && self->collides(arm->linkPoses()); }
+  /// Half the distance between the arm's checked link pairs (each point of a motion moves at
+  /// most the sweep, so two links close in by at most twice it); infinite without an arm.
+  double selfClearance(double cap) {
+    if (self == nullptr) return std::numeric_limits<double>::infinity();
+    return 0.5 * self->distance(arm->linkPoses(), 2.0 * cap);
+  }
+
+  bool staticCollision() {
+    if (static_objects.empty()) return false;
+    for (auto& part : parts) {
+      fcl::DefaultCollisionData<double> data;
+      static_manager.collide(part.object.get(), &data, fcl::DefaultCollisionFunction<double>);
+      if (data.result.isCollision()) return true;
+    }
+    return false;
+  }
+
+  /// min(cap, distance to the static world): solids whose bounding boxes are farther than the
+  /// cap are pruned by the broad phase without a narrow-phase query.
+  double staticDistance(double cap) {
+    if (static_objects.empty()) return std::numeric_limits<double>::infinity();
+    double best = cap;
+    for (auto& part : parts) {
+      fcl::DefaultDistanceData<double> data;
+      data.request.gjk_solver_type = fcl::GST_INDEP;
+      data.result.min_distance = best;
+      static_manager.distance(part.object.get(), &data, fcl::DefaultDistanceFunction<double>);
+      best = std::min(best, data.result.min_distance);
+      if (best <= 0.0) break;
+    }
+    return best;
+  }
+
+  /// staticDistance along a motion: each part keeps a lower bound on its distance (its last
+  /// answer, less `moved`, the most any robot point has moved since), and only the parts whose
+  /// bound is below the running minimum are asked again, nearest first. An arm's far links cost
+  /// nothing while its hand passes a wall.
+  double staticDistanceAlong(double cap, double moved) {
+    if (static_objects.empty()) return std::numeric_limits<double>::infinity();
+    if (parts.size() == 1) return staticDistance(cap);
+    for (auto& lb : part_lb) lb = std::max(0.0, lb - moved);
+    std::sort(part_order.begin(), part_order.end(),
+              [this](int a, int b) { return part_lb[a] < part_lb[b]; });
+    double best = cap;
+    for (int p : part_order) {
+      if (part_lb[p] >= best) break;  // sorted: no later part can be nearer
+      fcl::DefaultDistanceData<double> data;
+      data.request.gjk_solver_type = fcl::GST_INDEP;
+      data.result.min_distance = best;
+      static_manager.distance(parts[p].object.get(), &data, fcl::DefaultDistanceFunction<double>);
+      // FCL answers min(best, the part's distance): a lower bound either way.
+      part_lb[p] = data.result.min_distance;
+      best = std::min(best, data.result.min_distance);
+      if (best <= 0.0) break;
+    }
+    return best;
+  }
+
+  /// Starts a motion: every part's bound is unknown.
+  void resetPartBounds() {
+    part_lb.assign(parts.size(), 0.0);
+    part_order.resize(parts.size());
+    for (std::size_t i = 0; i < parts.size(); ++i) part_order[i] = static_cast<int>(i);
+  }
+
+  static double partBound(const Part& part, const StateSolid& s) {
+    return (part.object->getTranslation() - s.centre).norm() - part.radius - s.radius;
+  }
+
+  bool collidesWith(const StateSolid& s) {
+    for (auto& part : parts) {
+      if (parts.size() > 1 && partBound(part, s) > 0.0) continue;
+      fcl::CollisionRequestd request;
+      fcl::CollisionResultd result;
+      if (fcl::collide(part.object.get(), s.object.get(), request, result) > 0) return true;
+    }
+    return false;
+  }
+
+  double distanceTo(const StateSolid& s) {
+    double best = std::numeric_limits<double>::infinity();
+    for (auto& part : parts) {
+      if (parts.size() > 1 && partBound(part, s) >= best) continue;
+      fcl::DistanceRequestd request;
+      request.gjk_solver_type = fcl::GST_INDEP;
+      fcl::DistanceResultd result;
+      best = std::min(best, fcl::distance(part.object.get(), s.object.get(), request, result));
+      if (best <= 0.0) break;
+    }
+    return best;
+  }
+
+  /// Cheap lower bound on the distance from the robot to a state solid.
+  double lowerBound(const StateSolid& s) const {
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& part : parts) best = std::min(best, partBound(part, s));
+    return best;
+  }
+};
+
+CollisionWorld::CollisionWorld(const Scene& scene, const HypothesisSpace& hypotheses,
+                               std::shared_ptr<const KinematicChain> chain)
+    : impl_(std::make_unique<Impl>()) {
+  auto& m = *impl_;
+  m.footprint = scene.robot.footprint;
+  m.hypothesis_count = hypotheses.size();
+  if (scene.robot.kind == RobotKind::kMobileManipulator) {
+    PTO_DEMAND(chain != nullptr);
+    m.self = std::make_unique<SelfCollision>(*chain);
+    m.arm = std::make_unique<ArmModel>(std::move(chain), scene.robot);
+    const auto& c = m.arm->chain();
+    for (int l = 0; l < c.linkCount(); ++l) {
+      for (const auto& cs : c.collisionShapes(l)) {
+        Impl::Part part;
+        part.object = std::make_unique<CollisionObject>(makeGeometry(cs.shape));
+        part.link = l;
+        part.origin = cs.origin;
+        part.radius = boundingRadius(cs.shape);
+        m.parts.push_back(std::move(part));
+      }
+    }
+  } else {
+    Impl::Part part;
+    part.object = std::make_unique<CollisionObject>(makeRobotGeometry(m.footprint));
+    part.radius = robotBoundingRadius(m.footprint);
+    m.parts.push_back(std::move(part));
+  }
+  for (const auto& solid : scene.obstacles) {
+    m.static_objects.push_back(makeObject(solid));
+    m.static_manager.registerObject(m.static_objects.back().get());
+  }
+  m.static_manager.setup();
+  for (int o = 0; o < static_cast<int>(scene.objects.size()); ++o) {
+    const auto& obj = scene.objects[o];
+    for (int s = 0; s < static_cast<int>(obj.states.size()); ++s) {
+      for (const auto& solid : obj.states[s].solids) {
+        Impl::StateSolid ss;
+        ss.object = makeObject(solid);
+        ss.centre = solid.pose.position;
+        ss.radius = boundingRadius(solid.shape);
+        ss.hypotheses = hypotheses.stateMask(o, s);
+        m.state_solids.push_back(std::move(ss));
+      }
+    }
+  }
+}
+
+CollisionWorld::~CollisionWorld() {
+  if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
+}
+
+HypothesisSet CollisionWorld::maskHere() {
+  auto& m = *impl_;
+  ++stats_.pose_checks;
+  HypothesisSet mask(m.hypothesis_count);
+  if (m.staticCollision() || m.selfCollision()) return mask;
+  mask = HypothesisSet(m.hypothesis_count, true);
+  for (const auto& s : m.state_solids) {
+    if (m.lowerBound(s) > 0.0) continue;
+    if (m.collidesWith(s)) mask.subtract(s.hypotheses);
+  }
+  return mask;
+}
+
+CollisionWorld::Clearance CollisionWorld::clearanceHere() {
+  auto& m = *impl_;
+  Clearance c;
+  ++stats_.distance_queries;
+  c.static_distance = static_cast<float>(
+      std::max(0.0, std::min(m.staticDistance(kClearanceCap), m.selfClearance(kClearanceCap))));
+  c.solids.resize(m.state_solids.size());
+  for (std::size_t i = 0; i < m.state_solids.size(); ++i) {
+    double d = m.lowerBound(m.state_solids[i]);
+    if (d < 1.0) {  // far solids keep the cheap bound
+      ++stats_.distance_queries;
+      d = m.distanceTo(m.state_solids[i]);
+    }
+    c.solids[i] = static_cast<float>(std::max(0.0, d));
+  }
+  return c;
+}
+
+HypothesisSet CollisionWorld::poseMask(double x, double y, double yaw) {
+  impl_->place(x, y, yaw);
+  return maskHere();
+}
+
+CollisionWorld::Clearance CollisionWorld::poseClearance(double x, double y, double yaw) {
+  impl_->place(x, y, yaw);
+  return clearanceHere();
+}
+
+HypothesisSet CollisionWorld::stateMask(const ConfigurationSpace& space,
+                                        const ConfigurationSpace::State* s) {
+  impl_->placeState(space, s);
+  return maskHere();
+}
+
+CollisionWorld::Clearance CollisionWorld::stateClearance(const ConfigurationSpace& space,
+                                                         const ConfigurationSpace::State* s) {
+  impl_->placeState(space, s);
+  return clearanceHere();
+}
+
+HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
+                                         ConfigurationSpace::Motion& motion, double sweep,
+                                         const HypothesisSet& endpoints, double resolution,
+                                         const Clearance* from, const Clearance* to) {
+  auto& m = *impl_;
+  ++stats_.motion_checks;
+  HypothesisSet mask = endpoints;
+  if (mask.empty() || sweep <= 0.0) return mask;
+  // A geometry is out of reach when every state of the motion is closer to one of its ends
+  // than that end's clearance: sweep < clearance(from) + clearance(to). (float: keep a margin.)
+  const double reach = sweep * (1.0 + 1e-6) + 2.0 * kContactMargin;
+  const bool have_clearance = from != nullptr && to != nullptr;
+  const bool check_static =
+      !have_clearance || static_cast<double>(from->static_distance) + to->static_distance <= reach;
+  m.active.clear();
+  for (int i = 0; i < static_cast<int>(m.state_solids.size()); ++i) {
+    if (!m.state_solids[i].hypotheses.intersects(mask)) continue;
+    if (have_clearance &&
+        static_cast<double>(from->solids[i]) + to->solids[i] > reach) {
+      continue;
+    }
+    m.active.push_back(i);
+  }
+  if (!check_static && m.active.empty()) {
+    ++stats_.motions_skipped;
+    return mask;
+  }
+  if (scratch_space_ != space.space()) {
+    if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
+    scratch_space_ = space.space();
+    scratch_ = scratch_space_->allocState();
+  }
+  ConfigurationSpace::State* state = scratch_;
+  double t = 0.0;
+  double t_before = 0.0;
+  m.resetPartBounds();
+  while (true) {
+    motion.at(t, state);
+    m.placeState(space, state);
+    ++stats_.motion_states;
+    double clearance = std::numeric_limits<double>::infinity();
+    if (check_static) {
+      ++stats_.distance_queries;
+      // Clearance beyond the rest of the sweep is never needed.
+      const double cap = (1.0 - t) * sweep + resolution;
+      clearance = m.staticDistanceAlong(cap, (t - t_before) * sweep);
+      if (clearance > kContactMargin) clearance = std::min(clearance, m.selfClearance(cap));
+      if (clearance <= kContactMargin) {
+        mask.clear();
+        break;
+      }
+    }
+    for (std::size_t k = 0; k < m.active.size();) {
+      const auto& s = m.state_solids[m.active[k]];
+      double d = m.lowerBound(s);
+      if (d < clearance) {
+        ++stats_.distance_queries;
+        d = m.distanceTo(s);
+      }
+      if (d <= kContactMargin) {
+        mask.subtract(s.hypotheses);
+        m.active[k] = m.active.back();
+        m.active.pop_back();
+        continue;
+      }
+      clearance = std::min(clearance, d);
+      ++k;
+    }
+    if (mask.empty()) break;
+    if (!check_static && m.active.empty()) break;
+    // Drop solids that can no longer change the answer.
+    for (std::size_t k = 0; k < m.active.size();) {
+      if (!m.state_solids[m.active[k]].hypotheses.intersects(mask)) {
+        m.active[k] = m.active.back();
+        m.active.pop_back();
+      } else {
+        ++k;
+      }
+    }
+    const double step = std::max(clearance - kContactMargin, resolution);
+    t_before = t;
+    t += step / sweep;
+    if (t >= 1.0) break;  // the end state was checked as a vertex
+  }
+  return mask;
+}
+
+namespace {
+
+/// The independent checks' world: one FCL object per solid, made once per call.
+std::vector<std::unique_ptr<CollisionObject>> makeObjects(const std::vector<Solid>& solids) {
+  std::vector<std::unique_ptr<CollisionObject>> objects;
+  objects.reserve(solids.size());
+  for (const auto& solid : solids) objects.push_back(makeObject(solid));
+  return objects;
+}
+
+bool touchesAny(const CollisionObject& body,
+                const std::vector<std::unique_ptr<CollisionObject>>& objects) {
+  for (const auto& obj : objects) {
+    fcl::CollisionRequestd request;
+    fcl::CollisionResultd result;
+    if (fcl::collide(&body, obj.get(), request, result) > 0) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+bool CollisionWorld::collides(const Robot& robot, const std::vector<Solid>& solids, double x,
+                              double y, double yaw) {
+  const CollisionObject body(makeRobotGeometry(robot.footprint),
+                             robotTransform(robot.footprint, x, y, yaw));
+  return touchesAny(body, makeObjects(solids));
+}
+
+bool CollisionWorld::collides(const Robot& robot, const std::shared_ptr<const KinematicChain>& chain,
+                              const std::vector<Solid>& solids, const Configuration& q,
+                              SelfCollision* self) {
+  if (robot.kind != RobotKind::kMobileManipulator) {
+    return collides(robot, solids, q[0], q[1], q.size() > 2 ? q[2] : 0.0);
+  }
+  PTO_DEMAND(chain != nullptr && static_cast<int>(q.size()) == 3 + chain->dof());
+  ArmModel arm(chain, robot);
+  arm.place(q.data());
+  std::unique_ptr<SelfCollision> own;
+  if (self == nullptr) {
+    own = std::make_unique<SelfCollision>(*chain);
+    self = own.get();
+  }
+  if (self->collides(arm.linkPoses())) return true;
+  const auto objects = makeObjects(solids);
+  for (int l = 0; l < chain->linkCount(); ++l) {
+    for (const auto& cs : chain->collisionShapes(l)) {
+      const CollisionObject part(makeGeometry(cs.shape), arm.linkPose(l) * cs.origin);
+      if (touchesAny(part, objects)) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace pto::core

@@ -1,0 +1,264 @@
+#include "pto/core/planning/belief_solver.h"
+
+#include <algorithm>
+#include <numeric>
+#include <utility>
+
+#include "pto/core/base/check.h"
+
+namespace pto::core {
+
+BeliefSolver::BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses,
+                           double observation_cost)
+    : roadmap_(roadmap), hypotheses_(hypotheses), observation_cost_(observation_cost) {}
+
+int BeliefSolver::beliefId(const HypothesisSet& set) {
+  auto it = ids_.find(set);
+  if (it != ids_.end()) return it->second;
+  const int id = static_cast<int>(beliefs_.size());
+  Belief b;
+  b.hypotheses = set;
+  b.size = set.count();
+  b.probability = hypotheses_.probability(set);
+  beliefs_.push_back(std::move(b));
+  ids_.emplace(set, id);
+  entry_head_.push_back(-1);
+  return id;
+}
+
+bool BeliefSolver::solve(int start_vertex, std::function<bool()> interrupted) {
+  interrupted_ = std::move(interrupted);
+  solved_ = false;
+  beliefs_.clear();
+  ids_.clear();
+  observation_edges_ = 0;
+  entry_head_.clear();
+  entry_links_.clear();
+  const int b0 = beliefId(hypotheses_.all());
+  PTO_DEMAND(b0 == initialBelief());
+  beliefs_[b0].entries.push_back(start_vertex);
+
+  // Explore from coarsest to finest: every child is strictly smaller than its parent, so all
+  // entries of a belief are known before it is explored. Beliefs wait in buckets by size, and
+  // within a bucket in the order they were found.
+  std::vector<std::vector<int>> buckets(static_cast<std::size_t>(beliefs_[b0].size) + 1);
+  buckets[beliefs_[b0].size].push_back(b0);
+  std::vector<int> order;
+  for (int size = beliefs_[b0].size; size >= 1; --size) {
+    auto& bucket = buckets[size];
+    for (std::size_t k = 0; k < bucket.size(); ++k) {
+      if (interrupted_ && interrupted_()) return false;
+      const int b = bucket[k];
+      order.push_back(b);
+      const std::size_t before = beliefs_.size();
+      explore(b);
+      for (std::size_t c = before; c < beliefs_.size(); ++c) {
+        PTO_DEMAND(beliefs_[c].size < size);
+        buckets[beliefs_[c].size].push_back(static_cast<int>(c));
+      }
+    }
+    std::vector<int>().swap(bucket);
+  }
+  std::vector<EntryLink>().swap(entry_links_);
+  // Solve from finest to coarsest.
+  for (auto it = order.rbegin(); it != order.rend(); ++it) {
+    if (interrupted_ && interrupted_()) return false;
+    if (!solveBelief(*it)) return false;
+  }
+  solved_ = true;
+  return true;
+}
+
+void BeliefSolver::decideMasks(const HypothesisSet& set) {
+  const int masks = roadmap_.maskCount();
+  mask_ok_.resize(static_cast<std::size_t>(masks));
+  if (set.wordCount() == 1) {
+    const std::uint64_t w = set.firstWord();
+    for (int m = 0; m < masks; ++m) mask_ok_[m] = (w & ~roadmap_.maskWords(m)[0]) == 0;
+  } else {
+    for (int m = 0; m < masks; ++m) mask_ok_[m] = set.isSubsetOfWords(roadmap_.maskWords(m));
+  }
+}
+
+void BeliefSolver::explore(int b) {
+  // Copy what is needed: beliefId() may grow beliefs_ and move its elements.
+  const HypothesisSet set = beliefs_[b].hypotheses;
+  decideMasks(set);
+  reach_.clear();
+  std::vector<int> local(static_cast<std::size_t>(roadmap_.vertexCount()), -1);
+  frontier_.clear();
+  auto visit = [&](int v) {
+    if (local[v] >= 0) return;
+    local[v] = static_cast<int>(reach_.size());
+    reach_.push_back(v);
+    frontier_.push_back(v);
+  };
+  {
+    // The entries found by coarser beliefs (a list threaded through entry_links_), once each.
+    scratch_.clear();
+    for (int k = entry_head_[b]; k >= 0; k = entry_links_[k].next) {
+      scratch_.push_back(entry_links_[k].vertex);
+    }
+    auto& entries = beliefs_[b].entries;
+    scratch_.insert(scratch_.end(), entries.begin(), entries.end());
+    std::sort(scratch_.begin(), scratch_.end());
+    scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
+    entries.assign(scratch_.begin(), scratch_.end());
+  }
+  for (int v : beliefs_[b].entries) visit(v);
+  while (!frontier_.empty()) {
+    const int u = frontier_.back();
+    frontier_.pop_back();
+    for (const auto& e : roadmap_.outEdges(u)) {
+      if (local[e.to] < 0 && mask_ok_[e.mask]) visit(e.to);
+    }
+  }
+  // Children per distinct partition, computed once per belief.
+  split_of_partition_.resize(static_cast<std::size_t>(roadmap_.partitionCount()), -1);
+  partitions_seen_.clear();
+  std::vector<Split> splits;
+  observations_.clear();
+  std::vector<HypothesisSet> parts;
+  for (int v : reach_) {
+    const int p = roadmap_.vertex(v).partition;
+    if (p < 0) continue;
+    if (split_of_partition_[p] == -1) {
+      partitions_seen_.push_back(p);
+      Split split;
+      parts.clear();
+      const auto& classes = roadmap_.partition(p);
+      for (int k = 0; k < static_cast<int>(classes.size()); ++k) {
+        HypothesisSet child = set & classes[k].hypotheses;
+        if (child.empty()) continue;
+        parts.push_back(std::move(child));
+        split.classes.push_back(k);
+      }
+      if (parts.size() >= 2) {
+        for (const auto& part : parts) split.children.push_back(beliefId(part));
+        split_of_partition_[p] = static_cast<int>(splits.size());
+        splits.push_back(std::move(split));
+      } else {
+        split_of_partition_[p] = -2;  // uninformative in this belief
+      }
+    }
+    const int k = split_of_partition_[p];
+    if (k < 0) continue;
+    for (int c : splits[k].children) {
+      entry_links_.push_back(EntryLink{v, entry_head_[c]});
+      entry_head_[c] = static_cast<int>(entry_links_.size()) - 1;
+    }
+    observation_edges_ += splits[k].children.size();
+    observations_.push_back(Observation{v, k});
+  }
+  for (int p : partitions_seen_) split_of_partition_[p] = -1;
+  Belief& belief = beliefs_[b];
+  belief.reach.assign(reach_.begin(), reach_.end());
+  belief.local_index = std::move(local);
+  belief.splits = std::move(splits);
+  belief.observations.assign(observations_.begin(), observations_.end());
+}
+
+bool BeliefSolver::solveBelief(int b) {
+  Belief& belief = beliefs_[b];
+  const HypothesisSet& set = belief.hypotheses;
+  decideMasks(set);
+  const std::size_t n = belief.reach.size();
+  values_.assign(n, Value{1.0, 0.0});
+  belief.next.assign(n, static_cast<int>(Action::kGiveUp));
+
+  // A binary min-heap on value (stale entries are skipped when popped).
+  auto later = [](const QueueItem& x, const QueueItem& y) { return y.value < x.value; };
+  heap_.clear();
+  auto push = [&](const Value& v, int i) {
+    heap_.push_back(QueueItem{v, i});
+    std::push_heap(heap_.begin(), heap_.end(), later);
+  };
+
+  auto seed = [&](int i, Value v, Action a) {
+    if (v < values_[i]) {
+      values_[i] = v;
+      belief.next[i] = static_cast<int>(a);
+      push(v, i);
+    }
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    if (set.isSubsetOf(roadmap_.vertex(belief.reach[i]).goal)) {
+      seed(static_cast<int>(i), Value{0.0, 0.0, 0.0}, Action::kGoal);
+    }
+  }
+  for (const auto& obs : belief.observations) {
+    Value q{0.0, observation_cost_, 1.0};
+    for (int c : belief.splits[obs.split].children) {
+      const Belief& child = beliefs_[c];
+      const double w = child.probability / belief.probability;
+      const Value vc = value(c, obs.vertex);
+      q.unsolved += w * vc.unsolved;
+      q.cost += w * vc.cost;
+      q.observations += w * vc.observations;
+    }
+    seed(belief.local(obs.vertex), q, Action::kObserve);
+  }
+  // Only the entries' values are ever read (by coarser beliefs and the extraction, which follows
+  // successors from an entry through vertices settled before it), so the search stops once
+  // every entry is settled.
+  settled_.assign(n, 0);
+  entry_.assign(n, 0);
+  std::size_t entries_left = 0;
+  for (int v : belief.entries) {
+    const int i = belief.local(v);
+    if (!entry_[i]) {
+      entry_[i] = 1;
+      ++entries_left;
+    }
+  }
+  std::size_t pops = 0;
+  while (!heap_.empty() && entries_left > 0) {
+    std::pop_heap(heap_.begin(), heap_.end(), later);
+    const QueueItem top = heap_.back();
+    heap_.pop_back();
+    const int i = top.local;
+    if (settled_[i]) continue;  // stale
+    settled_[i] = 1;
+    if (entry_[i]) --entries_left;
+    if ((++pops & 4095U) == 0 && interrupted_ && interrupted_()) return false;
+    const int w = belief.reach[i];
+    for (const auto& e : roadmap_.inEdges(w)) {
+      const int j = belief.local(e.from);
+      if (j < 0 || settled_[j] || !mask_ok_[e.mask]) continue;
+      const Value cand{top.value.unsolved, top.value.cost + e.cost, top.value.observations};
+      if (cand < values_[j]) {
+        values_[j] = cand;
+        belief.next[j] = w;
+        push(cand, j);
+      }
+    }
+  }
+  belief.entry_value.resize(belief.entries.size());
+  for (std::size_t k = 0; k < belief.entries.size(); ++k) {
+    belief.entry_value[k] = values_[belief.local(belief.entries[k])];
+  }
+  return true;
+}
+
+Value BeliefSolver::value(int b, int vertex) const {
+  const Belief& belief = beliefs_[b];
+  if (belief.entry_value.empty()) return Value{1.0, 0.0};
+  const auto it = std::lower_bound(belief.entries.begin(), belief.entries.end(), vertex);
+  if (it == belief.entries.end() || *it != vertex) return Value{1.0, 0.0};
+  return belief.entry_value[static_cast<std::size_t>(it - belief.entries.begin())];
+}
+
+std::size_t BeliefSolver::memoryBytes() const {
+  std::size_t bytes = 0;
+  for (const auto& b : beliefs_) {
+    bytes += sizeof(Belief) + b.reach.size() * sizeof(int) * 2 +
+             b.entries.size() * (sizeof(int) + sizeof(Value)) + b.local_index.size() * sizeof(int);
+    bytes += b.observations.size() * sizeof(Observation);
+    for (const auto& split : b.splits) {
+      bytes += sizeof(Split) + (split.children.size() + split.classes.size()) * sizeof(int);
+    }
+  }
+  return bytes;
+}
+
+}  // namespace pto::core

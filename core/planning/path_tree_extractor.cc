@@ -1,0 +1,131 @@
+#include "pto/core/planning/path_tree_extractor.h"
+
+#include "pto/core/base/check.h"
+
+namespace pto::core {
+
+PathTreeExtractor::PathTreeExtractor(const Roadmap& roadmap, const BeliefSolver& solver,
+                                     const HypothesisSpace& hypotheses)
+    : roadmap_(roadmap), solver_(solver), hypotheses_(hypotheses) {}
+
+PathTree PathTreeExtractor::extract(int start_vertex) const {
+  PathTree tree;
+  tree.hypothesis_names = hypotheses_.names();
+  tree.priors = hypotheses_.priors();
+  const auto& space = roadmap_.space();
+  PathTreeNode root;
+  root.kind = PathTreeNodeKind::kStart;
+  root.configuration = space.toConfiguration(roadmap_.vertex(start_vertex).state);
+  root.belief = hypotheses_.all().indices();
+  root.probability = 1.0;
+  root.path = {root.configuration};
+  tree.nodes.push_back(std::move(root));
+  const int child = follow(tree, BeliefSolver::initialBelief(), start_vertex, 0, {});
+  tree.nodes[0].children.push_back(child);
+  finalize(tree, space, hypotheses_, solver_.observationCost());
+  return tree;
+}
+
+int PathTreeExtractor::follow(PathTree& tree, int b, int vertex, int parent,
+                              std::vector<ObservedState> outcome) const {
+  const auto& space = roadmap_.space();
+  const auto& belief = solver_.belief(b);
+  PathTreeNode node;
+  node.parent = parent;
+  node.outcome = std::move(outcome);
+  node.belief = belief.hypotheses.indices();
+  node.probability = belief.probability;
+  node.path.push_back(space.toConfiguration(roadmap_.vertex(vertex).state));
+  int v = vertex;
+  // A path is simple (Dijkstra successors strictly decrease the value), so it ends.
+  for (std::size_t steps = 0;; ++steps) {
+    PTO_DEMAND(steps <= static_cast<std::size_t>(roadmap_.vertexCount()));
+    const int i = belief.local(v);
+    PTO_DEMAND(i >= 0);
+    const int next = belief.next[i];
+    if (next >= 0) {
+      v = next;
+      node.path.push_back(space.toConfiguration(roadmap_.vertex(v).state));
+      continue;
+    }
+    node.configuration = node.path.back();
+    const auto action = static_cast<BeliefSolver::Action>(next);
+    if (action == BeliefSolver::Action::kGoal) {
+      node.kind = PathTreeNodeKind::kGoal;
+    } else if (action == BeliefSolver::Action::kGiveUp) {
+      node.kind = PathTreeNodeKind::kUnsolved;
+    } else {
+      node.kind = PathTreeNodeKind::kObservation;
+    }
+    break;
+  }
+  const int id = static_cast<int>(tree.nodes.size());
+  tree.nodes.push_back(node);
+  if (node.kind != PathTreeNodeKind::kObservation) return id;
+
+  const BeliefSolver::Observation* obs = nullptr;
+  for (const auto& o : belief.observations) {
+    if (o.vertex == v) obs = &o;
+  }
+  PTO_DEMAND(obs != nullptr);
+  const auto& classes = roadmap_.partition(roadmap_.vertex(v).partition);
+  // Copied: following a child may not touch this belief, but keep no reference across calls.
+  const BeliefSolver::Split split = belief.splits[obs->split];
+  for (std::size_t k = 0; k < split.children.size(); ++k) {
+    std::vector<ObservedState> seen;
+    for (const auto& [o, s] : classes[split.classes[k]].seen) {
+      seen.push_back({hypotheses_.objectId(o), hypotheses_.stateName(o, s)});
+    }
+    const int child = follow(tree, split.children[k], v, id, std::move(seen));
+    tree.nodes[id].children.push_back(child);
+  }
+  return id;
+}
+
+void PathTreeExtractor::finalize(PathTree& tree, const ConfigurationSpace& space,
+                                 const HypothesisSpace& hypotheses, double observation_cost) {
+  auto* a = space.allocState();
+  auto* b = space.allocState();
+  for (auto& node : tree.nodes) {
+    node.path_cost = 0.0;
+    for (std::size_t k = 1; k < node.path.size(); ++k) {
+      space.fromConfiguration(node.path[k - 1], a);
+      space.fromConfiguration(node.path[k], b);
+      node.path_cost += space.distance(a, b);
+    }
+  }
+  space.freeState(a);
+  space.freeState(b);
+
+  tree.trajectories.clear();
+  tree.expected_cost = 0.0;
+  tree.solved_probability = 0.0;
+  for (int h = 0; h < hypotheses.size(); ++h) {
+    HypothesisTrajectory t;
+    t.hypothesis = h;
+    t.name = hypotheses.name(h);
+    int n = 0;
+    while (true) {
+      const auto& node = tree.nodes[n];
+      const std::size_t skip = t.waypoints.empty() ? 0 : 1;
+      t.waypoints.insert(t.waypoints.end(), node.path.begin() + skip, node.path.end());
+      t.cost += node.path_cost;
+      if (node.kind == PathTreeNodeKind::kObservation) t.cost += observation_cost;
+      int next = -1;
+      for (int c : node.children) {
+        for (int member : tree.nodes[c].belief) {
+          if (member == h) next = c;
+        }
+      }
+      if (next < 0) break;
+      n = next;
+    }
+    t.leaf = n;
+    t.solved = tree.nodes[n].kind == PathTreeNodeKind::kGoal;
+    tree.expected_cost += hypotheses.prior(h) * t.cost;
+    if (t.solved) tree.solved_probability += hypotheses.prior(h);
+    tree.trajectories.push_back(std::move(t));
+  }
+}
+
+}  // namespace pto::core

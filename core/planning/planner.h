@@ -1,0 +1,118 @@
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <ompl/base/PlannerTerminationCondition.h>
+
+#include "pto/core/planning/path_tree.h"
+#include "pto/core/planning/problem.h"
+
+namespace pto::core {
+
+/// Counters and timings of one planner run. Times are seconds of wall time.
+struct PlannerStats {
+  std::uint64_t iterations = 0;  ///< samples drawn
+  std::uint64_t vertices = 0;
+  std::uint64_t edges = 0;       ///< directed roadmap edges
+  std::uint64_t belief_nodes = 0;
+  std::uint64_t observation_edges = 0;
+  std::uint64_t informative_vertices = 0;  ///< vertices where some observation is possible
+  std::uint64_t observation_queries = 0;
+  std::uint64_t renders = 0;  ///< images rendered by the rendered camera model
+  std::uint64_t pose_checks = 0;
+  std::uint64_t motion_checks = 0;
+  std::uint64_t distance_queries = 0;
+  std::uint64_t motions_skipped = 0;  ///< motion checks decided by end-state clearances alone
+  std::uint64_t dp_runs = 0;
+  double connection_radius = 0.0;  ///< r(n) (radius rule) at the last connection
+  std::uint64_t connection_k = 0;  ///< k(n) (k-nearest rule) at the last connection
+  double elapsed = 0.0;
+  double time_sampling = 0.0;      ///< drawing samples and nearest-neighbour queries
+  double time_collision = 0.0;
+  double time_observation = 0.0;
+  double time_dp = 0.0;            ///< belief graph construction and dynamic programme
+  double time_extraction = 0.0;    ///< path-tree extraction and shortcutting
+  double first_complete = -1.0;    ///< elapsed time at the first complete tree, -1 if none
+  double best_cost = 0.0;          ///< expected cost of the best tree so far (0 if none)
+  double best_solved_probability = 0.0;
+  std::size_t memory_bytes = 0;    ///< approximate memory of roadmap and belief graph
+};
+
+enum class PlanStatus {
+  kComplete,      ///< the tree reaches a goal in every hypothesis
+  kIncomplete,    ///< a tree exists but some hypotheses are unsolved (named in the result)
+  kNoSolution,    ///< no hypothesis reaches a goal yet
+  kInvalidStart,  ///< the start is in collision in some hypothesis
+};
+
+enum class Termination {
+  kTimeBudget,
+  kIterationLimit,
+  kCancelled,       ///< the caller's termination condition fired
+  kGraphLimit,
+  kMemoryLimit,
+  kFirstComplete,   ///< stop_at_first_complete
+  kNotStarted,      ///< invalid start
+};
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::kNoSolution;
+  Termination termination = Termination::kTimeBudget;
+  std::optional<PathTree> tree;  ///< the best tree (shortcut), if any
+  double dp_cost = 0.0;          ///< the DP value of the start behind the best tree (unshortened)
+  std::vector<std::string> unsolved;  ///< hypotheses without a goal in the best tree
+  PlannerStats stats;
+  std::string message;
+};
+
+/// PTO*: anytime, asymptotically optimal path-tree planning.
+///
+/// Each iteration draws a sample (goal / uniform / camera mix), keeps it if it is free in some
+/// hypothesis, annotates it with its validity, goal and observation masks, and connects it to
+/// the roadmap neighbours within r(n) = gamma (log n / n)^(1/d) (or its k(n) nearest) with edges
+/// carrying their validity masks. Every time the roadmap has grown by a fraction, the belief
+/// graph is rebuilt and solved exactly (BeliefSolver) and the optimal tree extracted; a tree
+/// strictly better than the best so far (lower unsolved mass, then lower expected cost, after
+/// shortcutting) is reported to the improvement callback.
+///
+/// Deterministic for a given seed and iteration cap. A Planner owns its collision and
+/// observation state, so several planners run at once on one shared Problem. One solve() per
+/// Planner.
+class Planner {
+ public:
+  using ImprovementCallback = std::function<void(const PathTree&, const PlannerStats&)>;
+  using ProgressCallback = std::function<void(const PlannerStats&)>;
+
+  explicit Planner(std::shared_ptr<const Problem> problem);
+  ~Planner();
+  Planner(const Planner&) = delete;
+  Planner& operator=(const Planner&) = delete;
+
+  void onImprovement(ImprovementCallback cb) { on_improvement_ = std::move(cb); }
+  /// Called after every dynamic-programme run.
+  void onProgress(ProgressCallback cb) { on_progress_ = std::move(cb); }
+
+  /// Plans until the time budget, the iteration cap, a graph or memory limit, or `stop`.
+  [[nodiscard]] PlanResult solve(const ompl::base::PlannerTerminationCondition& stop =
+                                     ompl::base::plannerNonTerminatingCondition());
+
+  /// The connection radius for n vertices under the scene's options (exposed for tests).
+  [[nodiscard]] double connectionRadius(std::size_t n) const;
+  [[nodiscard]] std::size_t connectionK(std::size_t n) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<const Problem> problem_;
+  std::unique_ptr<Impl> impl_;
+  ImprovementCallback on_improvement_;
+  ProgressCallback on_progress_;
+};
+
+[[nodiscard]] const char* toString(PlanStatus status);
+[[nodiscard]] const char* toString(Termination termination);
+
+}  // namespace pto::core

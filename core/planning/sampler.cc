@@ -1,0 +1,186 @@
+#include "pto/core/planning/sampler.h"
+
+#include <cmath>
+
+#include "pto/core/base/check.h"
+#include "pto/core/robot/camera_ik.h"
+
+namespace pto::core {
+namespace {
+
+// Camera samples retry this many times for a robot pose inside the bounds.
+constexpr int kCameraAttempts = 8;
+// Mobile manipulators: the camera point's height range (metres above the floor), and the IK's
+// iteration budget per camera sample (a few restarts; a failed sample becomes a uniform one).
+constexpr double kArmCameraMinHeight = 0.3;
+constexpr double kArmCameraMaxHeight = 1.6;
+constexpr int kArmIkIterations = 600;
+
+}  // namespace
+
+Eigen::Vector3d objectCentre(const UncertainObject& object) {
+  if (object.probe) return object.probe->pose.position;
+  Eigen::AlignedBox3d box;
+  for (const auto& st : object.states) {
+    for (const auto& solid : st.solids) box.extend(solid.pose.position);
+  }
+  PTO_DEMAND(!box.isEmpty());
+  return box.center();
+}
+
+Sampler::Sampler(const Problem& problem, const ConfigurationSpace& space, std::uint64_t seed)
+    : problem_(problem), space_(space), mix_(problem.scene().planner.sampler), rng_(seed) {
+  for (const auto& obj : problem.scene().objects) centres_.push_back(core::objectCentre(obj));
+  if (centres_.empty()) {
+    // Nothing to look at: camera samples become uniform ones.
+    mix_.uniform += mix_.camera;
+    mix_.camera = 0.0;
+  }
+  if (space.kind() == RobotKind::kMobileManipulator) {
+    const Robot& robot = problem.scene().robot;
+    const auto& chain = space.chain();
+    PTO_DEMAND(chain != nullptr);
+    CameraIkOptions options;
+    options.base_bounds = robot.bounds;
+    options.max_iterations = kArmIkIterations;
+    ik_ = std::make_unique<CameraIk>(*chain, chain->linkIndex(robot.arm.camera_link),
+                                     robot.camera.mount.isometry(), options);
+  }
+}
+
+Sampler::~Sampler() = default;
+
+Sampler::Kind Sampler::sample(ConfigurationSpace::State* out) {
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double r = u01(rng_);
+  if (r < mix_.goal) {
+    sampleGoal(out);
+    return Kind::kGoal;
+  }
+  if (r < mix_.goal + mix_.camera) {
+    sampleCamera(out);
+    return Kind::kCamera;
+  }
+  sampleUniform(out);
+  return Kind::kUniform;
+}
+
+void Sampler::sampleUniform(ConfigurationSpace::State* out) { space_.sampleUniform(rng_, out); }
+
+void Sampler::sampleGoal(ConfigurationSpace::State* out) {
+  const auto& goals = problem_.scene().goals;
+  std::uniform_int_distribution<std::size_t> pick(0, goals.size() - 1);
+  const Goal& g = goals[pick(rng_)];
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const bool has_yaw = space_.dimension() > 2;
+  if (space_.kind() == RobotKind::kMobileManipulator) {
+    // The arm: the start's posture (a safe travelling pose) or uniform within the limits.
+    if (u01(rng_) < 0.5) {
+      space_.fromConfiguration(problem_.scene().start, out);
+    } else {
+      space_.sampleUniform(rng_, out);
+    }
+  }
+  if (g.type == GoalRegionType::kPose) {
+    const double radius = g.position_tolerance * std::sqrt(u01(rng_));
+    const double angle = 2.0 * M_PI * u01(rng_);
+    const double yaw = has_yaw ? g.configuration[2] + g.yaw_tolerance * (2.0 * u01(rng_) - 1.0) : 0.0;
+    space_.setPose2(g.configuration[0] + radius * std::cos(angle),
+                    g.configuration[1] + radius * std::sin(angle), yaw, out);
+  } else {
+    const double x = g.box_min[0] + (g.box_max[0] - g.box_min[0]) * u01(rng_);
+    const double y = g.box_min[1] + (g.box_max[1] - g.box_min[1]) * u01(rng_);
+    double yaw = 0.0;
+    if (has_yaw) {
+      double width = g.box_max[2] - g.box_min[2];
+      if (width < 0.0) width += 2.0 * M_PI;
+      yaw = g.box_min[2] + width * u01(rng_);
+    }
+    space_.setPose2(x, y, yaw, out);
+  }
+}
+
+std::vector<Configuration> Sampler::startViews() const {
+  std::vector<Configuration> out;
+  // A disk cannot turn; an arm's views come from the camera sampler's IK instead.
+  if (space_.kind() == RobotKind::kDisk || space_.kind() == RobotKind::kMobileManipulator) {
+    return out;
+  }
+  const Configuration& start = problem_.scene().start;
+  const Camera& cam = problem_.scene().robot.camera;
+  const Eigen::Vector3d& m = cam.mount.position;
+  for (const auto& target : centres_) {
+    // Solve for the yaw at which the camera, mounted off the reference point, faces the target:
+    // a fixed-point iteration on the camera's own position converges in a few steps.
+    double yaw = std::atan2(target.y() - start[1], target.x() - start[0]) - cam.mount.yaw;
+    for (int k = 0; k < 5; ++k) {
+      const double c = std::cos(yaw), s = std::sin(yaw);
+      const double cx = start[0] + c * m.x() - s * m.y();
+      const double cy = start[1] + s * m.x() + c * m.y();
+      yaw = std::atan2(target.y() - cy, target.x() - cx) - cam.mount.yaw;
+    }
+    out.push_back({start[0], start[1], std::remainder(yaw, 2.0 * M_PI)});
+  }
+  return out;
+}
+
+int Sampler::sampleCamera(ConfigurationSpace::State* out) {
+  PTO_DEMAND(!centres_.empty());
+  std::uniform_int_distribution<std::size_t> pick(0, centres_.size() - 1);
+  const int o = static_cast<int>(pick(rng_));
+  if (ik_) {
+    if (!armCameraPoseFor(o, out)) space_.sampleUniform(rng_, out);
+    return o;
+  }
+  // A few tries at a camera point whose robot pose is inside the bounds.
+  for (int attempt = 0; attempt < kCameraAttempts; ++attempt) {
+    cameraPoseFor(o, out);
+    if (space_.inBounds(out)) break;
+  }
+  return o;
+}
+
+void Sampler::cameraPoseFor(int o, ConfigurationSpace::State* out) {
+  const Eigen::Vector3d& target = centres_[o];
+  const Camera& cam = problem_.scene().robot.camera;
+  const Eigen::Vector3d& m = cam.mount.position;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double depth = cam.near + (cam.far - cam.near) * u01(rng_);
+  if (space_.kind() == RobotKind::kDisk) {
+    // The camera keeps its mount yaw: put the target inside the fixed field of view.
+    const double half = 0.5 * cam.horizontal_fov_deg * M_PI / 180.0;
+    const double bearing = cam.mount.yaw + half * (2.0 * u01(rng_) - 1.0);
+    const double cx = target.x() - depth * std::cos(bearing);
+    const double cy = target.y() - depth * std::sin(bearing);
+    space_.setPose2(cx - m.x(), cy - m.y(), 0.0, out);
+    return;
+  }
+  // Camera at a random point within range, looking at the target (level: yaw only).
+  const double bearing = 2.0 * M_PI * u01(rng_);
+  const double cx = target.x() - depth * std::cos(bearing);
+  const double cy = target.y() - depth * std::sin(bearing);
+  const double yaw = bearing - cam.mount.yaw;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  space_.setPose2(cx - (c * m.x() - s * m.y()), cy - (s * m.x() + c * m.y()), yaw, out);
+}
+
+bool Sampler::armCameraPoseFor(int o, ConfigurationSpace::State* out) {
+  const Eigen::Vector3d& target = centres_[o];
+  const Camera& cam = problem_.scene().robot.camera;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  // Paper, Algorithm 1: a random workspace point for the camera within its range of the object,
+  // and the frame there that looks at the object, level.
+  const double bearing = 2.0 * M_PI * u01(rng_);
+  const double height = kArmCameraMinHeight + (kArmCameraMaxHeight - kArmCameraMinHeight) * u01(rng_);
+  const double dz = height - target.z();
+  const double range = std::max(cam.near, std::sqrt(std::max(0.0, cam.far * cam.far - dz * dz)));
+  const double horizontal = cam.near + (range - cam.near) * u01(rng_);
+  const Eigen::Vector3d point(target.x() - horizontal * std::cos(bearing),
+                              target.y() - horizontal * std::sin(bearing), height);
+  const CameraIkResult r = ik_->solve(point, target, rng_);
+  if (r.status != CameraIkResult::Status::kSolved) return false;
+  space_.fromConfiguration(r.configuration, out);
+  return true;
+}
+
+}  // namespace pto::core

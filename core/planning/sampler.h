@@ -1,0 +1,67 @@
+#pragma once
+
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pto/core/robot/configuration_space.h"
+#include "pto/core/planning/problem.h"
+
+namespace pto::core {
+
+class CameraIk;
+
+/// Draws roadmap samples from a mix of samplers (fractions from SamplerMix):
+/// - goal: uniform in a goal region chosen at random;
+/// - uniform: uniform in the configuration space bounds;
+/// - camera (paper, Algorithm 1, for mobile robots and cars): pick an uncertain object, put the
+///   camera at a random point within its range of the object, and turn the robot so that the
+///   camera faces it (a disk robot cannot turn: the point is drawn inside the camera's fixed
+///   field of view instead; a mobile manipulator reaches the camera point with its arm: CameraIk
+///   on the whole chain and base, the point drawn at a random bearing, distance and height);
+/// Deterministic for a given seed. Not thread safe (one per planner).
+class Sampler {
+ public:
+  enum class Kind { kGoal, kUniform, kCamera };
+
+  Sampler(const Problem& problem, const ConfigurationSpace& space, std::uint64_t seed);
+  ~Sampler();
+  Sampler(const Sampler&) = delete;
+  Sampler& operator=(const Sampler&) = delete;
+
+  /// Writes a sample to `out` and says which sampler drew it. The sample may be out of bounds
+  /// or in collision; the caller checks.
+  Kind sample(ConfigurationSpace::State* out);
+  void sampleGoal(ConfigurationSpace::State* out);
+  void sampleUniform(ConfigurationSpace::State* out);
+  /// Returns the object index aimed at.
+  int sampleCamera(ConfigurationSpace::State* out);
+  /// The paper's variant: at the start's position, one pose per object with the camera facing
+  /// it (none for disk robots, which cannot turn). Uses no randomness.
+  [[nodiscard]] std::vector<Configuration> startViews() const;
+
+  [[nodiscard]] std::mt19937_64& rng() { return rng_; }
+  [[nodiscard]] const Eigen::Vector3d& objectCentre(int o) const { return centres_[o]; }
+
+ private:
+  /// One camera pose aimed at object `o` (maybe out of bounds).
+  void cameraPoseFor(int o, ConfigurationSpace::State* out);
+  /// Mobile manipulator: a camera point within range of object `o` and the configuration that
+  /// puts the camera there looking at it, level (CameraIk); false when the IK finds none.
+  bool armCameraPoseFor(int o, ConfigurationSpace::State* out);
+
+  const Problem& problem_;
+  const ConfigurationSpace& space_;
+  SamplerMix mix_;
+  std::mt19937_64 rng_;
+  std::vector<Eigen::Vector3d> centres_;
+  std::unique_ptr<CameraIk> ik_;  // mobile manipulators only
+};
+
+/// The centre of an object's probe region (its probe solid, or the centre of the bounding box of
+/// its states' solids).
+[[nodiscard]] Eigen::Vector3d objectCentre(const UncertainObject& object);
+
+}  // namespace pto::core

@@ -1,0 +1,75 @@
+#include "pto/core/planning/shortcutter.h"
+
+namespace pto::core {
+
+Shortcutter::Shortcutter(const ConfigurationSpace& space, CollisionWorld& collision,
+                         const HypothesisSpace& hypotheses, double resolution)
+    : space_(space), collision_(collision), hypotheses_(hypotheses), resolution_(resolution) {}
+
+bool Shortcutter::free(const Configuration& a, const Configuration& b,
+                       const HypothesisSet& belief) {
+  auto* sa = space_.allocState();
+  auto* sb = space_.allocState();
+  space_.fromConfiguration(a, sa);
+  space_.fromConfiguration(b, sb);
+  ConfigurationSpace::Motion motion(space_, sa, sb);
+  const HypothesisSet mask =
+      collision_.motionMask(space_, motion, space_.sweepBound(sa, sb), belief, resolution_);
+  space_.freeState(sa);
+  space_.freeState(sb);
+  return belief.isSubsetOf(mask);
+}
+
+int Shortcutter::shorten(PathTree& tree, int rounds, std::mt19937_64& rng) {
+  int made = 0;
+  auto* sa = space_.allocState();
+  auto* sb = space_.allocState();
+  auto dist = [&](const Configuration& a, const Configuration& b) {
+    space_.fromConfiguration(a, sa);
+    space_.fromConfiguration(b, sb);
+    return space_.distance(sa, sb);
+  };
+  auto cost = [&](const std::vector<Configuration>& path, std::size_t i, std::size_t j) {
+    double c = 0.0;
+    for (std::size_t k = i + 1; k <= j; ++k) c += dist(path[k - 1], path[k]);
+    return c;
+  };
+  for (auto& node : tree.nodes) {
+    auto& path = node.path;
+    if (path.size() < 3) continue;
+    HypothesisSet belief(hypotheses_.size());
+    for (int h : node.belief) belief.set(h);
+    // Greedy pass: from each waypoint, jump to the farthest one the direct motion reaches.
+    std::vector<Configuration> out{path.front()};
+    std::size_t i = 0;
+    while (i + 1 < path.size()) {
+      std::size_t j = path.size() - 1;
+      for (; j > i + 1; --j) {
+        if (dist(path[i], path[j]) < cost(path, i, j) - 1e-9 && free(path[i], path[j], belief)) {
+          ++made;
+          break;
+        }
+      }
+      out.push_back(path[j]);
+      i = j;
+    }
+    path = std::move(out);
+    // Random pass over what is left.
+    for (int r = 0; r < rounds && path.size() >= 3; ++r) {
+      std::uniform_int_distribution<std::size_t> pick(0, path.size() - 1);
+      std::size_t a = pick(rng), b = pick(rng);
+      if (a > b) std::swap(a, b);
+      if (b < a + 2) continue;
+      if (dist(path[a], path[b]) < cost(path, a, b) - 1e-9 && free(path[a], path[b], belief)) {
+        path.erase(path.begin() + static_cast<std::ptrdiff_t>(a) + 1,
+                   path.begin() + static_cast<std::ptrdiff_t>(b));
+        ++made;
+      }
+    }
+  }
+  space_.freeState(sa);
+  space_.freeState(sb);
+  return made;
+}
+
+}  // namespace pto::core

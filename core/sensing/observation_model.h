@@ -1,0 +1,58 @@
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "pto/core/world/hypothesis_set.h"
+#include "pto/core/world/hypothesis_space.h"
+#include "pto/core/world/scene.h"
+
+namespace pto::core {
+
+/// The hypotheses that give the same camera outcome at one configuration, and that outcome.
+struct OutcomeClass {
+  HypothesisSet hypotheses;
+  /// (object index, state index) of every object the camera sees, by object index.
+  std::vector<std::pair<int, int>> seen;
+};
+
+/// What the robot's camera observes. For a robot pose (x, y, yaw) it partitions the set of all
+/// hypotheses into classes of equal outcome: hypotheses in one class cannot be told apart there.
+/// The outcome of hypothesis h is computed in h's own world, so it never depends on which
+/// hypothesis a sampler happened to draw. An observation at belief b splits b into its
+/// intersections with the classes.
+///
+/// An instance may keep per-thread resources (a GL context): one instance per planner.
+class ObservationModel {
+ public:
+  virtual ~ObservationModel() = default;
+
+  /// The partition at the pose; empty when no hypothesis' outcome differs from another's (the
+  /// pose is uninformative for every belief).
+  [[nodiscard]] virtual std::vector<OutcomeClass> observe(double x, double y, double yaw) = 0;
+
+  /// The partition for a camera at `camera` (its world pose: optical axis +x, image up +z),
+  /// with the robot's own `body` (world solids: an arm's links) hiding what lies behind it.
+  /// For robots whose camera is not at a fixed mount on the base (mobile manipulators).
+  [[nodiscard]] virtual std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
+                                                              const std::vector<Solid>& body) = 0;
+
+  /// Images rendered so far (0 for models that do not render).
+  [[nodiscard]] virtual std::uint64_t renders() const { return 0; }
+};
+
+/// The partition of all hypotheses by outcome, given per object the hypotheses in which it is
+/// seen: hypotheses agree when they see the same objects in the same states. Empty when fewer
+/// than two classes result. Shared by every model.
+[[nodiscard]] std::vector<OutcomeClass> partitionByOutcome(const HypothesisSpace& hypotheses,
+                                                           const std::vector<HypothesisSet>& seen);
+
+/// The model the scene asks for (planner.observation_model). Throws InvalidInputError when it
+/// is the rendered model and this build has no OSMesa.
+[[nodiscard]] std::unique_ptr<ObservationModel> makeObservationModel(const Scene& scene,
+                                                                     const HypothesisSpace& hypotheses);
+
+}  // namespace pto::core

@@ -1,0 +1,460 @@
+#include "pto/core/sensing/rendered_observation_model.h"
+
+#include <GL/gl.h>
+#include <GL/osmesa.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+#include "pto/core/base/check.h"
+
+#if defined(__SANITIZE_ADDRESS__)
+// OSMesa (Mesa 22) keeps a small record (about 200 bytes) per context's framebuffer that
+// OSMesaDestroyContext never frees; LeakSanitizer would fail every binary that renders.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+#endif
+#if defined(__SANITIZE_THREAD__)
+// llvmpipe's rasterizer threads hand the image over with Mesa's own futex-based primitives, which
+// ThreadSanitizer cannot see.
+extern "C" const char* __tsan_default_suppressions() { return "race:libOSMesa.so\n"; }
+#endif
+
+namespace pto::core {
+namespace {
+
+constexpr int kCylinderSegments = 24;
+constexpr int kSphereStacks = 12;
+constexpr int kSphereSlices = 24;
+constexpr std::uint32_t kStaticColour = 0xFFFFFFu;  // pass 1: id 0 is the empty background
+constexpr int kProbeBitsPerPass = 32;                 // pass 2: one RGBA bit per probe
+
+/// Triangles (three points each) of a shape in its own frame.
+std::vector<Eigen::Vector3d> tessellate(const Shape& shape) {
+  std::vector<Eigen::Vector3d> t;
+  auto quad = [&t](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                   const Eigen::Vector3d& d) {
+    t.insert(t.end(), {a, b, c, a, c, d});
+  };
+  switch (shape.type) {
+    case ShapeType::kBox: {
+      const Eigen::Vector3d h = 0.5 * shape.size;
+      auto v = [&h](int c) {
+        return Eigen::Vector3d((c & 1) ? h.x() : -h.x(), (c & 2) ? h.y() : -h.y(),
+                               (c & 4) ? h.z() : -h.z());
+      };
+      quad(v(0), v(1), v(3), v(2));  // z-
+      quad(v(4), v(5), v(7), v(6));  // z+
+      quad(v(0), v(1), v(5), v(4));  // y-
+      quad(v(2), v(3), v(7), v(6));  // y+
+      quad(v(0), v(2), v(6), v(4));  // x-
+      quad(v(1), v(3), v(7), v(5));  // x+
+      break;
+    }
+    case ShapeType::kCylinder: {
+      const double r = shape.radius;
+      const double hz = 0.5 * shape.length;
+      for (int i = 0; i < kCylinderSegments; ++i) {
+        const double a0 = 2.0 * M_PI * i / kCylinderSegments;
+        const double a1 = 2.0 * M_PI * (i + 1) / kCylinderSegments;
+        const Eigen::Vector3d p0(r * std::cos(a0), r * std::sin(a0), 0.0);
+        const Eigen::Vector3d p1(r * std::cos(a1), r * std::sin(a1), 0.0);
+        const Eigen::Vector3d up(0, 0, hz);
+        quad(p0 - up, p1 - up, p1 + up, p0 + up);
+        t.insert(t.end(), {-up, p0 - up, p1 - up, up, p0 + up, p1 + up});
+      }
+      break;
+    }
+    case ShapeType::kSphere: {
+      const double r = shape.radius;
+      auto p = [r](int stack, int slice) {
+        const double theta = M_PI * stack / kSphereStacks;  // from the north pole
+        const double phi = 2.0 * M_PI * slice / kSphereSlices;
+        return Eigen::Vector3d(r * std::sin(theta) * std::cos(phi),
+                               r * std::sin(theta) * std::sin(phi), r * std::cos(theta));
+      };
+      for (int i = 0; i < kSphereStacks; ++i) {
+        for (int j = 0; j < kSphereSlices; ++j) quad(p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
+      }
+      break;
+    }
+  }
+  return t;
+}
+
+void setColour(std::uint32_t c) {
+  glColor4ub(static_cast<GLubyte>(c & 0xFFu), static_cast<GLubyte>((c >> 8) & 0xFFu),
+             static_cast<GLubyte>((c >> 16) & 0xFFu), static_cast<GLubyte>((c >> 24) & 0xFFu));
+}
+
+std::uint32_t pixelAt(const std::vector<std::uint8_t>& buffer, int i) {
+  const std::uint8_t* p = &buffer[4 * static_cast<std::size_t>(i)];
+  return std::uint32_t{p[0]} | (std::uint32_t{p[1]} << 8) | (std::uint32_t{p[2]} << 16) |
+         (std::uint32_t{p[3]} << 24);
+}
+
+}  // namespace
+
+struct RenderedObservationModel::Mesh {
+  std::vector<float> vertices;  ///< x, y, z of each triangle corner, world frame
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double radius = 0.0;
+};
+
+struct RenderedObservationModel::ObjectInfo {
+  std::vector<std::vector<int>> state_meshes;  ///< per state, indices into meshes_
+  int probe_mesh = -1;
+};
+
+struct RenderedObservationModel::Context {
+  OSMesaContext gl = nullptr;
+  std::vector<std::uint8_t> buffer;  ///< RGBA, row 0 at the bottom
+};
+
+struct RenderedObservationModel::Counts {
+  std::vector<int> solid;  ///< per object, pixels showing its solids
+  std::vector<int> probe;  ///< per object, unoccluded pixels of its probe volume
+};
+
+RenderedObservationModel::RenderedObservationModel(const Scene& scene,
+                                                   const HypothesisSpace& hypotheses)
+    : hypotheses_(hypotheses),
+      camera_(scene.robot.camera),
+      mount_(scene.robot.camera.mount.isometry()) {
+  const double half_fov = 0.5 * camera_.horizontal_fov_deg * M_PI / 180.0;
+  tan_h_ = std::tan(half_fov);
+  tan_v_ = tan_h_ * static_cast<double>(camera_.height) / static_cast<double>(camera_.width);
+
+
+
+  for (const auto& solid : scene.obstacles) {
+    static_meshes_.push_back(addMesh(solid.shape, solid.pose.isometry()));
+  }
+  for (const auto& obj : scene.objects) {
+    ObjectInfo info;
+    Eigen::AlignedBox3d box;  // world-aligned box of all state solids (the default probe)
+    for (const auto& st : obj.states) {
+      std::vector<int> ids;
+      for (const auto& solid : st.solids) {
+        const Eigen::Isometry3d pose = solid.pose.isometry();
+        ids.push_back(addMesh(solid.shape, pose));
+        const Eigen::Vector3d h = halfExtents(solid.shape);
+        for (int c = 0; c < 8; ++c) {
+          box.extend(pose * Eigen::Vector3d((c & 1) ? h.x() : -h.x(), (c & 2) ? h.y() : -h.y(),
+                                            (c & 4) ? h.z() : -h.z()));
+        }
+      }
+      info.state_meshes.push_back(std::move(ids));
+    }
+    if (obj.probe) {
+      info.probe_mesh = addMesh(obj.probe->shape, obj.probe->pose.isometry());
+    } else {
+      PTO_DEMAND(!box.isEmpty());  // validation requires geometry or a probe
+      Shape shape;
+      shape.type = ShapeType::kBox;
+      shape.size = box.sizes();
+      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+      pose.translation() = box.center();
+      info.probe_mesh = addMesh(shape, pose);
+    }
+    objects_.push_back(std::move(info));
+  }
+}
+
+RenderedObservationModel::~RenderedObservationModel() {
+  if (context_ && context_->gl) {
+    if (OSMesaGetCurrentContext() == context_->gl) {
+      OSMesaMakeCurrent(nullptr, nullptr, GL_UNSIGNED_BYTE, 0, 0);
+    }
+    OSMesaDestroyContext(context_->gl);
+  }
+}
+
+int RenderedObservationModel::addMesh(const Shape& shape, const Eigen::Isometry3d& pose) {
+  Mesh m;
+  Eigen::AlignedBox3d box;
+  std::vector<Eigen::Vector3d> world;
+  for (const auto& p : tessellate(shape)) {
+    world.push_back(pose * p);
+    box.extend(world.back());
+  }
+  m.centre = box.center();
+  for (const auto& p : world) {
+    m.radius = std::max(m.radius, (p - m.centre).norm());
+    for (int k = 0; k < 3; ++k) m.vertices.push_back(static_cast<float>(p[k]));
+  }
+  meshes_.push_back(std::move(m));
+  return static_cast<int>(meshes_.size()) - 1;
+}
+
+Eigen::Isometry3d RenderedObservationModel::cameraPose(double x, double y, double yaw) const {
+  return planarPose(x, y, yaw) * mount_;
+}
+
+void RenderedObservationModel::makeCurrent() {
+  if (!context_) {
+    auto ctx = std::make_unique<Context>();
+    ctx->gl = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+    if (!ctx->gl) throw std::runtime_error("RenderedObservationModel: OSMesaCreateContextExt failed");
+    ctx->buffer.assign(4 * static_cast<std::size_t>(camera_.width) * camera_.height, 0);
+    context_ = std::move(ctx);
+  }
+  if (!OSMesaMakeCurrent(context_->gl, context_->buffer.data(), GL_UNSIGNED_BYTE, camera_.width,
+                         camera_.height)) {
+    throw std::runtime_error("RenderedObservationModel: OSMesaMakeCurrent failed");
+  }
+}
+
+bool RenderedObservationModel::inFrustum(const Eigen::Isometry3d& world_to_cam,
+                                         const Mesh& mesh) const {
+  const Eigen::Vector3d c = world_to_cam * mesh.centre;
+  const double r = mesh.radius;
+  if (c.x() + r < camera_.near || c.x() - r > camera_.far) return false;
+  // Side planes |y| = x tan_h, |z| = x tan_v: outside when the centre is farther than r beyond one.
+  const double nh = std::sqrt(1.0 + tan_h_ * tan_h_);
+  const double nv = std::sqrt(1.0 + tan_v_ * tan_v_);
+  if (std::fabs(c.y()) - c.x() * tan_h_ > r * nh) return false;
+  if (std::fabs(c.z()) - c.x() * tan_v_ > r * nv) return false;
+  return true;
+}
+
+void RenderedObservationModel::renderImage(const Eigen::Isometry3d& world_to_cam,
+                                           const std::vector<std::pair<int, int>>& solid_states,
+                                           const std::vector<int>& probe_objects, Counts& counts,
+                                           IdImage* image) {
+  const auto start = std::chrono::steady_clock::now();
+  const int w = camera_.width;
+  const int h = camera_.height;
+  const int n_pixels = w * h;
+  const int n_o = static_cast<int>(objects_.size());
+  counts.solid.assign(n_o, 0);
+  counts.probe.assign(n_o, 0);
+  std::vector<std::uint8_t>& buffer = context_->buffer;
+
+  // Camera frame (x forward, y left, z up) to GL eye coordinates (x right, y up, looking down -z).
+  Eigen::Matrix4d cam_to_eye = Eigen::Matrix4d::Zero();
+  cam_to_eye(0, 1) = -1.0;
+  cam_to_eye(1, 2) = 1.0;
+  cam_to_eye(2, 0) = -1.0;
+  cam_to_eye(3, 3) = 1.0;
+  const Eigen::Matrix4d view = cam_to_eye * world_to_cam.matrix();
+
+  glViewport(0, 0, w, h);
+  glMatrixMode(GL_PROJECTION);
+  glLoadIdentity();
+  glFrustum(-camera_.near * tan_h_, camera_.near * tan_h_, -camera_.near * tan_v_,
+            camera_.near * tan_v_, camera_.near, camera_.far);
+  glMatrixMode(GL_MODELVIEW);
+  glLoadMatrixd(view.data());
+  glDisable(GL_LIGHTING);
+  glDisable(GL_DITHER);
+  glDisable(GL_BLEND);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_COLOR_LOGIC_OP);
+  glShadeModel(GL_FLAT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_TRUE);
+  glClearColor(0.0F, 0.0F, 0.0F, 0.0F);
+  glClearDepth(1.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnableClientState(GL_VERTEX_ARRAY);
+  auto draw = [this](int m) {
+    const Mesh& mesh = meshes_[m];
+    glVertexPointer(3, GL_FLOAT, 0, mesh.vertices.data());
+    glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(mesh.vertices.size() / 3));
+  };
+
+  // Pass 1: every occluder, depth written; objects in their id (object index + 1).
+  setColour(kStaticColour | 0xFF000000u);
+  for (int m : static_meshes_) {
+    if (inFrustum(world_to_cam, meshes_[m])) draw(m);
+  }
+  for (int m : body_meshes_) draw(m);
+  for (const auto& [o, s] : solid_states) {
+    setColour(static_cast<std::uint32_t>(o + 1) | 0xFF000000u);
+    for (int m : objects_[o].state_meshes[s]) draw(m);
+  }
+  glFinish();
+  if (image) {
+    image->width = w;
+    image->height = h;
+    image->ids.assign(n_pixels, IdImage::kBackground);
+  }
+  for (int i = 0; i < n_pixels && (image || !solid_states.empty()); ++i) {
+    const std::uint32_t v = pixelAt(buffer, i) & 0xFFFFFFu;
+    if (v == 0) continue;
+    int id = IdImage::kStatic;
+    if (v != kStaticColour) {
+      id = static_cast<int>(v) - 1;
+      ++counts.solid[id];
+    }
+    if (image) image->ids[(h - 1 - i / w) * w + i % w] = id;
+  }
+
+  // Pass 2: probe volumes behind the occluders' depth, one colour bit each (logical OR), so
+  // probes hide neither occluders nor each other.
+  if (!probe_objects.empty()) {
+    glDepthMask(GL_FALSE);
+    glDepthFunc(GL_LEQUAL);
+    glEnable(GL_COLOR_LOGIC_OP);
+    glLogicOp(GL_OR);
+    const int n_probes = static_cast<int>(probe_objects.size());
+    for (int first = 0; first < n_probes; first += kProbeBitsPerPass) {
+      const int last = std::min(n_probes, first + kProbeBitsPerPass);
+      glClear(GL_COLOR_BUFFER_BIT);
+      for (int k = first; k < last; ++k) {
+        setColour(std::uint32_t{1} << (k - first));
+        draw(objects_[probe_objects[k]].probe_mesh);
+      }
+      glFinish();
+      for (int i = 0; i < n_pixels; ++i) {
+        std::uint32_t bits = pixelAt(buffer, i);
+        while (bits) {
+          const int k = first + __builtin_ctz(bits);
+          bits &= bits - 1;
+          const int o = probe_objects[k];
+          ++counts.probe[o];
+          if (image) {
+            int& id = image->ids[(h - 1 - i / w) * w + i % w];
+            if (id < 0) id = o;
+          }
+        }
+      }
+    }
+    glDisable(GL_COLOR_LOGIC_OP);
+  }
+  glDisableClientState(GL_VERTEX_ARRAY);
+  stats_.render_seconds +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::vector<HypothesisSet> RenderedObservationModel::visibility(double x, double y, double yaw) {
+  return visibilityFrom(cameraPose(x, y, yaw), {});
+}
+
+std::vector<HypothesisSet> RenderedObservationModel::visibilityFrom(
+    const Eigen::Isometry3d& camera, const std::vector<Solid>& body) {
+  ++stats_.queries;
+  const int n_h = hypotheses_.size();
+  const int n_o = static_cast<int>(objects_.size());
+  std::vector<HypothesisSet> seen(n_o, HypothesisSet(n_h));
+  const Eigen::Isometry3d world_to_cam = camera.inverse();
+
+  // Cull: probes in view, and the (object, state)s with solids in view (the occluders).
+  std::vector<int> probe_objects;
+  std::vector<int> occluders;
+  std::vector<std::vector<char>> state_in_view(n_o);
+  std::vector<char> relevant(n_o, 0);
+  for (int o = 0; o < n_o; ++o) {
+    const ObjectInfo& info = objects_[o];
+    if (inFrustum(world_to_cam, meshes_[info.probe_mesh])) {
+      probe_objects.push_back(o);
+      relevant[o] = 1;
+    }
+    bool any = false;
+    state_in_view[o].assign(info.state_meshes.size(), 0);
+    for (std::size_t s = 0; s < info.state_meshes.size(); ++s) {
+      for (int m : info.state_meshes[s]) {
+        if (inFrustum(world_to_cam, meshes_[m])) state_in_view[o][s] = 1;
+      }
+      any |= state_in_view[o][s] != 0;
+    }
+    if (any) {
+      occluders.push_back(o);
+      relevant[o] = 1;
+    }
+  }
+  if (probe_objects.empty() && occluders.empty()) {
+    ++stats_.culled;
+    return seen;
+  }
+
+  // Group hypotheses by the occluders' states (a state with nothing in view counts as -1).
+  std::map<std::vector<int>, std::vector<int>> groups;
+  std::vector<int> key(occluders.size());
+  for (int h = 0; h < n_h; ++h) {
+    for (std::size_t k = 0; k < occluders.size(); ++k) {
+      const int o = occluders[k];
+      const int s = hypotheses_.stateOf(h, o);
+      key[k] = state_in_view[o][s] ? s : -1;
+    }
+    groups[key].push_back(h);
+  }
+
+  makeCurrent();
+  // The robot's own body occludes like the static world, for this query only.
+  const std::size_t saved_meshes = meshes_.size();
+  body_meshes_.clear();
+  for (const auto& solid : body) {
+    const int m = addMesh(solid.shape, solid.pose.isometry());
+    if (inFrustum(world_to_cam, meshes_[m])) body_meshes_.push_back(m);
+  }
+  Counts counts;
+  std::vector<std::pair<int, int>> solid_states;
+  std::vector<int> probes;
+  for (const auto& [combo, members] : groups) {
+    solid_states.clear();
+    for (std::size_t k = 0; k < occluders.size(); ++k) {
+      if (combo[k] >= 0) solid_states.emplace_back(occluders[k], combo[k]);
+    }
+    // Only the probes of objects without geometry in some of the group's hypotheses matter.
+    probes.clear();
+    for (int o : probe_objects) {
+      const bool needed = std::any_of(members.begin(), members.end(), [&](int h) {
+        return objects_[o].state_meshes[hypotheses_.stateOf(h, o)].empty();
+      });
+      if (needed) probes.push_back(o);
+    }
+    renderImage(world_to_cam, solid_states, probes, counts, nullptr);
+    ++stats_.renders;
+    for (int h : members) {
+      for (int o = 0; o < n_o; ++o) {
+        if (!relevant[o]) continue;
+        const int s = hypotheses_.stateOf(h, o);
+        const bool has_geometry = !objects_[o].state_meshes[s].empty();
+        const int pixels = has_geometry ? counts.solid[o] : counts.probe[o];
+        if (pixels >= camera_.min_pixels) seen[o].set(h);
+      }
+    }
+  }
+  body_meshes_.clear();
+  meshes_.resize(saved_meshes);
+  return seen;
+}
+
+std::vector<OutcomeClass> RenderedObservationModel::observe(double x, double y, double yaw) {
+  return partitionByOutcome(hypotheses_, visibility(x, y, yaw));
+}
+
+std::vector<OutcomeClass> RenderedObservationModel::observeFrom(const Eigen::Isometry3d& camera,
+                                                                const std::vector<Solid>& body) {
+  return partitionByOutcome(hypotheses_, visibilityFrom(camera, body));
+}
+
+IdImage RenderedObservationModel::render(double x, double y, double yaw, int h) {
+  const Eigen::Isometry3d world_to_cam = cameraPose(x, y, yaw).inverse();
+  std::vector<std::pair<int, int>> solid_states;
+  std::vector<int> probe_objects;
+  for (int o = 0; o < static_cast<int>(objects_.size()); ++o) {
+    const int s = hypotheses_.stateOf(h, o);
+    if (objects_[o].state_meshes[s].empty()) {
+      probe_objects.push_back(o);
+    } else {
+      solid_states.emplace_back(o, s);
+    }
+  }
+  makeCurrent();
+  const Stats saved = stats_;
+  Counts counts;
+  IdImage image;
+  renderImage(world_to_cam, solid_states, probe_objects, counts, &image);
+  stats_ = saved;
+  image.pixels = counts.solid;
+  for (int o : probe_objects) image.pixels[o] = counts.probe[o];
+  return image;
+}
+
+}  // namespace pto::core

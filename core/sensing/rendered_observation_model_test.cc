@@ -1,0 +1,377 @@
+#include "pto/core/sensing/rendered_observation_model.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <set>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pto/core/planning/planner.h"
+#include "pto/core/testing/png_writer.h"
+#include "pto/core/testing/test_scenes.h"
+#include "pto/core/testing/tree_checker.h"
+
+namespace pto::core {
+namespace {
+
+using Eigen::Vector3d;
+using Seen = std::vector<std::pair<int, int>>;
+
+using testing::cameraScene;
+using testing::door;
+using testing::item;
+
+/// No geometry in either state, observed through a 0.2 m probe cube.
+UncertainObject probeItem(const std::string& id, const Vector3d& at) {
+  return testing::probeItem(id, at, 0.2);
+}
+
+/// Per object, the hypotheses in which one full image of that hypothesis' world (no culling, no
+/// sharing) shows at least min_pixels of it: the brute force the model must match.
+std::vector<HypothesisSet> bruteForce(RenderedObservationModel& model, const HypothesisSpace& hyps,
+                                      int min_pixels, double x, double y, double yaw) {
+  std::vector<HypothesisSet> seen(hyps.objectCount(), HypothesisSet(hyps.size()));
+  for (int h = 0; h < hyps.size(); ++h) {
+    const IdImage image = model.render(x, y, yaw, h);
+    for (int o = 0; o < hyps.objectCount(); ++o) {
+      if (image.pixels[o] >= min_pixels) seen[o].set(h);
+    }
+  }
+  return seen;
+}
+
+void expectPartition(const HypothesisSpace& hyps, const std::vector<HypothesisSet>& visible,
+                     const std::vector<OutcomeClass>& classes) {
+  auto outcome = [&](int h) {
+    Seen seen;
+    for (int o = 0; o < hyps.objectCount(); ++o) {
+      if (visible[o].test(h)) seen.emplace_back(o, hyps.stateOf(h, o));
+    }
+    return seen;
+  };
+  if (classes.empty()) {  // uninformative: every hypothesis has the same outcome
+    for (int h = 1; h < hyps.size(); ++h) EXPECT_EQ(outcome(h), outcome(0)) << hyps.name(h);
+    return;
+  }
+  HypothesisSet covered(hyps.size());
+  std::set<Seen> outcomes;
+  for (const auto& c : classes) {
+    EXPECT_FALSE(c.hypotheses.intersects(covered)) << "classes overlap";
+    covered |= c.hypotheses;
+    EXPECT_TRUE(outcomes.insert(c.seen).second) << "two classes with the same outcome";
+    c.hypotheses.forEach([&](int h) { EXPECT_EQ(c.seen, outcome(h)) << hyps.name(h); });
+  }
+  EXPECT_EQ(covered, hyps.all());
+}
+
+TEST(RenderedObservationModel, ObjectStraightAheadIsSeenInEveryState) {
+  Scene scene = cameraScene();
+  scene.objects.push_back(item("cup", 2.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  const auto vis = model.visibility(0, 0, 0);
+  EXPECT_EQ(vis[0], hyps.all());  // present: its solid; absent: its probe volume
+  const auto classes = model.observe(0, 0, 0);
+  ASSERT_EQ(classes.size(), 2U);
+  expectPartition(hyps, vis, classes);
+  EXPECT_EQ(model.stats().renders, 4U);  // the cup absent or present: 2 images per query
+}
+
+TEST(RenderedObservationModel, StaticWallHides) {
+  Scene scene = cameraScene();
+  scene.obstacles.push_back(testing::box(1.0, 0.0, 0.5, 0.1, 2.0, 1.0));
+  scene.objects.push_back(item("cup", 2.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  EXPECT_TRUE(model.visibility(0, 0, 0)[0].empty());
+  EXPECT_TRUE(model.observe(0, 0, 0).empty());
+  // Beside the wall's end it is seen.
+  EXPECT_EQ(model.visibility(0, 2.5, -M_PI / 4)[0], hyps.all());
+}
+
+TEST(RenderedObservationModel, TheRobotsOwnBodyHidesWhatIsBehindIt) {
+  // observeFrom: a camera pose given directly (an arm's hand) and the robot's body as solids.
+  Scene scene = cameraScene();
+  scene.objects.push_back(item("cup", 2.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  const Eigen::Isometry3d camera = model.cameraPose(0, 0, 0);
+  EXPECT_EQ(model.visibilityFrom(camera, {})[0], hyps.all());
+  const std::vector<Solid> arm = {testing::box(0.5, 0.0, 0.4, 0.1, 0.6, 0.6)};
+  EXPECT_TRUE(model.visibilityFrom(camera, arm)[0].empty());
+  EXPECT_TRUE(model.observeFrom(camera, arm).empty());
+  // The body is drawn for that query only: the next one sees the cup again.
+  EXPECT_EQ(model.observeFrom(camera, {}).size(), 2U);
+  EXPECT_EQ(model.visibility(0, 0, 0)[0], hyps.all());
+}
+
+TEST(RenderedObservationModel, OutsideTheFieldOfViewIsNotSeen) {
+  Scene scene = cameraScene();
+  scene.objects.push_back(item("cup", 2.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  // Half fov 30 degrees: at 40 degrees off axis the cup is out of the image, at 20 it is in.
+  EXPECT_TRUE(model.visibility(0, 0, 40.0 * M_PI / 180.0)[0].empty());
+  EXPECT_TRUE(model.visibility(0, 0, -40.0 * M_PI / 180.0)[0].empty());
+  EXPECT_EQ(model.visibility(0, 0, 20.0 * M_PI / 180.0)[0], hyps.all());
+  // Vertically too: a cup 2 m up at 2 m range is at 45 degrees elevation.
+  Scene high = cameraScene();
+  high.objects.push_back(item("cup", 2.0, 0.0, 2.4));
+  const HypothesisSpace high_hyps(high);
+  RenderedObservationModel high_model(high, high_hyps);
+  EXPECT_TRUE(high_model.visibility(0, 0, 0)[0].empty());
+}
+
+TEST(RenderedObservationModel, BeyondTheFarPlaneIsNotSeen) {
+  Scene scene = cameraScene();
+  scene.objects.push_back(item("cup", 6.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  EXPECT_TRUE(model.visibility(0, 0, 0)[0].empty());
+  EXPECT_EQ(model.stats().renders, 0U);  // culled: not even rendered
+  EXPECT_EQ(model.visibility(1.5, 0, 0)[0], hyps.all());  // 4.5 m: in range
+}
+
+TEST(RenderedObservationModel, ClosedDoorHidesExactlyWhereClosed) {
+  Scene scene = cameraScene();
+  scene.obstacles.push_back(testing::box(1.0, 1.5, 0.5, 0.05, 1.0, 1.0));
+  scene.obstacles.push_back(testing::box(1.0, -1.5, 0.5, 0.05, 1.0, 1.0));
+  scene.objects.push_back(door("door", 1.0, 0.0, 2.0));
+  scene.objects.push_back(item("cup", 2.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  const auto vis = model.visibility(0, 0, 0);
+  EXPECT_EQ(vis[0], hyps.all());  // the door is seen open or closed
+  EXPECT_EQ(vis[1], hyps.stateMask(0, 0));  // the cup only through the open door
+  const auto classes = model.observe(0, 0, 0);
+  EXPECT_EQ(classes.size(), 3U);  // closed; open + cup absent; open + cup present
+  expectPartition(hyps, vis, classes);
+  EXPECT_EQ(vis, bruteForce(model, hyps, scene.robot.camera.min_pixels, 0, 0, 0));
+}
+
+TEST(RenderedObservationModel, TwoObjectsInOneImageAreBothSeen) {
+  Scene scene = cameraScene();
+  scene.objects.push_back(item("left", 2.0, 0.5));
+  scene.objects.push_back(item("right", 2.0, -0.5));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  const auto vis = model.visibility(0, 0, 0);
+  EXPECT_EQ(vis[0], hyps.all());
+  EXPECT_EQ(vis[1], hyps.all());
+  const auto classes = model.observe(0, 0, 0);
+  EXPECT_EQ(classes.size(), 4U);
+  expectPartition(hyps, vis, classes);
+}
+
+TEST(RenderedObservationModel, AbsentItemIsObservedThroughItsProbe) {
+  Scene scene = cameraScene();
+  scene.objects.push_back(probeItem("dog", Vector3d(2.0, 0.0, 0.4)));
+  scene.objects.push_back(item("cup", 2.0, 1.0));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  EXPECT_EQ(model.visibility(0, 0, 0)[0], hyps.all());
+  // The probe hides nothing: the cup behind it (seen along the line through both) stays visible.
+  Scene behind = cameraScene();
+  behind.objects.push_back(probeItem("dog", Vector3d(1.0, 0.0, 0.4)));
+  behind.objects.push_back(item("cup", 2.0, 0.0));
+  const HypothesisSpace behind_hyps(behind);
+  RenderedObservationModel behind_model(behind, behind_hyps);
+  const auto vis = behind_model.visibility(0, 0, 0);
+  EXPECT_EQ(vis[0], behind_hyps.all());
+  EXPECT_EQ(vis[1], behind_hyps.all());
+  // A wall in front hides the probe.
+  Scene walled = cameraScene();
+  walled.obstacles.push_back(testing::box(1.0, 0.0, 0.5, 0.1, 2.0, 1.0));
+  walled.objects.push_back(probeItem("dog", Vector3d(2.0, 0.0, 0.4)));
+  const HypothesisSpace walled_hyps(walled);
+  RenderedObservationModel walled_model(walled, walled_hyps);
+  EXPECT_TRUE(walled_model.visibility(0, 0, 0)[0].empty());
+}
+
+TEST(RenderedObservationModel, NoRenderWhenNothingIsInView) {
+  Scene scene = cameraScene();
+  scene.objects.push_back(item("cup", 2.0, 0.0));
+  scene.objects.push_back(door("door", 1.0, 0.0, 1.0));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  EXPECT_TRUE(model.observe(0, 0, M_PI).empty());
+  EXPECT_TRUE(model.observe(0, 0, M_PI / 2).empty());
+  EXPECT_EQ(model.stats().renders, 0U);
+  EXPECT_EQ(model.stats().culled, 2U);
+  EXPECT_EQ(model.stats().queries, 2U);
+}
+
+/// Three doors side by side at x = 2, 100 degree camera: 8 hypotheses.
+Scene threeDoorScene() {
+  Scene scene = cameraScene();
+  scene.robot.camera.horizontal_fov_deg = 100.0;
+  scene.objects.push_back(door("a", 2.0, -1.5, 1.0));
+  scene.objects.push_back(door("b", 2.0, 0.0, 1.0));
+  scene.objects.push_back(door("c", 2.0, 1.5, 1.0));
+  return scene;
+}
+
+TEST(RenderedObservationModel, RendersAtMostOncePerOccluderCombination) {
+  Scene scene = threeDoorScene();
+  scene.objects.push_back(probeItem("dog", Vector3d(3.0, 0.0, 0.4)));  // probe only: no occluder
+  const HypothesisSpace hyps(scene);
+  ASSERT_EQ(hyps.size(), 16);
+  RenderedObservationModel model(scene, hyps);
+  const auto vis = model.visibility(0, 0, 0);
+  EXPECT_EQ(model.stats().renders, 8U);  // 2^3 door combinations, shared by the dog's 2 states
+  for (int o = 0; o < 3; ++o) EXPECT_EQ(vis[o], hyps.all());
+  EXPECT_EQ(vis[3], hyps.stateMask(1, 0));  // the dog through the middle door, when open
+  EXPECT_EQ(vis, bruteForce(model, hyps, scene.robot.camera.min_pixels, 0, 0, 0));
+  // Looking away from door a (and past the dog): fewer combinations in view.
+  model.resetStats();
+  const double yaw = 70.0 * M_PI / 180.0;
+  const auto turned = model.visibility(0, 0, yaw);
+  EXPECT_LE(model.stats().renders, 4U);
+  EXPECT_GE(model.stats().renders, 1U);
+  EXPECT_TRUE(turned[0].empty());
+  EXPECT_EQ(turned, bruteForce(model, hyps, scene.robot.camera.min_pixels, 0, 0, yaw));
+}
+
+TEST(RenderedObservationModel, ManyOverlappingProbesAreCountedSeparately) {
+  // 34 objects without geometry, seen only through probes, more than one pass of 32 colour bits;
+  // each probe row overlaps the one behind it in the image.
+  Scene scene = cameraScene();
+  for (int i = 0; i < 34; ++i) {
+    const double y = -0.45 + 0.15 * (i % 7);
+    const double z = 0.1 + 0.15 * (i / 7);
+    scene.objects.push_back(probeItem("p" + std::to_string(i), Vector3d(3.0 + 0.05 * i, y, z)));
+  }
+  scene.hypotheses.generation = HypothesisGeneration::kExactlyOnePresent;
+  const HypothesisSpace hyps(scene);
+  ASSERT_EQ(hyps.size(), 34);
+  RenderedObservationModel model(scene, hyps);
+  const auto vis = model.visibility(0, 0, 0);
+  for (int o = 0; o < 34; ++o) EXPECT_EQ(vis[o], hyps.all()) << o;
+  EXPECT_EQ(model.stats().renders, 1U);  // no occluders: one image serves every hypothesis
+  EXPECT_EQ(model.observe(0, 0, 0).size(), 34U);
+}
+
+TEST(RenderedObservationModel, MatchesPerHypothesisImagesOnRandomPoses) {
+  Scene scene = threeDoorScene();
+  scene.obstacles.push_back(testing::box(3.5, 0.0, 0.5, 0.1, 6.0, 1.0));
+  scene.objects.push_back(item("cup", 3.0, 0.2));
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ux(-1.0, 1.5);
+  std::uniform_real_distribution<double> uy(-2.5, 2.5);
+  std::uniform_real_distribution<double> uyaw(-M_PI, M_PI);
+  for (int i = 0; i < 15; ++i) {
+    const double x = ux(rng);
+    const double y = uy(rng);
+    const double yaw = uyaw(rng);
+    const auto vis = model.visibility(x, y, yaw);
+    EXPECT_EQ(vis, bruteForce(model, hyps, scene.robot.camera.min_pixels, x, y, yaw))
+        << x << " " << y << " " << yaw;
+    expectPartition(hyps, vis, model.observe(x, y, yaw));
+  }
+}
+
+TEST(RenderedObservationModel, ModelsOnTwoThreadsAgreeWithSerial) {
+  Scene scene = threeDoorScene();
+  scene.objects.push_back(item("cup", 3.0, 0.2));
+  const HypothesisSpace hyps(scene);
+  std::vector<std::array<double, 3>> poses;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 40; ++i) poses.push_back({u(rng), 2.0 * u(rng), u(rng)});
+  auto run = [&](std::vector<std::vector<HypothesisSet>>& out) {
+    RenderedObservationModel model(scene, hyps);
+    for (const auto& p : poses) out.push_back(model.visibility(p[0], p[1], p[2]));
+  };
+  std::vector<std::vector<HypothesisSet>> serial;
+  run(serial);
+  std::vector<std::vector<HypothesisSet>> first;
+  std::vector<std::vector<HypothesisSet>> second;
+  std::thread t1([&] { run(first); });
+  std::thread t2([&] { run(second); });
+  t1.join();
+  t2.join();
+  EXPECT_EQ(first, serial);
+  EXPECT_EQ(second, serial);
+}
+
+TEST(RenderedObservationModel, SavesAnIdImageAsPng) {
+  Scene scene = cameraScene();
+  scene.obstacles.push_back(testing::box(2.5, 0.0, 0.25, 0.1, 4.0, 0.5));  // low wall behind
+  scene.objects.push_back(door("door", 1.5, -0.6, 0.6));
+  scene.objects.push_back(item("cup", 2.0, 0.3));
+  UncertainObject ball;
+  ball.id = "ball";
+  Solid sphere;
+  sphere.shape.type = ShapeType::kSphere;
+  sphere.shape.radius = 0.15;
+  sphere.pose.position = Vector3d(2.0, 0.8, 0.7);
+  ball.states = {ObjectState{"absent", {}}, ObjectState{"present", {sphere}}};
+  scene.objects.push_back(ball);
+  UncertainObject post;
+  post.id = "post";
+  Solid cylinder;
+  cylinder.shape.type = ShapeType::kCylinder;
+  cylinder.shape.radius = 0.1;
+  cylinder.shape.length = 0.8;
+  cylinder.pose.position = Vector3d(2.2, -0.1, 0.4);
+  post.states = {ObjectState{"absent", {}}, ObjectState{"present", {cylinder}}};
+  scene.objects.push_back(post);
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  // Door closed, cup present, ball present, post absent (seen through its probe).
+  int h = -1;
+  for (int k = 0; k < hyps.size(); ++k) {
+    if (hyps.stateOf(k, 0) == 1 && hyps.stateOf(k, 1) == 1 && hyps.stateOf(k, 2) == 1 &&
+        hyps.stateOf(k, 3) == 0) {
+      h = k;
+    }
+  }
+  ASSERT_GE(h, 0);
+  const IdImage image = model.render(0, 0, 0, h);
+  ASSERT_EQ(image.width, 224);
+  ASSERT_EQ(image.height, 224);
+  const std::uint8_t palette[][3] = {{230, 60, 50}, {60, 170, 70}, {60, 100, 230}, {240, 200, 40}};
+  std::vector<std::uint8_t> rgb;
+  std::set<int> ids;
+  for (int id : image.ids) {
+    ids.insert(id);
+    if (id == IdImage::kBackground) {
+      rgb.insert(rgb.end(), {20, 20, 30});
+    } else if (id == IdImage::kStatic) {
+      rgb.insert(rgb.end(), {150, 150, 150});
+    } else {
+      rgb.insert(rgb.end(), palette[id % 4], palette[id % 4] + 3);
+    }
+  }
+  EXPECT_EQ(ids, (std::set<int>{IdImage::kBackground, IdImage::kStatic, 0, 1, 2, 3}));
+  const std::string path = "rendered_id_image.png";
+  ASSERT_TRUE(writePng(path, image.width, image.height, rgb));
+  ASSERT_TRUE(std::filesystem::exists(path));
+  EXPECT_GT(std::filesystem::file_size(path), 224U * 224U * 3U);
+  std::printf("wrote %s\n", std::filesystem::absolute(path).c_str());
+}
+
+TEST(RenderedObservationModel, PlannerSolvesTwoDoorsWithTheRenderedCamera) {
+  Scene scene = testing::twoDoorScene();
+  scene.planner.observation_model = ObservationModelKind::kRendered;
+  const auto problem = Problem::create(scene);
+  const PlanResult r = Planner(problem).solve();
+  ASSERT_EQ(r.status, PlanStatus::kComplete) << r.message;
+  EXPECT_GE(r.tree->observationCount(), 1);
+  for (const auto& p : TreeChecker(problem).check(*r.tree)) ADD_FAILURE() << p;
+  std::printf("two doors, rendered camera: expected cost %.3f, %d observations, %llu vertices\n",
+              r.tree->expected_cost, r.tree->observationCount(),
+              static_cast<unsigned long long>(r.stats.vertices));
+}
+
+}  // namespace
+}  // namespace pto::core

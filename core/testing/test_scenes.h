@@ -1,0 +1,49 @@
+#pragma once
+
+// Scenes built in C++ for core's tests (core cannot read scene files: that is the server's
+// conversion layer).
+
+#include <ostream>
+#include <string>
+
+#include "pto/core/world/hypothesis_set.h"
+#include "pto/core/planning/path_tree.h"
+#include "pto/core/world/scene.h"
+
+namespace pto::core {
+
+/// Lets GoogleTest print hypothesis sets as "{0,3,5}" in failure messages (found by ADL).
+void PrintTo(const HypothesisSet& set, std::ostream* os);
+
+}  // namespace pto::core
+
+namespace pto::core::testing {
+
+Solid box(double x, double y, double z, double sx, double sy, double sz, double yaw = 0.0);
+
+/// The shipped Panda-on-a-base URDF (scenes/robots/panda_mobile.urdf) as text.
+std::string pandaUrdf();
+
+/// The corridor of scenes/corridor.json: disk robot, one door in a wall at x = 4, an always open
+/// gap at the wall's top end, camera facing +x with range 2. Optimal expected cost 8.558
+/// (docs/scene-format.md).
+Scene corridorScene();
+
+/// A small SE(2) scene: a room with two doors and a goal behind them.
+Scene twoDoorScene();
+
+/// Empty square world [-5, 5]^2 with a disk robot and a camera facing +x; no objects.
+Scene emptyScene(RobotKind kind);
+
+/// For camera tests: emptyScene(kSE2) with the camera at height 0.4 on the robot's origin,
+/// 60 degree square 224x224 image, range [0.1, 5], all combinations of the objects added.
+Scene cameraScene();
+/// Absent (state 0) or present (state 1: a 0.2 m cube at (x, y, z)); probe: the cube.
+UncertainObject item(const std::string& id, double x, double y, double z = 0.4);
+/// No geometry in either state ("absent", "present"), observed through a probe cube of side
+/// `size` centred at `at`.
+UncertainObject probeItem(const std::string& id, const Eigen::Vector3d& at, double size);
+/// A door across x = `x`, |y - y0| <= width / 2: open (state 0, nothing) or closed (state 1).
+UncertainObject door(const std::string& id, double x, double y0, double width);
+
+}  // namespace pto::core::testing

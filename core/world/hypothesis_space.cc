@@ -1,0 +1,215 @@
+#include "pto/core/world/hypothesis_space.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <unordered_set>
+
+#include "pto/core/base/errors.h"
+#include "pto/core/base/limits.h"
+
+namespace pto::core {
+namespace {
+
+constexpr int kMaxHypotheses = static_cast<int>(limits::kMaxHypotheses);
+
+std::string combinationName(const Scene& scene, const std::vector<int>& states) {
+  std::string name;
+  for (std::size_t o = 0; o < states.size(); ++o) {
+    if (o > 0) name += ",";
+    name += scene.objects[o].id + "=" + scene.objects[o].states[states[o]].name;
+  }
+  return name;
+}
+
+}  // namespace
+
+HypothesisSpace::HypothesisSpace(const Scene& scene) {
+  for (const auto& obj : scene.objects) {
+    object_ids_.push_back(obj.id);
+    std::vector<std::string> states;
+    for (const auto& s : obj.states) states.push_back(s.name);
+    state_names_.push_back(std::move(states));
+  }
+  const int n_objects = objectCount();
+  const auto& spec = scene.hypotheses;
+
+  auto assignmentToStates = [&](const std::vector<StateAssignment>& assignment,
+                                const std::string& field) {
+    std::vector<int> states(n_objects, -1);
+    for (std::size_t i = 0; i < assignment.size(); ++i) {
+      const int o = objectIndex(assignment[i].object);
+      if (o < 0) {
+        throw InvalidInputError(field + "[" + std::to_string(i) + "].object",
+                                "unknown object '" + assignment[i].object + "'");
+      }
+      const int s = stateIndex(o, assignment[i].state);
+      if (s < 0) {
+        throw InvalidInputError(field + "[" + std::to_string(i) + "].state",
+                                "object '" + assignment[i].object + "' has no state '" +
+                                    assignment[i].state + "'");
+      }
+      states[o] = s;
+    }
+    for (int o = 0; o < n_objects; ++o) {
+      if (states[o] < 0) {
+        throw InvalidInputError(field, "no state given for object '" + object_ids_[o] + "'");
+      }
+    }
+    return states;
+  };
+
+  switch (spec.generation) {
+    case HypothesisGeneration::kExplicit: {
+      bool any_prior = false;
+      for (const auto& h : spec.explicit_hypotheses) any_prior |= h.probability > 0.0;
+      for (std::size_t i = 0; i < spec.explicit_hypotheses.size(); ++i) {
+        const auto& h = spec.explicit_hypotheses[i];
+        const std::string field = "hypotheses.explicit[" + std::to_string(i) + "]";
+        add(h.name, assignmentToStates(h.states, field + ".states"), any_prior ? h.probability : 1.0);
+      }
+      break;
+    }
+    case HypothesisGeneration::kAllCombinations:
+    case HypothesisGeneration::kAllCombinationsExcept: {
+      double total = 1.0;
+      for (int o = 0; o < n_objects; ++o) total *= stateCount(o);
+      if (total > kMaxHypotheses) {
+        // Up to 64 objects with 64 states each: the product may not fit an integer.
+        char count[32];
+        std::snprintf(count, sizeof count, total < 1e15 ? "%.0f" : "%.3g", total);
+        throw InvalidInputError("hypotheses", "all combinations of the objects' states give " +
+                                                  std::string(count) +
+                                                  " hypotheses, more than the limit of " +
+                                                  std::to_string(kMaxHypotheses));
+      }
+      std::vector<std::vector<int>> excluded;
+      for (std::size_t i = 0; i < spec.excluded.size(); ++i) {
+        excluded.push_back(
+            assignmentToStates(spec.excluded[i], "hypotheses.excluded[" + std::to_string(i) + "]"));
+      }
+      std::vector<int> states(n_objects, 0);
+      while (true) {
+        if (std::find(excluded.begin(), excluded.end(), states) == excluded.end()) {
+          add(combinationName(scene, states), states, 1.0);
+        }
+        int o = n_objects - 1;
+        while (o >= 0 && ++states[o] == stateCount(o)) states[o--] = 0;
+        if (o < 0) break;
+      }
+      break;
+    }
+    case HypothesisGeneration::kExactlyOnePresent: {
+      std::vector<int> present(n_objects), absent(n_objects);
+      for (int o = 0; o < n_objects; ++o) {
+        present[o] = stateIndex(o, spec.present_state);
+        absent[o] = stateIndex(o, spec.absent_state);
+        if (present[o] < 0 || absent[o] < 0) {
+          throw InvalidInputError(present[o] < 0 ? "hypotheses.present_state" : "hypotheses.absent_state",
+                                  "object '" + object_ids_[o] + "' has no state '" +
+                                      (present[o] < 0 ? spec.present_state : spec.absent_state) + "'");
+        }
+      }
+      for (int p = 0; p < n_objects; ++p) {
+        std::vector<int> states = absent;
+        states[p] = present[p];
+        add(object_ids_[p] + "=" + spec.present_state, states, 1.0);
+      }
+      break;
+    }
+  }
+
+  if (names_.empty()) throw InvalidInputError("hypotheses", "the hypothesis set is empty");
+  if (size() > kMaxHypotheses) {
+    throw InvalidInputError("hypotheses", std::to_string(size()) +
+                                              " hypotheses, more than the limit of " +
+                                              std::to_string(kMaxHypotheses));
+  }
+  std::unordered_set<std::string> seen_names;
+  for (int h = 0; h < size(); ++h) {
+    if (!seen_names.insert(names_[h]).second) {
+      throw InvalidInputError("hypotheses", "duplicate hypothesis name '" + names_[h] + "'");
+    }
+  }
+  double sum = 0.0;
+  for (double p : priors_) sum += p;
+  for (auto& p : priors_) p /= sum;
+
+  state_masks_.resize(n_objects);
+  for (int o = 0; o < n_objects; ++o) {
+    state_masks_[o].assign(stateCount(o), HypothesisSet(size()));
+    for (int h = 0; h < size(); ++h) state_masks_[o][states_[h][o]].set(h);
+  }
+}
+
+void HypothesisSpace::add(std::string name, std::vector<int> states, double prior) {
+  names_.push_back(std::move(name));
+  states_.push_back(std::move(states));
+  priors_.push_back(prior);
+}
+
+double HypothesisSpace::probability(const HypothesisSet& set) const {
+  double p = 0.0;
+  set.forEach([&](int h) { p += priors_[h]; });
+  return p;
+}
+
+HypothesisSet HypothesisSpace::goalMask(const Scene& scene, int goal_index) const {
+  const Goal& goal = scene.goals[goal_index];
+  const std::string field = "goals[" + std::to_string(goal_index) + "]";
+  HypothesisSet mask(size());
+  if (goal.all_hypotheses) {
+    mask = all();
+  } else if (!goal.hypotheses.empty()) {
+    for (std::size_t i = 0; i < goal.hypotheses.size(); ++i) {
+      const int h = hypothesisIndex(goal.hypotheses[i]);
+      if (h < 0) {
+        throw InvalidInputError(field + ".hypotheses[" + std::to_string(i) + "]",
+                                "unknown hypothesis '" + goal.hypotheses[i] + "'");
+      }
+      mask.set(h);
+    }
+  } else {
+    mask = all();
+    for (std::size_t i = 0; i < goal.when.size(); ++i) {
+      const std::string cond = field + ".when[" + std::to_string(i) + "]";
+      const int o = objectIndex(goal.when[i].object);
+      if (o < 0) {
+        throw InvalidInputError(cond + ".object", "unknown object '" + goal.when[i].object + "'");
+      }
+      const int s = stateIndex(o, goal.when[i].state);
+      if (s < 0) {
+        throw InvalidInputError(cond + ".state", "object '" + goal.when[i].object +
+                                                     "' has no state '" + goal.when[i].state + "'");
+      }
+      mask &= stateMask(o, s);
+    }
+  }
+  if (mask.empty()) {
+    throw InvalidInputError(field, "the goal's tag selects no hypothesis");
+  }
+  return mask;
+}
+
+int HypothesisSpace::objectIndex(const std::string& id) const {
+  for (int o = 0; o < objectCount(); ++o) {
+    if (object_ids_[o] == id) return o;
+  }
+  return -1;
+}
+
+int HypothesisSpace::stateIndex(int o, const std::string& name) const {
+  for (int s = 0; s < stateCount(o); ++s) {
+    if (state_names_[o][s] == name) return s;
+  }
+  return -1;
+}
+
+int HypothesisSpace::hypothesisIndex(const std::string& name) const {
+  for (int h = 0; h < size(); ++h) {
+    if (names_[h] == name) return h;
+  }
+  return -1;
+}
+
+}  // namespace pto::core
