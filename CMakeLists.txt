@@ -50,6 +50,7 @@ endif()
 
 add_subdirectory(proto)
 add_subdirectory(core)
+add_subdirectory(io)
 add_subdirectory(server)
 add_subdirectory(client)
 if(PTO_BUILD_BENCH)

@@ -8,15 +8,15 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 # OMPL benchmark log (bench_run, ompl_log) and cairo plots (plot).
 add_executable(pto-bench pto_bench.cc bench_run.cc ompl_log.cc plot.cc)
 target_compile_definitions(pto-bench PRIVATE PTO_VERSION="${PROJECT_VERSION}")
-target_link_libraries(pto-bench PRIVATE pto::server PkgConfig::CAIRO pto::build_flags)
+target_link_libraries(pto-bench PRIVATE pto::io PkgConfig::CAIRO pto::build_flags)
 
 # pto-core-benchmark: core's hot paths (core_benchmark) next to the bare FCL and OSMesa costs
-# they are compared with (limits_benchmark). Scene files are read through pto::server.
+# they are compared with (limits_benchmark). Scene files are read through pto::io.
 add_executable(pto-core-benchmark core_benchmark.cc limits_benchmark.cc
 )
 target_compile_definitions(pto-core-benchmark PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(pto-core-benchmark
-  PRIVATE pto::core pto::core_testing pto::server fcl benchmark::benchmark pto::build_flags)
+  PRIVATE pto::core pto::core_testing pto::io fcl benchmark::benchmark pto::build_flags)
 if(PTO_WITH_OSMESA)
   target_link_libraries(pto-core-benchmark PRIVATE PkgConfig::OSMESA)
   target_compile_definitions(pto-core-benchmark PRIVATE PTO_WITH_OSMESA=1)

@@ -12,20 +12,20 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pto/core/planning/belief_solver.h"
 #include "pto/core/collision/collision_world.h"
-#include "pto/core/robot/configuration_space.h"
-#include "pto/core/sensing/geometric_observation_model.h"
-#include "pto/core/world/hypothesis_space.h"
-#include "pto/core/sensing/observation_model.h"
+#include "pto/core/planning/belief_solver.h"
 #include "pto/core/planning/path_tree_extractor.h"
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/planning/roadmap.h"
 #include "pto/core/planning/sampler.h"
 #include "pto/core/planning/shortcutter.h"
+#include "pto/core/robot/configuration_space.h"
+#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/sensing/observation_model.h"
 #include "pto/core/testing/test_scenes.h"
-#include "pto/server/scene_file.h"
+#include "pto/core/world/hypothesis_space.h"
+#include "pto/io/scene_file.h"
 #ifdef PTO_WITH_OSMESA
 #include "pto/core/sensing/rendered_observation_model.h"
 #endif
@@ -57,7 +57,7 @@ std::shared_ptr<const Problem> sceneProblem(int id) {
   auto& p = cache[id];
   if (!p) {
     p = Problem::create(
-        server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + sceneName(id) + ".json"));
+        io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + sceneName(id) + ".json"));
   }
   return p;
 }

@@ -29,7 +29,7 @@
 #include "quantile.h"
 #include "pto/core/base/errors.h"
 #include "pto/core/base/log.h"
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_file.h"
 
 namespace {
 
@@ -250,7 +250,7 @@ int main(int argc, char** argv) {
   for (const auto& path : scenes) {
     pto::core::Scene base;
     try {
-      base = pto::server::loadSceneFile(path);
+      base = pto::io::loadSceneFile(path);
     } catch (const pto::core::InvalidInputError& e) {
       std::fprintf(stderr, "%s: %s\n", path.c_str(), e.what());
       return 4;

@@ -44,8 +44,9 @@
 #include "pto/core/base/log.h"
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
+#include "pto/io/scene_file.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/server/pto_server.h"
-#include "pto/server/scene_file.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 
 namespace {
@@ -565,8 +566,8 @@ int main(int argc, char** argv) {
   for (const char* name : kSceneNames) {
     const std::string path = flags.scenes_dir + "/" + name + ".json";
     try {
-      scenes.push_back({name, pto::server::loadSceneFile(path),
-                        pto::server::loadSceneProtoFile(path)});
+      scenes.push_back({name, pto::io::loadSceneFile(path),
+                        pto::io::loadSceneProtoFile(path)});
     } catch (const pto::core::InvalidInputError& e) {
       std::fprintf(stderr, "%s: %s\n", path.c_str(), e.what());
       return 4;

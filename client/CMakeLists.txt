@@ -1,5 +1,6 @@
-# pto::client — the client side: depends on the wire schema (pto::proto), never on pto::core or
-# pto::server, so the CLI does not link the planner.
+# pto::client — the client side: depends on the wire schema (pto::proto, pto::proto_grpc) and the
+# wire-level I/O (pto::io_wire, pto::io_files), never on pto::core or pto::server, so the CLI does
+# not link the planner.
 
 # Cairo (Debian: libcairo2-dev) has a pkg-config file and no CMake config.
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
@@ -15,7 +16,7 @@ add_library(pto::picture ALIAS pto_picture)
 target_include_directories(pto_picture PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
 target_link_libraries(pto_picture
   PUBLIC pto::proto
-  PRIVATE PkgConfig::CAIRO pto::build_flags)
+  PRIVATE pto::core_base PkgConfig::CAIRO pto::build_flags)
 
 # pto::client — the client library: a channel and one method per call of both services.
 add_library(pto_client
@@ -26,8 +27,8 @@ add_library(pto::client ALIAS pto_client)
 target_include_directories(pto_client PUBLIC
   $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(pto_client
-  PUBLIC pto::proto
-  PRIVATE $<BUILD_INTERFACE:pto::build_flags>)
+  PUBLIC pto::proto_grpc
+  PRIVATE pto::io_files $<BUILD_INTERFACE:pto::build_flags>)
 set_target_properties(pto_client PROPERTIES EXPORT_NAME client)
 
 # pto — the command line client (pto --help; docs/cli.md).
@@ -35,7 +36,7 @@ add_executable(pto
   cli.cc
   pto_cli_main.cc
 )
-target_link_libraries(pto PRIVATE pto::client pto::picture pto::build_flags)
+target_link_libraries(pto PRIVATE pto::client pto::picture pto::io_wire pto::io_files pto::build_flags)
 
 # The README's task-layer example, built so that it keeps compiling.
 add_executable(pto-example-task-layer examples/task_layer.cc)

@@ -11,15 +11,19 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
-
-#include <google/protobuf/util/json_util.h>
 
 #include "pto/client/pto_client.h"
 #include "pto/client/tree_picture.h"
+#include "pto/core/base/errors.h"
+#include "pto/io/json_message.h"
+#include "pto/io/read_file.h"
+#include "pto/io/scene_proto_file.h"
 
 namespace pto::client {
 namespace {
@@ -33,11 +37,9 @@ struct CliError : std::runtime_error {
 };
 
 std::string readText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CliError(kExitInvalidInput, path + ": cannot read the file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  std::optional<std::string> text = io::readWholeFile(path);
+  if (!text) throw CliError(kExitInvalidInput, path + ": cannot read the file");
+  return std::move(*text);
 }
 
 void writeText(const std::string& path, const std::string& text) {
@@ -47,50 +49,8 @@ void writeText(const std::string& path, const std::string& text) {
   if (!out) throw CliError(kExitInvalidInput, path + ": cannot write the file");
 }
 
-template <typename Message>
-Message parseJsonFile(const std::string& path, const char* what) {
-  Message message;
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  const auto status = google::protobuf::util::JsonStringToMessage(readText(path), &message, options);
-  if (!status.ok()) {
-    throw CliError(kExitInvalidInput,
-                   path + ": not a valid " + what + ": " + std::string(status.message()));
-  }
-  return message;
-}
-
-/// A scene file, with a URDF that its arm names by `urdf_file` (relative to the scene file)
-/// read into `urdf`: servers never read files named in requests.
-pto::v1::Scene readSceneFile(const std::string& path) {
-  auto scene = parseJsonFile<pto::v1::Scene>(path, "scene");
-  if (scene.has_robot() && !scene.robot().arm().urdf_file().empty()) {
-    pto::v1::Arm* arm = scene.mutable_robot()->mutable_arm();
-    const std::filesystem::path named(arm->urdf_file());
-    const std::filesystem::path file =
-        named.is_absolute() ? named : std::filesystem::path(path).parent_path() / named;
-    std::ifstream in(file, std::ios::binary);
-    if (!in || std::filesystem::is_directory(file)) {
-      throw CliError(kExitInvalidInput, path + ": robot.arm.urdf_file: cannot read '" +
-                                            arm->urdf_file() + "' (looked for '" + file.string() +
-                                            "')");
-    }
-    std::ostringstream text;
-    text << in.rdbuf();
-    arm->set_urdf(text.str());
-    arm->clear_urdf_file();
-  }
-  return scene;
-}
-
 std::string toJson(const google::protobuf::Message& message, bool pretty) {
-  google::protobuf::util::JsonPrintOptions options;
-  options.preserve_proto_field_names = true;
-  options.add_whitespace = pretty;
-  std::string text;
-  (void)google::protobuf::util::MessageToJsonString(message, &text, options);
-  if (!pretty && !text.empty() && text.back() == '\n') text.pop_back();
-  return text;
+  return io::messageToJson(message, io::JsonStyle{pretty, /*every_field=*/false});
 }
 
 const char* codeName(grpc::StatusCode code) {
@@ -408,9 +368,12 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
 
   try {
     if (*render) {
-      const auto s = readSceneFile(file);
+      const auto s = io::loadSceneProtoFile(file);
       std::optional<pto::v1::PathTree> tree;
-      if (!tree_file.empty()) tree = parseJsonFile<pto::v1::PathTree>(tree_file, "path tree");
+      if (!tree_file.empty()) {
+        tree.emplace();
+        io::parseJsonMessage(readText(tree_file), tree_file, "path tree", &*tree);
+      }
       drawPicture(s, tree ? &*tree : nullptr, picture);
       out << "wrote " << picture << "\n";
       return kExitOk;
@@ -424,7 +387,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     }
     PtoClient& client = *connected;
     if (*scene_put) {
-      const auto s = readSceneFile(file);
+      const auto s = io::loadSceneProtoFile(file);
       const std::string scene_id = id.empty() ? sceneIdFor(s, file) : id;
       pto::v1::SceneInfo info;
       check(client.putScene(scene_id, s, &info), "scene put " + file);
@@ -469,7 +432,7 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
       pto::v1::PlanRequest request;
       std::optional<pto::v1::Scene> scene_for_picture;
       if (!file.empty()) {
-        *request.mutable_inline_scene() = readSceneFile(file);
+        *request.mutable_inline_scene() = io::loadSceneProtoFile(file);
         scene_for_picture = request.inline_scene();
       } else {
         request.mutable_stored()->set_scene_id(id);
@@ -577,6 +540,9 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   } catch (const CliError& e) {
     err << "pto: " << e.what() << "\n";
     return e.exit_code;
+  } catch (const core::InvalidInputError& e) {  // a scene or tree file that does not parse
+    err << "pto: " << e.what() << "\n";
+    return kExitInvalidInput;
   } catch (const std::exception& e) {
     err << "pto: " << e.what() << "\n";
     return kExitServer;

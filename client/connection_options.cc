@@ -1,18 +1,18 @@
 #include "pto/client/connection_options.h"
 
-#include <fstream>
-#include <sstream>
+#include <optional>
 #include <stdexcept>
+#include <utility>
+
+#include "pto/io/read_file.h"
 
 namespace pto::client {
 namespace {
 
 std::string readPem(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(std::string(what) + ": cannot read '" + path + "'");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  std::optional<std::string> text = io::readWholeFile(path);
+  if (!text) throw std::runtime_error(std::string(what) + ": cannot read '" + path + "'");
+  return std::move(*text);
 }
 
 }  // namespace

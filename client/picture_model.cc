@@ -9,10 +9,13 @@
 #include <utility>
 #include <vector>
 
+#include "pto/core/base/field_path.h"
+
 namespace pto::client::internal {
 namespace {
 
 using google::protobuf::RepeatedField;
+using pto::core::fieldItem;
 
 // Defaults documented in proto/pto/v1/scene.proto.
 constexpr double kDefaultBoundLow = -1.0;
@@ -36,10 +39,6 @@ constexpr double kDefaultPositionTolerance = 0.1;
 double finite(double value, const std::string& field) {
   if (!std::isfinite(value)) throwInvalid(field, "not a finite number");
   return value;
-}
-
-std::string indexed(const std::string& field, int i) {
-  return field + "[" + std::to_string(i) + "]";
 }
 
 void requireIndex(int index, int low, int count, const std::string& field, const char* what) {
@@ -93,7 +92,7 @@ Pose2 configurationPose(const RepeatedField<double>& values, const std::string& 
     throwInvalid(field, "a configuration needs at least 2 coordinates (x, y), got " +
                             std::to_string(values.size()));
   }
-  for (int i = 0; i < values.size(); ++i) finite(values[i], indexed(field, i));
+  for (int i = 0; i < values.size(); ++i) finite(values[i], fieldItem(field, i));
   Pose2 pose{{values[0], values[1]}, std::nullopt};
   if (has_yaw && values.size() >= 3) pose.yaw = values[2];
   return pose;
@@ -175,7 +174,7 @@ std::string goalLabel(const v1::Goal& goal, int index, int goal_count) {
 }
 
 GoalModel readGoal(const v1::Goal& goal, int index, int goal_count, bool has_yaw) {
-  const std::string field = indexed("scene.goals", index);
+  const std::string field = fieldItem("scene.goals", index);
   GoalModel model;
   model.label = goalLabel(goal, index, goal_count);
   if (goal.has_box()) {
@@ -201,7 +200,7 @@ std::vector<Point> readPath(const google::protobuf::RepeatedPtrField<v1::Configu
   std::vector<Point> points;
   for (int j = 0; j < path.size(); ++j) {
     points.push_back(
-        configurationPose(path[j].values(), indexed(field, j) + ".values", has_yaw).position);
+        configurationPose(path[j].values(), fieldItem(field, j) + ".values", has_yaw).position);
   }
   return points;
 }
@@ -214,11 +213,11 @@ NodeModel readNode(const v1::PathTreeNode& node, const std::string& field, int n
       configurationPose(node.configuration().values(), field + ".configuration.values", has_yaw);
   requireIndex(node.parent(), -1, node_count, field + ".parent", "nodes");
   for (int j = 0; j < node.children_size(); ++j) {
-    requireIndex(node.children(j), 1, node_count, indexed(field + ".children", j), "nodes");
+    requireIndex(node.children(j), 1, node_count, fieldItem(field + ".children", j), "nodes");
     model.children.push_back(node.children(j));
   }
   for (int j = 0; j < node.belief_size(); ++j) {
-    requireIndex(node.belief(j), 0, hypothesis_count, indexed(field + ".belief", j), "hypotheses");
+    requireIndex(node.belief(j), 0, hypothesis_count, fieldItem(field + ".belief", j), "hypotheses");
     model.belief.push_back(node.belief(j));
   }
   std::sort(model.belief.begin(), model.belief.end());
@@ -336,20 +335,20 @@ SceneModel readScene(const v1::Scene& scene) {
   model.id = scene.id();
   readRobot(scene.robot(), model);
   for (int i = 0; i < scene.obstacles_size(); ++i) {
-    if (auto outline = solidOutline(scene.obstacles(i), indexed("scene.obstacles", i))) {
+    if (auto outline = solidOutline(scene.obstacles(i), fieldItem("scene.obstacles", i))) {
       model.obstacles.push_back(std::move(*outline));
     }
   }
   for (int i = 0; i < scene.objects_size(); ++i) {
     const v1::UncertainObject& object = scene.objects(i);
-    const std::string field = indexed("scene.objects", i);
+    const std::string field = fieldItem("scene.objects", i);
     ObjectModel o;
     o.id = object.id();
     for (int j = 0; j < object.states_size(); ++j) {
       ObjectModel::State state;
       state.name = object.states(j).name();
       for (int k = 0; k < object.states(j).solids_size(); ++k) {
-        const std::string solid_field = indexed(indexed(field + ".states", j) + ".solids", k);
+        const std::string solid_field = fieldItem(fieldItem(field + ".states", j) + ".solids", k);
         if (auto outline = solidOutline(object.states(j).solids(k), solid_field)) {
           state.solids.push_back(std::move(*outline));
         }
@@ -379,11 +378,11 @@ TreeModel readTree(const v1::PathTree& tree, bool has_yaw) {
   model.unsolved.assign(static_cast<std::size_t>(hypothesis_count), false);
   for (int k = 0; k < node_count; ++k) {
     model.nodes.push_back(
-        readNode(tree.nodes(k), indexed("tree.nodes", k), node_count, hypothesis_count, has_yaw));
+        readNode(tree.nodes(k), fieldItem("tree.nodes", k), node_count, hypothesis_count, has_yaw));
   }
   for (int i = 0; i < tree.trajectories_size(); ++i) {
     const v1::HypothesisTrajectory& t = tree.trajectories(i);
-    const std::string field = indexed("tree.trajectories", i);
+    const std::string field = fieldItem("tree.trajectories", i);
     requireIndex(t.hypothesis(), 0, hypothesis_count, field + ".hypothesis", "hypotheses");
     if (node_count > 0) requireIndex(t.leaf(), 0, node_count, field + ".leaf", "nodes");
     TrajectoryModel tm;

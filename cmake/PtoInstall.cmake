@@ -2,15 +2,16 @@
 # client library as a CMake package: another project does
 #   find_package(pto CONFIG REQUIRED)
 #   target_link_libraries(app PRIVATE pto::client)
-# and gets pto::client with the generated proto code (pto::proto); its dependencies (Protobuf,
-# gRPC) are found by ptoConfig.cmake. The engine (pto::core) and the server are not installed as
+# and gets pto::client with the generated proto code (pto::proto messages, pto::proto_grpc services)
+# and the whole-file read it uses (pto::io_files); its dependencies (Protobuf, gRPC) are found by
+# ptoConfig.cmake. The engine (pto::core) and the server are not installed as
 # libraries: clients never link them.
 include(CMakePackageConfigHelpers)
 
 set(PTO_CMAKE_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/pto")
 
 install(TARGETS pto-server pto pto-plan RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS pto_client pto_proto EXPORT ptoTargets
+install(TARGETS pto_client pto_proto pto_proto_grpc pto_io_files EXPORT ptoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(FILES

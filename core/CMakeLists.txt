@@ -1,6 +1,13 @@
 # pto::core — the planning library. Depends on OMPL, FCL, Eigen, spdlog and (PTO_WITH_OSMESA) OSMesa.
 # Its folders are its layers (docs/architecture.md): base <- world <- robot <- collision, sensing
 # <- planning. testing/ is not part of it: pto::core_testing holds the test oracles.
+# pto::core_base — core/base's header-only part (errors.h, field_path.h, limits.h, check.h): the
+# typed input error and field paths, for the wire-level I/O (pto::io_wire) and the client side,
+# which do not link the engine.
+add_library(pto_core_base INTERFACE)
+add_library(pto::core_base ALIAS pto_core_base)
+target_include_directories(pto_core_base INTERFACE $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
+
 add_library(pto_core
   base/log.cc
   world/hypothesis_set.cc
@@ -30,7 +37,7 @@ add_library(pto::core ALIAS pto_core)
 target_include_directories(pto_core PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
 target_include_directories(pto_core SYSTEM PUBLIC ${OMPL_INCLUDE_DIRS})
 target_link_libraries(pto_core
-  PUBLIC Eigen3::Eigen ${OMPL_LIBRARIES} Threads::Threads
+  PUBLIC pto::core_base Eigen3::Eigen ${OMPL_LIBRARIES} Threads::Threads
   PRIVATE fcl spdlog::spdlog pto::build_flags)
 # URDF parsing (kinematic_chain.cc) only; no urdfdom types in core's headers.
 target_link_libraries(pto_core PRIVATE urdfdom::urdfdom_model)
@@ -51,7 +58,8 @@ add_library(pto_core_testing
 add_library(pto::core_testing ALIAS pto_core_testing)
 target_link_libraries(pto_core_testing
   PUBLIC pto::core
-  PRIVATE fcl pto::build_flags)
+  PRIVATE pto::io_files fcl pto::build_flags)
+target_compile_definitions(pto_core_testing PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(PTO_BUILD_TESTS)
   set(PTO_CORE_RENDERED_TESTS "")

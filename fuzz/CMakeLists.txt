@@ -5,9 +5,14 @@
 set(PTO_FUZZ_TARGETS scene_json_fuzz scene_proto_fuzz plan_request_fuzz)
 set(PTO_FUZZ_TEST_MUTATIONS 2000 CACHE STRING "Mutations each fuzz target runs in the test suite")
 
+# Each reads scenes through pto::io only; plan_request_fuzz also needs the server's request
+# resolution (pto::server), which returns gRPC statuses, so it alone links gRPC.
+set(PTO_FUZZ_LIBS_scene_json_fuzz pto::io)
+set(PTO_FUZZ_LIBS_scene_proto_fuzz pto::io)
+set(PTO_FUZZ_LIBS_plan_request_fuzz pto::server)
 foreach(target IN LISTS PTO_FUZZ_TARGETS)
   add_executable(${target} ${target}.cc)
-  target_link_libraries(${target} PRIVATE pto::server pto::build_flags)
+  target_link_libraries(${target} PRIVATE ${PTO_FUZZ_LIBS_${target}} pto::build_flags)
   target_compile_definitions(${target} PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   if(PTO_FUZZ_LIBFUZZER)
     target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
@@ -26,4 +31,4 @@ endforeach()
 
 # Regenerates corpus/*/ from scenes/ (run by hand; the output is committed).
 add_executable(pto-fuzz-corpus make_corpus.cc)
-target_link_libraries(pto-fuzz-corpus PRIVATE pto::server pto::build_flags)
+target_link_libraries(pto-fuzz-corpus PRIVATE pto::io pto::build_flags)

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <string>
 
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/v1/planner_service.pb.h"
 
 namespace {
@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
     const std::string name = entry.path().stem().string();
     fs::copy_file(entry.path(), corpus / "scene_json" / entry.path().filename(),
                   fs::copy_options::overwrite_existing);
-    const pto::v1::Scene scene = pto::server::loadSceneProtoFile(entry.path().string());
+    const pto::v1::Scene scene = pto::io::loadSceneProtoFile(entry.path().string());
     pto::v1::PlanRequest inline_request;
     *inline_request.mutable_inline_scene() = scene;
     inline_request.mutable_overrides()->set_max_vertices(5000);
@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
   }
   // Every JSON seed, shipped scene or regression input, also in wire form.
   for (const auto& entry : fs::directory_iterator(corpus / "scene_json")) {
-    const pto::v1::Scene scene = pto::server::loadSceneProtoFile(entry.path().string());
+    const pto::v1::Scene scene = pto::io::loadSceneProtoFile(entry.path().string());
     write(corpus / "scene_proto" / (entry.path().stem().string() + ".pb"),
           scene.SerializeAsString());
   }

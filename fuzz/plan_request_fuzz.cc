@@ -10,9 +10,9 @@
 #include <optional>
 
 #include "fuzz_support.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/server/in_memory_scene_registry.h"
 #include "pto/server/plan_request.h"
-#include "pto/server/scene_file.h"
 #include "pto/v1/planner_service.pb.h"
 
 namespace {
@@ -20,7 +20,7 @@ namespace {
 const pto::server::InMemorySceneRegistry& registry() {
   static const auto* const stored = [] {
     auto* r = new pto::server::InMemorySceneRegistry();
-    if (!r->put("doors", pto::server::loadSceneProtoFile(PTO_SOURCE_DIR "/scenes/doors.json"))) {
+    if (!r->put("doors", pto::io::loadSceneProtoFile(PTO_SOURCE_DIR "/scenes/doors.json"))) {
       std::fprintf(stderr, "plan_request_fuzz: cannot store scenes/doors.json\n");
       std::abort();
     }

@@ -6,7 +6,7 @@
 
 #include "fuzz_support.h"
 #include "pto/core/planning/problem.h"
-#include "pto/server/scene_conversion.h"
+#include "pto/io/scene_conversion.h"
 #include "pto/v1/scene.pb.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   pto::v1::Scene proto;
   if (!proto.ParseFromArray(data, static_cast<int>(size))) return 0;
   pto::fuzz::expectOnlyInvalidInput([&] {
-    (void)pto::core::Problem::create(pto::server::sceneFromProto(proto));
+    (void)pto::core::Problem::create(pto::io::sceneFromProto(proto));
   });
   return 0;
 }

@@ -1,4 +1,8 @@
-# pto::proto — the wire schema (package pto.v1) and the code protoc generates from it.
+# The wire schema (package pto.v1) and the code protoc generates from it, as two targets:
+#   pto::proto       the messages of every proto (libprotobuf only): what reads and writes scene and
+#                    path-tree files (pto::io_wire, pto::io) needs, without gRPC;
+#   pto::proto_grpc  the services' stubs and bases (*.grpc.pb.*) and the grpc.health.v1 client
+#                    (gRPC): the server and the client library.
 #
 # Scene files on disk are the proto's JSON mapping, so this is also the scene file format
 # (docs/scene-format.md). Generated code is not the project's own: it is compiled without
@@ -6,7 +10,7 @@
 # trip the project's warnings.
 
 # Messages only: protoc generates *.pb.h / *.pb.cc.
-set(PTO_PROTO_FILES
+set(PTO_PROTO_MESSAGE_FILES
   pto/v1/scene.proto
   pto/v1/path_tree.proto
 )
@@ -26,7 +30,7 @@ add_library(pto::proto ALIAS pto_proto)
 # Output paths follow the proto paths relative to this folder: pto/v1/scene.proto is included as
 # "pto/v1/scene.pb.h".
 protobuf_generate(TARGET pto_proto LANGUAGE cpp
-  PROTOS ${PTO_PROTO_FILES} ${PTO_GRPC_SERVICE_PROTO_FILES}
+  PROTOS ${PTO_PROTO_MESSAGE_FILES} ${PTO_GRPC_SERVICE_PROTO_FILES}
   IMPORT_DIRS "${CMAKE_CURRENT_SOURCE_DIR}"
   PROTOC_OUT_DIR "${PTO_PROTO_GEN_DIR}")
 
@@ -36,14 +40,18 @@ target_link_libraries(pto_proto PUBLIC protobuf::libprotobuf PRIVATE $<BUILD_INT
 set_target_properties(pto_proto PROPERTIES EXPORT_NAME proto)
 
 if(PTO_GRPC_SERVICE_PROTO_FILES)
+  add_library(pto_proto_grpc)
+  add_library(pto::proto_grpc ALIAS pto_proto_grpc)
   get_target_property(PTO_GRPC_CPP_PLUGIN gRPC::grpc_cpp_plugin LOCATION)
-  protobuf_generate(TARGET pto_proto LANGUAGE grpc
+  protobuf_generate(TARGET pto_proto_grpc LANGUAGE grpc
     PROTOS ${PTO_GRPC_SERVICE_PROTO_FILES}
     IMPORT_DIRS "${CMAKE_CURRENT_SOURCE_DIR}"
     PROTOC_OUT_DIR "${PTO_PROTO_GEN_DIR}"
     GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
     PLUGIN "protoc-gen-grpc=${PTO_GRPC_CPP_PLUGIN}")
-  target_link_libraries(pto_proto PUBLIC gRPC::grpc++)
+  target_link_libraries(pto_proto_grpc PUBLIC pto_proto gRPC::grpc++
+    PRIVATE $<BUILD_INTERFACE:pto::sanitizers>)
+  set_target_properties(pto_proto_grpc PROPERTIES EXPORT_NAME proto_grpc)
 
   # The standard health service's client stub (grpc.health.v1, from Debian's grpc-proto), for
   # clients and tests; the server side is gRPC's own default health service. (Reflection's
@@ -71,5 +79,5 @@ if(PTO_GRPC_SERVICE_PROTO_FILES)
     DEPENDS "${PTO_GRPC_PROTO_DIR}/grpc/health/v1/health.proto" protobuf::protoc
     COMMENT "Generating the grpc.health.v1 client code"
     VERBATIM)
-  target_sources(pto_proto PRIVATE ${PTO_HEALTH_OUT})
+  target_sources(pto_proto_grpc PRIVATE ${PTO_HEALTH_OUT})
 endif()

@@ -1,5 +1,5 @@
-# pto::server — the service side: conversion between the wire schema and core, scene files, the
-# scene registry and its gRPC service, the job manager.
+# pto::server — the service side: the scene registry and its gRPC service, the job manager and the
+# planner service. Conversion between the wire schema and core and scene files are pto::io (io/).
 add_library(pto_server
   bearer_auth.cc
   file_scene_registry.cc
@@ -11,8 +11,6 @@ add_library(pto_server
   plan_request.cc
   planner_service.cc
   pto_server.cc
-  scene_conversion.cc
-  scene_file.cc
   scene_index.cc
   scene_registry.cc
   scene_service.cc
@@ -21,14 +19,10 @@ add_library(pto_server
 )
 add_library(pto::server ALIAS pto_server)
 target_link_libraries(pto_server
-  PUBLIC pto::core pto::proto
-  PRIVATE OpenSSL::Crypto gRPC::grpc++_reflection httplib::httplib pto::build_flags)
+  PUBLIC pto::core pto::io pto::proto_grpc
+  PRIVATE pto::io_files OpenSSL::Crypto gRPC::grpc++_reflection httplib::httplib pto::build_flags)
 
 # ---- Executables ---------------------------------------------------------------------------------
-# pto-plan: plan one scene file in-process and print the path tree.
-add_executable(pto-plan pto_plan_main.cc)
-target_link_libraries(pto-plan PRIVATE pto::server pto::build_flags)
-
 # pto-server: the planning service (flags: pto-server --help).
 add_executable(pto-server pto_server_main.cc)
 target_link_libraries(pto-server PRIVATE pto::server pto::build_flags)
@@ -40,8 +34,6 @@ if(PTO_BUILD_TESTS)
       file_scene_registry_test.cc
       job_manager_test.cc
       metrics_test.cc
-      scene_conversion_test.cc
-      scene_file_test.cc
       scene_service_test.cc
       server_options_test.cc
     LIBS pto::server httplib::httplib)

@@ -5,7 +5,7 @@
 
 #include "pto/core/base/check.h"
 #include "pto/core/base/errors.h"
-#include "pto/server/scene_conversion.h"
+#include "pto/io/path_tree_conversion.h"
 
 namespace pto::server {
 namespace {
@@ -83,7 +83,7 @@ pto::v1::PlanImprovement improvementToProto(const JobSnapshot& snapshot) {
   PTO_DEMAND(snapshot.best != nullptr);
   const core::PathTree& tree = *snapshot.best;
   pto::v1::PlanImprovement m;
-  *m.mutable_tree() = pathTreeToProto(tree);
+  *m.mutable_tree() = io::pathTreeToProto(tree);
   m.set_elapsed(snapshot.best_elapsed);
   m.set_found_unix_micros(std::chrono::duration_cast<std::chrono::microseconds>(
                               snapshot.best_found.time_since_epoch())
@@ -101,7 +101,7 @@ pto::v1::PlanImprovement improvementToProto(const JobSnapshot& snapshot) {
 pto::v1::PlanFinal finalToProto(const JobSnapshot& s) {
   pto::v1::PlanFinal f;
   *f.mutable_progress() = progressToProto(s.progress);
-  if (s.best) *f.mutable_tree() = pathTreeToProto(*s.best);
+  if (s.best) *f.mutable_tree() = io::pathTreeToProto(*s.best);
   f.set_message(s.message);
   switch (s.state) {
     case JobState::kCancelled:

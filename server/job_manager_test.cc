@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_file.h"
 
 namespace pto::server {
 namespace {
@@ -15,7 +15,7 @@ using std::chrono::milliseconds;
 
 std::shared_ptr<const core::Problem> sceneProblem(const std::string& file, double time_budget,
                                                   std::uint64_t iterations) {
-  core::Scene scene = loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file);
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file);
   scene.planner.time_budget = time_budget;
   scene.planner.max_iterations = iterations;
   return core::Problem::create(scene);
@@ -121,7 +121,7 @@ TEST(JobManager, ManySmallJobsFinishWithCompleteTrees) {
 }
 
 TEST(JobManager, FailsAJobWhosePlannerCannotStartWithTheReason) {
-  core::Scene scene = loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/corridor.json");
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/corridor.json");
   scene.start = {4.0, 1.0};  // inside the wall
   JobManager manager(JobManager::Options{});
   auto job = manager.submit(core::Problem::create(scene));

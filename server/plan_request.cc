@@ -12,7 +12,7 @@
 #include <google/protobuf/message.h>
 
 #include "pto/core/base/errors.h"
-#include "pto/server/scene_conversion.h"
+#include "pto/io/scene_conversion.h"
 #include "pto/server/status_mapping.h"
 
 namespace pto::server {
@@ -328,7 +328,7 @@ grpc::Status resolvePlanRequest(const pto::v1::PlanRequest& request,
   options.set_max_memory_mb(memory);
 
   try {
-    out.problem = core::Problem::create(sceneFromProto(scene));
+    out.problem = core::Problem::create(io::sceneFromProto(scene));
   } catch (const core::InvalidInputError& e) {
     const std::string& field = e.field();
     const std::string message = std::string(e.what()).substr(field.size());  // ": ..."

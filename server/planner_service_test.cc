@@ -25,9 +25,9 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "pto/core/base/check.h"
 #include "pto/core/planning/planner.h"
+#include "pto/io/scene_conversion.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/server/pto_server.h"
-#include "pto/server/scene_conversion.h"
-#include "pto/server/scene_file.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 #include "pto/v1/scene_service.grpc.pb.h"
 
@@ -41,7 +41,7 @@ using std::chrono::seconds;
 constexpr auto kRpcTimeout = seconds(20);
 
 pto::v1::Scene loadSceneProto(const std::string& name) {
-  return loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + name);
+  return io::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + name);
 }
 
 const pto::v1::Scene& doors() {
@@ -852,7 +852,7 @@ TEST(PlannerServiceLoad, FiftyConcurrentSmallJobsFinishWithTheEnginesResults) {
   std::vector<double> expected(kSeeds);
   std::vector<bool> expected_complete(kSeeds);
   for (int seed = 0; seed < kSeeds; ++seed) {
-    core::Scene scene = sceneFromProto(doors());
+    core::Scene scene = io::sceneFromProto(doors());
     scene.planner.time_budget = 0.0;
     scene.planner.max_iterations = kIterations;
     scene.planner.seed = seed + 1;

@@ -1,14 +1,15 @@
 #include "pto/server/pto_server.h"
 
-#include <fstream>
-#include <sstream>
+#include <optional>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
 
 #include "pto/core/base/log.h"
+#include "pto/io/read_file.h"
 #include "pto/server/file_scene_registry.h"
 #include "pto/server/in_memory_scene_registry.h"
 
@@ -16,12 +17,10 @@ namespace pto::server {
 namespace {
 
 std::string readFile(const std::string& path, const std::string& flag) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(flag + ": cannot read '" + path + "'");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (text.str().empty()) throw std::runtime_error(flag + ": '" + path + "' is empty");
-  return text.str();
+  std::optional<std::string> text = io::readWholeFile(path);
+  if (!text) throw std::runtime_error(flag + ": cannot read '" + path + "'");
+  if (text->empty()) throw std::runtime_error(flag + ": '" + path + "' is empty");
+  return std::move(*text);
 }
 
 std::shared_ptr<grpc::ServerCredentials> credentials(const ServerOptions& o) {

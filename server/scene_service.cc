@@ -7,9 +7,9 @@
 
 #include "pto/core/base/errors.h"
 #include "pto/core/planning/problem.h"
+#include "pto/io/scene_conversion.h"
 #include "pto/server/bearer_auth.h"
 #include "pto/server/metrics.h"
-#include "pto/server/scene_conversion.h"
 #include "pto/server/status_mapping.h"
 
 namespace pto::server {
@@ -17,7 +17,7 @@ namespace {
 
 // Converts and validates the scene; returns its hypothesis count. Throws core::InvalidInputError.
 int validatedHypothesisCount(const pto::v1::Scene& scene) {
-  const auto problem = core::Problem::create(sceneFromProto(scene));
+  const auto problem = core::Problem::create(io::sceneFromProto(scene));
   return problem->hypotheses().size();
 }
 

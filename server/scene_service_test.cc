@@ -20,10 +20,10 @@
 #include <gtest/gtest.h>
 
 #include "pto/core/planning/problem.h"
+#include "pto/io/scene_conversion.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/server/file_scene_registry.h"
 #include "pto/server/in_memory_scene_registry.h"
-#include "pto/server/scene_conversion.h"
-#include "pto/server/scene_file.h"
 
 namespace pto::server {
 namespace {
@@ -34,7 +34,7 @@ using google::protobuf::util::MessageDifferencer;
 constexpr auto kRpcTimeout = std::chrono::seconds(5);
 
 pto::v1::Scene loadSceneProto(const std::string& name) {
-  return loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + name);
+  return io::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + name);
 }
 
 const pto::v1::Scene& doors() {
@@ -115,7 +115,7 @@ std::int64_t nowMillis() {
 }
 
 int expectedHypotheses(const pto::v1::Scene& scene) {
-  return core::Problem::create(sceneFromProto(scene))->hypotheses().size();
+  return core::Problem::create(io::sceneFromProto(scene))->hypotheses().size();
 }
 
 bool mentions(const grpc::Status& status, const std::string& text) {

@@ -5,7 +5,7 @@ if(PTO_WITH_OSMESA)
 endif()
 pto_add_test(NAME pto_scenes_test LABEL integration TIMEOUT 600
   SOURCES shipped_scenes_test.cc ${PTO_SCENES_RENDERED_TESTS}
-  LIBS pto::server pto::core_testing)
+  LIBS pto::io pto::core_testing)
 
 # The pto-server binary as a process: port 0, data directory, SIGTERM, restart.
 pto_add_test(NAME pto_server_process_test LABEL integration TIMEOUT 300
@@ -18,7 +18,7 @@ add_dependencies(pto_server_process_test pto-server)
 # The pto CLI against a pto-server process: every command and exit code.
 pto_add_test(NAME pto_cli_test LABEL integration TIMEOUT 300
   SOURCES cli_test.cc server_process.cc
-  LIBS pto::proto)
+  LIBS pto::proto pto::io_files)
 target_compile_definitions(pto_cli_test PRIVATE
   PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>" PTO_CLI_BINARY="$<TARGET_FILE:pto>")
 add_dependencies(pto_cli_test pto-server pto)
@@ -51,3 +51,18 @@ pto_add_test(NAME pto_bad_input_test LABEL integration TIMEOUT 300
 target_compile_definitions(pto_bad_input_test PRIVATE
   PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>" PTO_CLI_BINARY="$<TARGET_FILE:pto>")
 add_dependencies(pto_bad_input_test pto-server pto)
+
+# The binaries that only read scene files and plan link no gRPC (pto::io, not pto::server); pto-server,
+# which does, is the reference that shows the check sees it.
+set(PTO_NO_GRPC_BINARIES $<TARGET_FILE:pto-plan>)
+if(PTO_BUILD_BENCH)
+  list(APPEND PTO_NO_GRPC_BINARIES $<TARGET_FILE:pto-bench> $<TARGET_FILE:pto-core-benchmark>)
+endif()
+if(PTO_BUILD_FUZZ)
+  list(APPEND PTO_NO_GRPC_BINARIES $<TARGET_FILE:scene_json_fuzz> $<TARGET_FILE:scene_proto_fuzz>
+    $<TARGET_FILE:pto-fuzz-corpus>)
+endif()
+add_test(NAME Binaries.ReadingScenesLinksNoGrpc
+  COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/no_grpc_test.sh" $<TARGET_FILE:pto-server>
+    ${PTO_NO_GRPC_BINARIES})
+set_tests_properties(Binaries.ReadingScenesLinksNoGrpc PROPERTIES LABELS unit TIMEOUT 60)

@@ -18,10 +18,11 @@
 
 #include "pto/core/base/errors.h"
 #include "pto/core/planning/problem.h"
+#include "pto/io/scene_conversion.h"
+#include "pto/io/scene_file.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/server/in_memory_scene_registry.h"
 #include "pto/server/plan_request.h"
-#include "pto/server/scene_conversion.h"
-#include "pto/server/scene_file.h"
 #include "pto/v1/planner_service.pb.h"
 #include "server_process.h"
 
@@ -31,7 +32,7 @@ namespace {
 // Every rejection must come back within this.
 constexpr double kMaxSeconds = 5.0;
 
-v1::Scene doors() { return loadSceneProtoFile(PTO_SOURCE_DIR "/scenes/doors.json"); }
+v1::Scene doors() { return io::loadSceneProtoFile(PTO_SOURCE_DIR "/scenes/doors.json"); }
 
 std::string toJson(const v1::Scene& scene) {
   google::protobuf::util::JsonPrintOptions options;
@@ -59,7 +60,7 @@ std::string rejection(const std::function<void()>& body) {
 
 // As a scene file: JSON text through parseSceneJson, then Problem::create.
 std::string jsonRejection(const std::string& json) {
-  return rejection([&] { (void)core::Problem::create(parseSceneJson(json, "bad.json")); });
+  return rejection([&] { (void)core::Problem::create(io::parseSceneJson(json, "bad.json")); });
 }
 
 // As gRPC delivers it: the binary wire form, parsed, converted and compiled.
@@ -67,7 +68,7 @@ std::string wireRejection(const v1::Scene& scene) {
   return rejection([&] {
     v1::Scene parsed;
     ASSERT_TRUE(parsed.ParseFromString(scene.SerializeAsString()));
-    (void)core::Problem::create(sceneFromProto(parsed));
+    (void)core::Problem::create(io::sceneFromProto(parsed));
   });
 }
 

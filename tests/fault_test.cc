@@ -17,7 +17,7 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 #include "pto/v1/scene_service.grpc.pb.h"
 #include "server_process.h"
@@ -167,8 +167,8 @@ TEST_F(FaultTest, AClientKilledMidStreamStopsItsPlanButNotASubmittedJob) {
 }
 
 TEST_F(FaultTest, ServerKilledDuringSceneWritesKeepsAnIntactStore) {
-  const pto::v1::Scene big = pto::server::loadSceneProtoFile(kScenes + "door_chain_10.json");
-  const pto::v1::Scene small = pto::server::loadSceneProtoFile(kScenes + "corridor.json");
+  const pto::v1::Scene big = pto::io::loadSceneProtoFile(kScenes + "door_chain_10.json");
+  const pto::v1::Scene small = pto::io::loadSceneProtoFile(kScenes + "corridor.json");
   std::int64_t acknowledged = 0;
   for (int round = 0; round < 3; ++round) {
     auto s = start();
@@ -221,7 +221,7 @@ TEST_F(FaultTest, ManyStreamsAndABurstBeyondTheQueue) {
   auto s = start({"--workers", "1", "--max-queued", "4"});
   ASSERT_GT(port_, 0);
   pto::v1::PlanRequest request;
-  *request.mutable_inline_scene() = pto::server::loadSceneProtoFile(kScenes + "doors.json");
+  *request.mutable_inline_scene() = pto::io::loadSceneProtoFile(kScenes + "doors.json");
   request.mutable_overrides()->set_time_budget(8.0);
   pto::v1::Job job;
   {
@@ -290,7 +290,7 @@ TEST_F(FaultTest, AFullDiskGivesAClearErrorAndLosesNothing) {
     std::string dir;
     ~Unmount() { (void)std::system(("umount " + dir + " 2>/dev/null").c_str()); }
   } unmount{data()};
-  const pto::v1::Scene big = pto::server::loadSceneProtoFile(kScenes + "door_chain_10.json");
+  const pto::v1::Scene big = pto::io::loadSceneProtoFile(kScenes + "door_chain_10.json");
   std::int64_t acknowledged = 0;
   grpc::Status failure;
   {
@@ -333,7 +333,7 @@ TEST_F(FaultTest, AFullDiskGivesAClearErrorAndLosesNothing) {
 
 TEST_F(FaultTest, AJobAtItsMemoryOrGraphLimitStopsWithThatStatusAndItsBestTree) {
   pto::v1::PlanRequest request;
-  *request.mutable_inline_scene() = pto::server::loadSceneProtoFile(kScenes + "doors.json");
+  *request.mutable_inline_scene() = pto::io::loadSceneProtoFile(kScenes + "doors.json");
   request.mutable_overrides()->set_time_budget(30.0);
   request.mutable_overrides()->set_seed(2);
   for (const bool memory : {false, true}) {

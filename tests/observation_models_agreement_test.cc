@@ -25,10 +25,10 @@
 #include <gtest/gtest.h>
 
 #include "pto/core/collision/collision_world.h"
-#include "pto/core/sensing/geometric_observation_model.h"
 #include "pto/core/planning/problem.h"
+#include "pto/core/sensing/geometric_observation_model.h"
 #include "pto/core/sensing/rendered_observation_model.h"
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_file.h"
 
 namespace pto {
 namespace {
@@ -46,7 +46,7 @@ class ObservationModels : public ::testing::TestWithParam<const char*> {};
 TEST_P(ObservationModels, RenderedAndGeometricAgree) {
   const std::string file = GetParam();
   const auto problem =
-      core::Problem::create(server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file));
+      core::Problem::create(io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file));
   const core::Scene& scene = problem->scene();
   const core::HypothesisSpace& hyps = problem->hypotheses();
   core::GeometricObservationModel geometric(scene, hyps);

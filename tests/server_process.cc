@@ -10,9 +10,9 @@
 
 #include <cstdint>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <thread>
+
+#include "pto/io/read_file.h"
 
 namespace pto::testing {
 namespace {
@@ -159,11 +159,6 @@ std::string httpGet(int port, const std::string& path) {
   return response;
 }
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+std::string readFile(const std::string& path) { return io::readWholeFile(path).value_or(""); }
 
 }  // namespace pto::testing

@@ -15,7 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 #include "pto/v1/scene_service.grpc.pb.h"
 #include "server_process.h"
@@ -30,7 +30,7 @@ using std::chrono::milliseconds;
 
 
 pto::v1::Scene doors() {
-  return pto::server::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+  return pto::io::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
 }
 
 template <typename Context>

@@ -8,7 +8,8 @@
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/testing/tree_checker.h"
-#include "pto/server/scene_file.h"
+#include "pto/io/path_tree_conversion.h"
+#include "pto/io/scene_file.h"
 
 namespace pto {
 namespace {
@@ -27,7 +28,7 @@ class ShippedScene : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ShippedScene, IsSolvedCompletelyWithAValidTree) {
   const Case c = GetParam();
-  core::Scene scene = server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + c.file);
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + c.file);
   scene.planner.time_budget = 0.0;  // deterministic: iterations only
   scene.planner.max_iterations = c.iterations;
   scene.planner.seed = 1;
@@ -61,7 +62,7 @@ INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
 TEST(ShippedScene, WarehouseTreeLooksThroughTheWindowFirst) {
   // The window: x in [3.4, 4.6] in the wall y = 3 (sill 0.6 m, lintel 1.4 m). The tree's first
   // observation is taken in front of it, before the robot drives round the wall.
-  core::Scene scene = server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/warehouse.json");
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/warehouse.json");
   scene.planner.time_budget = 0.0;
   scene.planner.max_iterations = 3000;
   scene.planner.seed = 1;
@@ -81,12 +82,12 @@ TEST(ShippedScene, WarehouseTreeLooksThroughTheWindowFirst) {
 }
 
 TEST(ShippedScene, PathTreeJsonNamesEveryHypothesis) {
-  core::Scene scene = server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
   scene.planner.time_budget = 0.0;
   scene.planner.max_iterations = 300;
   const core::PlanResult r = core::Planner(core::Problem::create(scene)).solve();
   ASSERT_TRUE(r.tree);
-  const std::string json = server::pathTreeToJson(*r.tree);
+  const std::string json = io::pathTreeToJson(*r.tree);
   for (const auto& name : r.tree->hypothesis_names) {
     EXPECT_NE(json.find("\"" + name + "\""), std::string::npos) << name;
   }

@@ -1,8 +1,8 @@
 #include "pto/core/testing/test_scenes.h"
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
+
+#include "pto/io/read_file.h"
 
 namespace pto::core {
 
@@ -24,10 +24,7 @@ Solid box(double x, double y, double z, double sx, double sy, double sz, double 
 }
 
 std::string pandaUrdf() {
-  std::ifstream in(PTO_SOURCE_DIR "/scenes/robots/panda_mobile.urdf");
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
+  return pto::io::readWholeFile(PTO_SOURCE_DIR "/scenes/robots/panda_mobile.urdf").value_or("");
 }
 
 Scene emptyScene(RobotKind kind) {

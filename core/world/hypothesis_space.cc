@@ -6,6 +6,7 @@
 #include <unordered_set>
 
 #include "pto/core/base/errors.h"
+#include "pto/core/base/field_path.h"
 #include "pto/core/base/limits.h"
 
 namespace pto::core {
@@ -40,12 +41,12 @@ HypothesisSpace::HypothesisSpace(const Scene& scene) {
     for (std::size_t i = 0; i < assignment.size(); ++i) {
       const int o = objectIndex(assignment[i].object);
       if (o < 0) {
-        throw InvalidInputError(field + "[" + std::to_string(i) + "].object",
+        throw InvalidInputError(fieldItem(field, i) + ".object",
                                 "unknown object '" + assignment[i].object + "'");
       }
       const int s = stateIndex(o, assignment[i].state);
       if (s < 0) {
-        throw InvalidInputError(field + "[" + std::to_string(i) + "].state",
+        throw InvalidInputError(fieldItem(field, i) + ".state",
                                 "object '" + assignment[i].object + "' has no state '" +
                                     assignment[i].state + "'");
       }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pto/core/base/errors.h"
+#include "pto/core/base/field_path.h"
 #include "pto/core/robot/kinematic_chain.h"
 #include "pto/core/base/limits.h"
 
@@ -21,14 +22,6 @@ namespace {
 using limits::kSumTolerance;
 
 // ----- Field paths and messages -----------------------------------------------------------------
-
-std::string member(const std::string& path, const char* name) {
-  return path.empty() ? std::string(name) : path + "." + name;
-}
-
-std::string item(const std::string& path, std::size_t i) {
-  return path + "[" + std::to_string(i) + "]";
-}
 
 std::string num(double v) {
   char buffer[32];
@@ -66,33 +59,33 @@ void requireIntInRange(int v, int low, int high, const std::string& field) {
 }
 
 void checkVector3(const Eigen::Vector3d& v, const std::string& path) {
-  requireFinite(v.x(), member(path, "x"));
-  requireFinite(v.y(), member(path, "y"));
-  requireFinite(v.z(), member(path, "z"));
+  requireFinite(v.x(), fieldMember(path, "x"));
+  requireFinite(v.y(), fieldMember(path, "y"));
+  requireFinite(v.z(), fieldMember(path, "z"));
 }
 
 void checkPose(const Pose& pose, const std::string& path) {
-  checkVector3(pose.position, member(path, "position"));
-  requireFinite(pose.roll, member(path, "roll"));
-  requireFinite(pose.pitch, member(path, "pitch"));
-  requireFinite(pose.yaw, member(path, "yaw"));
+  checkVector3(pose.position, fieldMember(path, "position"));
+  requireFinite(pose.roll, fieldMember(path, "roll"));
+  requireFinite(pose.pitch, fieldMember(path, "pitch"));
+  requireFinite(pose.yaw, fieldMember(path, "yaw"));
 }
 
 void checkShape(const Shape& shape, const std::string& path) {
   switch (shape.type) {
     case ShapeType::kBox: {
-      const std::string size = member(member(path, "box"), "size");
-      requirePositive(shape.size.x(), member(size, "x"));
-      requirePositive(shape.size.y(), member(size, "y"));
-      requirePositive(shape.size.z(), member(size, "z"));
+      const std::string size = fieldMember(fieldMember(path, "box"), "size");
+      requirePositive(shape.size.x(), fieldMember(size, "x"));
+      requirePositive(shape.size.y(), fieldMember(size, "y"));
+      requirePositive(shape.size.z(), fieldMember(size, "z"));
       return;
     }
     case ShapeType::kCylinder:
-      requirePositive(shape.radius, member(member(path, "cylinder"), "radius"));
-      requirePositive(shape.length, member(member(path, "cylinder"), "length"));
+      requirePositive(shape.radius, fieldMember(fieldMember(path, "cylinder"), "radius"));
+      requirePositive(shape.length, fieldMember(fieldMember(path, "cylinder"), "length"));
       return;
     case ShapeType::kSphere:
-      requirePositive(shape.radius, member(member(path, "sphere"), "radius"));
+      requirePositive(shape.radius, fieldMember(fieldMember(path, "sphere"), "radius"));
       return;
   }
   fail(path, "unknown shape type");
@@ -101,7 +94,7 @@ void checkShape(const Shape& shape, const std::string& path) {
 // `path` is the solid's own path, e.g. "obstacles[3]".
 void checkSolid(const Solid& solid, const std::string& path) {
   checkShape(solid.shape, path);
-  checkPose(solid.pose, member(path, "pose"));
+  checkPose(solid.pose, fieldMember(path, "pose"));
 }
 
 bool isCar(RobotKind kind) { return kind == RobotKind::kReedsShepp || kind == RobotKind::kDubins; }
@@ -128,7 +121,7 @@ class SceneChecker {
     checkRobot();
     checkSizeCaps();
     for (std::size_t i = 0; i < scene_.obstacles.size(); ++i) {
-      checkSolid(scene_.obstacles[i], item("obstacles", i));
+      checkSolid(scene_.obstacles[i], fieldItem("obstacles", i));
     }
     checkObjects();
     checkHypotheses();
@@ -223,7 +216,7 @@ class SceneChecker {
                         std::to_string(arm.joint_weights.size()));
       }
       for (std::size_t k = 0; k < arm.joint_weights.size(); ++k) {
-        requirePositive(arm.joint_weights[k], item(wpath, k));
+        requirePositive(arm.joint_weights[k], fieldItem(wpath, k));
       }
     }
   }
@@ -242,7 +235,7 @@ class SceneChecker {
     for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
       const UncertainObject& object = scene_.objects[i];
       if (object.states.size() > limits::kMaxStatesPerObject) {
-        fail(item("objects", i) + ".states",
+        fail(fieldItem("objects", i) + ".states",
              "at most " + std::to_string(limits::kMaxStatesPerObject) + " states, got " +
                  std::to_string(object.states.size()));
       }
@@ -274,7 +267,7 @@ class SceneChecker {
     state_index_.resize(scene_.objects.size());
     for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
       const UncertainObject& object = scene_.objects[i];
-      const std::string path = item("objects", i);
+      const std::string path = fieldItem("objects", i);
       if (object.id.empty()) fail(path + ".id", "is required");
       if (!object_index_.emplace(object.id, i).second) {
         fail(path + ".id", "duplicate object id " + quoted(object.id));
@@ -286,14 +279,14 @@ class SceneChecker {
       bool has_geometry = false;
       for (std::size_t k = 0; k < object.states.size(); ++k) {
         const ObjectState& state = object.states[k];
-        const std::string state_path = item(path + ".states", k);
+        const std::string state_path = fieldItem(path + ".states", k);
         if (state.name.empty()) fail(state_path + ".name", "is required");
         if (!state_index_[i].emplace(state.name, k).second) {
           fail(state_path + ".name",
                "duplicate state name " + quoted(state.name) + " in object " + quoted(object.id));
         }
         for (std::size_t m = 0; m < state.solids.size(); ++m) {
-          checkSolid(state.solids[m], item(state_path + ".solids", m));
+          checkSolid(state.solids[m], fieldItem(state_path + ".solids", m));
         }
         has_geometry = has_geometry || !state.solids.empty();
       }
@@ -313,7 +306,7 @@ class SceneChecker {
     constexpr std::size_t kUnset = static_cast<std::size_t>(-1);
     std::vector<std::size_t> combination(scene_.objects.size(), kUnset);
     for (std::size_t j = 0; j < states.size(); ++j) {
-      const std::string a = item(path, j);
+      const std::string a = fieldItem(path, j);
       const std::size_t object = lookUpObject(states[j].object, a + ".object");
       const std::size_t state = lookUpState(object, states[j].state, a + ".state");
       if (combination[object] != kUnset) {
@@ -361,7 +354,7 @@ class SceneChecker {
         return;
       case HypothesisGeneration::kAllCombinationsExcept:
         for (std::size_t i = 0; i < h.excluded.size(); ++i) {
-          checkCombination(h.excluded[i], item("hypotheses.excluded", i) + ".states");
+          checkCombination(h.excluded[i], fieldItem("hypotheses.excluded", i) + ".states");
         }
         return;
       case HypothesisGeneration::kExactlyOnePresent:
@@ -396,14 +389,14 @@ class SceneChecker {
     double sum = 0.0;
     for (std::size_t i = 0; i < list.size(); ++i) {
       const HypothesisSpec& spec = list[i];
-      const std::string p = item(path, i);
+      const std::string p = fieldItem(path, i);
       if (spec.name.empty()) fail(p + ".name", "is required");
       if (!hypothesis_names_.insert(spec.name).second) {
         fail(p + ".name", "duplicate hypothesis name " + quoted(spec.name));
       }
       const auto world = worlds.emplace(checkCombination(spec.states, p + ".states"), i);
       if (!world.second) {
-        fail(p + ".states", "the same world as " + item(path, world.first->second) + " (" +
+        fail(p + ".states", "the same world as " + fieldItem(path, world.first->second) + " (" +
                                 quoted(list[world.first->second].name) + ")");
       }
       requireNonNegative(spec.probability, p + ".probability");
@@ -415,7 +408,7 @@ class SceneChecker {
     }
     if (zero == list.size()) return;  // uniform prior
     if (zero > 0) {
-      fail(item(path, first_zero) + ".probability",
+      fail(fieldItem(path, first_zero) + ".probability",
            "is 0 while other hypotheses have priors: give every hypothesis a prior > 0, or none");
     }
     if (std::abs(sum - 1.0) > kSumTolerance) {
@@ -429,7 +422,7 @@ class SceneChecker {
       fail("start", "must have " + std::to_string(dimension_) + " coordinates, got " +
                         std::to_string(start.size()));
     }
-    for (std::size_t k = 0; k < start.size(); ++k) requireFinite(start[k], item("start", k));
+    for (std::size_t k = 0; k < start.size(); ++k) requireFinite(start[k], fieldItem("start", k));
     const Bounds2& b = scene_.robot.bounds;
     if (start[0] < b.x_min || start[0] > b.x_max) {
       fail("start[0]", "x " + num(start[0]) + " is outside robot.bounds [" + num(b.x_min) + ", " +
@@ -444,7 +437,7 @@ class SceneChecker {
       for (int j = 0; j < chain_->dof(); ++j) {
         const double q = start[base + static_cast<std::size_t>(j)];
         if (q < chain_->lowerLimit(j) || q > chain_->upperLimit(j)) {
-          fail(item("start", base + static_cast<std::size_t>(j)),
+          fail(fieldItem("start", base + static_cast<std::size_t>(j)),
                "joint " + quoted(chain_->jointName(j)) + " at " + num(q) +
                    " is outside its limits [" + num(chain_->lowerLimit(j)) + ", " +
                    num(chain_->upperLimit(j)) + "]");
@@ -458,7 +451,7 @@ class SceneChecker {
       fail(path, "must have " + std::to_string(dimension_) + " coordinates, got " +
                      std::to_string(q.size()));
     }
-    for (std::size_t k = 0; k < q.size(); ++k) requireFinite(q[k], item(path, k));
+    for (std::size_t k = 0; k < q.size(); ++k) requireFinite(q[k], fieldItem(path, k));
   }
 
   void checkGoals() const {
@@ -467,7 +460,7 @@ class SceneChecker {
     std::set<std::string> names;
     for (std::size_t i = 0; i < scene_.goals.size(); ++i) {
       const Goal& goal = scene_.goals[i];
-      const std::string path = item("goals", i);
+      const std::string path = fieldItem("goals", i);
       if (!goal.name.empty() && !names.insert(goal.name).second) {
         fail(path + ".name", "duplicate goal name " + quoted(goal.name));
       }
@@ -493,7 +486,7 @@ class SceneChecker {
           checkCoordinates(goal.box_max, p + ".max");
           for (std::size_t k = 0; k < 2; ++k) {
             if (goal.box_min[k] > goal.box_max[k]) {
-              fail(item(p + ".min", k), "must be <= max[" + std::to_string(k) + "] (" +
+              fail(fieldItem(p + ".min", k), "must be <= max[" + std::to_string(k) + "] (" +
                                             num(goal.box_max[k]) + "), got " +
                                             num(goal.box_min[k]));
             }
@@ -525,16 +518,16 @@ class SceneChecker {
     const bool explicit_names = scene_.hypotheses.generation == HypothesisGeneration::kExplicit;
     for (std::size_t k = 0; k < goal.hypotheses.size(); ++k) {
       const std::string& name = goal.hypotheses[k];
-      if (name.empty()) fail(item(path + ".hypotheses", k), "empty hypothesis name");
+      if (name.empty()) fail(fieldItem(path + ".hypotheses", k), "empty hypothesis name");
       // Generated hypotheses' names are resolved by HypothesisSpace.
       if (explicit_names && hypothesis_names_.count(name) == 0) {
-        fail(item(path + ".hypotheses", k), "unknown hypothesis " + quoted(name));
+        fail(fieldItem(path + ".hypotheses", k), "unknown hypothesis " + quoted(name));
       }
     }
     std::vector<std::size_t> required(scene_.objects.size(), static_cast<std::size_t>(-1));
     std::vector<std::size_t> where(scene_.objects.size(), 0);
     for (std::size_t k = 0; k < goal.when.size(); ++k) {
-      const std::string c = item(path + ".when", k);
+      const std::string c = fieldItem(path + ".when", k);
       const std::size_t object = lookUpObject(goal.when[k].object, c + ".object");
       const std::size_t state = lookUpState(object, goal.when[k].state, c + ".state");
       if (required[object] != static_cast<std::size_t>(-1) && required[object] != state) {
@@ -603,7 +596,9 @@ class SceneChecker {
         fail(wpath, "must have " + std::to_string(weighted) + " weights, got " +
                         std::to_string(weights.size()));
       }
-      for (std::size_t k = 0; k < weights.size(); ++k) requirePositive(weights[k], item(wpath, k));
+      for (std::size_t k = 0; k < weights.size(); ++k) {
+        requirePositive(weights[k], fieldItem(wpath, k));
+      }
     }
     requireNonNegative(o.cost.observation, "planner.cost.observation");
     if (o.shortcut_rounds < 0) {

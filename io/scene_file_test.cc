@@ -1,4 +1,4 @@
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_file.h"
 
 #include <cstdio>
 #include <filesystem>
@@ -10,8 +10,9 @@
 #include <gtest/gtest.h>
 
 #include "pto/core/base/errors.h"
+#include "pto/io/scene_proto_file.h"
 
-namespace pto::server {
+namespace pto::io {
 namespace {
 
 using core::InvalidInputError;
@@ -311,21 +312,5 @@ TEST(SceneFile, RejectsMobileManipulatorWithoutUrdf) {
   EXPECT_NE(message.find("required"), std::string::npos) << message;
 }
 
-TEST(PathTreeJson, PrintsSnakeCaseWithDefaults) {
-  core::PathTree tree;
-  tree.hypothesis_names = {"only"};
-  tree.priors = {1.0};
-  core::PathTreeNode root;
-  root.configuration = {0.0, 0.0, 0.0};
-  root.belief = {0};
-  tree.nodes.push_back(root);
-  const std::string json = pathTreeToJson(tree);
-  EXPECT_NE(json.find("\"hypothesis_names\": ["), std::string::npos) << json;
-  EXPECT_NE(json.find("\"expected_cost\": 0"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"parent\": -1"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"kind\": \"START\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"trajectories\": []"), std::string::npos) << json;
-}
-
 }  // namespace
-}  // namespace pto::server
+}  // namespace pto::io

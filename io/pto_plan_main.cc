@@ -13,7 +13,8 @@
 #include "pto/core/base/log.h"
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
-#include "pto/server/scene_file.h"
+#include "pto/io/path_tree_conversion.h"
+#include "pto/io/scene_file.h"
 
 namespace {
 
@@ -85,7 +86,7 @@ int main(int argc, char** argv) {
   pto::core::log::setLevel(pto::core::log::Level::kWarn);
   pto::core::log::routeOmplMessages();
   try {
-    pto::core::Scene scene = pto::server::loadSceneFile(scene_path);
+    pto::core::Scene scene = pto::io::loadSceneFile(scene_path);
     if (time_budget >= 0.0) scene.planner.time_budget = time_budget;
     if (seed >= 0) scene.planner.seed = static_cast<std::uint64_t>(seed);
     if (iterations >= 0) scene.planner.max_iterations = static_cast<std::uint64_t>(iterations);
@@ -125,7 +126,7 @@ int main(int argc, char** argv) {
     }
     if (!out_path.empty()) {
       std::ofstream out(out_path);
-      out << pto::server::pathTreeToJson(tree) << "\n";
+      out << pto::io::pathTreeToJson(tree) << "\n";
       if (!out) {
         std::fprintf(stderr, "error: cannot write %s\n", out_path.c_str());
         return 3;

@@ -1,7 +1,7 @@
 #pragma once
 
-// Conversion between the wire schema (pto.v1, proto/pto/v1/*.proto) and core's domain types: the
-// one place that maps one onto the other.
+// Conversion between the wire schema's scene (pto.v1.Scene, proto/pto/v1/scene.proto) and core's
+// domain type: the one place that maps one onto the other. (Path trees: path_tree_conversion.h.)
 //
 // From the wire: absent optional fields and absent messages keep core's defaults, and enum
 // zero values (..._UNSPECIFIED) map to core's defaults. Structurally impossible input (an enum
@@ -13,19 +13,12 @@
 // the reader's defaults. Only the active alternative of a oneof is written (a disk footprint's
 // box size, a box's radius and the like are dropped).
 
-#include "pto/core/planning/path_tree.h"
 #include "pto/core/world/scene.h"
-#include "pto/v1/path_tree.pb.h"
 #include "pto/v1/scene.pb.h"
 
-namespace pto::server {
+namespace pto::io {
 
 [[nodiscard]] core::Scene sceneFromProto(const pto::v1::Scene& proto);
 [[nodiscard]] pto::v1::Scene sceneToProto(const core::Scene& scene);
 
-[[nodiscard]] pto::v1::PathTree pathTreeToProto(const core::PathTree& tree);
-/// For round-trip tests and clients written in C++; throws InvalidInputError on a node kind that
-/// is unspecified or unknown.
-[[nodiscard]] core::PathTree pathTreeFromProto(const pto::v1::PathTree& proto);
-
-}  // namespace pto::server
+}  // namespace pto::io
