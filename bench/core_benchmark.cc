@@ -21,7 +21,7 @@
 #include "pto/core/planning/sampler.h"
 #include "pto/core/planning/shortcutter.h"
 #include "pto/core/robot/configuration_space.h"
-#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/sensing/ray_cast_observation_model.h"
 #include "pto/core/sensing/observation_model.h"
 #include "pto/core/testing/test_scenes.h"
 #include "pto/core/world/hypothesis_space.h"
@@ -158,7 +158,7 @@ struct SolvedRoadmap {
   std::shared_ptr<const Problem> problem;
   ConfigurationSpace space;
   CollisionWorld collision;
-  GeometricObservationModel observation;
+  RayCastObservationModel observation;
   Roadmap roadmap;
   BeliefSolver solver;
   std::vector<CollisionWorld::Clearance> clearances;
@@ -371,7 +371,7 @@ void BM_Observe(benchmark::State& state) {
     return;
 #endif
   } else {
-    model = std::make_unique<GeometricObservationModel>(problem->scene(), problem->hypotheses());
+    model = std::make_unique<RayCastObservationModel>(problem->scene(), problem->hypotheses());
   }
   // The first query creates the GL context: not part of the per-query cost.
   benchmark::DoNotOptimize(model->observe(poses[0][0], poses[0][1], poses[0][2]));

@@ -3,7 +3,7 @@
 // sizes, observation queries and renders, the time split and peak memory. Each run is a forked
 // child process, so its peak resident memory (ru_maxrss) is its own.
 //
-//   pto-bench [--seeds 10] [--time 5] [--connection radius|knearest] [--gamma 1.0]
+//   pto-bench [--seeds 10] [--time 5] [--connection radius|k_nearest] [--gamma 1.0]
 //             [--sampler-camera 0,0.5] [--csv out.csv] [--ompl-log out.log] [--plot out/bench]
 //             scenes/doors.json scenes/parking.json
 //
@@ -67,11 +67,11 @@ std::vector<std::string> settings(const pto::core::Scene& s) {
           "sampler.camera = " + std::to_string(p.sampler.camera),
           std::string("sampler.start_views = ") + (p.sampler.start_views ? "1" : "0"),
           std::string("connection = ") +
-              (p.connection == pto::core::ConnectionRule::kRadius ? "radius" : "knearest"),
+              (p.connection == pto::core::ConnectionRule::kRadius ? "radius" : "k_nearest"),
           "gamma_factor = " + gamma.str(),
           std::string("observation_model = ") +
               (p.observation_model == pto::core::ObservationModelKind::kRendered ? "rendered"
-                                                                                  : "raycast")};
+                                                                                  : "ray_cast")};
 }
 
 /// Per-run costs at grid time k, +inf for runs without a complete tree by then.
@@ -221,13 +221,15 @@ int main(int argc, char** argv) {
   bool start_views = false;
   bool stop_at_first = false;
   app.add_option("scenes", scenes, "scene files")->required();
-  app.add_option("--observation", observation, "raycast or rendered (default: the scene's)");
+  app.add_option("--observation", observation, "ray_cast or rendered (default: the scene's)")
+      ->check(CLI::IsMember({"ray_cast", "raycast", "rendered"}));
   app.add_flag("--start-views", start_views, "add the camera views from the start position");
   app.add_flag("--stop-at-first-complete", stop_at_first,
                "end each run at its first complete tree (the scaling study)");
   app.add_option("--seeds", seeds, "seeds per scene and configuration (1..N)");
   app.add_option("--time", time_budget, "time budget per run, seconds (default: the scene's)");
-  app.add_option("--connection", connection, "radius or knearest (default: the scene's)");
+  app.add_option("--connection", connection, "radius or k_nearest (default: the scene's)")
+      ->check(CLI::IsMember({"radius", "k_nearest", "knearest"}));
   app.add_option("--gamma", gamma, "gamma_factor (default: the scene's)");
   app.add_option("--sampler-camera", cameras,
                  "fractions of camera samples, one configuration each, comma separated "
@@ -257,10 +259,16 @@ int main(int argc, char** argv) {
     }
     if (time_budget >= 0.0) base.planner.time_budget = time_budget;
     if (connection == "radius") base.planner.connection = pto::core::ConnectionRule::kRadius;
-    if (connection == "knearest") base.planner.connection = pto::core::ConnectionRule::kKNearest;
+    // "knearest" is the spelling before k_nearest (the proto's K_NEAREST), still accepted.
+    if (connection == "k_nearest" || connection == "knearest") {
+      base.planner.connection = pto::core::ConnectionRule::kKNearest;
+    }
     if (gamma > 0.0) base.planner.gamma_factor = gamma;
     using pto::core::ObservationModelKind;
-    if (observation == "raycast") base.planner.observation_model = ObservationModelKind::kRayCast;
+    // "raycast" is the spelling before ray_cast (the proto's RAY_CAST), still accepted.
+    if (observation == "ray_cast" || observation == "raycast") {
+      base.planner.observation_model = ObservationModelKind::kRayCast;
+    }
     if (observation == "rendered") base.planner.observation_model = ObservationModelKind::kRendered;
     if (start_views) base.planner.sampler.start_views = true;
     if (stop_at_first) base.planner.stop_at_first_complete = true;

@@ -21,7 +21,7 @@ add_library(pto_core
   robot/self_collision.cc
   collision/collision_world.cc
   collision/fcl_geometry.cc
-  sensing/geometric_observation_model.cc
+  sensing/ray_cast_observation_model.cc
   sensing/observation_model.cc
   sensing/ray_caster.cc
   planning/belief_solver.cc
@@ -77,7 +77,7 @@ if(PTO_BUILD_TESTS)
       robot/kinematic_chain_test.cc
       robot/self_collision_test.cc
       collision/collision_world_test.cc
-      sensing/geometric_observation_model_test.cc
+      sensing/ray_cast_observation_model_test.cc
       sensing/ray_caster_test.cc
       planning/arm_planning_test.cc
       planning/belief_solver_test.cc

@@ -26,7 +26,7 @@
 
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/planning/problem.h"
-#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/sensing/ray_cast_observation_model.h"
 #include "pto/core/sensing/rendered_observation_model.h"
 #include "pto/io/scene_file.h"
 
@@ -43,13 +43,13 @@ Partition canonical(const std::vector<core::OutcomeClass>& classes) {
 
 class ObservationModels : public ::testing::TestWithParam<const char*> {};
 
-TEST_P(ObservationModels, RenderedAndGeometricAgree) {
+TEST_P(ObservationModels, RenderedAndRayCastAgree) {
   const std::string file = GetParam();
   const auto problem =
       core::Problem::create(io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file));
   const core::Scene& scene = problem->scene();
   const core::HypothesisSpace& hyps = problem->hypotheses();
-  core::GeometricObservationModel geometric(scene, hyps);
+  core::RayCastObservationModel geometric(scene, hyps);
   core::RenderedObservationModel rendered(scene, hyps);
   core::CollisionWorld collision(scene, hyps);
 

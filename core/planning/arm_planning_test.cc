@@ -13,7 +13,7 @@
 #include "pto/core/robot/arm_model.h"
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/robot/configuration_space.h"
-#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/sensing/ray_cast_observation_model.h"
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/robot/self_collision.h"
@@ -214,7 +214,7 @@ TEST(ArmCamera, LooksForwardFromTheHandAndTheBodyHidesWhatIsBehindIt) {
   EXPECT_GT(cam.linear()(0, 0), 0.95);
   EXPECT_NEAR(cam.linear()(2, 1), 0.0, 0.05);
   EXPECT_GT(cam.translation().z(), 0.6);
-  GeometricObservationModel model(problem->scene(), problem->hypotheses());
+  RayCastObservationModel model(problem->scene(), problem->hypotheses());
   const auto body = arm.bodySolids(true);
   EXPECT_FALSE(body.empty());
   EXPECT_EQ(model.observeFrom(cam, body).size(), 2U) << "the item ahead is seen";

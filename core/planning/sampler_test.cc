@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "pto/core/collision/collision_world.h"
-#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/sensing/ray_cast_observation_model.h"
 #include "pto/core/testing/test_scenes.h"
 
 namespace pto::core {
@@ -66,7 +66,7 @@ Rates seenRates(const Scene& scene, int samples) {
   const auto problem = Problem::create(scene);
   ConfigurationSpace space(scene.robot, scene.planner.cost);
   CollisionWorld world(scene, problem->hypotheses());
-  GeometricObservationModel camera(scene, problem->hypotheses());
+  RayCastObservationModel camera(scene, problem->hypotheses());
   Sampler sampler(*problem, space, 21);
   std::mt19937_64 pick(4);
   std::uniform_int_distribution<int> object(0, static_cast<int>(scene.objects.size()) - 1);
@@ -107,7 +107,7 @@ TEST(Sampler, StartViewsFaceEachObjectFromTheStart) {
   Scene scene = testing::twoDoorScene();
   const auto problem = Problem::create(scene);
   ConfigurationSpace space(scene.robot, scene.planner.cost);
-  GeometricObservationModel camera(scene, problem->hypotheses());
+  RayCastObservationModel camera(scene, problem->hypotheses());
   Sampler sampler(*problem, space, 1);
   const auto views = sampler.startViews();
   ASSERT_EQ(views.size(), scene.objects.size());

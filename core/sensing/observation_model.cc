@@ -3,7 +3,7 @@
 #include <map>
 
 #include "pto/core/base/errors.h"
-#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/sensing/ray_cast_observation_model.h"
 #ifdef PTO_WITH_OSMESA
 #include "pto/core/sensing/rendered_observation_model.h"
 #endif
@@ -49,7 +49,7 @@ std::unique_ptr<ObservationModel> makeObservationModel(const Scene& scene,
                             "the rendered camera model is not available in this build");
 #endif
   }
-  return std::make_unique<GeometricObservationModel>(scene, hypotheses);
+  return std::make_unique<RayCastObservationModel>(scene, hypotheses);
 }
 
 }  // namespace pto::core

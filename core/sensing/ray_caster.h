@@ -8,7 +8,7 @@
 
 namespace pto::core {
 
-/// Segment queries against solids (boxes, cylinders, spheres), for the geometric camera.
+/// Segment queries against solids (boxes, cylinders, spheres), for the ray-cast camera (RayCastObservationModel).
 /// Immutable after construction; thread safe.
 class RayCaster {
  public:

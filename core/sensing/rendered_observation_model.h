@@ -25,7 +25,7 @@ struct IdImage {
   std::vector<int> pixels;
 };
 
-/// The rendered camera (OSMesa, llvmpipe on the CPU). Same camera as GeometricObservationModel:
+/// The rendered camera (OSMesa, llvmpipe on the CPU). Same camera as RayCastObservationModel:
 /// camera frame = robot pose (x, y, yaw at z = 0) * camera.mount, optical axis +x, image right -y,
 /// up +z; horizontal_fov_deg with the vertical field of view from the image aspect; near and far
 /// clip the depth along the optical axis.
@@ -33,7 +33,7 @@ struct IdImage {
 /// The image of hypothesis h: the static solids in a background id and each uncertain object's
 /// solids of its state in h in the object's own id, depth tested. An object whose state has no
 /// geometry (an open door, an absent item) is observed through its probe volume (the probe solid,
-/// or the bounding box of all its states' solids, as in the geometric model): probe volumes are
+/// or the bounding box of all its states' solids, as in the ray-cast model): probe volumes are
 /// drawn after every occluder, depth tested but without writing depth, so they hide nothing. An
 /// object is seen in h when at least camera.min_pixels pixels show its solid (state with geometry)
 /// or its unoccluded probe (state without geometry); the outcome is each seen object's state.

@@ -1,4 +1,4 @@
-#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/sensing/ray_cast_observation_model.h"
 
 #include <cmath>
 #include <map>
@@ -33,7 +33,7 @@ std::vector<Eigen::Vector3d> probeGrid(const Eigen::Isometry3d& pose, const Eige
 
 }  // namespace
 
-GeometricObservationModel::GeometricObservationModel(const Scene& scene,
+RayCastObservationModel::RayCastObservationModel(const Scene& scene,
                                                      const HypothesisSpace& hypotheses)
     : hypotheses_(hypotheses),
       camera_(scene.robot.camera),
@@ -82,16 +82,16 @@ GeometricObservationModel::GeometricObservationModel(const Scene& scene,
   }
 }
 
-Eigen::Isometry3d GeometricObservationModel::cameraPose(double x, double y, double yaw) const {
+Eigen::Isometry3d RayCastObservationModel::cameraPose(double x, double y, double yaw) const {
   return planarPose(x, y, yaw) * mount_;
 }
 
-std::vector<HypothesisSet> GeometricObservationModel::visibility(double x, double y,
+std::vector<HypothesisSet> RayCastObservationModel::visibility(double x, double y,
                                                                  double yaw) const {
   return visibilityFrom(cameraPose(x, y, yaw), {});
 }
 
-std::vector<HypothesisSet> GeometricObservationModel::visibilityFrom(
+std::vector<HypothesisSet> RayCastObservationModel::visibilityFrom(
     const Eigen::Isometry3d& cam, const std::vector<Solid>& body) const {
   const int n_h = hypotheses_.size();
   const RayCaster own(body);
@@ -125,11 +125,11 @@ std::vector<HypothesisSet> GeometricObservationModel::visibilityFrom(
   return seen;
 }
 
-std::vector<OutcomeClass> GeometricObservationModel::observe(double x, double y, double yaw) {
+std::vector<OutcomeClass> RayCastObservationModel::observe(double x, double y, double yaw) {
   return partitionByOutcome(hypotheses_, visibility(x, y, yaw));
 }
 
-std::vector<OutcomeClass> GeometricObservationModel::observeFrom(const Eigen::Isometry3d& camera,
+std::vector<OutcomeClass> RayCastObservationModel::observeFrom(const Eigen::Isometry3d& camera,
                                                                  const std::vector<Solid>& body) {
   return partitionByOutcome(hypotheses_, visibilityFrom(camera, body));
 }

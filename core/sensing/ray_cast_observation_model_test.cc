@@ -1,4 +1,4 @@
-#include "pto/core/sensing/geometric_observation_model.h"
+#include "pto/core/sensing/ray_cast_observation_model.h"
 
 #include <algorithm>
 #include <cmath>
@@ -59,11 +59,11 @@ const OutcomeClass* classWith(const std::vector<OutcomeClass>& classes, const Se
   return nullptr;
 }
 
-TEST(GeometricObservationModel, ObjectStraightAheadIsSeenInEveryState) {
+TEST(RayCastObservationModel, ObjectStraightAheadIsSeenInEveryState) {
   Scene scene = cameraScene();
   scene.objects.push_back(item("cup", 2.0, 0.0));
   const HypothesisSpace hyps(scene);
-  GeometricObservationModel model(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
   const auto vis = model.visibility(0, 0, 0);
   ASSERT_EQ(vis.size(), 1U);
   // Seen present where present, and seen absent (its probe region is empty) where absent.
@@ -82,30 +82,30 @@ TEST(GeometricObservationModel, ObjectStraightAheadIsSeenInEveryState) {
   EXPECT_TRUE(model.observe(0, 0, M_PI).empty());
 }
 
-TEST(GeometricObservationModel, StaticWallHides) {
+TEST(RayCastObservationModel, StaticWallHides) {
   Scene scene = cameraScene();
   scene.objects.push_back(item("cup", 2.0, 0.0));
   scene.obstacles.push_back(testing::box(1.0, 0.0, 0.5, 0.05, 2.0, 1.0));
   const HypothesisSpace hyps(scene);
-  GeometricObservationModel model(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
   EXPECT_TRUE(model.visibility(0, 0, 0)[0].empty());
   EXPECT_TRUE(model.observe(0, 0, 0).empty());
   // From beside the wall's end it is seen.
   EXPECT_EQ(model.visibility(0.5, 1.6, -M_PI / 6)[0], hyps.all());
   // A wall too low to cover the line of sight (z in [0, 0.2]) hides nothing.
   scene.obstacles[0] = testing::box(1.0, 0.0, 0.1, 0.05, 2.0, 0.2);
-  GeometricObservationModel low(scene, hyps);
+  RayCastObservationModel low(scene, hyps);
   EXPECT_EQ(low.visibility(0, 0, 0)[0], hyps.all());
 }
 
-TEST(GeometricObservationModel, HorizontalFieldOfView) {
+TEST(RayCastObservationModel, HorizontalFieldOfView) {
   // Half fov 30 degrees; one probe point, so the test is exact.
   Scene scene = cameraScene();
   scene.robot.camera.probe_resolution = 1;
   scene.objects.push_back(pointItem("in", Vector3d(2.0, 2.0 * std::tan(0.95 * M_PI / 6), 0.4)));
   scene.objects.push_back(pointItem("out", Vector3d(2.0, -2.0 * std::tan(1.05 * M_PI / 6), 0.4)));
   const HypothesisSpace hyps(scene);
-  GeometricObservationModel model(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
   auto vis = model.visibility(0, 0, 0);
   EXPECT_EQ(vis[0], hyps.all());
   EXPECT_TRUE(vis[1].empty());
@@ -115,19 +115,19 @@ TEST(GeometricObservationModel, HorizontalFieldOfView) {
   EXPECT_EQ(vis[1], hyps.all());
 }
 
-TEST(GeometricObservationModel, VerticalFieldOfViewFollowsTheAspect) {
+TEST(RayCastObservationModel, VerticalFieldOfViewFollowsTheAspect) {
   // Square image: vertical half fov 30 degrees too. Half-height image: tan halves.
   Scene scene = cameraScene();
   scene.robot.camera.probe_resolution = 1;
   const double z_off = 2.0 * std::tan(M_PI / 6) * 0.75;  // inside square, outside half-height
   scene.objects.push_back(pointItem("high", Vector3d(2.0, 0.0, 0.4 + z_off)));
   const HypothesisSpace hyps(scene);
-  EXPECT_EQ(GeometricObservationModel(scene, hyps).visibility(0, 0, 0)[0], hyps.all());
+  EXPECT_EQ(RayCastObservationModel(scene, hyps).visibility(0, 0, 0)[0], hyps.all());
   scene.robot.camera.height = 112;
-  EXPECT_TRUE(GeometricObservationModel(scene, hyps).visibility(0, 0, 0)[0].empty());
+  EXPECT_TRUE(RayCastObservationModel(scene, hyps).visibility(0, 0, 0)[0].empty());
 }
 
-TEST(GeometricObservationModel, FarAndNearPlanesOnDepthAlongTheOpticalAxis) {
+TEST(RayCastObservationModel, FarAndNearPlanesOnDepthAlongTheOpticalAxis) {
   Scene scene = cameraScene();
   scene.robot.camera.probe_resolution = 1;
   // Depth 4.8 < far, but 5.46 m away: seen (the far plane is a plane, not a sphere).
@@ -136,7 +136,7 @@ TEST(GeometricObservationModel, FarAndNearPlanesOnDepthAlongTheOpticalAxis) {
   scene.objects.push_back(pointItem("close", Vector3d(0.05, 0.0, 0.4)));
   scene.objects.push_back(pointItem("inside", Vector3d(4.95, 0.0, 0.4)));
   const HypothesisSpace hyps(scene);
-  GeometricObservationModel model(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
   const auto vis = model.visibility(0, 0, 0);
   EXPECT_EQ(vis[0], hyps.all());
   EXPECT_TRUE(vis[1].empty());
@@ -148,13 +148,13 @@ TEST(GeometricObservationModel, FarAndNearPlanesOnDepthAlongTheOpticalAxis) {
   EXPECT_TRUE(back[3].empty());
 }
 
-TEST(GeometricObservationModel, ClosedDoorHidesExactlyWhereClosed) {
+TEST(RayCastObservationModel, ClosedDoorHidesExactlyWhereClosed) {
   Scene scene = cameraScene();
   scene.objects.push_back(door("door", 1.0, 0.0, 1.0));
   scene.objects.push_back(item("cup", 2.0, 0.0));
   const HypothesisSpace hyps(scene);
   ASSERT_EQ(hyps.size(), 4);
-  GeometricObservationModel model(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
   const auto vis = model.visibility(0, 0, 0);
   // The door is seen in every hypothesis (its own slab never hides it); the cup only where the
   // door is open, whether or not the cup is there.
@@ -174,16 +174,16 @@ TEST(GeometricObservationModel, ClosedDoorHidesExactlyWhereClosed) {
   EXPECT_EQ(open_absent->hypotheses, hyps.stateMask(0, 0) & hyps.stateMask(1, 0));
   // A door off to the side hides nothing, in any state.
   scene.objects[0] = door("door", 1.0, 1.5, 1.0);
-  GeometricObservationModel side(scene, hyps);
+  RayCastObservationModel side(scene, hyps);
   EXPECT_EQ(side.visibility(0, 0, 0)[1], hyps.all());
 }
 
-TEST(GeometricObservationModel, TwoObjectsInViewAreBothSeen) {
+TEST(RayCastObservationModel, TwoObjectsInViewAreBothSeen) {
   Scene scene = cameraScene();
   scene.objects.push_back(item("a", 2.0, 0.5));
   scene.objects.push_back(item("b", 3.0, -0.5));
   const HypothesisSpace hyps(scene);
-  GeometricObservationModel model(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
   const auto vis = model.visibility(0, 0, 0);
   EXPECT_EQ(vis[0], hyps.all());
   EXPECT_EQ(vis[1], hyps.all());
@@ -196,7 +196,7 @@ TEST(GeometricObservationModel, TwoObjectsInViewAreBothSeen) {
   }
 }
 
-TEST(GeometricObservationModel, ObjectHidesAnotherOnlyWherePresent) {
+TEST(RayCastObservationModel, ObjectHidesAnotherOnlyWherePresent) {
   // "front" stands in the line of sight of "back"; when present it hides it.
   Scene scene = cameraScene();
   UncertainObject front = item("front", 1.5, 0.0);
@@ -204,14 +204,14 @@ TEST(GeometricObservationModel, ObjectHidesAnotherOnlyWherePresent) {
   scene.objects.push_back(front);
   scene.objects.push_back(item("back", 3.0, 0.0));
   const HypothesisSpace hyps(scene);
-  GeometricObservationModel model(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
   const auto vis = model.visibility(0, 0, 0);
   EXPECT_EQ(vis[0], hyps.all());
   EXPECT_EQ(vis[1], hyps.stateMask(0, 0));
   expectPartition(hyps, vis, model.observe(0, 0, 0));
 }
 
-TEST(GeometricObservationModel, AbsentObjectIsObservedThroughItsProbe) {
+TEST(RayCastObservationModel, AbsentObjectIsObservedThroughItsProbe) {
   // An object with no geometry in one state, and a probe: seen as absent where absent.
   Scene scene = cameraScene();
   UncertainObject box_item = item("parcel", 2.0, 0.0);
@@ -224,7 +224,7 @@ TEST(GeometricObservationModel, AbsentObjectIsObservedThroughItsProbe) {
   light.probe = testing::box(2.0, 1.0, 0.4, 0.1, 0.1, 0.1);
   scene.objects.push_back(light);
   const HypothesisSpace hyps(scene);
-  GeometricObservationModel model(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
   // The probe grid spans 90% of the probe box.
   const auto& probes = model.probePoints(0);
   ASSERT_EQ(probes.size(), 27U);
@@ -244,25 +244,25 @@ TEST(GeometricObservationModel, AbsentObjectIsObservedThroughItsProbe) {
   EXPECT_NE(classWith(classes, {{0, 0}, {1, 1}}), nullptr);  // parcel absent, light off
 }
 
-TEST(GeometricObservationModel, ObserveIsEmptyWhenNothingDistinguishes) {
+TEST(RayCastObservationModel, ObserveIsEmptyWhenNothingDistinguishes) {
   Scene scene = cameraScene();
   scene.objects.push_back(item("cup", 2.0, 0.0));
   scene.hypotheses.generation = HypothesisGeneration::kExplicit;
   scene.hypotheses.explicit_hypotheses = {HypothesisSpec{"only", {{"cup", "present"}}, 0.0}};
   const HypothesisSpace one(scene);
-  GeometricObservationModel model(scene, one);
+  RayCastObservationModel model(scene, one);
   EXPECT_EQ(model.visibility(0, 0, 0)[0], one.all());  // seen, but a single outcome
   EXPECT_TRUE(model.observe(0, 0, 0).empty());
 }
 
-TEST(GeometricObservationModel, CameraMountIsHonoured) {
+TEST(RayCastObservationModel, CameraMountIsHonoured) {
   Scene scene = cameraScene();
   scene.robot.camera.mount.position = Vector3d(0.3, 0.1, 0.4);
   scene.robot.camera.mount.yaw = M_PI / 2;  // looking left
   scene.objects.push_back(item("left", 0.3, 2.0));
   scene.objects.push_back(item("ahead", 2.0, 0.0));
   const HypothesisSpace hyps(scene);
-  GeometricObservationModel model(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
   const Eigen::Isometry3d cam = model.cameraPose(1.0, 2.0, M_PI / 2);
   EXPECT_TRUE(cam.translation().isApprox(Vector3d(1.0 - 0.1, 2.0 + 0.3, 0.4), 1e-12));
   EXPECT_TRUE((cam.linear() * Vector3d::UnitX()).isApprox(Vector3d(-1, 0, 0), 1e-12));
@@ -319,7 +319,7 @@ Scene clutteredScene() {
 /// Per object, the hypotheses in which some probe point is in the frustum and its line of sight
 /// crosses no static solid and no solid of another object's state in that hypothesis.
 std::vector<HypothesisSet> bruteForceVisibility(const Scene& scene, const HypothesisSpace& hyps,
-                                                const GeometricObservationModel& model, double x,
+                                                const RayCastObservationModel& model, double x,
                                                 double y, double yaw) {
   const Camera& cam = scene.robot.camera;
   Eigen::Isometry3d robot = Eigen::Isometry3d::Identity();
@@ -355,12 +355,12 @@ std::vector<HypothesisSet> bruteForceVisibility(const Scene& scene, const Hypoth
   return out;
 }
 
-TEST(GeometricObservationModel, VisibilityMatchesBruteForceOnRandomPoses) {
+TEST(RayCastObservationModel, VisibilityMatchesBruteForceOnRandomPoses) {
   const Scene scene = clutteredScene();
   const HypothesisSpace hyps(scene);
   ASSERT_EQ(hyps.size(), 24);
-  GeometricObservationModel model(scene, hyps);
-  GeometricObservationModel twin(scene, hyps);
+  RayCastObservationModel model(scene, hyps);
+  RayCastObservationModel twin(scene, hyps);
   std::mt19937_64 rng(21);
   std::uniform_real_distribution<double> ux(-1.5, 1.0), uy(-2.0, 2.0), uyaw(-1.2, 1.2);
   int partial = 0, informative = 0;

@@ -11,7 +11,7 @@
 
 namespace pto::core {
 
-/// The geometric camera: an object is seen when at least one point of its probe region lies in
+/// The ray-cast camera: an object is seen when at least one point of its probe region lies in
 /// the camera's frustum (horizontal and vertical field of view, near and far planes on the depth
 /// along the optical axis) and the segment from the camera to it crosses no static solid and no
 /// solid of another object's state in that hypothesis. The object's own solids never hide it: a
@@ -20,9 +20,9 @@ namespace pto::core {
 /// Probe points: a probe_resolution^3 grid over the probe solid's box (its bounding box for
 /// cylinders and spheres), inset by 10%; the centre alone when probe_resolution is 1.
 /// Immutable after construction, so it is thread safe, but instances are cheap: one per planner.
-class GeometricObservationModel : public ObservationModel {
+class RayCastObservationModel : public ObservationModel {
  public:
-  GeometricObservationModel(const Scene& scene, const HypothesisSpace& hypotheses);
+  RayCastObservationModel(const Scene& scene, const HypothesisSpace& hypotheses);
 
   [[nodiscard]] std::vector<OutcomeClass> observe(double x, double y, double yaw) override;
   [[nodiscard]] std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
