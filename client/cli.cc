@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -278,13 +279,25 @@ std::string sceneIdFor(const pto::v1::Scene& scene, const std::string& path) {
   return std::filesystem::path(path).stem().string();
 }
 
-}  // namespace
+// Every option and argument of every command; each command reads the ones it declared.
+struct Args {
+  Global global;
+  std::string file, id, out_path, picture, tree_file, time_text, sampler, state;
+  std::int64_t version = 0;
+  std::uint64_t seed = 0;
+  bool seed_given = false;
+  bool detach = false, json = false;
+  std::vector<std::string> settings;
+};
 
-int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
-           const CliEnvironment& environment) {
-  CLI::App app{"pto: scenes, plans and jobs on a pto-server; pictures of path trees"};
-  app.require_subcommand(1);
-  Global g;
+// The commands, each with the function that runs it once the options are parsed.
+using Run = std::function<int(PtoClient&, const Args&, const CliEnvironment&, std::ostream&)>;
+struct Command {
+  CLI::App* app;
+  Run run;
+};
+
+void addGlobalOptions(CLI::App& app, Global& g) {
   app.add_option("--server", g.server, "Server address host:port (env PTO_SERVER; default localhost:50051)");
   app.add_option("--token", g.token, "Bearer token (env PTO_TOKEN)");
   app.add_option("--token-file", g.token_file, "File whose first line is the bearer token");
@@ -294,65 +307,295 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   app.add_option("--key", g.key, "Client key PEM (mutual TLS)");
   app.add_option("--timeout", g.timeout, "Deadline of each call, seconds (default 30)")
       ->check(CLI::PositiveNumber);
+}
 
-  // scene
+// ----- scene put | get | ls | rm ------------------------------------------------------------------
+
+int runScenePut(PtoClient& client, const Args& a, const CliEnvironment&, std::ostream& out) {
+  const auto s = io::loadSceneProtoFile(a.file);
+  const std::string scene_id = a.id.empty() ? sceneIdFor(s, a.file) : a.id;
+  pto::v1::SceneInfo info;
+  check(client.putScene(scene_id, s, &info), "scene put " + a.file);
+  out << "stored " << info.scene_id() << " version " << info.version() << "  ("
+      << info.hypothesis_count() << " hypotheses, sha256 " << info.digest().substr(0, 12) << ")\n";
+  return kExitOk;
+}
+
+int runSceneGet(PtoClient& client, const Args& a, const CliEnvironment&, std::ostream& out) {
+  pto::v1::GetSceneResponse response;
+  check(client.getScene(a.id, a.version, &response), "scene get " + a.id);
+  const std::string text = toJson(response.scene(), true);
+  if (a.out_path.empty()) {
+    out << text;
+  } else {
+    writeText(a.out_path, text);
+    out << "wrote " << a.out_path << " (" << a.id << " version " << response.info().version()
+        << ")\n";
+  }
+  return kExitOk;
+}
+
+int runSceneLs(PtoClient& client, const Args&, const CliEnvironment&, std::ostream& out) {
+  std::vector<pto::v1::SceneInfo> scenes;
+  check(client.listScenes(&scenes), "scene ls");
+  out << std::left << std::setw(24) << "ID" << std::setw(9) << "VERSION" << std::setw(12)
+      << "HYPOTHESES" << "DIGEST\n";
+  for (const auto& s : scenes) {
+    out << std::left << std::setw(24) << s.scene_id() << std::setw(9) << s.version()
+        << std::setw(12) << s.hypothesis_count() << s.digest().substr(0, 12) << "\n";
+  }
+  return kExitOk;
+}
+
+int runSceneRm(PtoClient& client, const Args& a, const CliEnvironment&, std::ostream& out) {
+  pto::v1::DeleteSceneResponse response;
+  check(client.deleteScene(a.id, &response), "scene rm " + a.id);
+  out << "deleted " << a.id << " (" << response.versions() << " versions)\n";
+  return kExitOk;
+}
+
+void addSceneCommands(CLI::App& app, Args& a, std::vector<Command>& commands) {
   CLI::App* scene = app.add_subcommand("scene", "Stored scenes");
   scene->require_subcommand(1);
-  std::string file, id, out_path, picture;
-  std::int64_t version = 0;
-  CLI::App* scene_put = scene->add_subcommand("put", "Store a scene file (a new version)");
-  scene_put->add_option("file", file, "Scene JSON file")->required();
-  scene_put->add_option("--id", id, "Scene id (default: the scene's id, else the file name)");
-  CLI::App* scene_get = scene->add_subcommand("get", "Print a stored scene as JSON");
-  scene_get->add_option("id", id, "Scene id")->required();
-  scene_get->add_option("--version", version, "Version (default: the latest)");
-  scene_get->add_option("-o,--out", out_path, "Write to this file instead");
-  CLI::App* scene_ls = scene->add_subcommand("ls", "List stored scenes");
-  CLI::App* scene_rm = scene->add_subcommand("rm", "Delete every version of a scene");
-  scene_rm->add_option("id", id, "Scene id")->required();
+  CLI::App* put = scene->add_subcommand("put", "Store a scene file (a new version)");
+  put->add_option("file", a.file, "Scene JSON file")->required();
+  put->add_option("--id", a.id, "Scene id (default: the scene's id, else the file name)");
+  CLI::App* get = scene->add_subcommand("get", "Print a stored scene as JSON");
+  get->add_option("id", a.id, "Scene id")->required();
+  get->add_option("--version", a.version, "Version (default: the latest)");
+  get->add_option("-o,--out", a.out_path, "Write to this file instead");
+  CLI::App* ls = scene->add_subcommand("ls", "List stored scenes");
+  CLI::App* rm = scene->add_subcommand("rm", "Delete every version of a scene");
+  rm->add_option("id", a.id, "Scene id")->required();
+  commands.push_back({put, runScenePut});
+  commands.push_back({get, runSceneGet});
+  commands.push_back({ls, runSceneLs});
+  commands.push_back({rm, runSceneRm});
+}
 
-  // plan
+// ----- plan -----------------------------------------------------------------------------------
+
+// The request for `pto plan`: the scene file inline or the stored scene, and the overrides.
+pto::v1::PlanRequest planRequest(const Args& a) {
+  if (a.file.empty() == a.id.empty()) {
+    throw CliError(kExitUsage, "plan: give a scene file or --scene ID (one of them)");
+  }
+  pto::v1::PlanRequest request;
+  if (!a.file.empty()) {
+    *request.mutable_inline_scene() = io::loadSceneProtoFile(a.file);
+  } else {
+    request.mutable_stored()->set_scene_id(a.id);
+    request.mutable_stored()->set_version(a.version);
+  }
+  if (!a.time_text.empty()) request.mutable_overrides()->set_time_budget(parseDuration(a.time_text));
+  if (a.seed_given) request.mutable_overrides()->set_seed(a.seed);
+  if (!a.sampler.empty()) {
+    auto* mix = request.mutable_overrides()->mutable_sampler();
+    mix->set_goal(0.05);
+    mix->set_uniform(a.sampler == "camera" ? 0.45 : 0.95);
+    mix->set_camera(a.sampler == "camera" ? 0.5 : 0.0);
+  }
+  for (const std::string& s : a.settings) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw CliError(kExitUsage, "--set: expected key=value, got '" + s + "'");
+    }
+    (*request.mutable_parameters())[s.substr(0, eq)] = s.substr(eq + 1);
+  }
+  request.set_label("pto-cli");
+  return request;
+}
+
+// The final tree of a plan: its summary, --out and --picture.
+void writePlanResults(PtoClient& client, const Args& a, const pto::v1::PlanRequest& request,
+                      const pto::v1::PlanFinal& final, std::ostream& out) {
+  if (!a.json && final.has_tree()) printTreeSummary(final.tree(), out);
+  if (!a.out_path.empty() && final.has_tree()) {
+    writeText(a.out_path, toJson(final.tree(), true));
+    if (!a.json) out << "wrote " << a.out_path << "\n";
+  }
+  if (a.picture.empty()) return;
+  pto::v1::Scene scene = request.inline_scene();
+  if (!request.has_inline_scene()) {
+    pto::v1::GetSceneResponse stored;
+    check(client.getScene(a.id, a.version, &stored), "scene get " + a.id);
+    scene = stored.scene();
+  }
+  drawPicture(scene, final.has_tree() ? &final.tree() : nullptr, a.picture);
+  if (!a.json) out << "wrote " << a.picture << "\n";
+}
+
+int runPlan(PtoClient& client, const Args& a, const CliEnvironment& environment, std::ostream& out) {
+  const pto::v1::PlanRequest request = planRequest(a);
+  if (a.detach) {
+    pto::v1::Job submitted;
+    check(client.submitPlan(request, &submitted), "plan");
+    out << submitted.job_id() << "\n";
+    return kExitOk;
+  }
+  UpdatePrinter printer(out, environment.interactive, a.json);
+  pto::v1::PlanFinal final;
+  check(client.plan(request, std::ref(printer), &final), "plan");
+  printer.clearLive();
+  writePlanResults(client, a, request, final, out);
+  return exitCodeFor(final);
+}
+
+void addPlanCommand(CLI::App& app, Args& a, std::vector<Command>& commands) {
   CLI::App* plan = app.add_subcommand("plan", "Plan a scene file or a stored scene");
-  std::string time_text, sampler;
-  std::uint64_t seed = 0;
-  bool detach = false, json = false;
-  std::vector<std::string> settings;
-  plan->add_option("file", file, "Scene JSON file (or --scene)");
-  plan->add_option("--scene", id, "A stored scene's id");
-  plan->add_option("--version", version, "The stored scene's version (default: the latest)");
-  plan->add_option("--time", time_text, "Time budget, e.g. 10s, 500ms, 2m (default: the scene's)");
-  plan->add_option("--sampler", sampler, "camera or uniform")->check(CLI::IsMember({"camera", "uniform"}));
-  plan->add_option("--seed", seed, "Random seed");
-  plan->add_option("--set", settings, "Planner option key=value (e.g. gamma_factor=1.3), repeatable");
-  plan->add_option("--out", out_path, "Write the final tree as JSON");
-  plan->add_option("--picture", picture, "Draw the final tree: .svg or .png");
-  plan->add_flag("--detach", detach, "Submit and print the job id; do not wait");
-  plan->add_flag("--json", json, "One JSON object per update on standard output");
+  plan->add_option("file", a.file, "Scene JSON file (or --scene)");
+  plan->add_option("--scene", a.id, "A stored scene's id");
+  plan->add_option("--version", a.version, "The stored scene's version (default: the latest)");
+  plan->add_option("--time", a.time_text, "Time budget, e.g. 10s, 500ms, 2m (default: the scene's)");
+  plan->add_option("--sampler", a.sampler, "camera or uniform")
+      ->check(CLI::IsMember({"camera", "uniform"}));
+  plan->add_option("--seed", a.seed, "Random seed");
+  plan->add_option("--set", a.settings,
+                   "Planner option key=value (e.g. gamma_factor=1.3), repeatable");
+  plan->add_option("--out", a.out_path, "Write the final tree as JSON");
+  plan->add_option("--picture", a.picture, "Draw the final tree: .svg or .png");
+  plan->add_flag("--detach", a.detach, "Submit and print the job id; do not wait");
+  plan->add_flag("--json", a.json, "One JSON object per update on standard output");
+  commands.push_back({plan, runPlan});
+}
 
-  // job
+// ----- job ls | get | watch | cancel --------------------------------------------------------------
+
+int runJobLs(PtoClient& client, const Args& a, const CliEnvironment&, std::ostream& out) {
+  std::vector<pto::v1::Job> jobs;
+  check(client.listJobs(parseState(a.state), &jobs), "job ls");
+  out << std::left << std::setw(22) << "JOB" << std::setw(11) << "STATE" << std::setw(14)
+      << "SCENE" << std::setw(10) << "ELAPSED" << std::setw(12) << "BEST COST" << "LABEL\n";
+  for (const auto& j : jobs) {
+    const std::string scene_name =
+        j.has_scene() ? j.scene().scene_id() + "@" + std::to_string(j.scene().version()) : "(inline)";
+    const auto& p = j.progress();
+    out << std::left << std::setw(22) << j.job_id() << std::setw(11) << stateName(j.state())
+        << std::setw(14) << scene_name << std::setw(10) << fixed(p.elapsed(), 2) << std::setw(12)
+        << (p.best_solved_probability() > 0 ? fixed(p.best_expected_cost(), 3) : "-") << j.label()
+        << "\n";
+  }
+  return kExitOk;
+}
+
+int runJobGet(PtoClient& client, const Args& a, const CliEnvironment&, std::ostream& out) {
+  pto::v1::Job j;
+  check(client.getJob(a.id, &j), "job get " + a.id);
+  if (a.json) {
+    out << toJson(j, true);
+  } else {
+    out << j.job_id() << "  " << stateName(j.state()) << "  elapsed "
+        << fixed(j.progress().elapsed(), 2) << " s  samples " << j.progress().iterations()
+        << "  vertices " << j.progress().vertices() << "  belief nodes "
+        << j.progress().belief_nodes() << "\n";
+    if (j.has_final()) {
+      out << "final  " << statusName(j.final().status()) << "  (" << j.final().termination() << ")"
+          << (j.final().message().empty() ? "" : "  " + j.final().message()) << "\n";
+    }
+    if (j.has_best()) printTreeSummary(j.best().tree(), out);
+  }
+  if (!a.out_path.empty() && j.has_best()) writeText(a.out_path, toJson(j.best().tree(), true));
+  return kExitOk;
+}
+
+int runJobWatch(PtoClient& client, const Args& a, const CliEnvironment& environment,
+                std::ostream& out) {
+  UpdatePrinter printer(out, environment.interactive, a.json);
+  pto::v1::PlanFinal final;
+  check(client.watchJob(a.id, std::ref(printer), &final), "job watch " + a.id);
+  printer.clearLive();
+  return exitCodeFor(final);
+}
+
+int runJobCancel(PtoClient& client, const Args& a, const CliEnvironment&, std::ostream& out) {
+  pto::v1::Job j;
+  check(client.cancelJob(a.id, &j), "job cancel " + a.id);
+  out << j.job_id() << "  " << stateName(j.state())
+      << (j.state() == pto::v1::JOB_STATE_RUNNING ? " (stopping)" : "") << "\n";
+  return kExitOk;
+}
+
+void addJobCommands(CLI::App& app, Args& a, std::vector<Command>& commands) {
   CLI::App* job = app.add_subcommand("job", "Jobs");
   job->require_subcommand(1);
-  std::string state;
-  CLI::App* job_ls = job->add_subcommand("ls", "List jobs, newest first");
-  job_ls->add_option("--state", state, "queued, running, done, cancelled, failed or all");
-  CLI::App* job_get = job->add_subcommand("get", "A job's state, statistics and best tree");
-  job_get->add_option("id", id, "Job id")->required();
-  job_get->add_option("--out", out_path, "Write the best tree as JSON");
-  job_get->add_flag("--json", json, "Print the job as JSON");
-  CLI::App* job_watch = job->add_subcommand("watch", "Stream a job's updates until it ends");
-  job_watch->add_option("id", id, "Job id")->required();
-  job_watch->add_flag("--json", json, "One JSON object per update");
-  CLI::App* job_cancel = job->add_subcommand("cancel", "Cancel a job");
-  job_cancel->add_option("id", id, "Job id")->required();
+  CLI::App* ls = job->add_subcommand("ls", "List jobs, newest first");
+  ls->add_option("--state", a.state, "queued, running, done, cancelled, failed or all");
+  CLI::App* get = job->add_subcommand("get", "A job's state, statistics and best tree");
+  get->add_option("id", a.id, "Job id")->required();
+  get->add_option("--out", a.out_path, "Write the best tree as JSON");
+  get->add_flag("--json", a.json, "Print the job as JSON");
+  CLI::App* watch = job->add_subcommand("watch", "Stream a job's updates until it ends");
+  watch->add_option("id", a.id, "Job id")->required();
+  watch->add_flag("--json", a.json, "One JSON object per update");
+  CLI::App* cancel = job->add_subcommand("cancel", "Cancel a job");
+  cancel->add_option("id", a.id, "Job id")->required();
+  commands.push_back({ls, runJobLs});
+  commands.push_back({get, runJobGet});
+  commands.push_back({watch, runJobWatch});
+  commands.push_back({cancel, runJobCancel});
+}
 
-  CLI::App* health = app.add_subcommand("health", "Is the server serving?");
+// ----- health, render ---------------------------------------------------------------------------
 
+int runHealth(PtoClient& client, const Args&, const CliEnvironment&, std::ostream& out) {
+  bool serving = false;
+  check(client.health(&serving), "health");
+  out << (serving ? "SERVING" : "NOT_SERVING") << "\n";
+  return serving ? kExitOk : kExitServer;
+}
+
+// The one command that needs no server.
+int runRender(const Args& a, std::ostream& out) {
+  const auto s = io::loadSceneProtoFile(a.file);
+  std::optional<pto::v1::PathTree> tree;
+  if (!a.tree_file.empty()) {
+    tree.emplace();
+    io::parseJsonMessage(readText(a.tree_file), a.tree_file, "path tree", &*tree);
+  }
+  drawPicture(s, tree ? &*tree : nullptr, a.picture);
+  out << "wrote " << a.picture << "\n";
+  return kExitOk;
+}
+
+CLI::App* addRenderCommand(CLI::App& app, Args& a) {
   CLI::App* render = app.add_subcommand("render", "Draw a scene file and a tree file");
-  std::string tree_file;
-  render->add_option("scene", file, "Scene JSON file")->required();
-  render->add_option("tree", tree_file, "Path tree JSON file (pto plan --out)");
-  render->add_option("-o,--out", picture, "Output .svg or .png")->required();
+  render->add_option("scene", a.file, "Scene JSON file")->required();
+  render->add_option("tree", a.tree_file, "Path tree JSON file (pto plan --out)");
+  render->add_option("-o,--out", a.picture, "Output .svg or .png")->required();
+  return render;
+}
 
+// Runs the parsed command: render without a server, the others with a connected client.
+int runCommand(const CLI::App* render, const std::vector<Command>& commands, const Args& a,
+               const CliEnvironment& environment, std::ostream& out, std::ostream& err) {
+  if (*render) return runRender(a, out);
+  std::unique_ptr<PtoClient> client;
+  try {
+    client = std::make_unique<PtoClient>(connection(a.global, environment));
+  } catch (const std::runtime_error& e) {
+    throw CliError(kExitInvalidInput, e.what());  // a TLS file it cannot read
+  }
+  for (const Command& command : commands) {
+    if (*command.app) return command.run(*client, a, environment, out);
+  }
+  err << "pto: no command\n";
+  return kExitUsage;
+}
+
+}  // namespace
+
+int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& err,
+           const CliEnvironment& environment) {
+  CLI::App app{"pto: scenes, plans and jobs on a pto-server; pictures of path trees"};
+  app.require_subcommand(1);
+  Args a;
+  std::vector<Command> commands;
+  addGlobalOptions(app, a.global);
+  addSceneCommands(app, a, commands);
+  addPlanCommand(app, a, commands);
+  addJobCommands(app, a, commands);
+  commands.push_back({app.add_subcommand("health", "Is the server serving?"), runHealth});
+  const CLI::App* render = addRenderCommand(app, a);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -365,178 +608,9 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
     app.exit(e, out, err);
     return kExitUsage;
   }
-
   try {
-    if (*render) {
-      const auto s = io::loadSceneProtoFile(file);
-      std::optional<pto::v1::PathTree> tree;
-      if (!tree_file.empty()) {
-        tree.emplace();
-        io::parseJsonMessage(readText(tree_file), tree_file, "path tree", &*tree);
-      }
-      drawPicture(s, tree ? &*tree : nullptr, picture);
-      out << "wrote " << picture << "\n";
-      return kExitOk;
-    }
-
-    std::unique_ptr<PtoClient> connected;
-    try {
-      connected = std::make_unique<PtoClient>(connection(g, environment));
-    } catch (const std::runtime_error& e) {
-      throw CliError(kExitInvalidInput, e.what());  // a TLS file it cannot read
-    }
-    PtoClient& client = *connected;
-    if (*scene_put) {
-      const auto s = io::loadSceneProtoFile(file);
-      const std::string scene_id = id.empty() ? sceneIdFor(s, file) : id;
-      pto::v1::SceneInfo info;
-      check(client.putScene(scene_id, s, &info), "scene put " + file);
-      out << "stored " << info.scene_id() << " version " << info.version() << "  ("
-          << info.hypothesis_count() << " hypotheses, sha256 " << info.digest().substr(0, 12)
-          << ")\n";
-      return kExitOk;
-    }
-    if (*scene_get) {
-      pto::v1::GetSceneResponse response;
-      check(client.getScene(id, version, &response), "scene get " + id);
-      const std::string text = toJson(response.scene(), true);
-      if (out_path.empty()) {
-        out << text;
-      } else {
-        writeText(out_path, text);
-        out << "wrote " << out_path << " (" << id << " version " << response.info().version() << ")\n";
-      }
-      return kExitOk;
-    }
-    if (*scene_ls) {
-      std::vector<pto::v1::SceneInfo> scenes;
-      check(client.listScenes(&scenes), "scene ls");
-      out << std::left << std::setw(24) << "ID" << std::setw(9) << "VERSION" << std::setw(12)
-          << "HYPOTHESES" << "DIGEST\n";
-      for (const auto& s : scenes) {
-        out << std::left << std::setw(24) << s.scene_id() << std::setw(9) << s.version()
-            << std::setw(12) << s.hypothesis_count() << s.digest().substr(0, 12) << "\n";
-      }
-      return kExitOk;
-    }
-    if (*scene_rm) {
-      pto::v1::DeleteSceneResponse response;
-      check(client.deleteScene(id, &response), "scene rm " + id);
-      out << "deleted " << id << " (" << response.versions() << " versions)\n";
-      return kExitOk;
-    }
-    if (*plan) {
-      if (file.empty() == id.empty()) {
-        throw CliError(kExitUsage, "plan: give a scene file or --scene ID (one of them)");
-      }
-      pto::v1::PlanRequest request;
-      std::optional<pto::v1::Scene> scene_for_picture;
-      if (!file.empty()) {
-        *request.mutable_inline_scene() = io::loadSceneProtoFile(file);
-        scene_for_picture = request.inline_scene();
-      } else {
-        request.mutable_stored()->set_scene_id(id);
-        request.mutable_stored()->set_version(version);
-      }
-      if (!time_text.empty()) request.mutable_overrides()->set_time_budget(parseDuration(time_text));
-      if (plan->count("--seed") > 0) request.mutable_overrides()->set_seed(seed);
-      if (!sampler.empty()) {
-        auto* mix = request.mutable_overrides()->mutable_sampler();
-        mix->set_goal(0.05);
-        mix->set_uniform(sampler == "camera" ? 0.45 : 0.95);
-        mix->set_camera(sampler == "camera" ? 0.5 : 0.0);
-      }
-      for (const std::string& s : settings) {
-        const auto eq = s.find('=');
-        if (eq == std::string::npos || eq == 0) {
-          throw CliError(kExitUsage, "--set: expected key=value, got '" + s + "'");
-        }
-        (*request.mutable_parameters())[s.substr(0, eq)] = s.substr(eq + 1);
-      }
-      request.set_label("pto-cli");
-      if (detach) {
-        pto::v1::Job submitted;
-        check(client.submitPlan(request, &submitted), "plan");
-        out << submitted.job_id() << "\n";
-        return kExitOk;
-      }
-      UpdatePrinter printer(out, environment.interactive, json);
-      pto::v1::PlanFinal final;
-      check(client.plan(request, std::ref(printer), &final), "plan");
-      printer.clearLive();
-      if (!json && final.has_tree()) printTreeSummary(final.tree(), out);
-      if (!out_path.empty() && final.has_tree()) {
-        writeText(out_path, toJson(final.tree(), true));
-        if (!json) out << "wrote " << out_path << "\n";
-      }
-      if (!picture.empty()) {
-        if (!scene_for_picture) {
-          pto::v1::GetSceneResponse stored;
-          check(client.getScene(id, version, &stored), "scene get " + id);
-          scene_for_picture = stored.scene();
-        }
-        drawPicture(*scene_for_picture, final.has_tree() ? &final.tree() : nullptr, picture);
-        if (!json) out << "wrote " << picture << "\n";
-      }
-      return exitCodeFor(final);
-    }
-    if (*job_ls) {
-      std::vector<pto::v1::Job> jobs;
-      check(client.listJobs(parseState(state), &jobs), "job ls");
-      out << std::left << std::setw(22) << "JOB" << std::setw(11) << "STATE" << std::setw(14)
-          << "SCENE" << std::setw(10) << "ELAPSED" << std::setw(12) << "BEST COST" << "LABEL\n";
-      for (const auto& j : jobs) {
-        const std::string scene_name =
-            j.has_scene() ? j.scene().scene_id() + "@" + std::to_string(j.scene().version()) : "(inline)";
-        out << std::left << std::setw(22) << j.job_id() << std::setw(11) << stateName(j.state())
-            << std::setw(14) << scene_name << std::setw(10) << fixed(j.progress().elapsed(), 2)
-            << std::setw(12)
-            << (j.progress().best_solved_probability() > 0 ? fixed(j.progress().best_expected_cost(), 3) : "-")
-            << j.label() << "\n";
-      }
-      return kExitOk;
-    }
-    if (*job_get) {
-      pto::v1::Job j;
-      check(client.getJob(id, &j), "job get " + id);
-      if (json) {
-        out << toJson(j, true);
-      } else {
-        out << j.job_id() << "  " << stateName(j.state()) << "  elapsed "
-            << fixed(j.progress().elapsed(), 2) << " s  samples " << j.progress().iterations()
-            << "  vertices " << j.progress().vertices() << "  belief nodes "
-            << j.progress().belief_nodes() << "\n";
-        if (j.has_final()) {
-          out << "final  " << statusName(j.final().status()) << "  (" << j.final().termination() << ")"
-              << (j.final().message().empty() ? "" : "  " + j.final().message()) << "\n";
-        }
-        if (j.has_best()) printTreeSummary(j.best().tree(), out);
-      }
-      if (!out_path.empty() && j.has_best()) writeText(out_path, toJson(j.best().tree(), true));
-      return kExitOk;
-    }
-    if (*job_watch) {
-      UpdatePrinter printer(out, environment.interactive, json);
-      pto::v1::PlanFinal final;
-      check(client.watchJob(id, std::ref(printer), &final), "job watch " + id);
-      printer.clearLive();
-      return exitCodeFor(final);
-    }
-    if (*job_cancel) {
-      pto::v1::Job j;
-      check(client.cancelJob(id, &j), "job cancel " + id);
-      out << j.job_id() << "  " << stateName(j.state())
-          << (j.state() == pto::v1::JOB_STATE_RUNNING ? " (stopping)" : "") << "\n";
-      return kExitOk;
-    }
-    if (*health) {
-      bool serving = false;
-      check(client.health(&serving), "health");
-      out << (serving ? "SERVING" : "NOT_SERVING") << "\n";
-      return serving ? kExitOk : kExitServer;
-    }
-    err << "pto: no command\n";
-    return kExitUsage;
+    a.seed_given = app.get_subcommand("plan")->count("--seed") > 0;
+    return runCommand(render, commands, a, environment, out, err);
   } catch (const CliError& e) {
     err << "pto: " << e.what() << "\n";
     return e.exit_code;
