@@ -20,6 +20,7 @@ add_library(pto_server
   status_mapping.cc
 )
 add_library(pto::server ALIAS pto_server)
+include(web/web.cmake)  # the web view (server/web): sources, embedded page, its test
 target_link_libraries(pto_server
   PUBLIC pto::core pto::proto
   PRIVATE OpenSSL::Crypto gRPC::grpc++_reflection httplib::httplib pto::build_flags)

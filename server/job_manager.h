@@ -74,6 +74,8 @@ class Job {
   Job& operator=(const Job&) = delete;
 
   [[nodiscard]] const std::string& id() const { return id_; }
+  /// The problem it plans (immutable; for views of its scene).
+  [[nodiscard]] const std::shared_ptr<const core::Problem>& problem() const { return problem_; }
   [[nodiscard]] JobSnapshot snapshot() const;
   /// Asks the job to stop; a running planner sees it at its next iteration.
   void cancel(std::string reason);

@@ -151,6 +151,12 @@ void Metrics::streamOpened() { active_streams_.fetch_add(1, std::memory_order_re
 
 void Metrics::streamClosed() { active_streams_.fetch_sub(1, std::memory_order_relaxed); }
 
+void Metrics::webConnectionOpened() { web_live_.fetch_add(1, std::memory_order_relaxed); }
+
+void Metrics::webConnectionClosed() { web_live_.fetch_sub(1, std::memory_order_relaxed); }
+
+void Metrics::webConnectionRefused() { web_refused_.fetch_add(1, std::memory_order_relaxed); }
+
 void Metrics::rpcFinished(const std::string& method, int grpc_code) {
   const std::lock_guard<std::mutex> lock(mutex_);
   ++rpcs_[{method, grpc_code}];
@@ -198,6 +204,11 @@ std::string Metrics::renderPrometheus() const {
       .sample(improvements_sent_.load(std::memory_order_relaxed));
   out.family("pto_active_streams", "gauge", "Open Plan and WatchJob streams.")
       .sample(active_streams_.load(std::memory_order_relaxed));
+  out.family("pto_web_live_connections", "gauge", "Open event streams of the web view's job pages.")
+      .sample(web_live_.load(std::memory_order_relaxed));
+  out.family("pto_web_connections_refused_total", "counter",
+             "Web view event streams refused at the --web-max-connections limit.")
+      .sample(web_refused_.load(std::memory_order_relaxed));
   out.family("pto_scenes_stored", "gauge", "Scenes in the scene registry.")
       .sample(gauges.scenes_stored);
   out.family("pto_rpcs_total", "counter", "Finished RPCs, by method and status code.");

@@ -46,6 +46,10 @@ class Metrics {
   /// WatchJob streams: the active_streams gauge goes up and down with these.
   void streamOpened();
   void streamClosed();
+  /// The web view's live event streams (job pages): open, closed, refused at the limit.
+  void webConnectionOpened();
+  void webConnectionClosed();
+  void webConnectionRefused();
   /// One finished RPC; `method` is e.g. "pto.v1.PlannerService/SubmitJob", `grpc_code` a
   /// grpc::StatusCode (rendered by its name, "OK", "NOT_FOUND", ...).
   void rpcFinished(const std::string& method, int grpc_code);
@@ -63,6 +67,8 @@ class Metrics {
   std::atomic<std::uint64_t> samples_{0};
   std::atomic<std::uint64_t> improvements_sent_{0};
   std::atomic<std::int64_t> active_streams_{0};
+  std::atomic<std::int64_t> web_live_{0};
+  std::atomic<std::uint64_t> web_refused_{0};
 
   mutable std::mutex mutex_;
   std::map<std::string, std::uint64_t> jobs_finished_;  ///< by state

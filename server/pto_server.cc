@@ -38,6 +38,29 @@ std::shared_ptr<grpc::ServerCredentials> credentials(const ServerOptions& o) {
   return grpc::SslServerCredentials(ssl);
 }
 
+}  // namespace
+
+// The web view (--web-address) on the server's jobs, scenes, tokens and TLS files.
+void PtoServer::startWebView(const ServerOptions& options, const JobLimits& limits) {
+  WebView::Options web;
+  web.address = options.web_address;
+  web.tls_cert = options.tls_cert;
+  web.tls_key = options.tls_key;
+  web.tls_client_ca = options.tls_client_ca;
+  web.auth = auth_.get();
+  web.max_live_connections = options.web_max_connections;
+  web.api.limits = limits;
+  web.api.metrics = &metrics_;
+  try {
+    web_ = WebView::start(web, *jobs_, *registry_, metrics_);
+  } catch (const std::exception& e) {
+    server_->Shutdown();
+    throw std::runtime_error(std::string("--web-address: ") + e.what());
+  }
+}
+
+namespace {
+
 // How long the streams may take, after their jobs have ended, to deliver their final messages.
 constexpr std::chrono::seconds kDrainTime{5};
 
@@ -129,6 +152,7 @@ std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
       throw std::runtime_error(std::string("--metrics-address: ") + e.what());
     }
   }
+  if (!options.web_address.empty()) s->startWebView(options, planner.limits);
   core::log::info("event=server_started port=" + std::to_string(s->port_) +
                   " workers=" + std::to_string(jobs.workers) +
                   " tls=" + (options.tls_cert.empty() ? "off" : options.tls_client_ca.empty() ? "on" : "mutual") +
@@ -160,6 +184,7 @@ void PtoServer::shutdown(std::chrono::milliseconds grace) {
     server_->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(100));
   }
   metrics_http_.reset();
+  web_.reset();
   core::log::info("event=server_stopped");
   {
     const std::lock_guard<std::mutex> signal(stopped_mutex_);

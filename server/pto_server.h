@@ -24,6 +24,7 @@
 #include "pto/server/scene_registry.h"
 #include "pto/server/scene_service.h"
 #include "pto/server/server_options.h"
+#include "pto/server/web/web_view.h"
 
 namespace pto::server {
 
@@ -41,6 +42,8 @@ class PtoServer {
   [[nodiscard]] int port() const { return port_; }
   /// The metrics endpoint's port, 0 when it is off.
   [[nodiscard]] int metricsPort() const;
+  /// The web view's port, 0 when it is off.
+  [[nodiscard]] int webPort() const { return web_ ? web_->port() : 0; }
 
   /// See above; idempotent and thread safe. Returns once the server has stopped.
   void shutdown(std::chrono::milliseconds grace);
@@ -53,6 +56,7 @@ class PtoServer {
 
  private:
   PtoServer() = default;
+  void startWebView(const ServerOptions& options, const JobLimits& limits);
 
   std::unique_ptr<SceneRegistry> registry_;
   std::unique_ptr<BearerTokenAuthenticator> auth_;
@@ -62,6 +66,7 @@ class PtoServer {
   std::unique_ptr<PlannerServiceImpl> planner_service_;
   std::unique_ptr<grpc::Server> server_;
   std::unique_ptr<MetricsHttpServer> metrics_http_;
+  std::unique_ptr<WebView> web_;
   int port_ = 0;
 
   std::mutex shutdown_mutex_;  // serializes shutdown()

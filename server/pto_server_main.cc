@@ -1,7 +1,8 @@
 // pto-server: the planning service. Flags and environment variables: pto-server --help.
 //
-// Prints "pto-server listening on HOST:PORT" (and "metrics on HOST:PORT") on standard output once
-// it serves, so that a caller that asked for port 0 learns the port; logs go to standard error.
+// Prints "pto-server listening on HOST:PORT" (and "metrics on HOST:PORT", "web view on URL") on
+// standard output once it serves, so that a caller that asked for port 0 learns the port; logs go
+// to standard error.
 // SIGTERM or SIGINT: stop accepting, let jobs finish within --shutdown-grace, cancel the rest,
 // send every stream its final message, exit 0. Exit 2: usage error; 1: it could not start.
 
@@ -76,6 +77,10 @@ int main(int argc, char** argv) {
   if (server->metricsPort() != 0) {
     std::cout << "metrics on " << hostOf(options.metrics_address) << ":" << server->metricsPort()
               << std::endl;
+  }
+  if (server->webPort() != 0) {
+    std::cout << "web view on " << (options.tls_cert.empty() ? "http" : "https") << "://"
+              << hostOf(options.web_address) << ":" << server->webPort() << "/" << std::endl;
   }
 
   int signal = 0;

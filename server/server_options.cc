@@ -193,6 +193,13 @@ std::vector<Setting> settings() {
            [](const Source& source) {
              if (!source.value.empty()) checkHostPort(source);
            }),
+      text("web-address", "ADDRESS", "serve the web view on host:port (default: off)",
+           &O::web_address,
+           [](const Source& source) {
+             if (!source.value.empty()) checkHostPort(source);
+           }),
+      integer("web-max-connections", "live job pages the web view serves at once",
+              &O::web_max_connections, 1, 1024),
       seconds("shutdown-grace", "on SIGTERM, how long running jobs may go on",
               &O::shutdown_grace_seconds, true, kMaxShutdownGraceSeconds),
   };

@@ -43,6 +43,11 @@ struct ServerOptions {
   std::string log_format = "text";  ///< text|json. --log-format.
   /// Prometheus endpoint "host:port", e.g. 127.0.0.1:9090; empty: off. --metrics-address.
   std::string metrics_address;
+  /// The web view (server/web/web_view.h) "host:port", e.g. 127.0.0.1:8080; empty: off. Its own
+  /// listener, HTTPS with --tls-cert, the bearer tokens of --token-file. --web-address.
+  std::string web_address;
+  /// Live job pages (event streams) the web view serves at once, 1..1024. --web-max-connections.
+  int web_max_connections = 32;
   /// On SIGTERM/SIGINT, how long running jobs may go on before they are cancelled, seconds.
   /// --shutdown-grace.
   double shutdown_grace_seconds = 10;
