@@ -10,6 +10,7 @@ packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto openssl
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libcpp-httplib-dev libcairo2-dev libssl-dev liburdfdom-dev
+  chromium chromium-driver python3-selenium  # the web view's real-browser test
 )
 
 missing=()

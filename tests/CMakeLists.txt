@@ -51,3 +51,17 @@ pto_add_test(NAME pto_bad_input_test LABEL integration TIMEOUT 300
 target_compile_definitions(pto_bad_input_test PRIVATE
   PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>" PTO_CLI_BINARY="$<TARGET_FILE:pto>")
 add_dependencies(pto_bad_input_test pto-server pto)
+
+# The web view in a real browser: Debian's chromium headless through chromedriver and Selenium
+# against a pto-server process (tests/web/web_view_browser_test.py); skipped (exit 77) only where
+# chromium cannot start. Screenshots go to the build folder (web-view-artefacts/).
+find_program(PTO_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT PTO_SYSTEM_PYTHON3)
+  find_program(PTO_SYSTEM_PYTHON3 python3 REQUIRED)
+endif()
+add_test(NAME WebView.InARealBrowser
+  COMMAND "${PTO_SYSTEM_PYTHON3}" "${CMAKE_CURRENT_SOURCE_DIR}/web/web_view_browser_test.py"
+          "$<TARGET_FILE:pto-server>" "$<TARGET_FILE:pto>" "${CMAKE_SOURCE_DIR}"
+          "${CMAKE_CURRENT_BINARY_DIR}/web-view-artefacts")
+set_tests_properties(WebView.InARealBrowser PROPERTIES
+  LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77)

@@ -228,6 +228,12 @@ function drawScene(root, model, t) {
   const layer = svg('g', { class: 'scene' });
   const b = model.bounds;
   const [x0, y0] = t.px([b.xMin, b.yMax]), [x1, y1] = t.px([b.xMax, b.yMin]);
+  // Camera views are clipped to the robot's bounds.
+  const clip = svg('clipPath', { id: 'bounds-clip' });
+  clip.append(svg('rect', { x: x0, y: y0, width: x1 - x0, height: y1 - y0 }));
+  const defs = svg('defs');
+  defs.append(clip);
+  root.append(defs);
   layer.append(svg('rect', { x: x0, y: y0, width: x1 - x0, height: y1 - y0, fill: '#fbfbfc', stroke: '#98a2b3', 'stroke-dasharray': '4 3' }));
   for (const outline of model.obstacles) {
     layer.append(svg('polygon', { class: 'obstacle', points: pointsAttr(outline.map(t.px)), fill: '#667085', stroke: '#475467' }));
@@ -351,13 +357,11 @@ function drawNodes(root, model, tree, arm, t, onObservation) {
     if (armPose) drawArm(layer, armPose, t);
     if (node.kind === 'OBSERVATION') {
       const camera = armPose && armPose.camera ? armPose.camera.map(Number) : cameraAt(model, node.pose);
-      layer.append(svg('polygon', { class: 'view', 'data-node': n, points: pointsAttr(cameraWedge(model, camera).map(t.px)), fill: '#2c5fa8', 'fill-opacity': 0.06, stroke: '#2c5fa8', 'stroke-opacity': 0.35 }));
+      layer.append(svg('polygon', { class: 'view', 'data-node': n, points: pointsAttr(cameraWedge(model, camera).map(t.px)), 'clip-path': 'url(#bounds-clip)', fill: '#2c5fa8', 'fill-opacity': 0.06, stroke: '#2c5fa8', 'stroke-opacity': 0.35 }));
       const c = svg('circle', { class: 'obs-node', 'data-node': n, cx: x, cy: y, r: 6, fill: '#fff', stroke: '#1d2330', 'stroke-width': 2 });
       c.addEventListener('click', () => onObservation(n));
       layer.append(c);
-      if (model.manipulator || model.footprint) {
-        layer.append(svg('polygon', { class: 'footprint', points: pointsAttr(robotOutline(model, node.pose).map(t.px)), fill: 'none', stroke: '#1d2330', 'stroke-opacity': 0.5 }));
-      }
+      layer.append(svg('polygon', { class: 'footprint', points: pointsAttr(robotOutline(model, node.pose).map(t.px)), fill: 'none', stroke: '#1d2330', 'stroke-opacity': 0.5 }));
     } else if (node.kind === 'GOAL') {
       layer.append(svg('rect', { class: 'goal-node', 'data-node': n, x: x - 5, y: y - 5, width: 10, height: 10, fill: '#12b76a', stroke: '#027a48' }));
       if (model.manipulator) layer.append(svg('polygon', { class: 'footprint', points: pointsAttr(robotOutline(model, node.pose).map(t.px)), fill: 'none', stroke: '#1d2330', 'stroke-opacity': 0.5 }));

@@ -10,14 +10,19 @@ const page = {
 
 const base = () => '/api/jobs/' + encodeURIComponent(JOB_ID);
 
+const FINAL_STATES = ['done', 'cancelled', 'failed'];
+
 function setState(job) {
+  // A reply that was overtaken by the stream (cancel answers before the planner stops) must not
+  // take a finished job back to running.
+  if (page.job && FINAL_STATES.includes(PTO.stateName(page.job.state)) && !FINAL_STATES.includes(PTO.stateName(job.state))) return;
   page.job = job;
   const state = PTO.stateName(job.state);
   const e = document.getElementById('state');
   e.textContent = state;
   e.className = 'state ' + state;
   document.body.dataset.state = state;
-  document.getElementById('cancel').disabled = ['done', 'cancelled', 'failed'].includes(state);
+  document.getElementById('cancel').disabled = FINAL_STATES.includes(state);
   const scene = job.scene ? job.scene.scene_id + ' v' + PTO.num(job.scene.version) : 'inline scene';
   document.getElementById('title').textContent = JOB_ID + ' · ' + scene + (job.label ? ' · ' + job.label : '');
 }

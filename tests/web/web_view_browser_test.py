@@ -1,0 +1,259 @@
+#!/usr/bin/env python3
+"""The web view in a real browser: Debian's chromium, headless, driven by chromedriver through
+Selenium, against a real pto-server process.
+
+A doors job is submitted through the gRPC API (the pto CLI) while another job holds the only
+worker, so the page is open before planning starts. The test waits until the tree is drawn,
+checks one branch per hypothesis, sees the drawing change when a better tree arrives, hovers a
+branch and clicks an observation node, cancels from the page (GetJob then says CANCELLED) and
+compares every drawn hypothesis cost with what GetJob reports; no console errors. A second,
+token-protected server refuses its endpoints without the token and shows only the token form.
+
+Usage: web_view_browser_test.py PTO_SERVER PTO_CLI SOURCE_DIR ARTEFACT_DIR
+Exit 77 (skipped) only when chromium or chromedriver cannot start here.
+"""
+
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.error
+import urllib.request
+
+SKIP = 77
+HYPOTHESES = 8  # scenes/doors.json: 3 doors, every combination
+
+
+def log(message):
+    print(message, flush=True)
+
+
+def start_browser():
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError as e:
+        log(f"SKIP: python3-selenium is not installed ({e})")
+        sys.exit(SKIP)
+    options = webdriver.ChromeOptions()
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                 "--window-size=1400,1200"):
+        options.add_argument(flag)
+    options.binary_location = "/usr/bin/chromium"
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    try:
+        return webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+    except Exception as e:  # noqa: BLE001 - any failure to start the browser means "cannot run here"
+        log(f"SKIP: chromium cannot start here: {str(e).splitlines()[0] if str(e) else e!r}")
+        sys.exit(SKIP)
+
+
+class Server:
+    """A pto-server process on free loopback ports."""
+
+    def __init__(self, binary, extra=()):
+        self.process = subprocess.Popen(
+            [binary, "--listen", "127.0.0.1:0", "--web-address", "127.0.0.1:0", "--workers", "1",
+             "--log-level", "warn", *extra],
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        self.grpc = self.web = None
+        deadline = time.time() + 20
+        while time.time() < deadline and (self.grpc is None or self.web is None):
+            line = self.process.stdout.readline()
+            if not line:
+                raise RuntimeError("pto-server exited before it served")
+            if m := re.match(r"pto-server listening on (\S+)", line):
+                self.grpc = m.group(1)
+            if m := re.match(r"web view on (\S+)", line):
+                self.web = m.group(1).rstrip("/")
+        if self.web is None:
+            raise RuntimeError("pto-server did not print its web view's address")
+
+    def stop(self):
+        self.process.terminate()
+        try:
+            self.process.wait(10)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+
+
+def cli(binary, server, *args, token=None):
+    command = [binary, "--server", server.grpc] + (["--token", token] if token else []) + list(args)
+    result = subprocess.run(command, capture_output=True, text=True, timeout=30)
+    if result.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)}: exit {result.returncode}: {result.stderr}")
+    return result.stdout
+
+
+def get_job(binary, server, job_id):
+    return json.loads(cli(binary, server, "job", "get", job_id, "--json"))
+
+
+def wait_for(what, predicate, timeout=25.0, interval=0.1):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(interval)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def drawn_tree(driver):
+    """The map's improvement count, expected cost and every branch's hypothesis, cost, points."""
+    return driver.execute_script("""
+      const map = document.getElementById('map');
+      return {
+        improvements: Number(map.dataset.improvements || 0),
+        expectedCost: map.dataset.expectedCost,
+        branches: [...map.querySelectorAll('.branch')].map((g) => ({
+          hypothesis: g.dataset.hypothesis, cost: Number(g.dataset.cost), solved: g.dataset.solved,
+          lines: [...g.querySelectorAll('polyline')].map((p) => p.getAttribute('points')) })),
+        listed: [...document.querySelectorAll('#hypotheses li')].map((li) => ({
+          hypothesis: li.dataset.hypothesis, cost: Number(li.dataset.cost) })),
+      };""")
+
+
+def check_live_job(driver, binary, source_dir, artefacts):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    server = Server(binary["server"])
+    try:
+        cli(binary["cli"], server, "scene", "put", os.path.join(source_dir, "scenes", "doors.json"))
+        # The only worker is busy with a first job, so the watched one is queued when the page opens.
+        blocker = cli(binary["cli"], server, "plan", "--scene", "doors", "--time", "30s", "--detach").strip()
+        job_id = cli(binary["cli"], server, "plan", "--scene", "doors", "--time", "25s", "--seed", "11",
+                     "--detach").strip()
+        driver.get(f"{server.web}/jobs/{job_id}")
+        wait_for("the queued state on the page",
+                 lambda: driver.execute_script("return document.body.dataset.state") == "queued")
+        wait_for("the scene drawn", lambda: driver.find_elements(By.CSS_SELECTOR, "#map .obstacle"))
+        cli(binary["cli"], server, "job", "cancel", blocker)
+
+        first = wait_for("the first tree drawn", lambda: (t := drawn_tree(driver))["improvements"] >= 1 and t)
+        log(f"first tree drawn: expected cost {first['expectedCost']}")
+        assert len(first["branches"]) == HYPOTHESES, first["branches"]
+        assert all(b["lines"] for b in first["branches"]), "a hypothesis without a drawn branch"
+        better = wait_for("a better tree drawn", lambda: (t := drawn_tree(driver))["improvements"] >
+                          first["improvements"] and t)
+        assert better["branches"] != first["branches"], "a better tree arrived but the drawing did not change"
+        assert float(better["expectedCost"]) != float(first["expectedCost"]) or better["branches"] != first["branches"]
+        log(f"better tree drawn: expected cost {better['expectedCost']} (improvement {better['improvements']})")
+
+        # The screenshot kept as an artefact (and, with PTO_WEB_SCREENSHOT=FILE, the one for the docs).
+        os.makedirs(artefacts, exist_ok=True)
+        driver.save_screenshot(os.path.join(artefacts, "web_view_job.png"))
+        if os.environ.get("PTO_WEB_SCREENSHOT"):
+            driver.save_screenshot(os.environ["PTO_WEB_SCREENSHOT"])
+
+        # Hover a branch: its hypotheses; click an observation node: what is seen there.
+        # A real mouse move onto a vertex of a drawn motion (offsets are from the map's centre);
+        # again if a better tree replaced the drawing in between.
+        def hover_branch():
+            dx, dy = driver.execute_script("""
+              const map = document.getElementById('map');
+              const line = [...map.querySelectorAll('.branch polyline')].find((p) => p.points.length > 2);
+              const p = line.points[Math.floor(line.points.length / 2)].matrixTransform(line.getScreenCTM());
+              const box = map.getBoundingClientRect();
+              return [p.x - (box.left + box.width / 2), p.y - (box.top + box.height / 2)];""")
+            ActionChains(driver).move_to_element_with_offset(driver.find_element(By.ID, "map"), int(dx), int(dy)).perform()
+            time.sleep(0.2)
+            e = driver.find_element(By.ID, "tooltip")
+            return e.is_displayed() and e
+        tooltip = wait_for("the branch tooltip", hover_branch, timeout=10)
+        assert "hypothes" in tooltip.text, tooltip.text
+        # A click on an observation node (found and clicked in one step: a better tree may
+        # replace the drawing at any time) shows what is seen there and the outcome branches.
+        driver.execute_script("""document.querySelector('#map .obs-node')
+            .dispatchEvent(new MouseEvent('click', {bubbles: true}))""")
+        wait_for("the observation card", lambda: driver.find_element(By.ID, "node-card").is_displayed())
+        outcomes = driver.execute_script(
+            "return [...document.querySelectorAll('#node-info li.outcome')].map((li) => li.textContent)")
+        assert len(outcomes) >= 2 and all(o.startswith("sees ") for o in outcomes), outcomes
+        log(f"observation node: {len(outcomes)} outcome branches")
+        driver.save_screenshot(os.path.join(artefacts, "web_view_observation.png"))
+
+        # Cancel from the page; GetJob (gRPC) says CANCELLED, and the page draws GetJob's tree.
+        driver.find_element(By.ID, "cancel").click()
+        wait_for("GetJob to show CANCELLED",
+                 lambda: get_job(binary["cli"], server, job_id).get("state") == "JOB_STATE_CANCELLED")
+        wait_for("the page to show cancelled",
+                 lambda: driver.execute_script("return document.body.dataset.state") == "cancelled")
+        job = get_job(binary["cli"], server, job_id)
+        reported = {c["hypothesis"]: c.get("cost", 0.0) for c in job["best"]["hypothesis_costs"]}
+        final = wait_for("the final tree drawn", lambda: (t := drawn_tree(driver)) and
+                         abs(float(t["expectedCost"]) - job["best"]["expected_cost"]) < 1e-9 and t)
+        drawn = {b["hypothesis"]: b["cost"] for b in final["branches"]}
+        listed = {li["hypothesis"]: li["cost"] for li in final["listed"]}
+        assert set(drawn) == set(reported) and len(drawn) == HYPOTHESES, (drawn, reported)
+        for name, cost in reported.items():
+            assert abs(drawn[name] - cost) < 1e-9, (name, drawn[name], cost)
+            assert abs(listed[name] - cost) < 1e-9, (name, listed[name], cost)
+        log(f"cancelled from the page; {len(drawn)} branches with GetJob's costs")
+
+        driver.get(server.web + "/")
+        wait_for("the job in the list", lambda: driver.find_elements(By.CSS_SELECTOR, f"#jobs tr[data-job='{job_id}']"))
+        wait_for("the stored scene in the list", lambda: driver.find_elements(By.CSS_SELECTOR, "#scenes tr[data-scene='doors']"))
+        driver.save_screenshot(os.path.join(artefacts, "web_view_list.png"))
+    finally:
+        server.stop()
+
+
+def check_token(driver, binary):
+    from selenium.webdriver.common.by import By
+
+    token = "browser-test-token"
+    with tempfile.NamedTemporaryFile("w", suffix=".tokens", delete=False) as f:
+        f.write(token + "\n")
+    server = Server(binary["server"], ["--token-file", f.name])
+    try:
+        for path in ("/api/jobs", "/api/scenes", "/api/jobs/x/events"):
+            try:
+                urllib.request.urlopen(server.web + path, timeout=5)
+                raise AssertionError(f"{path} answered without the token")
+            except urllib.error.HTTPError as e:
+                assert e.code == 401, (path, e.code)
+        request = urllib.request.Request(server.web + "/api/jobs", headers={"Authorization": "Bearer " + token})
+        assert urllib.request.urlopen(request, timeout=5).status == 200
+        driver.execute_script("sessionStorage.clear()")
+        driver.get(server.web + "/")
+        login = wait_for("the token form", lambda: (e := driver.find_element(By.ID, "login")).is_displayed() and e)
+        assert not driver.find_element(By.ID, "content").is_displayed(), "data shown without a token"
+        driver.find_element(By.ID, "login-token").send_keys(token)
+        login.find_element(By.TAG_NAME, "button").click()
+        wait_for("the page after signing in", lambda: driver.find_element(By.ID, "content").is_displayed()
+                 and not driver.find_element(By.ID, "login").is_displayed())
+        log("token-protected server: endpoints refuse without the token, the page asks for it")
+    finally:
+        server.stop()
+        os.unlink(f.name)
+
+
+def main():
+    if len(sys.argv) != 5:
+        print(__doc__)
+        return 2
+    binary = {"server": sys.argv[1], "cli": sys.argv[2]}
+    source_dir, artefacts = sys.argv[3], sys.argv[4]
+    started = time.time()
+    driver = start_browser()
+    try:
+        check_live_job(driver, binary, source_dir, artefacts)
+        errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "WARNING")]
+        assert not errors, f"console errors on the job and list pages: {errors}"
+        check_token(driver, binary)
+        # There the browser logs the refused calls (401), as the server answers them; nothing else.
+        errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE" and " 401 " not in e["message"]]
+        assert not errors, f"console errors on the token-protected server: {errors}"
+    finally:
+        driver.quit()
+    log(f"PASS in {time.time() - started:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
