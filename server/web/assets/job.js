@@ -114,7 +114,7 @@ function progress(p) {
 
 function plot() {
   const svgPlot = document.getElementById('plot');
-  const w = 900, h = 220, left = 56, right = 48, top = 12, bottom = 30;
+  const w = 360, h = 200, left = 44, right = 36, top = 22, bottom = 26;
   svgPlot.setAttribute('viewBox', `0 0 ${w} ${h}`);
   const ns = 'http://www.w3.org/2000/svg';
   const make = (tag, a) => { const e = document.createElementNS(ns, tag); for (const [k, v] of Object.entries(a)) e.setAttribute(k, v); return e; };
@@ -127,7 +127,7 @@ function plot() {
   const yc = (c) => top + (cMax === cMin ? 0.5 : (cMax - c) / (cMax - cMin)) * (h - top - bottom);
   const ys = (s) => top + (1 - s) * (h - top - bottom);
   const children = [make('rect', { x: left, y: top, width: w - left - right, height: h - top - bottom, fill: '#fbfbfc', stroke: '#d0d5dd' })];
-  children.push(text(w / 2, h - 6, 'planning time (s), 0 – ' + tMax.toFixed(1)));
+  children.push(text((left + w - right) / 2, h - 6, 'planning time (s), 0 – ' + tMax.toFixed(1)));
   children.push(text(left - 6, top + 10, cMax.toFixed(2), 'end'), text(left - 6, h - bottom, cMin.toFixed(2), 'end'));
   children.push(text(w - right + 6, top + 10, '100%', 'start'), text(w - right + 6, h - bottom, '0%', 'start'));
   const step = (value) => pts.map((p, i) => (i ? 'H' : 'M') + x(p.t).toFixed(1) + (i ? 'V' : ',') + value(p).toFixed(1)).join('') + (pts.length ? 'H' + x(tMax).toFixed(1) : '');
@@ -135,7 +135,7 @@ function plot() {
     children.push(make('path', { class: 'plot-cost', d: step((p) => yc(p.cost)), fill: 'none', stroke: '#2c5fa8', 'stroke-width': 2 }));
     children.push(make('path', { class: 'plot-solved', d: step((p) => ys(p.solved)), fill: 'none', stroke: '#12b76a', 'stroke-width': 2, 'stroke-dasharray': '5 3' }));
   }
-  children.push(text(left + 8, top + 14, '— expected cost', 'start'), text(left + 120, top + 14, '- - solved share', 'start'));
+  children.push(text(left, 12, '— expected cost', 'start'), text(w - right, 12, '- - solved share', 'end'));
   svgPlot.replaceChildren(...children);
   svgPlot.dataset.points = String(pts.length);
 }
