@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
@@ -155,6 +156,45 @@ TEST(WebView, SubmitsListsAndCancelsJobsWithTheirTrees) {
   EXPECT_EQ(job.state(), pto::v1::JOB_STATE_CANCELLED);
   EXPECT_EQ(job.final().message(), "cancelled from the web view");
   EXPECT_EQ(job.best().hypothesis_costs_size(), 8);
+}
+
+TEST(WebView, ProjectsAMobileManipulatorsArmAtTheTreesNodes) {
+  Fixture f;
+  const pto::v1::Scene rescue =
+      loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/search_and_rescue.json");
+  ASSERT_TRUE(f.server->registry().put("rescue", rescue).ok());
+  auto submitted = f.web.Post(
+      "/api/jobs", R"({"stored": {"scene_id": "rescue"}, "overrides": {"time_budget": 20, "seed": 1}})",
+      "application/json");
+  ASSERT_TRUE(submitted);
+  ASSERT_EQ(submitted->status, 201) << submitted->body;
+  const std::string id = parse<pto::v1::Job>(submitted->body).job_id();
+  google::protobuf::Struct arm;
+  for (int i = 0; i < 400; ++i) {
+    arm = parse<google::protobuf::Struct>(f.web.Get("/api/jobs/" + id + "/arm")->body);
+    if (arm.fields().at("poses").list_value().values_size() > 0) break;
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  f.server->jobs().cancel(id);
+  const auto& poses = arm.fields().at("poses").list_value();
+  ASSERT_GT(poses.values_size(), 0) << "no tree within 20 s";
+  const auto& first = poses.values(0).struct_value().fields();
+  EXPECT_EQ(first.at("node").number_value(), 0.0);  // the start
+  const auto& links = first.at("links").list_value();
+  ASSERT_GT(links.values_size(), 7);  // the base and the Panda's links
+  EXPECT_EQ(links.values(0).list_value().values_size(), 4);
+  EXPECT_EQ(first.at("camera").list_value().values_size(), 3);
+  const auto& body = first.at("body").list_value();
+  ASSERT_GT(body.values_size(), 0);
+  // Each body part is a pto.v1.Solid document with a shape and a pose.
+  pto::v1::Solid solid;
+  std::string json;
+  ASSERT_TRUE(google::protobuf::util::MessageToJsonString(body.values(0).struct_value(), &json).ok());
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json, &solid).ok()) << json;
+  EXPECT_NE(solid.shape_case(), pto::v1::Solid::SHAPE_NOT_SET) << json;
+  // The start's first link hangs off the base, within a metre of the scene's start.
+  EXPECT_NEAR(links.values(0).list_value().values(0).number_value(), rescue.start(0), 1.0);
+  EXPECT_NEAR(links.values(0).list_value().values(1).number_value(), rescue.start(1), 1.0);
 }
 
 TEST(WebView, RefusesBadQueriesNamingTheParameter) {

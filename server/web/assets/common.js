@@ -38,9 +38,22 @@ PTO.showLogin = (message) => {
   document.getElementById('login-error').textContent = PTO.token() ? message : '';
 };
 
+/** The token form (hidden), before the page's content. */
+PTO.loginForm = () => {
+  const input = PTO.el('input', { id: 'login-token', type: 'password', autocomplete: 'off', maxlength: '4096', placeholder: 'token', required: '' });
+  const form = PTO.el('form', { id: 'login', class: 'card' }, [
+    PTO.el('h2', { text: 'Token' }),
+    PTO.el('p', { text: 'This server requires a bearer token. It is kept in this tab only (sessionStorage).' }),
+    input, PTO.el('button', { type: 'submit', text: 'Sign in' }), PTO.el('p', { id: 'login-error', class: 'error' }),
+  ]);
+  form.hidden = true;
+  document.getElementById('content').before(form);
+  return form;
+};
+
 /** Runs `start` once the page may show data; a 401 shows the token form instead. */
 PTO.boot = (start) => {
-  const form = document.getElementById('login');
+  const form = PTO.loginForm();
   form.addEventListener('submit', (event) => {
     event.preventDefault();
     sessionStorage.setItem(PTO.TOKEN_KEY, document.getElementById('login-token').value.trim());
