@@ -20,7 +20,35 @@ std::string sseEvent(const char* name, const google::protobuf::Message& message)
   return std::string("event: ") + name + "\ndata: " + toWebJson(message) + "\n\n";
 }
 
+std::string improvementEvent(const JobSnapshot& s) {
+  pto::v1::PlanUpdate update;
+  update.set_job_id(s.id);
+  *update.mutable_improvement() = improvementToProto(s);
+  return sseEvent("update", update);
+}
+
 }  // namespace
+
+std::shared_ptr<const std::string> SharedImprovementEvents::get(const JobSnapshot& s) {
+  // Converted under the lock: the streams of a job all wake at the same better tree, and the
+  // first converts it while the others wait for its text. Only web threads ever wait here.
+  const std::lock_guard<std::mutex> lock(mutex_);
+  Entry& entry = entries_[s.id];
+  if (entry.text == nullptr || entry.improvements != s.improvements) {
+    entry.improvements = s.improvements;
+    entry.text = std::make_shared<const std::string>(improvementEvent(s));
+  }
+  entry.used = ++clock_;
+  std::shared_ptr<const std::string> text = entry.text;
+  while (entries_.size() > capacity_) {
+    auto oldest = entries_.begin();
+    for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+      if (it->second.used < oldest->second.used) oldest = it;
+    }
+    entries_.erase(oldest);
+  }
+  return text;
+}
 
 JobEventStream::JobEventStream(std::shared_ptr<Job> job, Options options)
     : job_(std::move(job)), options_(options), signal_(std::make_shared<Signal>()) {
@@ -67,13 +95,12 @@ std::string JobEventStream::eventsFor(const JobSnapshot& s) {
     sent_state_ = s.state;
     out += sseEvent("job", jobToProto(s, /*with_best=*/false));
   }
-  pto::v1::PlanUpdate update;
-  update.set_job_id(s.id);
   if (s.best != nullptr && s.improvements != sent_improvements_) {
     sent_improvements_ = s.improvements;
-    *update.mutable_improvement() = improvementToProto(s);
-    out += sseEvent("update", update);
+    out += options_.shared != nullptr ? *options_.shared->get(s) : improvementEvent(s);
   }
+  pto::v1::PlanUpdate update;
+  update.set_job_id(s.id);
   if (isFinal(s.state)) {
     pto::v1::PlanFinal final = finalToProto(s);
     final.clear_tree();  // the page has it from the last improvement

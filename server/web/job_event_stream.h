@@ -21,7 +21,9 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstddef>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -32,11 +34,33 @@
 
 namespace pto::server {
 
+/// The improvement event (tree included) of each job's latest better tree, converted once and
+/// shared by every stream of that job: N open pages cost one conversion per tree, not N. Holds
+/// the newest `capacity` jobs' events. Thread safe.
+class SharedImprovementEvents {
+ public:
+  explicit SharedImprovementEvents(std::size_t capacity = 64) : capacity_(capacity) {}
+  /// The SSE text of the snapshot's improvement (which it must have).
+  [[nodiscard]] std::shared_ptr<const std::string> get(const JobSnapshot& snapshot);
+
+ private:
+  struct Entry {
+    std::uint64_t improvements = 0;
+    std::shared_ptr<const std::string> text;
+    std::uint64_t used = 0;
+  };
+  const std::size_t capacity_;
+  std::mutex mutex_;
+  std::map<std::string, Entry> entries_;  ///< by job id
+  std::uint64_t clock_ = 0;
+};
+
 class JobEventStream {
  public:
   struct Options {
     std::chrono::milliseconds progress_interval{250};
     std::chrono::milliseconds keep_alive{5000};
+    SharedImprovementEvents* shared = nullptr;  ///< optional; must outlive the stream
   };
 
   JobEventStream(std::shared_ptr<Job> job, Options options);

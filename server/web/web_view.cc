@@ -55,6 +55,7 @@ struct WebView::Impl {
   std::atomic<bool> listen_returned{false};
   std::atomic<bool> stopping{false};
   std::atomic<int> live{0};
+  SharedImprovementEvents improvements;
 
   Impl(const Options& o, JobManager& j, const SceneRegistry& registry, Metrics& m)
       : options(o), jobs(j), metrics(m), api(j, registry, o.api) {}
@@ -126,6 +127,7 @@ void WebView::Impl::events(const httplib::Request& req, httplib::Response& res) 
   metrics.webConnectionOpened();
   JobEventStream::Options stream_options;
   stream_options.progress_interval = options.progress_interval;
+  stream_options.shared = &improvements;
   auto stream = std::make_shared<JobEventStream>(std::move(job), stream_options);
   res.set_header("X-Accel-Buffering", "no");
   res.set_chunked_content_provider(
