@@ -17,6 +17,7 @@
 
 #include "pto/server/pto_server.h"
 #include "pto/server/scene_file.h"
+#include "pto/server/web/job_event_stream.h"
 #include "pto/server/web/web_api.h"
 #include "pto/v1/planner_service.pb.h"
 #include "pto/v1/scene_service.pb.h"
@@ -282,6 +283,28 @@ TEST(WebView, StreamsTheJobAsServerSentEvents) {
   EXPECT_NE(events.find("event: update\ndata: {\"job_id\":\"" + id + "\",\"improvement\""),
             std::string::npos);
   EXPECT_NE(events.find("\"final\":{\"status\":"), std::string::npos);
+}
+
+TEST(JobEventStream, StreamsOfOneJobShareEachTreesConversion) {
+  Fixture f;
+  const std::string id = submit(f.web, "0.3");
+  const auto job = f.server->jobs().find(id);
+  ASSERT_TRUE(job->waitFinished(milliseconds(10000)));
+  SharedImprovementEvents shared;
+  const JobSnapshot snapshot = job->snapshot();
+  ASSERT_NE(snapshot.best, nullptr);
+  const auto first = shared.get(snapshot);
+  EXPECT_EQ(shared.get(snapshot).get(), first.get());  // converted once
+  JobEventStream::Options options;
+  options.shared = &shared;
+  JobEventStream one(job, options);
+  JobEventStream two(job, options);
+  const std::string a = one.next(milliseconds(10));
+  const std::string b = two.next(milliseconds(10));
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a.find(*first), std::string::npos);
+  EXPECT_TRUE(one.finished());
+  EXPECT_EQ(one.next(milliseconds(10)), "");  // nothing after the final update
 }
 
 TEST(WebView, BoundsLiveConnectionsAndCountsThemInMetrics) {
