@@ -193,6 +193,12 @@ void WebView::Impl::routes() {
     } else if (res.status == 404) {
       sendError(res, WebError(404, "NOT_FOUND", "path: no such page or endpoint '" +
                                                     req.path.substr(0, 128) + "'"));
+    } else if (res.status == 414) {
+      sendError(res, WebError(414, "INVALID_ARGUMENT",
+                              "request: the request line is longer than 8192 bytes"));
+    } else if (res.status == 400) {
+      sendError(res, WebError(400, "INVALID_ARGUMENT",
+                              "request: malformed HTTP (a header longer than 8192 bytes?)"));
     }
   });
 }

@@ -217,6 +217,7 @@ TEST(WebView, RefusesBadQueriesNamingTheParameter) {
   expect("/api/jobs/job-0-none/events", 404, "job_id: no job");
   expect("/api/scenes/" + std::string(kMaxSceneIdLength + 1, 's'), 400, "scene_id: longer than 128");
   expect("/api/nothing", 404, "path: no such page or endpoint");
+  expect("/api/jobs?label=" + std::string(9000, 'a'), 414, "request: the request line is longer than 8192 bytes");
   expect("/api/scenes?page_token=" + std::string(kMaxWebQueryValueLength + 1, 'p'), 400,
          "page_token: longer than 256 bytes");
 }
