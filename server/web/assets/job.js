@@ -134,6 +134,8 @@ function plot() {
   if (pts.length) {
     children.push(make('path', { class: 'plot-cost', d: step((p) => yc(p.cost)), fill: 'none', stroke: '#2c5fa8', 'stroke-width': 2 }));
     children.push(make('path', { class: 'plot-solved', d: step((p) => ys(p.solved)), fill: 'none', stroke: '#12b76a', 'stroke-width': 2, 'stroke-dasharray': '5 3' }));
+    const last = pts[pts.length - 1];
+    children.push(make('circle', { class: 'plot-latest', cx: x(last.t), cy: yc(last.cost), r: 3, fill: '#2c5fa8' }));
   }
   children.push(text(left, 12, '— expected cost', 'start'), text(w - right, 12, '- - solved share', 'end'));
   svgPlot.replaceChildren(...children);
