@@ -199,6 +199,26 @@ def check_live_job(driver, binary, source_dir, artefacts):
         wait_for("the job in the list", lambda: driver.find_elements(By.CSS_SELECTOR, f"#jobs tr[data-job='{job_id}']"))
         wait_for("the stored scene in the list", lambda: driver.find_elements(By.CSS_SELECTOR, "#scenes tr[data-scene='doors']"))
         driver.save_screenshot(os.path.join(artefacts, "web_view_list.png"))
+
+        # The form starts a plan on the stored scene; the page then follows the new job.
+        from selenium.webdriver.support.ui import Select
+        wait_for("the scene in the form", lambda: driver.find_elements(By.CSS_SELECTOR, "#start-scene option[value='doors']"))
+        Select(driver.find_element(By.ID, "start-scene")).select_by_value("doors")
+        budget = driver.find_element(By.ID, "start-budget")
+        budget.clear()
+        budget.send_keys("1")
+        driver.find_element(By.ID, "start-label").send_keys("from-the-page")
+        driver.find_element(By.CSS_SELECTOR, "#start button").click()
+        wait_for("the new job's page", lambda: "/jobs/" in driver.current_url and job_id not in driver.current_url)
+        started = driver.current_url.rsplit("/", 1)[1]
+        assert get_job(binary["cli"], server, started)["label"] == "from-the-page"
+        wait_for("the new job's tree", lambda: drawn_tree(driver)["improvements"] >= 1)
+        # The list's label filter keeps only that job.
+        driver.get(server.web + "/")
+        driver.find_element(By.ID, "filter-label").send_keys("from-the")
+        wait_for("the filtered list", lambda: [r.get_attribute("data-job") for r in
+                 driver.find_elements(By.CSS_SELECTOR, "#jobs tbody tr")] == [started])
+        log(f"started {started} from the form; the label filter lists only it")
     finally:
         server.stop()
 
