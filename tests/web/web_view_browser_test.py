@@ -93,9 +93,13 @@ def get_job(binary, server, job_id):
 
 
 def wait_for(what, predicate, timeout=25.0, interval=0.1):
+    from selenium.common.exceptions import StaleElementReferenceException
     deadline = time.time() + timeout
     while time.time() < deadline:
-        value = predicate()
+        try:
+            value = predicate()
+        except StaleElementReferenceException:  # the page redrew what we held: look again
+            value = None
         if value:
             return value
         time.sleep(interval)
@@ -216,8 +220,9 @@ def check_live_job(driver, binary, source_dir, artefacts):
         # The list's label filter keeps only that job.
         driver.get(server.web + "/")
         driver.find_element(By.ID, "filter-label").send_keys("from-the")
-        wait_for("the filtered list", lambda: [r.get_attribute("data-job") for r in
-                 driver.find_elements(By.CSS_SELECTOR, "#jobs tbody tr")] == [started])
+        # (read in one step: the list is rebuilt every 2 s)
+        wait_for("the filtered list", lambda: driver.execute_script(
+            "return [...document.querySelectorAll('#jobs tbody tr')].map((r) => r.dataset.job)") == [started])
         log(f"started {started} from the form; the label filter lists only it")
     finally:
         server.stop()
