@@ -17,6 +17,7 @@ add_library(pto_core
   sensing/geometric_observation_model.cc
   sensing/observation_model.cc
   sensing/ray_caster.cc
+  planning/belief_bound.cc
   planning/belief_solver.cc
   planning/path_tree.cc
   planning/path_tree_extractor.cc
@@ -25,6 +26,7 @@ add_library(pto_core
   planning/roadmap.cc
   planning/sampler.cc
   planning/shortcutter.cc
+  planning/stop_rule.cc
 )
 add_library(pto::core ALIAS pto_core)
 target_include_directories(pto_core PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
@@ -52,6 +54,7 @@ add_library(pto::core_testing ALIAS pto_core_testing)
 target_link_libraries(pto_core_testing
   PUBLIC pto::core
   PRIVATE fcl pto::build_flags)
+target_compile_definitions(pto_core_testing PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(PTO_BUILD_TESTS)
   set(PTO_CORE_RENDERED_TESTS "")
@@ -75,5 +78,6 @@ if(PTO_BUILD_TESTS)
       planning/belief_solver_test.cc
       planning/planner_test.cc
       planning/sampler_test.cc
+      planning/stop_rule_test.cc
     LIBS pto::core pto::core_testing fcl)
 endif()

@@ -2,15 +2,28 @@
 
 #include <algorithm>
 #include <numeric>
+#include <unordered_set>
 #include <utility>
 
 #include "pto/core/base/check.h"
 
 namespace pto::core {
 
+namespace {
+
+/// Units of work between two polls of the stop condition.
+constexpr std::size_t kPopsPerPoll = 1024;
+
+}  // namespace
+
 BeliefSolver::BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses,
-                           double observation_cost)
-    : roadmap_(roadmap), hypotheses_(hypotheses), observation_cost_(observation_cost) {}
+                           double observation_cost, Strategy strategy)
+    : roadmap_(roadmap),
+      hypotheses_(hypotheses),
+      observation_cost_(observation_cost),
+      strategy_(strategy) {}
+
+BeliefSolver::~BeliefSolver() = default;
 
 int BeliefSolver::beliefId(const HypothesisSet& set) {
   auto it = ids_.find(set);
@@ -28,12 +41,25 @@ int BeliefSolver::beliefId(const HypothesisSet& set) {
 
 bool BeliefSolver::solve(int start_vertex, std::function<bool()> interrupted) {
   interrupted_ = std::move(interrupted);
+  reset();
+  solved_ = strategy_ == Strategy::kBounded ? solveBounded(start_vertex)
+                                            : solveExhaustive(start_vertex);
+  return solved_;
+}
+
+void BeliefSolver::reset() {
   solved_ = false;
-  beliefs_.clear();
-  ids_.clear();
+  // Released, not only cleared: the previous graph may have been far larger than the next.
+  std::vector<Belief>().swap(beliefs_);
+  std::unordered_map<HypothesisSet, int, HypothesisSetHash>().swap(ids_);
   observation_edges_ = 0;
+  expanded_ = 0;
   entry_head_.clear();
   entry_links_.clear();
+  tips_.clear();
+}
+
+bool BeliefSolver::solveExhaustive(int start_vertex) {
   const int b0 = beliefId(hypotheses_.all());
   PTO_DEMAND(b0 == initialBelief());
   beliefs_[b0].entries.push_back(start_vertex);
@@ -52,6 +78,7 @@ bool BeliefSolver::solve(int start_vertex, std::function<bool()> interrupted) {
       order.push_back(b);
       const std::size_t before = beliefs_.size();
       explore(b);
+      ++expanded_;
       for (std::size_t c = before; c < beliefs_.size(); ++c) {
         PTO_DEMAND(beliefs_[c].size < size);
         buckets[beliefs_[c].size].push_back(static_cast<int>(c));
@@ -65,8 +92,184 @@ bool BeliefSolver::solve(int start_vertex, std::function<bool()> interrupted) {
     if (interrupted_ && interrupted_()) return false;
     if (!solveBelief(*it)) return false;
   }
-  solved_ = true;
+  solve_bytes_ = memoryBytes();
   return true;
+}
+
+bool BeliefSolver::solveBounded(int start_vertex) {
+  if (!bound_) bound_ = std::make_unique<BeliefBound>(roadmap_, hypotheses_);
+  std::unordered_map<std::uint64_t, Value>().swap(bound_cache_);
+  dirty_.clear();
+  if (!bound_->compute(interrupted_)) return false;
+  const int b0 = beliefId(hypotheses_.all());
+  PTO_DEMAND(b0 == initialBelief());
+  tips_.emplace_back(b0, start_vertex);
+  // AO*: expand where the optimal policy enters beliefs at new vertices, solve again what that
+  // changed, and repeat until the policy only enters expanded beliefs at their entries.
+  while (!tips_.empty()) {
+    for (const auto& [b, v] : tips_) {
+      if (stopRequested()) return false;
+      addEntry(b, v);
+    }
+    tips_.clear();
+    if (!resolveDirty()) return false;
+    collectTips(start_vertex);
+  }
+  solve_bytes_ = memoryBytes();
+  releaseOffPolicy(start_vertex);
+  return true;
+}
+
+void BeliefSolver::markDirty(int b) {
+  Belief& belief = beliefs_[b];
+  if (belief.dirty) return;
+  belief.dirty = true;
+  dirty_.emplace_back(belief.size, b);
+  std::push_heap(dirty_.begin(), dirty_.end(), std::greater<>());
+}
+
+void BeliefSolver::addEntry(int b, int vertex) {
+  {
+    Belief& belief = beliefs_[b];
+    const auto it = std::lower_bound(belief.entries.begin(), belief.entries.end(), vertex);
+    if (it != belief.entries.end() && *it == vertex) return;
+    // Until solved, the new entry holds its bound, so entries and values stay aligned.
+    const Value bound = childValue(b, vertex);
+    const auto pos = it - belief.entries.begin();
+    belief.entries.insert(it, vertex);
+    belief.entry_value.insert(belief.entry_value.begin() + pos, bound);
+    markDirty(b);
+    if (belief.local_index.empty()) {
+      belief.local_index.assign(static_cast<std::size_t>(roadmap_.vertexCount()), -1);
+      ++expanded_;
+    }
+    if (belief.local(vertex) >= 0) return;  // reachable already: nothing new to explore
+  }
+  const HypothesisSet set = beliefs_[b].hypotheses;
+  decideMasks(set);
+  reach_.clear();  // the vertices new to this belief's reach
+  frontier_.clear();
+  {
+    Belief& belief = beliefs_[b];
+    auto visit = [&](int v) {
+      if (belief.local_index[v] >= 0) return;
+      belief.local_index[v] = static_cast<int>(belief.reach.size());
+      belief.reach.push_back(v);
+      reach_.push_back(v);
+      frontier_.push_back(v);
+    };
+    visit(vertex);
+    while (!frontier_.empty()) {
+      const int u = frontier_.back();
+      frontier_.pop_back();
+      for (const auto& e : roadmap_.outEdges(u)) {
+        if (belief.local_index[e.to] < 0 && mask_ok_[e.mask]) visit(e.to);
+      }
+    }
+  }
+  std::vector<Split> splits = std::move(beliefs_[b].splits);
+  observations_.clear();
+  addObservations(b, set, splits);
+  Belief& belief = beliefs_[b];
+  belief.splits = std::move(splits);
+  belief.observations.insert(belief.observations.end(), observations_.begin(), observations_.end());
+}
+
+bool BeliefSolver::resolveDirty() {
+  std::vector<Value> before;
+  while (!dirty_.empty()) {
+    if (stopRequested()) return false;
+    std::pop_heap(dirty_.begin(), dirty_.end(), std::greater<>());
+    const int b = dirty_.back().second;
+    dirty_.pop_back();
+    beliefs_[b].dirty = false;
+    before = beliefs_[b].entry_value;
+    if (!solveBelief(b)) return false;
+    const auto& after = beliefs_[b].entry_value;
+    bool changed = false;
+    for (std::size_t k = 0; k < after.size() && !changed; ++k) {
+      changed = after[k].unsolved != before[k].unsolved || after[k].cost != before[k].cost ||
+                after[k].observations != before[k].observations;
+    }
+    // Parents are larger than their children, so they are solved after them.
+    if (changed) {
+      for (int p : beliefs_[b].parents) markDirty(p);
+    }
+  }
+  return true;
+}
+
+bool BeliefSolver::collectTips(int start_vertex) {
+  tips_.clear();
+  on_policy_.assign(beliefs_.size(), 0);
+  std::unordered_set<std::uint64_t> seen;
+  std::vector<std::pair<int, int>> stack{{initialBelief(), start_vertex}};
+  while (!stack.empty()) {
+    const auto [b, entry] = stack.back();
+    stack.pop_back();
+    const Belief& belief = beliefs_[b];
+    on_policy_[b] = 1;
+    int v = entry;
+    for (std::size_t steps = 0;; ++steps) {
+      PTO_DEMAND(steps <= belief.reach.size());
+      const int next = belief.next[belief.local(v)];
+      if (next < 0) {
+        if (next != static_cast<int>(Action::kObserve)) v = -1;
+        break;
+      }
+      v = next;
+    }
+    if (v < 0) continue;
+    const Observation* obs = nullptr;
+    for (const auto& o : belief.observations) {
+      if (o.vertex == v) obs = &o;
+    }
+    PTO_DEMAND(obs != nullptr);
+    for (int c : belief.splits[obs->split].children) {
+      if (!seen.insert(static_cast<std::uint64_t>(c) << 32 | static_cast<std::uint32_t>(v)).second) {
+        continue;
+      }
+      const auto& entries = beliefs_[c].entries;
+      if (std::binary_search(entries.begin(), entries.end(), v)) {
+        stack.emplace_back(c, v);
+      } else {
+        tips_.emplace_back(c, v);
+      }
+    }
+  }
+  return !tips_.empty();
+}
+
+void BeliefSolver::releaseOffPolicy(int start_vertex) {
+  collectTips(start_vertex);
+  PTO_DEMAND(tips_.empty());
+  for (std::size_t b = 0; b < beliefs_.size(); ++b) {
+    if (on_policy_[b]) continue;
+    Belief& belief = beliefs_[b];
+    std::vector<int>().swap(belief.reach);
+    std::vector<int>().swap(belief.next);
+    std::vector<int>().swap(belief.local_index);
+    std::vector<Observation>().swap(belief.observations);
+    std::vector<Split>().swap(belief.splits);
+  }
+  std::vector<char>().swap(on_policy_);
+  std::unordered_map<std::uint64_t, Value>().swap(bound_cache_);
+}
+
+Value BeliefSolver::childValue(int c, int vertex) {
+  const Belief& child = beliefs_[c];
+  const auto it = std::lower_bound(child.entries.begin(), child.entries.end(), vertex);
+  if (it != child.entries.end() && *it == vertex &&
+      child.entry_value.size() == child.entries.size()) {
+    return child.entry_value[static_cast<std::size_t>(it - child.entries.begin())];
+  }
+  if (strategy_ == Strategy::kExhaustive) return Value{1.0, 0.0};
+  const std::uint64_t key = static_cast<std::uint64_t>(c) << 32 | static_cast<std::uint32_t>(vertex);
+  const auto cached = bound_cache_.find(key);
+  if (cached != bound_cache_.end()) return cached->second;
+  const Value v = bound_->at(child.hypotheses, child.probability, vertex);
+  bound_cache_.emplace(key, v);
+  return v;
 }
 
 void BeliefSolver::decideMasks(const HypothesisSet& set) {
@@ -113,11 +316,24 @@ void BeliefSolver::explore(int b) {
       if (local[e.to] < 0 && mask_ok_[e.mask]) visit(e.to);
     }
   }
-  // Children per distinct partition, computed once per belief.
-  split_of_partition_.resize(static_cast<std::size_t>(roadmap_.partitionCount()), -1);
-  partitions_seen_.clear();
   std::vector<Split> splits;
   observations_.clear();
+  addObservations(b, set, splits);
+  Belief& belief = beliefs_[b];
+  belief.reach.assign(reach_.begin(), reach_.end());
+  belief.local_index = std::move(local);
+  belief.splits = std::move(splits);
+  belief.observations.assign(observations_.begin(), observations_.end());
+}
+
+void BeliefSolver::addObservations(int b, const HypothesisSet& set, std::vector<Split>& splits) {
+  // Children per distinct partition, computed once per belief (splits already made are kept).
+  split_of_partition_.resize(static_cast<std::size_t>(roadmap_.partitionCount()), -1);
+  partitions_seen_.clear();
+  for (std::size_t k = 0; k < splits.size(); ++k) {
+    split_of_partition_[splits[k].partition] = static_cast<int>(k);
+    partitions_seen_.push_back(splits[k].partition);
+  }
   std::vector<HypothesisSet> parts;
   for (int v : reach_) {
     const int p = roadmap_.vertex(v).partition;
@@ -134,7 +350,12 @@ void BeliefSolver::explore(int b) {
         split.classes.push_back(k);
       }
       if (parts.size() >= 2) {
-        for (const auto& part : parts) split.children.push_back(beliefId(part));
+        split.partition = p;
+        for (const auto& part : parts) {
+          const int c = beliefId(part);
+          split.children.push_back(c);
+          if (strategy_ == Strategy::kBounded) beliefs_[c].parents.push_back(b);
+        }
         split_of_partition_[p] = static_cast<int>(splits.size());
         splits.push_back(std::move(split));
       } else {
@@ -143,19 +364,16 @@ void BeliefSolver::explore(int b) {
     }
     const int k = split_of_partition_[p];
     if (k < 0) continue;
-    for (int c : splits[k].children) {
-      entry_links_.push_back(EntryLink{v, entry_head_[c]});
-      entry_head_[c] = static_cast<int>(entry_links_.size()) - 1;
+    if (strategy_ == Strategy::kExhaustive) {
+      for (int c : splits[k].children) {
+        entry_links_.push_back(EntryLink{v, entry_head_[c]});
+        entry_head_[c] = static_cast<int>(entry_links_.size()) - 1;
+      }
     }
     observation_edges_ += splits[k].children.size();
     observations_.push_back(Observation{v, k});
   }
   for (int p : partitions_seen_) split_of_partition_[p] = -1;
-  Belief& belief = beliefs_[b];
-  belief.reach.assign(reach_.begin(), reach_.end());
-  belief.local_index = std::move(local);
-  belief.splits = std::move(splits);
-  belief.observations.assign(observations_.begin(), observations_.end());
 }
 
 bool BeliefSolver::solveBelief(int b) {
@@ -191,7 +409,7 @@ bool BeliefSolver::solveBelief(int b) {
     for (int c : belief.splits[obs.split].children) {
       const Belief& child = beliefs_[c];
       const double w = child.probability / belief.probability;
-      const Value vc = value(c, obs.vertex);
+      const Value vc = childValue(c, obs.vertex);
       q.unsolved += w * vc.unsolved;
       q.cost += w * vc.cost;
       q.observations += w * vc.observations;
@@ -220,7 +438,7 @@ bool BeliefSolver::solveBelief(int b) {
     if (settled_[i]) continue;  // stale
     settled_[i] = 1;
     if (entry_[i]) --entries_left;
-    if ((++pops & 4095U) == 0 && interrupted_ && interrupted_()) return false;
+    if (++pops % kPopsPerPoll == 0 && stopRequested()) return false;
     const int w = belief.reach[i];
     for (const auto& e : roadmap_.inEdges(w)) {
       const int j = belief.local(e.from);
@@ -249,15 +467,21 @@ Value BeliefSolver::value(int b, int vertex) const {
 }
 
 std::size_t BeliefSolver::memoryBytes() const {
-  std::size_t bytes = 0;
+  // Each belief's hypothesis set is held twice: in the belief and as its key in ids_.
+  const std::size_t set_bytes =
+      sizeof(HypothesisSet) + static_cast<std::size_t>((hypotheses_.size() + 63) / 64) * 8;
+  std::size_t bytes = ids_.size() * (set_bytes + 32) + bound_cache_.size() * (sizeof(Value) + 32);
   for (const auto& b : beliefs_) {
-    bytes += sizeof(Belief) + b.reach.size() * sizeof(int) * 2 +
-             b.entries.size() * (sizeof(int) + sizeof(Value)) + b.local_index.size() * sizeof(int);
-    bytes += b.observations.size() * sizeof(Observation);
+    bytes += sizeof(Belief) + set_bytes + b.reach.capacity() * sizeof(int) +
+             b.next.capacity() * sizeof(int) + b.entries.capacity() * sizeof(int) +
+             b.entry_value.capacity() * sizeof(Value) + b.local_index.capacity() * sizeof(int) +
+             b.parents.capacity() * sizeof(int);
+    bytes += b.observations.capacity() * sizeof(Observation);
     for (const auto& split : b.splits) {
-      bytes += sizeof(Split) + (split.children.size() + split.classes.size()) * sizeof(int);
+      bytes += sizeof(Split) + (split.children.capacity() + split.classes.capacity()) * sizeof(int);
     }
   }
+  if (bound_) bytes += bound_->memoryBytes();
   return bytes;
 }
 

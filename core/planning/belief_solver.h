@@ -1,35 +1,18 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "pto/core/world/hypothesis_set.h"
 #include "pto/core/world/hypothesis_space.h"
+#include "pto/core/planning/belief_bound.h"
+#include "pto/core/planning/belief_value.h"
 #include "pto/core/planning/roadmap.h"
 
 namespace pto::core {
-
-/// A value of the dynamic programme, ordered lexicographically: first the probability mass that
-/// is left unsolved (conditional on the belief), then the expected cost. A complete policy has
-/// unsolved == 0, and then cost is its exact expected cost-to-go.
-/// Ties in cost (within kCostTolerance) go to the policy with fewer expected observations, so
-/// that a free observation that changes nothing is not taken.
-struct Value {
-  double unsolved = 1.0;
-  double cost = 0.0;
-  double observations = 0.0;  ///< expected number of observations taken
-
-  static constexpr double kMassTolerance = 1e-12;
-  static constexpr double kCostTolerance = 1e-9;
-  bool operator<(const Value& o) const {
-    if (unsolved < o.unsolved - kMassTolerance) return true;
-    if (unsolved > o.unsolved + kMassTolerance) return false;
-    if (cost < o.cost - kCostTolerance) return true;
-    if (cost > o.cost + kCostTolerance) return false;
-    return observations < o.observations;
-  }
-};
 
 /// The belief graph G_belief over a roadmap and its exact dynamic programme.
 ///
@@ -44,14 +27,26 @@ struct Value {
 /// with the observation values sum_c P(c | b) V(v, c) + observation cost, and with "give up"
 /// (everything unsolved) everywhere. The result is the exact optimum over all path trees in the
 /// belief graph.
+///
+/// Two strategies give the same values at the start (to 1e-9; tested):
+/// - kExhaustive builds every reachable belief and solves all of them (the reference).
+/// - kBounded (the default) is a best-first search over the belief graph (AO*): a belief that
+///   no expanded belief's optimal policy enters yet is valued by a lower bound, the
+///   fully observable cost-to-go (BeliefBound); beliefs are expanded only at the entry vertices
+///   where the current optimal policy from the start enters them, and values are re-solved from
+///   finer to coarser beliefs only where a child's value changed. It stops when the optimal
+///   policy enters only expanded beliefs; then its value is exact, because every other choice
+///   is valued at a lower bound that it already beats.
 class BeliefSolver {
  public:
+  enum class Strategy { kBounded, kExhaustive };
   /// What the optimal policy does at (vertex, belief). Values are exact at every belief's entry
   /// vertices and along the optimal motions from them; elsewhere they may be upper bounds.
   enum class Action : int { kGiveUp = -1, kGoal = -2, kObserve = -3 };
 
   /// How a belief splits at the vertices of one partition (shared by all such vertices).
   struct Split {
+    int partition = -1;         ///< the roadmap partition
     std::vector<int> children;  ///< belief ids
     std::vector<int> classes;   ///< outcome class index in the vertex's partition, per child
   };
@@ -81,12 +76,23 @@ class BeliefSolver {
       return vertex < static_cast<int>(local_index.size()) ? local_index[vertex] : -1;
     }
     std::vector<int> local_index;  ///< dense, by vertex id
+    std::vector<int> parents;      ///< beliefs that split into this one (kBounded; may repeat)
+    bool dirty = false;            ///< kBounded: values to be solved again
   };
 
-  BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses, double observation_cost);
+  BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses, double observation_cost,
+               Strategy strategy = Strategy::kBounded);
+  ~BeliefSolver();
+  BeliefSolver(const BeliefSolver&) = delete;
+  BeliefSolver& operator=(const BeliefSolver&) = delete;
+
+  void setStrategy(Strategy strategy) { strategy_ = strategy; }
+  [[nodiscard]] Strategy strategy() const { return strategy_; }
 
   /// Rebuilds the belief graph from the roadmap's current state and solves it. Returns false,
-  /// leaving no usable solution, when `interrupted` (polled now and then) returns true.
+  /// leaving no usable solution, when `interrupted` returns true; it is polled at least every
+  /// kInterruptPolls units of work (a belief explored or solved, 1024 heap pops, one bound
+  /// search), so a stop is seen within milliseconds.
   bool solve(int start_vertex, std::function<bool()> interrupted = {});
   /// True after a solve() that ran to the end.
   [[nodiscard]] bool solved() const { return solved_; }
@@ -99,19 +105,54 @@ class BeliefSolver {
   /// at any other vertex.
   [[nodiscard]] Value value(int belief, int vertex) const;
   [[nodiscard]] std::size_t observationEdgeCount() const { return observation_edges_; }
+  /// Beliefs whose reachable vertices were built (all of beliefs() for kExhaustive).
+  [[nodiscard]] std::size_t expandedCount() const { return expanded_; }
+  /// Approximate bytes held now (after a kBounded solve, beliefs off the optimal policy hold no
+  /// per-vertex data any more).
   [[nodiscard]] std::size_t memoryBytes() const;
+  /// memoryBytes() at the end of the last complete solve, before anything was released: the
+  /// solve's peak.
+  [[nodiscard]] std::size_t solveBytes() const { return solve_bytes_; }
   [[nodiscard]] double observationCost() const { return observation_cost_; }
 
  private:
   int beliefId(const HypothesisSet& set);
+  void reset();
+  bool solveExhaustive(int start_vertex);
+  bool solveBounded(int start_vertex);
+  /// kBounded: adds `vertex` to the belief's entries and extends its reach and observations.
+  void addEntry(int b, int vertex);
+  /// kBounded: solves the dirty beliefs from finest to coarsest, marking parents dirty where an
+  /// entry value changed.
+  bool resolveDirty();
+  /// kBounded: follows the optimal policy from the start and collects (belief, vertex) pairs
+  /// where it enters a belief at a vertex not yet among its entries. False when there is none.
+  bool collectTips(int start_vertex);
+  [[nodiscard]] bool stopRequested() const { return interrupted_ && interrupted_(); }
   /// Fills mask_ok_: for every distinct edge mask of the roadmap, is it valid in all of `set`?
   void decideMasks(const HypothesisSet& set);
   void explore(int b);
+  /// Adds the observations at the vertices in reach_ (new to belief b), creating children.
+  void addObservations(int b, const HypothesisSet& set, std::vector<Split>& splits);
+  /// The value of child `c` at `vertex` as the parent's observation reads it: the child's
+  /// entry value, or (kBounded, not an entry yet) its lower bound.
+  Value childValue(int c, int vertex);
+  void markDirty(int b);
+  /// kBounded: frees the per-vertex data of beliefs the optimal policy does not enter.
+  void releaseOffPolicy(int start_vertex);
   bool solveBelief(int b);
 
   const Roadmap& roadmap_;
   const HypothesisSpace& hypotheses_;
   double observation_cost_;
+  Strategy strategy_;
+  std::unique_ptr<BeliefBound> bound_;  // kBounded
+  std::size_t expanded_ = 0;
+  std::size_t solve_bytes_ = 0;
+  std::vector<std::pair<int, int>> tips_;  // (belief, vertex) to expand
+  std::vector<std::pair<int, int>> dirty_;  // min-heap of (size, belief)
+  std::unordered_map<std::uint64_t, Value> bound_cache_;  // (belief << 32 | vertex)
+  std::vector<char> on_policy_;  // by belief, after collectTips
   std::vector<Belief> beliefs_;
   std::unordered_map<HypothesisSet, int, HypothesisSetHash> ids_;
   std::size_t observation_edges_ = 0;

@@ -127,8 +127,15 @@ bool checkRandomInstance(int seed) {
   const double obs_cost = (seed % 2) * 0.25;
 
   BeliefSolver solver(roadmap, hyps, obs_cost);
-  solver.solve(0);
+  EXPECT_TRUE(solver.solve(0));
   const Value dp = solver.value(BeliefSolver::initialBelief(), 0);
+  // The unpruned solve of every reachable belief agrees with the bounded search.
+  BeliefSolver exhaustive(roadmap, hyps, obs_cost, BeliefSolver::Strategy::kExhaustive);
+  EXPECT_TRUE(exhaustive.solve(0));
+  const Value all = exhaustive.value(BeliefSolver::initialBelief(), 0);
+  EXPECT_NEAR(dp.unsolved, all.unsolved, 1e-9) << "seed " << seed;
+  EXPECT_NEAR(dp.cost, all.cost, 1e-9) << "seed " << seed;
+  EXPECT_LE(solver.expandedCount(), exhaustive.expandedCount()) << "seed " << seed;
 
   std::vector<char> visited(roadmap.vertexCount(), 0);
   visited[0] = 1;

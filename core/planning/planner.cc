@@ -42,8 +42,6 @@ class ScopedTimer {
 // vertices): the dynamic programme's amortised cost stays a small multiple of the sampling cost.
 constexpr double kDpGrowth = 0.2;
 constexpr std::size_t kMinDpGrowth = 20;
-// Memory is measured every this many iterations.
-constexpr std::uint64_t kMemoryCheckInterval = 64;
 
 /// Volume of the unit ball of the configuration metric.
 double unitBallVolume(const ConfigurationSpace& space, const CostWeights& weights) {
@@ -225,174 +223,204 @@ Planner::~Planner() = default;
 double Planner::connectionRadius(std::size_t n) const { return impl_->radius(n); }
 std::size_t Planner::connectionK(std::size_t n) const { return impl_->k(n); }
 
-PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
-  auto& m = *impl_;
-  const auto start_time = Clock::now();
-  const PlannerOptions& opt = m.options;
-  const HypothesisSpace& hyps = problem_->hypotheses();
-  PlanResult result;
-  PlannerStats& stats = result.stats;
+/// One run of Planner::solve, in named steps: check the start, add the start vertices, sample
+/// until the stop rule fires (solving the belief graph every kDpGrowth of growth), solve once
+/// more, and conclude.
+class Planner::Run {
+ public:
+  Run(Planner& planner, const ompl::base::PlannerTerminationCondition& stop)
+      : planner_(planner),
+        m_(*planner.impl_),
+        opt_(m_.options),
+        hyps_(planner.problem_->hypotheses()),
+        rule_(opt_, [&stop]() { return static_cast<bool>(stop()); }, Clock::now()),
+        shortcutter_(m_.space, m_.collision, hyps_, opt_.collision_resolution),
+        shortcut_rng_(opt_.seed ^ 0x9e3779b97f4a7c15ULL),
+        extractor_(m_.roadmap, m_.solver, hyps_) {}
 
-  auto refreshStats = [&]() {
-    stats.vertices = static_cast<std::uint64_t>(m.roadmap.vertexCount());
-    stats.edges = m.roadmap.edgeCount();
-    stats.belief_nodes = m.solver.beliefs().size();
-    stats.observation_edges = m.solver.observationEdgeCount();
-    stats.pose_checks = m.collision.stats().pose_checks;
-    stats.motion_checks = m.collision.stats().motion_checks;
-    stats.distance_queries = m.collision.stats().distance_queries;
-    stats.motions_skipped = m.collision.stats().motions_skipped;
-    stats.renders = m.observation->renders();
-    stats.memory_bytes = m.roadmap.memoryBytes() + m.solver.memoryBytes();
-    stats.elapsed = seconds(start_time);
-  };
+  PlanResult run() {
+    scratch_ = m_.space.allocState();
+    if (startIsFree()) {
+      addStartVertices();
+      sample();
+      // The samples since the last solve count too, unless the budget is spent.
+      if (!rule_.outOfTime()) solveAndReport();
+      conclude();
+    }
+    m_.space.freeState(scratch_);
+    refreshStats();
+    return std::move(result_);
+  }
 
-  // The start: free in every hypothesis, or the problem is ill-posed.
-  ConfigurationSpace::State* scratch = m.space.allocState();
-  m.space.fromConfiguration(problem_->scene().start, scratch);
-  {
-    const HypothesisSet free = m.collision.stateMask(m.space, scratch);
-    if (free.count() != hyps.size()) {
-      std::string names;
-      int listed = 0;
-      for (int h = 0; h < hyps.size() && listed < 5; ++h) {
-        if (!free.test(h)) {
-          names += (listed++ ? "; " : "") + hyps.name(h);
-        }
+ private:
+  /// The start must be free in every hypothesis, or the problem is ill-posed.
+  bool startIsFree() {
+    m_.space.fromConfiguration(planner_.problem_->scene().start, scratch_);
+    const HypothesisSet free = m_.collision.stateMask(m_.space, scratch_);
+    if (free.count() == hyps_.size()) return true;
+    std::string names;
+    int listed = 0;
+    for (int h = 0; h < hyps_.size() && listed < 5; ++h) {
+      if (!free.test(h)) names += (listed++ ? "; " : "") + hyps_.name(h);
+    }
+    result_.status = PlanStatus::kInvalidStart;
+    result_.termination = Termination::kNotStarted;
+    result_.message = "the start is in collision in " + std::to_string(hyps_.size() - free.count()) +
+                      " hypotheses (" + names + ")";
+    return false;
+  }
+
+  void addStartVertices() {
+    start_ = m_.addVertex(scratch_, stats());
+    PTO_DEMAND(start_ == 0);
+    if (!opt_.sampler.start_views) return;
+    for (const auto& q : m_.sampler.startViews()) {
+      m_.space.fromConfiguration(q, scratch_);
+      m_.addVertex(scratch_, stats());
+    }
+  }
+
+  /// Draws samples until the stop rule fires; sets the termination.
+  void sample() {
+    while (true) {
+      // Sampling stops early enough for the final solve (estimated by the last one, scaled by
+      // the growth since) to end within the budget.
+      StopRule::State state;
+      state.iterations = stats().iterations;
+      state.vertices = static_cast<std::uint64_t>(m_.roadmap.vertexCount());
+      state.final_solve_seconds =
+          solved_vertices_ > 0 ? last_dp_seconds_ * 1.2 * m_.roadmap.vertexCount() / solved_vertices_
+                               : 0.0;
+      state.memory_bytes = [this]() { return m_.roadmap.memoryBytes() + m_.solver.memoryBytes(); };
+      if (const auto fired = rule_.check(state)) {
+        result_.termination = *fired;
+        return;
       }
-      m.space.freeState(scratch);
-      result.status = PlanStatus::kInvalidStart;
-      result.termination = Termination::kNotStarted;
-      result.message = "the start is in collision in " +
-                       std::to_string(hyps.size() - free.count()) + " hypotheses (" + names + ")";
-      refreshStats();
-      return result;
-    }
-  }
-  const int start = m.addVertex(scratch, stats);
-  PTO_DEMAND(start == 0);
-  if (opt.sampler.start_views) {
-    for (const auto& q : m.sampler.startViews()) {
-      m.space.fromConfiguration(q, scratch);
-      m.addVertex(scratch, stats);
+      ++stats().iterations;
+      {
+        ScopedTimer t(stats().time_sampling);
+        m_.sampler.sample(scratch_);
+      }
+      if (!m_.space.inBounds(scratch_)) continue;
+      m_.addVertex(scratch_, stats());
+      const auto n = static_cast<std::size_t>(m_.roadmap.vertexCount());
+      if (n < next_dp_) continue;
+      solveAndReport();
+      next_dp_ = n + std::max(kMinDpGrowth, static_cast<std::size_t>(kDpGrowth * static_cast<double>(n)));
+      if (opt_.stop_at_first_complete && result_.tree && result_.tree->complete()) {
+        result_.termination = Termination::kFirstComplete;
+        return;
+      }
     }
   }
 
-  Shortcutter shortcutter(m.space, m.collision, hyps, opt.collision_resolution);
-  std::mt19937_64 shortcut_rng(opt.seed ^ 0x9e3779b97f4a7c15ULL);
-  PathTreeExtractor extractor(m.roadmap, m.solver, hyps);
-  Value best_dp{1.0, 0.0};
-  Value best_tree{1.0, 0.0};
-  std::size_t next_dp = 1;
-  int solved_vertices = -1;  // roadmap size at the last completed solve
-  double last_dp_seconds = 0.0;
-  // A solve stops early on the caller's condition, or when the time budget is spent (the best
-  // tree of the last complete solve stands).
-  auto out_of_time = [&]() {
-    return opt.time_budget > 0.0 && seconds(start_time) >= opt.time_budget;
-  };
-  auto interrupted = [&]() { return stop() || out_of_time(); };
-
-  auto solveAndReport = [&]() {
-    if (m.roadmap.vertexCount() == solved_vertices) return;
+  /// Solves the belief graph (unless the roadmap is unchanged) and reports a better tree. A solve
+  /// stopped by the rule leaves the best tree of the last complete solve standing.
+  void solveAndReport() {
+    if (m_.roadmap.vertexCount() == solved_vertices_) return;
     bool complete_solve = false;
     {
       const auto dp_start = Clock::now();
-      ScopedTimer t(stats.time_dp);
-      complete_solve = m.solver.solve(start, interrupted);
-      ++stats.dp_runs;
-      last_dp_seconds = seconds(dp_start);
+      ScopedTimer t(stats().time_dp);
+      complete_solve = m_.solver.solve(start_, [this]() { return rule_.interrupted(); });
+      ++stats().dp_runs;
+      last_dp_seconds_ = seconds(dp_start);
     }
     if (!complete_solve) return;
-    solved_vertices = m.roadmap.vertexCount();
-    const Value v = m.solver.value(BeliefSolver::initialBelief(), start);
+    solved_vertices_ = m_.roadmap.vertexCount();
+    const Value v = m_.solver.value(BeliefSolver::initialBelief(), start_);
     refreshStats();
-    if (v.unsolved < 1.0 - Value::kMassTolerance && v < best_dp) {
-      best_dp = v;
-      PathTree tree;
-      {
-        ScopedTimer t(stats.time_extraction);
-        tree = extractor.extract(start);
-        if (opt.shortcut_rounds > 0) {
-          shortcutter.shorten(tree, opt.shortcut_rounds, shortcut_rng);
-          PathTreeExtractor::finalize(tree, m.space, hyps, opt.cost.observation);
-        }
-      }
-      const Value tv{1.0 - tree.solved_probability, tree.expected_cost};
-      if (tv < best_tree) {
-        best_tree = tv;
-        result.dp_cost = v.cost;
-        stats.best_cost = tree.expected_cost;
-        stats.best_solved_probability = tree.solved_probability;
-        if (tree.complete() && stats.first_complete < 0.0) stats.first_complete = seconds(start_time);
-        result.tree = std::move(tree);
-        stats.elapsed = seconds(start_time);
-        if (on_improvement_) on_improvement_(*result.tree, stats);
-      }
+    if (v.unsolved < 1.0 - Value::kMassTolerance && v < best_dp_) {
+      best_dp_ = v;
+      report(extractTree(), v);
     }
-    if (on_progress_) on_progress_(stats);
-  };
+    if (planner_.on_progress_) planner_.on_progress_(stats());
+  }
 
-  result.termination = Termination::kCancelled;
-  while (true) {
-    if (stop()) {
-      result.termination = Termination::kCancelled;
-      break;
+  PathTree extractTree() {
+    ScopedTimer t(stats().time_extraction);
+    PathTree tree = extractor_.extract(start_);
+    if (opt_.shortcut_rounds > 0) {
+      shortcutter_.shorten(tree, opt_.shortcut_rounds, shortcut_rng_);
+      PathTreeExtractor::finalize(tree, m_.space, hyps_, opt_.cost.observation);
     }
-    // Sampling stops early enough for the final solve (estimated by the last one, scaled by the
-    // growth since) to end within the budget.
-    const double final_solve =
-        solved_vertices > 0 ? last_dp_seconds * 1.2 * m.roadmap.vertexCount() / solved_vertices : 0.0;
-    if (opt.time_budget > 0.0 && seconds(start_time) + final_solve >= opt.time_budget) {
-      result.termination = Termination::kTimeBudget;
-      break;
-    }
-    if (opt.max_iterations > 0 && stats.iterations >= opt.max_iterations) {
-      result.termination = Termination::kIterationLimit;
-      break;
-    }
-    if (opt.max_vertices > 0 && static_cast<std::uint64_t>(m.roadmap.vertexCount()) >= opt.max_vertices) {
-      result.termination = Termination::kGraphLimit;
-      break;
-    }
-    if (opt.max_memory_mb > 0 && stats.iterations % kMemoryCheckInterval == 0 &&
-        m.roadmap.memoryBytes() + m.solver.memoryBytes() > opt.max_memory_mb * 1024 * 1024) {
-      result.termination = Termination::kMemoryLimit;
-      break;
-    }
-    ++stats.iterations;
-    {
-      ScopedTimer t(stats.time_sampling);
-      m.sampler.sample(scratch);
-    }
-    if (!m.space.inBounds(scratch)) continue;
-    m.addVertex(scratch, stats);
-    if (static_cast<std::size_t>(m.roadmap.vertexCount()) >= next_dp) {
-      solveAndReport();
-      const auto n = static_cast<std::size_t>(m.roadmap.vertexCount());
-      next_dp = n + std::max(kMinDpGrowth, static_cast<std::size_t>(kDpGrowth * static_cast<double>(n)));
-      if (opt.stop_at_first_complete && result.tree && result.tree->complete()) {
-        result.termination = Termination::kFirstComplete;
-        break;
-      }
+    return tree;
+  }
+
+  /// Keeps `tree` when it is strictly better than the best so far and tells the callback.
+  void report(PathTree tree, const Value& dp) {
+    const Value tv{1.0 - tree.solved_probability, tree.expected_cost};
+    if (!(tv < best_tree_)) return;
+    best_tree_ = tv;
+    result_.dp_cost = dp.cost;
+    stats().best_cost = tree.expected_cost;
+    stats().best_solved_probability = tree.solved_probability;
+    if (tree.complete() && stats().first_complete < 0.0) stats().first_complete = rule_.elapsed();
+    result_.tree = std::move(tree);
+    stats().elapsed = rule_.elapsed();
+    if (planner_.on_improvement_) planner_.on_improvement_(*result_.tree, stats());
+  }
+
+  void refreshStats() {
+    auto& s = stats();
+    s.vertices = static_cast<std::uint64_t>(m_.roadmap.vertexCount());
+    s.edges = m_.roadmap.edgeCount();
+    s.belief_nodes = m_.solver.beliefs().size();
+    s.beliefs_expanded = m_.solver.expandedCount();
+    s.observation_edges = m_.solver.observationEdgeCount();
+    s.pose_checks = m_.collision.stats().pose_checks;
+    s.motion_checks = m_.collision.stats().motion_checks;
+    s.distance_queries = m_.collision.stats().distance_queries;
+    s.motions_skipped = m_.collision.stats().motions_skipped;
+    s.renders = m_.observation->renders();
+    s.memory_bytes = m_.roadmap.memoryBytes() + m_.solver.memoryBytes();
+    s.peak_memory_bytes =
+        std::max(s.peak_memory_bytes, m_.roadmap.memoryBytes() + m_.solver.solveBytes());
+    s.elapsed = rule_.elapsed();
+  }
+
+  void conclude() {
+    if (!result_.tree) {
+      result_.status = PlanStatus::kNoSolution;
+      result_.message = "no hypothesis reaches a goal yet";
+      for (int h = 0; h < hyps_.size(); ++h) result_.unsolved.push_back(hyps_.name(h));
+    } else if (result_.tree->complete()) {
+      result_.status = PlanStatus::kComplete;
+    } else {
+      result_.status = PlanStatus::kIncomplete;
+      result_.unsolved = result_.tree->unsolvedHypotheses();
+      result_.message = std::to_string(result_.unsolved.size()) + " hypotheses unsolved";
     }
   }
-  m.space.freeState(scratch);
-  if (!out_of_time()) solveAndReport();  // the samples since the last run count too
 
-  refreshStats();
-  if (!result.tree) {
-    result.status = PlanStatus::kNoSolution;
-    result.message = "no hypothesis reaches a goal yet";
-    for (int h = 0; h < hyps.size(); ++h) result.unsolved.push_back(hyps.name(h));
-  } else if (result.tree->complete()) {
-    result.status = PlanStatus::kComplete;
-  } else {
-    result.status = PlanStatus::kIncomplete;
-    result.unsolved = result.tree->unsolvedHypotheses();
-    result.message = std::to_string(result.unsolved.size()) + " hypotheses unsolved";
-  }
-  return result;
+  PlannerStats& stats() { return result_.stats; }
+
+  Planner& planner_;
+  Impl& m_;
+  const PlannerOptions& opt_;
+  const HypothesisSpace& hyps_;
+  StopRule rule_;
+  Shortcutter shortcutter_;
+  std::mt19937_64 shortcut_rng_;
+  PathTreeExtractor extractor_;
+  PlanResult result_;
+  ConfigurationSpace::State* scratch_ = nullptr;
+  int start_ = -1;
+  Value best_dp_{1.0, 0.0};
+  Value best_tree_{1.0, 0.0};
+  std::size_t next_dp_ = 1;
+  int solved_vertices_ = -1;  // roadmap size at the last completed solve
+  double last_dp_seconds_ = 0.0;
+};
+
+PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
+  return Run(*this, stop).run();
+}
+
+const Roadmap& Planner::roadmap() const { return impl_->roadmap; }
+
+void Planner::setBeliefStrategy(BeliefSolver::Strategy strategy) {
+  impl_->solver.setStrategy(strategy);
 }
 
 const char* toString(PlanStatus status) {
@@ -405,26 +433,6 @@ const char* toString(PlanStatus status) {
       return "no_solution";
     case PlanStatus::kInvalidStart:
       return "invalid_start";
-  }
-  return "unknown";
-}
-
-const char* toString(Termination termination) {
-  switch (termination) {
-    case Termination::kTimeBudget:
-      return "time_budget";
-    case Termination::kIterationLimit:
-      return "iteration_limit";
-    case Termination::kCancelled:
-      return "cancelled";
-    case Termination::kGraphLimit:
-      return "graph_limit";
-    case Termination::kMemoryLimit:
-      return "memory_limit";
-    case Termination::kFirstComplete:
-      return "first_complete";
-    case Termination::kNotStarted:
-      return "not_started";
   }
   return "unknown";
 }

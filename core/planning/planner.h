@@ -8,8 +8,11 @@
 
 #include <ompl/base/PlannerTerminationCondition.h>
 
+#include "pto/core/planning/belief_solver.h"
 #include "pto/core/planning/path_tree.h"
 #include "pto/core/planning/problem.h"
+#include "pto/core/planning/roadmap.h"
+#include "pto/core/planning/stop_rule.h"
 
 namespace pto::core {
 
@@ -18,7 +21,8 @@ struct PlannerStats {
   std::uint64_t iterations = 0;  ///< samples drawn
   std::uint64_t vertices = 0;
   std::uint64_t edges = 0;       ///< directed roadmap edges
-  std::uint64_t belief_nodes = 0;
+  std::uint64_t belief_nodes = 0;      ///< beliefs created (hashed) by the last solve
+  std::uint64_t beliefs_expanded = 0;  ///< of those, beliefs whose reachable vertices were built
   std::uint64_t observation_edges = 0;
   std::uint64_t informative_vertices = 0;  ///< vertices where some observation is possible
   std::uint64_t observation_queries = 0;
@@ -40,6 +44,7 @@ struct PlannerStats {
   double best_cost = 0.0;          ///< expected cost of the best tree so far (0 if none)
   double best_solved_probability = 0.0;
   std::size_t memory_bytes = 0;    ///< approximate memory of roadmap and belief graph
+  std::size_t peak_memory_bytes = 0;  ///< the largest memory_bytes seen after a solve
 };
 
 enum class PlanStatus {
@@ -49,15 +54,6 @@ enum class PlanStatus {
   kInvalidStart,  ///< the start is in collision in some hypothesis
 };
 
-enum class Termination {
-  kTimeBudget,
-  kIterationLimit,
-  kCancelled,       ///< the caller's termination condition fired
-  kGraphLimit,
-  kMemoryLimit,
-  kFirstComplete,   ///< stop_at_first_complete
-  kNotStarted,      ///< invalid start
-};
 
 struct PlanResult {
   PlanStatus status = PlanStatus::kNoSolution;
@@ -104,8 +100,15 @@ class Planner {
   [[nodiscard]] double connectionRadius(std::size_t n) const;
   [[nodiscard]] std::size_t connectionK(std::size_t n) const;
 
+  /// The roadmap after solve() (tests compare solver strategies on it).
+  [[nodiscard]] const Roadmap& roadmap() const;
+  /// The belief solver's strategy (default kBounded; kExhaustive is the reference, for tests and
+  /// benchmarks). Call before solve().
+  void setBeliefStrategy(BeliefSolver::Strategy strategy);
+
  private:
   struct Impl;
+  class Run;
   std::shared_ptr<const Problem> problem_;
   std::unique_ptr<Impl> impl_;
   ImprovementCallback on_improvement_;
@@ -113,6 +116,5 @@ class Planner {
 };
 
 [[nodiscard]] const char* toString(PlanStatus status);
-[[nodiscard]] const char* toString(Termination termination);
 
 }  // namespace pto::core
