@@ -49,11 +49,12 @@ core::Scene configured(core::Scene scene, const Config& config) {
 
 namespace {
 
-RunRecord runChild(const core::Scene& scene) {
+RunRecord runChild(const core::Scene& scene, core::BeliefSolver::Strategy strategy) {
   RunRecord rec;
   for (auto& c : rec.cost_at) c = -1.0;
   auto problem = core::Problem::create(scene);
   core::Planner planner(problem);
+  planner.setBeliefStrategy(strategy);
   std::vector<std::pair<double, double>> improvements;  // (time, cost) of complete trees
   planner.onImprovement([&](const core::PathTree& tree, const core::PlannerStats& s) {
     if (tree.complete()) improvements.emplace_back(s.elapsed, tree.expected_cost);
@@ -63,6 +64,7 @@ RunRecord runChild(const core::Scene& scene) {
   rec.hypotheses = problem->hypotheses().size();
   rec.complete = r.status == core::PlanStatus::kComplete;
   rec.final_cost = r.tree ? r.tree->expected_cost : 0.0;
+  rec.dp_cost = r.dp_cost;
   rec.stats = r.stats;
   const auto grid = progressGrid(scene.planner.time_budget);
   for (std::size_t k = 0; k < grid.size(); ++k) {
@@ -75,14 +77,14 @@ RunRecord runChild(const core::Scene& scene) {
 
 }  // namespace
 
-bool runForked(const core::Scene& scene, RunRecord& out) {
+bool runForked(const core::Scene& scene, core::BeliefSolver::Strategy strategy, RunRecord& out) {
   int fds[2];
   if (pipe(fds) != 0) return false;
   const pid_t pid = fork();
   if (pid < 0) return false;
   if (pid == 0) {
     close(fds[0]);
-    RunRecord rec = runChild(scene);
+    RunRecord rec = runChild(scene, strategy);
     const ssize_t n = write(fds[1], &rec, sizeof(rec));
     _exit(n == static_cast<ssize_t>(sizeof(rec)) ? 0 : 1);
   }

@@ -33,6 +33,7 @@ struct RunRecord {
   int hypotheses = 0;
   bool complete = false;          ///< the final tree reaches a goal in every hypothesis
   double final_cost = 0.0;        ///< expected cost of the final tree (0 if none)
+  double dp_cost = 0.0;           ///< the DP value behind the final tree (unshortened)
   core::PlannerStats stats;       ///< the planner's statistics at the end of the run
   /// Expected cost of the best complete tree found by grid time k; -1 while there is none.
   double cost_at[kGridPoints] = {};
@@ -44,12 +45,15 @@ static_assert(std::is_trivially_copyable_v<RunRecord>, "RunRecord crosses a pipe
 struct Config {
   std::string name;
   double camera = 0.0;  ///< fraction of camera samples; goal keeps its share, uniform the rest
+  /// The belief solver (kExhaustive: the unpruned reference solve).
+  core::BeliefSolver::Strategy strategy = core::BeliefSolver::Strategy::kBounded;
 };
 
 /// The scene with the configuration's sampler mix.
 [[nodiscard]] core::Scene configured(core::Scene scene, const Config& config);
 
-/// Plans `scene` in a forked child; false when the child failed.
-[[nodiscard]] bool runForked(const core::Scene& scene, RunRecord& out);
+/// Plans `scene` in a forked child with the given belief solver; false when the child failed.
+[[nodiscard]] bool runForked(const core::Scene& scene, core::BeliefSolver::Strategy strategy,
+                             RunRecord& out);
 
 }  // namespace pto::bench

@@ -4,10 +4,12 @@
 // child process, so its peak resident memory (ru_maxrss) is its own.
 //
 //   pto-bench [--seeds 10] [--time 5] [--connection radius|knearest] [--gamma 1.0]
-//             [--sampler-camera 0,0.5] [--csv out.csv] [--ompl-log out.log] [--plot out/bench]
+//             [--sampler-camera 0,0.5] [--dp bounded,exhaustive] [--csv out.csv] [--ompl-log out.log] [--plot out/bench]
 //             scenes/doors.json scenes/parking.json
 //
-// Every value of --sampler-camera is one configuration ("uniform" for 0, "camera_F" otherwise).
+// Every value of --sampler-camera is one configuration ("uniform" for 0, "camera_F" otherwise);
+// with --dp, each is run with each belief solver (the name gets "+exhaustive" for the unpruned
+// reference solve).
 
 #include <unistd.h>
 
@@ -17,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -180,7 +183,7 @@ void writeCsvHeader(std::ofstream& csv) {
   csv << "scene,config,seed,hypotheses,status,complete,first_complete_s,final_cost,elapsed_s,"
          "iterations,vertices,edges,belief_nodes,observation_edges,observation_queries,renders,"
          "time_sampling_s,time_collision_s,time_observation_s,time_dp_s,time_extraction_s,"
-         "peak_rss_kb";
+         "peak_rss_kb,beliefs_expanded,dp_cost,dp_runs,peak_graph_bytes";
   for (double t : pto::bench::kReportTimes) csv << ",cost_at_" << t << ",success_at_" << t;
   csv << "\n";
 }
@@ -193,7 +196,9 @@ void writeCsvRow(std::ofstream& csv, const std::string& scene_id, const std::str
       << st.iterations << "," << st.vertices << "," << st.edges << "," << st.belief_nodes << ","
       << st.observation_edges << "," << st.observation_queries << "," << st.renders << ","
       << st.time_sampling << "," << st.time_collision << "," << st.time_observation << ","
-      << st.time_dp << "," << st.time_extraction << "," << r.peak_rss_kb;
+      << st.time_dp << "," << st.time_extraction << "," << r.peak_rss_kb << ","
+      << st.beliefs_expanded << "," << std::setprecision(12) << r.dp_cost << std::setprecision(6)
+      << "," << st.dp_runs << "," << st.peak_memory_bytes;
   for (double t : pto::bench::kReportTimes) {
     const int k = t <= budget * (1 + 1e-9) ? pto::bench::gridIndex(grid, t) : -1;
     if (k < 0) {
@@ -220,6 +225,7 @@ int main(int argc, char** argv) {
   std::string observation;
   bool start_views = false;
   bool stop_at_first = false;
+  std::vector<std::string> solvers;
   app.add_option("scenes", scenes, "scene files")->required();
   app.add_option("--observation", observation, "raycast or rendered (default: the scene's)");
   app.add_flag("--start-views", start_views, "add the camera views from the start position");
@@ -233,6 +239,11 @@ int main(int argc, char** argv) {
                  "fractions of camera samples, one configuration each, comma separated "
                  "(goal keeps its share, uniform takes the rest; default: the scene's)")
       ->delimiter(',');
+  app.add_option("--dp", solvers,
+                 "belief solvers, comma separated: bounded (default), exhaustive (the unpruned "
+                 "reference); one configuration each")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"bounded", "exhaustive"}));
   app.add_option("--csv", csv_path, "write one row per run to this CSV file");
   app.add_option("--ompl-log", ompl_path,
                  "write an OMPL benchmark log (one per scene: FILE, or FILE_<scene> for several)");
@@ -265,9 +276,16 @@ int main(int argc, char** argv) {
     if (start_views) base.planner.sampler.start_views = true;
     if (stop_at_first) base.planner.stop_at_first_complete = true;
     std::vector<Config> configs;
-    for (double c : cameras) configs.push_back({configName(c), c});
-    if (configs.empty()) {
-      configs.push_back({configName(base.planner.sampler.camera), base.planner.sampler.camera});
+    std::vector<double> mixes = cameras;
+    if (mixes.empty()) mixes.push_back(base.planner.sampler.camera);
+    if (solvers.empty()) solvers.push_back("bounded");
+    for (double c : mixes) {
+      for (const auto& solver : solvers) {
+        const bool exhaustive = solver == "exhaustive";
+        configs.push_back({configName(c) + (exhaustive ? "+exhaustive" : ""), c,
+                           exhaustive ? pto::core::BeliefSolver::Strategy::kExhaustive
+                                      : pto::core::BeliefSolver::Strategy::kBounded});
+      }
     }
 
     const double budget = base.planner.time_budget;
@@ -288,9 +306,9 @@ int main(int argc, char** argv) {
       std::printf("== %s %s: %d seeds, %.1f s budget\n", base.id.c_str(), config.name.c_str(),
                   seeds, budget);
       for (const auto& s : runs.settings) std::printf("   %s\n", s.c_str());
-      std::printf("%4s %8s %9s %9s %8s %8s %8s %9s %7s %8s %8s\n", "seed", "complete",
-                  "first[s]", "cost", "end[s]", "iters", "verts", "edges", "beliefs",
-                  "obsedges", "rss[MB]");
+      std::printf("%4s %8s %9s %9s %12s %8s %8s %8s %9s %7s %8s %8s %8s\n", "seed", "complete",
+                  "first[s]", "cost", "dp", "end[s]", "iters", "verts", "edges", "beliefs",
+                  "expanded", "obsedges", "rss[MB]");
       for (int seed = 1; seed <= seeds; ++seed) {
         if (terminal) {
           const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() -
@@ -302,7 +320,7 @@ int main(int argc, char** argv) {
         pto::core::Scene scene = scene_config;
         scene.planner.seed = static_cast<std::uint64_t>(seed);
         RunRecord rec;
-        const bool ok = pto::bench::runForked(scene, rec);
+        const bool ok = pto::bench::runForked(scene, config.strategy, rec);
         ++done;
         if (terminal) std::fprintf(stderr, "\r\033[K");
         if (!ok) {
@@ -310,11 +328,12 @@ int main(int argc, char** argv) {
           continue;
         }
         const auto& st = rec.stats;
-        std::printf("%4d %8s %9.3f %9.3f %8.3f %8" PRIu64 " %8" PRIu64 " %9" PRIu64 " %7" PRIu64
-                    " %8" PRIu64 " %8.1f\n",
+        std::printf("%4d %8s %9.3f %9.3f %12.9f %8.3f %8" PRIu64 " %8" PRIu64 " %9" PRIu64
+                    " %7" PRIu64 " %8" PRIu64 " %8" PRIu64 " %8.1f\n",
                     seed, rec.complete ? "yes" : "no", st.first_complete, rec.final_cost,
-                    st.elapsed, st.iterations, st.vertices, st.edges, st.belief_nodes,
-                    st.observation_edges, static_cast<double>(rec.peak_rss_kb) / 1024.0);
+                    rec.dp_cost, st.elapsed, st.iterations, st.vertices, st.edges,
+                    st.belief_nodes, st.beliefs_expanded, st.observation_edges,
+                    static_cast<double>(rec.peak_rss_kb) / 1024.0);
         std::fflush(stdout);
         runs.runs.push_back(rec);
         if (csv.is_open()) {

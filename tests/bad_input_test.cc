@@ -170,7 +170,7 @@ TEST(BadInput, NegativeSizes) {
   EXPECT_EQ(wireRejection(scene), "robot.footprint.disk.radius: must be > 0, got -0.2");
   scene = doors();
   scene.mutable_robot()->mutable_camera()->set_width(-224);
-  EXPECT_EQ(wireRejection(scene), "robot.camera.width: must be in [1, 4096], got -224");
+  EXPECT_EQ(wireRejection(scene), "robot.camera.width: must be in [1, 4096] (limit max_image_size), got -224");
 }
 
 TEST(BadInput, HugeArrays) {
@@ -178,12 +178,12 @@ TEST(BadInput, HugeArrays) {
   // slow for sanitizer builds), 10^5 on the wire.
   v1::Scene scene = doors();
   for (int i = 0; i < 20000; ++i) *scene.add_obstacles() = scene.obstacles(0);
-  EXPECT_EQ(jsonRejection(toJson(scene)), "obstacles: at most 10000 solids, got 20007");
+  EXPECT_EQ(jsonRejection(toJson(scene)), "obstacles: at most 10000 solids (limit max_solids), got 20007");
   for (int i = 0; i < 80000; ++i) *scene.add_obstacles() = scene.obstacles(0);
-  EXPECT_EQ(wireRejection(scene), "obstacles: at most 10000 solids, got 100007");
+  EXPECT_EQ(wireRejection(scene), "obstacles: at most 10000 solids (limit max_solids), got 100007");
   scene = doors();
   for (int i = 0; i < 10000; ++i) *scene.add_goals() = scene.goals(0);
-  EXPECT_EQ(wireRejection(scene), "goals: at most 1000 goals, got 10001");
+  EXPECT_EQ(wireRejection(scene), "goals: at most 1000 goals (limit max_goals), got 10001");
   scene = doors();
   for (int i = 0; i < 1000000; ++i) scene.add_start(0.0);
   EXPECT_EQ(wireRejection(scene), "start: must have 3 coordinates, got 1000003");
@@ -192,7 +192,7 @@ TEST(BadInput, HugeArrays) {
 TEST(BadInput, TooManyHypotheses) {
   const std::string kTwoToTheTwenty =
       "hypotheses: all combinations of the objects' states give 1048576 hypotheses, more than "
-      "the limit of 4096";
+      "65536 (limit max_generated_hypotheses)";
   // 20 objects with 2 states each: 2^20 combinations.
   v1::Scene scene = doors();
   const v1::UncertainObject door = scene.objects(0);
@@ -223,7 +223,7 @@ TEST(BadInput, TooManyHypotheses) {
   }
   EXPECT_EQ(wireRejection(scene),
             "hypotheses: all combinations of the objects' states give 3.94e+115 hypotheses, more "
-            "than the limit of 4096");
+            "than 65536 (limit max_generated_hypotheses)");
 }
 
 TEST(BadInput, DeeplyNested) {

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pto/core/planning/belief_solver.h"
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/testing/tree_checker.h"
@@ -57,6 +58,42 @@ INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
                            std::string name = param_info.param.file;
                            return name.substr(0, name.find('.'));
                          });
+
+TEST(ShippedScene, BoundedSolveEqualsTheExhaustiveOneOnFixedRoadmaps) {
+  // The planner grows a roadmap (deterministic: seed and iterations); on it, the bounded
+  // best-first solve and the unpruned solve of every reachable belief give the same value.
+  struct Fixed {
+    const char* file;
+    std::uint64_t iterations;
+  };
+  for (const Fixed f : {Fixed{"doors.json", 600}, Fixed{"doors_narrow_camera.json", 600},
+                        Fixed{"parking.json", 1000}, Fixed{"corridor.json", 1000},
+                        Fixed{"door_chain_10.json", 300}}) {
+    core::Scene scene = server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + f.file);
+    scene.planner.time_budget = 0.0;
+    scene.planner.max_iterations = f.iterations;
+    scene.planner.seed = 1;
+    scene.planner.shortcut_rounds = 0;
+    const auto problem = core::Problem::create(scene);
+    core::Planner planner(problem);
+    (void)planner.solve();
+    const double obs = scene.planner.cost.observation;
+    core::BeliefSolver bounded(planner.roadmap(), problem->hypotheses(), obs);
+    core::BeliefSolver exhaustive(planner.roadmap(), problem->hypotheses(), obs,
+                                  core::BeliefSolver::Strategy::kExhaustive);
+    ASSERT_TRUE(bounded.solve(0)) << f.file;
+    ASSERT_TRUE(exhaustive.solve(0)) << f.file;
+    const core::Value a = bounded.value(core::BeliefSolver::initialBelief(), 0);
+    const core::Value b = exhaustive.value(core::BeliefSolver::initialBelief(), 0);
+    EXPECT_NEAR(a.unsolved, b.unsolved, 1e-9) << f.file;
+    EXPECT_NEAR(a.cost, b.cost, 1e-9) << f.file;
+    EXPECT_LT(a.unsolved, 1.0) << f.file << ": the roadmap should solve something";
+    EXPECT_LE(bounded.expandedCount(), exhaustive.expandedCount()) << f.file;
+    std::printf("%s: %d vertices, value (%.3g, %.9f); beliefs expanded %zu (bounded) vs %zu\n",
+                f.file, planner.roadmap().vertexCount(), a.unsolved, a.cost,
+                bounded.expandedCount(), exhaustive.expandedCount());
+  }
+}
 
 TEST(ShippedScene, WarehouseTreeLooksThroughTheWindowFirst) {
   // The window: x in [3.4, 4.6] in the wall y = 3 (sill 0.6 m, lintel 1.4 m). The tree's first

@@ -2,23 +2,33 @@
 
 // Limits on user input, in one place: hard caps against abuse (a scene is user input and may come
 // over the network) and the bounds of valid option values. validateScene (scene_validator.h)
-// enforces them.
+// and HypothesisSpace enforce them. Every error about a limit names it, "(limit max_solids)":
+// the name given beside each constant here and in docs/scene-format.md.
 
 #include <cstddef>
+#include <string>
 
 namespace pto::core::limits {
 
 // Hard caps on a scene's size.
-inline constexpr std::size_t kMaxHypotheses = 4096;       ///< explicit list, excluded list
-inline constexpr std::size_t kMaxObjects = 64;            ///< uncertain objects
-inline constexpr std::size_t kMaxStatesPerObject = 64;    ///< states of one uncertain object
-inline constexpr std::size_t kMaxSolids = 10000;          ///< obstacles + state solids + probes
-inline constexpr std::size_t kMaxGoals = 1000;            ///< goal regions
+/// max_explicit_hypotheses: the explicit list; also max_excluded_combinations (the excluded
+/// list) and max_goal_hypotheses (the names a goal lists).
+inline constexpr std::size_t kMaxHypotheses = 4096;
+/// max_generated_hypotheses: hypotheses generated from the objects' states (all combinations).
+inline constexpr std::size_t kMaxGeneratedHypotheses = 65536;
+inline constexpr std::size_t kMaxObjects = 64;            ///< max_objects: uncertain objects
+inline constexpr std::size_t kMaxStatesPerObject = 64;    ///< max_states_per_object
+inline constexpr std::size_t kMaxSolids = 10000;          ///< max_solids: obstacles + state solids + probes
+inline constexpr std::size_t kMaxGoals = 1000;            ///< max_goals: goal regions
 
 // Camera.
-inline constexpr double kMaxHorizontalFovDeg = 180.0;     ///< exclusive; the lower bound is 0
-inline constexpr int kMaxImageSize = 4096;                ///< width and height, pixels
-inline constexpr int kMaxProbeResolution = 16;            ///< probe points per axis
+/// max_horizontal_fov_deg: exclusive; the lower bound is 0.
+inline constexpr double kMaxHorizontalFovDeg = 180.0;
+inline constexpr int kMaxImageSize = 4096;                ///< max_image_size: width and height, pixels
+inline constexpr int kMaxProbeResolution = 16;            ///< max_probe_resolution: points per axis
+
+/// How an error names the limit it hit: "(limit max_solids)".
+inline std::string named(const char* limit) { return std::string("(limit ") + limit + ")"; }
 
 // Priors and sampler fractions must sum to 1 within this.
 inline constexpr double kSumTolerance = 1e-6;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <set>
 #include <unordered_set>
 
 #include "pto/core/base/errors.h"
@@ -11,7 +12,7 @@
 namespace pto::core {
 namespace {
 
-constexpr int kMaxHypotheses = static_cast<int>(limits::kMaxHypotheses);
+constexpr int kMaxGenerated = static_cast<int>(limits::kMaxGeneratedHypotheses);
 
 std::string combinationName(const Scene& scene, const std::vector<int>& states) {
   std::string name;
@@ -74,23 +75,24 @@ HypothesisSpace::HypothesisSpace(const Scene& scene) {
     case HypothesisGeneration::kAllCombinationsExcept: {
       double total = 1.0;
       for (int o = 0; o < n_objects; ++o) total *= stateCount(o);
-      if (total > kMaxHypotheses) {
+      if (total > kMaxGenerated) {
         // Up to 64 objects with 64 states each: the product may not fit an integer.
         char count[32];
         std::snprintf(count, sizeof count, total < 1e15 ? "%.0f" : "%.3g", total);
         throw InvalidInputError("hypotheses", "all combinations of the objects' states give " +
                                                   std::string(count) +
-                                                  " hypotheses, more than the limit of " +
-                                                  std::to_string(kMaxHypotheses));
+                                                  " hypotheses, more than " +
+                                                  std::to_string(kMaxGenerated) + " " +
+                                                  limits::named("max_generated_hypotheses"));
       }
-      std::vector<std::vector<int>> excluded;
+      std::set<std::vector<int>> excluded;
       for (std::size_t i = 0; i < spec.excluded.size(); ++i) {
-        excluded.push_back(
+        excluded.insert(
             assignmentToStates(spec.excluded[i], "hypotheses.excluded[" + std::to_string(i) + "]"));
       }
       std::vector<int> states(n_objects, 0);
       while (true) {
-        if (std::find(excluded.begin(), excluded.end(), states) == excluded.end()) {
+        if (excluded.count(states) == 0) {
           add(combinationName(scene, states), states, 1.0);
         }
         int o = n_objects - 1;
@@ -120,10 +122,11 @@ HypothesisSpace::HypothesisSpace(const Scene& scene) {
   }
 
   if (names_.empty()) throw InvalidInputError("hypotheses", "the hypothesis set is empty");
-  if (size() > kMaxHypotheses) {
-    throw InvalidInputError("hypotheses", std::to_string(size()) +
-                                              " hypotheses, more than the limit of " +
-                                              std::to_string(kMaxHypotheses));
+  // Explicit lists are capped by the validator (max_explicit_hypotheses); generated ones here.
+  if (size() > kMaxGenerated) {
+    throw InvalidInputError("hypotheses", std::to_string(size()) + " hypotheses, more than " +
+                                              std::to_string(kMaxGenerated) + " " +
+                                              limits::named("max_generated_hypotheses"));
   }
   std::unordered_set<std::string> seen_names;
   for (int h = 0; h < size(); ++h) {

@@ -217,8 +217,8 @@ TEST(HypothesisSpace, ExplicitErrorsNameTheField) {
 }
 
 TEST(HypothesisSpace, TooManyCombinationsFailsFast) {
-  // 20 binary objects: 2^20 > kMaxHypotheses. Must throw before generating anything.
-  static_assert((std::size_t{1} << 20) > limits::kMaxHypotheses);
+  // 20 binary objects: 2^20 > kMaxGeneratedHypotheses. Must throw before generating anything.
+  static_assert((std::size_t{1} << 20) > limits::kMaxGeneratedHypotheses);
   const Scene scene = lotsScene(20);
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(thrownField([&] { HypothesisSpace s(scene); }), "hypotheses");
@@ -228,9 +228,18 @@ TEST(HypothesisSpace, TooManyCombinationsFailsFast) {
   Scene except = scene;
   except.hypotheses.generation = HypothesisGeneration::kAllCombinationsExcept;
   EXPECT_EQ(thrownField([&] { HypothesisSpace s(except); }), "hypotheses");
-  // 12 binary objects: exactly 4096 is allowed, 13 is not.
-  EXPECT_EQ(HypothesisSpace(lotsScene(12)).size(), 4096);
-  EXPECT_EQ(thrownField([&] { HypothesisSpace s(lotsScene(13)); }), "hypotheses");
+  // The error names the limit it hit.
+  try {
+    HypothesisSpace s(lotsScene(17));
+    ADD_FAILURE() << "2^17 hypotheses accepted";
+  } catch (const InvalidInputError& e) {
+    EXPECT_STREQ(e.what(), "hypotheses: all combinations of the objects' states give 131072 "
+                           "hypotheses, more than 65536 (limit max_generated_hypotheses)");
+  }
+  // 16 binary objects: exactly 65536 generated hypotheses are allowed (the explicit list stays
+  // at 4096, max_explicit_hypotheses), 17 are not.
+  static_assert(limits::kMaxGeneratedHypotheses == 65536 && limits::kMaxHypotheses == 4096);
+  EXPECT_EQ(HypothesisSpace(lotsScene(16)).size(), 65536);
 }
 
 TEST(HypothesisSpace, GoalMaskForms) {

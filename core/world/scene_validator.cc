@@ -58,11 +58,20 @@ void requireNonNegative(double v, const std::string& field) {
   if (!(v >= 0.0)) fail(field, "must be >= 0, got " + num(v));
 }
 
-void requireIntInRange(int v, int low, int high, const std::string& field) {
+/// `limit`, when given, names the limit behind the range in the error.
+void requireIntInRange(int v, int low, int high, const std::string& field,
+                       const char* limit = nullptr) {
   if (v < low || v > high) {
-    fail(field, "must be in [" + std::to_string(low) + ", " + std::to_string(high) + "], got " +
+    fail(field, "must be in [" + std::to_string(low) + ", " + std::to_string(high) + "]" +
+                    (limit ? " " + limits::named(limit) : std::string()) + ", got " +
                     std::to_string(v));
   }
+}
+
+/// "at most 64 objects (limit max_objects), got 65"
+std::string overCap(std::size_t cap, const std::string& what, const char* limit, std::size_t got) {
+  return "at most " + std::to_string(cap) + " " + what + " " + limits::named(limit) + ", got " +
+         std::to_string(got);
 }
 
 void checkVector3(const Eigen::Vector3d& v, const std::string& path) {
@@ -178,19 +187,19 @@ class SceneChecker {
     requireFinite(c.horizontal_fov_deg, "robot.camera.horizontal_fov_deg");
     if (!(c.horizontal_fov_deg > 0.0 && c.horizontal_fov_deg < limits::kMaxHorizontalFovDeg)) {
       fail("robot.camera.horizontal_fov_deg",
-           "must be in (0, " + num(limits::kMaxHorizontalFovDeg) + ") degrees, got " +
-               num(c.horizontal_fov_deg));
+           "must be in (0, " + num(limits::kMaxHorizontalFovDeg) + ") degrees " +
+               limits::named("max_horizontal_fov_deg") + ", got " + num(c.horizontal_fov_deg));
     }
     requirePositive(c.near, "robot.camera.near");
     requireFinite(c.far, "robot.camera.far");
     if (!(c.far > c.near)) {
       fail("robot.camera.far", "must be > near (" + num(c.near) + "), got " + num(c.far));
     }
-    requireIntInRange(c.width, 1, limits::kMaxImageSize, "robot.camera.width");
-    requireIntInRange(c.height, 1, limits::kMaxImageSize, "robot.camera.height");
+    requireIntInRange(c.width, 1, limits::kMaxImageSize, "robot.camera.width", "max_image_size");
+    requireIntInRange(c.height, 1, limits::kMaxImageSize, "robot.camera.height", "max_image_size");
     requireIntInRange(c.min_pixels, 1, c.width * c.height, "robot.camera.min_pixels");
     requireIntInRange(c.probe_resolution, 1, limits::kMaxProbeResolution,
-                      "robot.camera.probe_resolution");
+                      "robot.camera.probe_resolution", "max_probe_resolution");
 
     if (robot.kind == RobotKind::kMobileManipulator) checkArm();
   }
@@ -231,42 +240,38 @@ class SceneChecker {
   // Caps first, so that an oversized scene is rejected before it is walked.
   void checkSizeCaps() const {
     if (scene_.objects.size() > limits::kMaxObjects) {
-      fail("objects", "at most " + std::to_string(limits::kMaxObjects) + " objects, got " +
-                          std::to_string(scene_.objects.size()));
+      fail("objects", overCap(limits::kMaxObjects, "objects", "max_objects", scene_.objects.size()));
     }
     std::size_t solids = scene_.obstacles.size();
     if (solids > limits::kMaxSolids) {
-      fail("obstacles", "at most " + std::to_string(limits::kMaxSolids) + " solids, got " +
-                            std::to_string(solids));
+      fail("obstacles", overCap(limits::kMaxSolids, "solids", "max_solids", solids));
     }
     for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
       const UncertainObject& object = scene_.objects[i];
       if (object.states.size() > limits::kMaxStatesPerObject) {
         fail(item("objects", i) + ".states",
-             "at most " + std::to_string(limits::kMaxStatesPerObject) + " states, got " +
-                 std::to_string(object.states.size()));
+             overCap(limits::kMaxStatesPerObject, "states", "max_states_per_object",
+                     object.states.size()));
       }
       for (const ObjectState& state : object.states) solids += state.solids.size();
       if (object.probe) ++solids;
     }
     if (solids > limits::kMaxSolids) {
-      fail("objects", "at most " + std::to_string(limits::kMaxSolids) +
-                          " solids in all (obstacles, states and probes), got " +
-                          std::to_string(solids));
+      fail("objects", overCap(limits::kMaxSolids, "solids in all (obstacles, states and probes)",
+                              "max_solids", solids));
     }
     if (scene_.hypotheses.explicit_hypotheses.size() > limits::kMaxHypotheses) {
       fail("hypotheses.explicit_hypotheses",
-           "at most " + std::to_string(limits::kMaxHypotheses) + " hypotheses, got " +
-               std::to_string(scene_.hypotheses.explicit_hypotheses.size()));
+           overCap(limits::kMaxHypotheses, "hypotheses", "max_explicit_hypotheses",
+                   scene_.hypotheses.explicit_hypotheses.size()));
     }
     if (scene_.hypotheses.excluded.size() > limits::kMaxHypotheses) {
-      fail("hypotheses.excluded", "at most " + std::to_string(limits::kMaxHypotheses) +
-                                      " combinations, got " +
-                                      std::to_string(scene_.hypotheses.excluded.size()));
+      fail("hypotheses.excluded", overCap(limits::kMaxHypotheses, "combinations",
+                                          "max_excluded_combinations",
+                                          scene_.hypotheses.excluded.size()));
     }
     if (scene_.goals.size() > limits::kMaxGoals) {
-      fail("goals", "at most " + std::to_string(limits::kMaxGoals) + " goals, got " +
-                        std::to_string(scene_.goals.size()));
+      fail("goals", overCap(limits::kMaxGoals, "goals", "max_goals", scene_.goals.size()));
     }
   }
 
@@ -519,8 +524,8 @@ class SceneChecker {
       fail(path, "use exactly one of all_hypotheses, hypotheses and when");
     }
     if (goal.hypotheses.size() > limits::kMaxHypotheses) {
-      fail(path + ".hypotheses", "at most " + std::to_string(limits::kMaxHypotheses) +
-                                     " names, got " + std::to_string(goal.hypotheses.size()));
+      fail(path + ".hypotheses", overCap(limits::kMaxHypotheses, "names", "max_goal_hypotheses",
+                                         goal.hypotheses.size()));
     }
     const bool explicit_names = scene_.hypotheses.generation == HypothesisGeneration::kExplicit;
     for (std::size_t k = 0; k < goal.hypotheses.size(); ++k) {

@@ -842,6 +842,28 @@ TEST(SceneValidator, RejectsTooManyExplicitHypotheses) {
   EXPECT_TRUE(failsAt(scene, "hypotheses.explicit_hypotheses"));
 }
 
+TEST(SceneValidator, EveryCapNamesItsLimit) {
+  auto message = [](const Scene& scene) {
+    try {
+      validateScene(scene);
+    } catch (const InvalidInputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  Scene scene = validScene();
+  scene.hypotheses.explicit_hypotheses.resize(limits::kMaxHypotheses + 1);
+  EXPECT_EQ(message(scene), "hypotheses.explicit_hypotheses: at most 4096 hypotheses "
+                            "(limit max_explicit_hypotheses), got 4097");
+  scene = validScene();
+  scene.goals.resize(limits::kMaxGoals + 1, scene.goals[1]);
+  EXPECT_EQ(message(scene), "goals: at most 1000 goals (limit max_goals), got 1001");
+  scene = validScene();
+  scene.robot.camera.probe_resolution = limits::kMaxProbeResolution + 1;
+  EXPECT_EQ(message(scene), "robot.camera.probe_resolution: must be in [1, 16] "
+                            "(limit max_probe_resolution), got 17");
+}
+
 TEST(SceneValidator, RejectsTooManyGoals) {
   Scene scene = validScene();
   scene.goals.resize(limits::kMaxGoals + 1, scene.goals[1]);
