@@ -455,11 +455,17 @@ BENCHMARK(BM_NearestNeighbours)
 // ---------------------------------------------------------------------------------------------
 // Dynamic programme, path-tree extraction, shortcutting, on roadmaps grown as the planner does.
 
-/// BeliefSolver::solve on a fixed roadmap (belief graph rebuilt and solved). Counters: belief
-/// nodes and (belief, edge) pairs, and the time per each (kInvert: seconds per node / pair).
+/// BeliefSolver::solve on a fixed roadmap (belief graph rebuilt and solved), with the bounded
+/// strategy (dp 0) and the exhaustive reference (dp 1). Counters: belief nodes created and
+/// expanded, (belief, edge) pairs of the exhaustive graph, and the time per each (kInvert:
+/// seconds per node / pair).
 void BM_BeliefSolve(benchmark::State& state) {
   SolvedRoadmap& r = solvedRoadmap(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  r.solver.setStrategy(state.range(2) ? BeliefSolver::Strategy::kExhaustive
+                                      : BeliefSolver::Strategy::kBounded);
   for (auto _ : state) benchmark::DoNotOptimize(r.solver.solve(0));
+  state.counters["expanded"] = static_cast<double>(r.solver.expandedCount());
+  state.counters["value"] = r.solver.value(0, 0).cost;
   const auto beliefs = static_cast<double>(r.solver.beliefs().size());
   const auto pairs = static_cast<double>(r.belief_edges);
   state.counters["beliefs"] = beliefs;
@@ -472,12 +478,9 @@ void BM_BeliefSolve(benchmark::State& state) {
   state.SetLabel(sceneName(static_cast<int>(state.range(0))));
 }
 BENCHMARK(BM_BeliefSolve)
-    ->Args({kDoors, 300})
-    ->Args({kDoors, 1000})
-    ->Args({kDoors, 3000})
-    ->Args({kDoorChain10, 80})
-    ->Args({kDoorChain10, 110})
-    ->ArgNames({"scene", "vertices"})
+    ->ArgsProduct({{kDoors}, {300, 1000, 3000}, {0, 1}})
+    ->ArgsProduct({{kDoorChain10}, {80, 110}, {0, 1}})
+    ->ArgNames({"scene", "vertices", "dp"})
     ->UseRealTime()  // the per-node counters then divide the wall time, as the table shows
     ->Unit(benchmark::kMillisecond);
 

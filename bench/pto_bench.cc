@@ -3,7 +3,7 @@
 // sizes, observation queries and renders, the time split and peak memory. Each run is a forked
 // child process, so its peak resident memory (ru_maxrss) is its own.
 //
-//   pto-bench [--seeds 10] [--time 5] [--connection radius|knearest] [--gamma 1.0]
+//   pto-bench [--seeds 10] [--time 5] [--iterations 0] [--connection radius|knearest] [--gamma 1.0]
 //             [--sampler-camera 0,0.5] [--dp bounded,exhaustive] [--csv out.csv] [--ompl-log out.log] [--plot out/bench]
 //             scenes/doors.json scenes/parking.json
 //
@@ -218,6 +218,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> scenes;
   int seeds = 10;
   double time_budget = -1.0;
+  std::uint64_t iterations = 0;
   std::string connection;
   double gamma = -1.0;
   std::vector<double> cameras;
@@ -233,6 +234,8 @@ int main(int argc, char** argv) {
                "end each run at its first complete tree (the scaling study)");
   app.add_option("--seeds", seeds, "seeds per scene and configuration (1..N)");
   app.add_option("--time", time_budget, "time budget per run, seconds (default: the scene's)");
+  app.add_option("--iterations", iterations,
+                 "iteration cap per run (0: the scene's); with --time 0, runs of equal iterations");
   app.add_option("--connection", connection, "radius or knearest (default: the scene's)");
   app.add_option("--gamma", gamma, "gamma_factor (default: the scene's)");
   app.add_option("--sampler-camera", cameras,
@@ -267,6 +270,7 @@ int main(int argc, char** argv) {
       return 4;
     }
     if (time_budget >= 0.0) base.planner.time_budget = time_budget;
+    if (iterations > 0) base.planner.max_iterations = iterations;
     if (connection == "radius") base.planner.connection = pto::core::ConnectionRule::kRadius;
     if (connection == "knearest") base.planner.connection = pto::core::ConnectionRule::kKNearest;
     if (gamma > 0.0) base.planner.gamma_factor = gamma;

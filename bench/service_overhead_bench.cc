@@ -10,12 +10,15 @@
 //      minus found_unix_micros (server wall clock when the planner found the tree);
 //   3. small-job throughput: K doors jobs with an iteration cap from 4 client threads against a
 //      server with 1 and then 2 workers, and the same jobs in-process on 1 and 2 threads; two
-//      passes of each in the order server, engine, engine, server, the faster pass counting.
+//      passes of each in the order server, engine, engine, server, the faster pass counting;
+//   4. cancel latency: a door_chain_10 Plan call is cancelled (CancelJob) --cancel-after seconds
+//      into planning, mid-solve; the time from the CancelJob call to the final update's arrival.
 //
 // The machine may be shared: every measurement also reports the share of the machine's CPU that
 // other processes used meanwhile (/proc/stat minus this process's own CPU time).
 //
 //   pto-service-bench [--scenes DIR] [--seeds 10] [--time 2] [--jobs 40] [--csv out.csv]
+//                     [--only first,delivery,throughput,cancel] [--cancel-after 1.5]
 //
 // A benchmark, not a test: it reports and asserts nothing about the figures.
 
@@ -61,6 +64,8 @@ constexpr double kDeadlineSlackSeconds = 30.0;
 constexpr const char* kThroughputScene = "doors";
 // The scenes of measurements 1 and 2, files <name>.json in the scenes folder.
 constexpr const char* kSceneNames[] = {"doors", "parking"};
+// Measurement 4 cancels jobs on this scene (the belief graph of 1024 hypotheses).
+constexpr const char* kCancelScene = "door_chain_10";
 
 double secondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -315,6 +320,11 @@ struct Flags {
   double job_budget = 10.0;
   int client_threads = 4;
   std::string csv_path;
+  std::vector<std::string> only;  ///< measurements to run; empty: all
+  double cancel_after = 1.5;
+  [[nodiscard]] bool runs(const std::string& m) const {
+    return only.empty() || std::find(only.begin(), only.end(), m) != only.end();
+  }
 };
 
 void measureFirstComplete(const BenchScene& scene, const Flags& flags,
@@ -533,6 +543,66 @@ void measureThroughput(const BenchScene& scene, const Flags& flags, CsvWriter& c
   }
 }
 
+/// Measurement 4: CancelJob on a running door_chain_10 job until its final update arrives.
+void measureCancel(const BenchScene& scene, const Flags& flags, pto::v1::PlannerService::Stub& stub,
+                   CsvWriter& csv) {
+  std::printf("\n== 4. cancel latency: %s, CancelJob %.2f s into a 60 s Plan call\n",
+              scene.name.c_str(), flags.cancel_after);
+  std::printf("%4s %14s %12s %10s\n", "seed", "cancel->final", "iterations", "status");
+  std::vector<double> latencies;
+  for (int seed = 1; seed <= flags.seeds; ++seed) {
+    RunSpec spec;
+    spec.seed = static_cast<std::uint64_t>(seed);
+    spec.time_budget = 60.0;
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));
+    auto reader = stub.Plan(&context, requestFor(scene.wire, spec));
+    pto::v1::PlanUpdate update;
+    std::string job_id;
+    std::atomic<bool> final_seen{false};
+    Clock::time_point final_at;
+    std::uint64_t iterations = 0;
+    int status = 0;
+    if (!reader->Read(&update)) throw std::runtime_error("the Plan stream ended at once");
+    job_id = update.job_id();
+    const Clock::time_point started = Clock::now();
+    std::thread drain([&]() {
+      pto::v1::PlanUpdate u;
+      while (reader->Read(&u)) {
+        if (u.has_final()) {
+          final_at = Clock::now();
+          iterations = u.final().progress().iterations();
+          status = static_cast<int>(u.final().status());
+          final_seen = true;
+        }
+      }
+    });
+    std::this_thread::sleep_until(started + std::chrono::milliseconds(
+                                                static_cast<std::int64_t>(1e3 * flags.cancel_after)));
+    grpc::ClientContext cancel_context;
+    pto::v1::JobRequest request;
+    request.set_job_id(job_id);
+    pto::v1::Job job;
+    const Clock::time_point cancel_at = Clock::now();
+    const grpc::Status cancelled = stub.CancelJob(&cancel_context, request, &job);
+    drain.join();
+    (void)reader->Finish();
+    if (!cancelled.ok() || !final_seen) {
+      std::printf("%4d %14s\n", seed, cancelled.ok() ? "no final" : cancelled.error_message().c_str());
+      continue;
+    }
+    const double latency = std::chrono::duration<double>(final_at - cancel_at).count();
+    latencies.push_back(latency);
+    std::printf("%4d %11s ms %12llu %10d\n", seed, millis(latency).c_str(),
+                static_cast<unsigned long long>(iterations), status);
+    csv.row("cancel", scene.name, "server", static_cast<std::uint64_t>(seed), "cancel_to_final_s",
+            latency);
+  }
+  std::printf("summary %s: CancelJob -> final median %s ms, worst %s ms over %zu calls\n",
+              scene.name.c_str(), millis(quantile(latencies, 0.5)).c_str(),
+              millis(largest(latencies)).c_str(), latencies.size());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -558,11 +628,19 @@ int main(int argc, char** argv) {
   app.add_option("--client-threads", flags.client_threads, "client threads calling Plan")
       ->check(CLI::Range(1, 64));
   app.add_option("--csv", flags.csv_path, "also write every figure to this CSV file");
+  app.add_option("--only", flags.only, "measurements to run (default: all)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"first", "delivery", "throughput", "cancel"}));
+  app.add_option("--cancel-after", flags.cancel_after,
+                 "seconds into a door_chain_10 call at which measurement 4 cancels it")
+      ->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   pto::core::log::setLevel(pto::core::log::Level::kWarn);
 
   std::vector<BenchScene> scenes;
-  for (const char* name : kSceneNames) {
+  std::vector<std::string> names(std::begin(kSceneNames), std::end(kSceneNames));
+  names.push_back(kCancelScene);
+  for (const std::string& name : names) {
     const std::string path = flags.scenes_dir + "/" + name + ".json";
     try {
       scenes.push_back({name, pto::server::loadSceneFile(path),
@@ -572,6 +650,8 @@ int main(int argc, char** argv) {
       return 4;
     }
   }
+  const BenchScene cancel_scene = scenes.back();
+  scenes.pop_back();
   try {
     CsvWriter csv(flags.csv_path);
     std::printf("pto-service-bench: %u hardware threads\n", std::thread::hardware_concurrency());
@@ -579,12 +659,17 @@ int main(int argc, char** argv) {
       // One job at a time: a single worker, like the single-threaded engine runs beside it.
       LocalService service(1, 64);
       for (const BenchScene& scene : scenes) {
-        measureFirstComplete(scene, flags, service.stub(), csv);
+        if (flags.runs("first")) measureFirstComplete(scene, flags, service.stub(), csv);
       }
-      for (const BenchScene& scene : scenes) measureDelivery(scene, flags, service.stub(), csv);
+      for (const BenchScene& scene : scenes) {
+        if (flags.runs("delivery")) measureDelivery(scene, flags, service.stub(), csv);
+      }
+      if (flags.runs("cancel")) measureCancel(cancel_scene, flags, service.stub(), csv);
     }
     for (const BenchScene& scene : scenes) {
-      if (scene.name == kThroughputScene) measureThroughput(scene, flags, csv);
+      if (scene.name == kThroughputScene && flags.runs("throughput")) {
+        measureThroughput(scene, flags, csv);
+      }
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pto-service-bench: %s\n", e.what());

@@ -54,6 +54,7 @@ void BeliefSolver::reset() {
   std::unordered_map<HypothesisSet, int, HypothesisSetHash>().swap(ids_);
   observation_edges_ = 0;
   expanded_ = 0;
+  built_since_check_ = 0;
   entry_head_.clear();
   entry_links_.clear();
   tips_.clear();
@@ -79,6 +80,7 @@ bool BeliefSolver::solveExhaustive(int start_vertex) {
       const std::size_t before = beliefs_.size();
       explore(b);
       ++expanded_;
+      if (overMemory()) return false;
       for (std::size_t c = before; c < beliefs_.size(); ++c) {
         PTO_DEMAND(beliefs_[c].size < size);
         buckets[beliefs_[c].size].push_back(static_cast<int>(c));
@@ -98,18 +100,18 @@ bool BeliefSolver::solveExhaustive(int start_vertex) {
 
 bool BeliefSolver::solveBounded(int start_vertex) {
   if (!bound_) bound_ = std::make_unique<BeliefBound>(roadmap_, hypotheses_);
-  std::unordered_map<std::uint64_t, Value>().swap(bound_cache_);
+  ChildBounds().swap(bound_cache_);
   dirty_.clear();
   if (!bound_->compute(interrupted_)) return false;
   const int b0 = beliefId(hypotheses_.all());
   PTO_DEMAND(b0 == initialBelief());
-  tips_.emplace_back(b0, start_vertex);
+  tips_.push_back(Tip{-1, -1, -1, start_vertex});
   // AO*: expand where the optimal policy enters beliefs at new vertices, solve again what that
   // changed, and repeat until the policy only enters expanded beliefs at their entries.
   while (!tips_.empty()) {
-    for (const auto& [b, v] : tips_) {
-      if (stopRequested()) return false;
-      addEntry(b, v);
+    for (const Tip& tip : tips_) {
+      if (stopRequested() || overMemory()) return false;
+      addEntry(tip.parent < 0 ? initialBelief() : materialize(tip), tip.vertex);
     }
     tips_.clear();
     if (!resolveDirty()) return false;
@@ -118,6 +120,12 @@ bool BeliefSolver::solveBounded(int start_vertex) {
   solve_bytes_ = memoryBytes();
   releaseOffPolicy(start_vertex);
   return true;
+}
+
+bool BeliefSolver::overMemory() {
+  if (memory_limit_ == 0 || ++built_since_check_ < kMemoryCheckBeliefs) return false;
+  built_since_check_ = 0;
+  return memoryBytes() > memory_limit_;
 }
 
 void BeliefSolver::markDirty(int b) {
@@ -134,7 +142,7 @@ void BeliefSolver::addEntry(int b, int vertex) {
     const auto it = std::lower_bound(belief.entries.begin(), belief.entries.end(), vertex);
     if (it != belief.entries.end() && *it == vertex) return;
     // Until solved, the new entry holds its bound, so entries and values stay aligned.
-    const Value bound = childValue(b, vertex);
+    const Value bound = bound_->at(belief.hypotheses, belief.probability, vertex);
     const auto pos = it - belief.entries.begin();
     belief.entries.insert(it, vertex);
     belief.entry_value.insert(belief.entry_value.begin() + pos, bound);
@@ -169,7 +177,7 @@ void BeliefSolver::addEntry(int b, int vertex) {
   }
   std::vector<Split> splits = std::move(beliefs_[b].splits);
   observations_.clear();
-  addObservations(b, set, splits);
+  addObservations(set, splits);
   Belief& belief = beliefs_[b];
   belief.splits = std::move(splits);
   belief.observations.insert(belief.observations.end(), observations_.begin(), observations_.end());
@@ -225,7 +233,13 @@ bool BeliefSolver::collectTips(int start_vertex) {
       if (o.vertex == v) obs = &o;
     }
     PTO_DEMAND(obs != nullptr);
-    for (int c : belief.splits[obs->split].children) {
+    const auto& children = belief.splits[obs->split].children;
+    for (int k = 0; k < static_cast<int>(children.size()); ++k) {
+      const int c = children[k];
+      if (c < 0) {
+        tips_.push_back(Tip{b, obs->split, k, v});
+        continue;
+      }
       if (!seen.insert(static_cast<std::uint64_t>(c) << 32 | static_cast<std::uint32_t>(v)).second) {
         continue;
       }
@@ -233,7 +247,7 @@ bool BeliefSolver::collectTips(int start_vertex) {
       if (std::binary_search(entries.begin(), entries.end(), v)) {
         stack.emplace_back(c, v);
       } else {
-        tips_.emplace_back(c, v);
+        tips_.push_back(Tip{b, obs->split, k, v});
       }
     }
   }
@@ -253,21 +267,45 @@ void BeliefSolver::releaseOffPolicy(int start_vertex) {
     std::vector<Split>().swap(belief.splits);
   }
   std::vector<char>().swap(on_policy_);
-  std::unordered_map<std::uint64_t, Value>().swap(bound_cache_);
+  ChildBounds().swap(bound_cache_);
 }
 
-Value BeliefSolver::childValue(int c, int vertex) {
-  const Belief& child = beliefs_[c];
-  const auto it = std::lower_bound(child.entries.begin(), child.entries.end(), vertex);
-  if (it != child.entries.end() && *it == vertex &&
-      child.entry_value.size() == child.entries.size()) {
-    return child.entry_value[static_cast<std::size_t>(it - child.entries.begin())];
+int BeliefSolver::materialize(const Tip& tip) {
+  int c = beliefs_[tip.parent].splits[tip.split].children[tip.child];
+  if (c >= 0) return c;
+  const Split& split = beliefs_[tip.parent].splits[tip.split];
+  const HypothesisSet set = beliefs_[tip.parent].hypotheses &
+                            roadmap_.partition(split.partition)[split.classes[tip.child]].hypotheses;
+  c = beliefId(set);  // may move beliefs_
+  beliefs_[tip.parent].splits[tip.split].children[tip.child] = c;
+  beliefs_[c].parents.push_back(tip.parent);
+  // The parent read this child's bound so far; now it reads the child's values.
+  markDirty(tip.parent);
+  return c;
+}
+
+BeliefSolver::ChildValue BeliefSolver::childValue(int b, int split_index, int k, int vertex) {
+  const Belief& belief = beliefs_[b];
+  const Split& split = belief.splits[split_index];
+  const int c = split.children[k];
+  if (c >= 0) {
+    const Belief& child = beliefs_[c];
+    const auto it = std::lower_bound(child.entries.begin(), child.entries.end(), vertex);
+    if (it != child.entries.end() && *it == vertex &&
+        child.entry_value.size() == child.entries.size()) {
+      return {child.entry_value[static_cast<std::size_t>(it - child.entries.begin())],
+              child.probability};
+    }
+    if (strategy_ == Strategy::kExhaustive) return {Value{1.0, 0.0}, child.probability};
   }
-  if (strategy_ == Strategy::kExhaustive) return Value{1.0, 0.0};
-  const std::uint64_t key = static_cast<std::uint64_t>(c) << 32 | static_cast<std::uint32_t>(vertex);
+  // Not entered there yet: the child's lower bound (the child itself may not exist yet).
+  const ChildKey key{b, split_index, k, vertex};
   const auto cached = bound_cache_.find(key);
   if (cached != bound_cache_.end()) return cached->second;
-  const Value v = bound_->at(child.hypotheses, child.probability, vertex);
+  HypothesisSet set = belief.hypotheses;
+  set &= roadmap_.partition(split.partition)[split.classes[k]].hypotheses;
+  const double p = hypotheses_.probability(set);
+  const ChildValue v{bound_->at(set, p, vertex), p};
   bound_cache_.emplace(key, v);
   return v;
 }
@@ -318,7 +356,7 @@ void BeliefSolver::explore(int b) {
   }
   std::vector<Split> splits;
   observations_.clear();
-  addObservations(b, set, splits);
+  addObservations(set, splits);
   Belief& belief = beliefs_[b];
   belief.reach.assign(reach_.begin(), reach_.end());
   belief.local_index = std::move(local);
@@ -326,7 +364,7 @@ void BeliefSolver::explore(int b) {
   belief.observations.assign(observations_.begin(), observations_.end());
 }
 
-void BeliefSolver::addObservations(int b, const HypothesisSet& set, std::vector<Split>& splits) {
+void BeliefSolver::addObservations(const HypothesisSet& set, std::vector<Split>& splits) {
   // Children per distinct partition, computed once per belief (splits already made are kept).
   split_of_partition_.resize(static_cast<std::size_t>(roadmap_.partitionCount()), -1);
   partitions_seen_.clear();
@@ -351,10 +389,9 @@ void BeliefSolver::addObservations(int b, const HypothesisSet& set, std::vector<
       }
       if (parts.size() >= 2) {
         split.partition = p;
+        // kBounded creates a child only when the optimal policy enters it (materialize()).
         for (const auto& part : parts) {
-          const int c = beliefId(part);
-          split.children.push_back(c);
-          if (strategy_ == Strategy::kBounded) beliefs_[c].parents.push_back(b);
+          split.children.push_back(strategy_ == Strategy::kBounded ? -1 : beliefId(part));
         }
         split_of_partition_[p] = static_cast<int>(splits.size());
         splits.push_back(std::move(split));
@@ -406,10 +443,10 @@ bool BeliefSolver::solveBelief(int b) {
   }
   for (const auto& obs : belief.observations) {
     Value q{0.0, observation_cost_, 1.0};
-    for (int c : belief.splits[obs.split].children) {
-      const Belief& child = beliefs_[c];
-      const double w = child.probability / belief.probability;
-      const Value vc = childValue(c, obs.vertex);
+    const int children = static_cast<int>(belief.splits[obs.split].children.size());
+    for (int k = 0; k < children; ++k) {
+      const auto [vc, probability] = childValue(b, obs.split, k, obs.vertex);
+      const double w = probability / belief.probability;
       q.unsolved += w * vc.unsolved;
       q.cost += w * vc.cost;
       q.observations += w * vc.observations;
@@ -470,7 +507,7 @@ std::size_t BeliefSolver::memoryBytes() const {
   // Each belief's hypothesis set is held twice: in the belief and as its key in ids_.
   const std::size_t set_bytes =
       sizeof(HypothesisSet) + static_cast<std::size_t>((hypotheses_.size() + 63) / 64) * 8;
-  std::size_t bytes = ids_.size() * (set_bytes + 32) + bound_cache_.size() * (sizeof(Value) + 32);
+  std::size_t bytes = ids_.size() * (set_bytes + 32) + bound_cache_.size() * (sizeof(ChildKey) + sizeof(ChildValue) + 16);
   for (const auto& b : beliefs_) {
     bytes += sizeof(Belief) + set_bytes + b.reach.capacity() * sizeof(int) +
              b.next.capacity() * sizeof(int) + b.entries.capacity() * sizeof(int) +

@@ -47,7 +47,9 @@ class BeliefSolver {
   /// How a belief splits at the vertices of one partition (shared by all such vertices).
   struct Split {
     int partition = -1;         ///< the roadmap partition
-    std::vector<int> children;  ///< belief ids
+    /// Belief ids; kBounded: -1 until the optimal policy enters the child (only then is it
+    /// created, so a belief of 65,536 hypotheses does not hash thousands of children).
+    std::vector<int> children;
     std::vector<int> classes;   ///< outcome class index in the vertex's partition, per child
   };
   struct Observation {
@@ -87,6 +89,11 @@ class BeliefSolver {
   BeliefSolver& operator=(const BeliefSolver&) = delete;
 
   void setStrategy(Strategy strategy) { strategy_ = strategy; }
+  /// A solve stops (returns false, keeping what it built so memoryBytes() shows it) once the
+  /// belief graph holds more than `bytes`, measured every kMemoryCheckBeliefs beliefs built.
+  /// 0: no limit.
+  void setMemoryLimit(std::size_t bytes) { memory_limit_ = bytes; }
+  static constexpr std::size_t kMemoryCheckBeliefs = 256;
   [[nodiscard]] Strategy strategy() const { return strategy_; }
 
   /// Rebuilds the belief graph from the roadmap's current state and solves it. Returns false,
@@ -129,14 +136,32 @@ class BeliefSolver {
   /// where it enters a belief at a vertex not yet among its entries. False when there is none.
   bool collectTips(int start_vertex);
   [[nodiscard]] bool stopRequested() const { return interrupted_ && interrupted_(); }
+  /// Polled after each belief built: true when over the memory limit.
+  [[nodiscard]] bool overMemory();
   /// Fills mask_ok_: for every distinct edge mask of the roadmap, is it valid in all of `set`?
   void decideMasks(const HypothesisSet& set);
   void explore(int b);
-  /// Adds the observations at the vertices in reach_ (new to belief b), creating children.
-  void addObservations(int b, const HypothesisSet& set, std::vector<Split>& splits);
-  /// The value of child `c` at `vertex` as the parent's observation reads it: the child's
-  /// entry value, or (kBounded, not an entry yet) its lower bound.
-  Value childValue(int c, int vertex);
+  /// Adds the observations at the vertices in reach_ (new to the belief of `set`) to
+  /// observations_ and `splits` (kExhaustive: creating the children and their entries).
+  void addObservations(const HypothesisSet& set, std::vector<Split>& splits);
+  /// The value of child `k` of split `split` of belief `b` at `vertex` as the observation reads
+  /// it, with the child's prior mass: the child's entry value, or (kBounded, not entered there
+  /// yet, perhaps not created yet) its lower bound.
+  struct ChildValue {
+    Value value;
+    double probability = 0.0;
+  };
+  ChildValue childValue(int b, int split, int k, int vertex);
+  /// kBounded: where the optimal policy enters a belief at a vertex that is not an entry yet
+  /// (parent -1: the initial belief at the start).
+  struct Tip {
+    int parent = -1;
+    int split = -1;
+    int child = -1;
+    int vertex = -1;
+  };
+  /// Creates the tip's child belief if needed and links it into its parent's split.
+  int materialize(const Tip& tip);
   void markDirty(int b);
   /// kBounded: frees the per-vertex data of beliefs the optimal policy does not enter.
   void releaseOffPolicy(int start_vertex);
@@ -149,9 +174,27 @@ class BeliefSolver {
   std::unique_ptr<BeliefBound> bound_;  // kBounded
   std::size_t expanded_ = 0;
   std::size_t solve_bytes_ = 0;
-  std::vector<std::pair<int, int>> tips_;  // (belief, vertex) to expand
+  std::size_t memory_limit_ = 0;
+  std::size_t built_since_check_ = 0;
+  std::vector<Tip> tips_;
   std::vector<std::pair<int, int>> dirty_;  // min-heap of (size, belief)
-  std::unordered_map<std::uint64_t, Value> bound_cache_;  // (belief << 32 | vertex)
+  struct ChildKey {
+    int b, split, k, vertex;
+    bool operator==(const ChildKey& o) const {
+      return b == o.b && split == o.split && k == o.k && vertex == o.vertex;
+    }
+  };
+  struct ChildKeyHash {
+    std::size_t operator()(const ChildKey& key) const {
+      std::size_t h = static_cast<std::size_t>(key.b) * 0x9e3779b97f4a7c15ULL;
+      h ^= static_cast<std::size_t>(key.split) + 0x7f4a7c15ULL + (h << 6) + (h >> 2);
+      h ^= static_cast<std::size_t>(key.k) + 0x9e3779b9ULL + (h << 6) + (h >> 2);
+      h ^= static_cast<std::size_t>(key.vertex) + 0x85ebca6bULL + (h << 6) + (h >> 2);
+      return h;
+    }
+  };
+  using ChildBounds = std::unordered_map<ChildKey, ChildValue, ChildKeyHash>;
+  ChildBounds bound_cache_;  // child bounds by (belief, split, child, vertex)
   std::vector<char> on_policy_;  // by belief, after collectTips
   std::vector<Belief> beliefs_;
   std::unordered_map<HypothesisSet, int, HypothesisSetHash> ids_;

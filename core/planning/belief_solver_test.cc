@@ -229,3 +229,60 @@ TEST(BeliefSolver, HandlesMoreThan64Hypotheses) {
 
 }  // namespace
 }  // namespace pto::core
+
+namespace pto::core {
+namespace {
+
+TEST(BeliefSolver, StopsWhenInterruptedOrOverItsMemoryLimit) {
+  // 256 hypotheses on a connected random roadmap whose vertices each see one of six objects:
+  // the unpruned solve builds up to 3^6 beliefs.
+  std::mt19937_64 rng(7);
+  const Scene scene = hypothesisScene(8);
+  const HypothesisSpace hyps(scene);
+  const ConfigurationSpace space(scene.robot, scene.planner.cost);
+  Roadmap roadmap(space);
+  const int n = 13;
+  std::uniform_real_distribution<double> coord(-4.0, 4.0);
+  for (int v = 0; v < n; ++v) {
+    auto* s = space.allocState();
+    space.setPose2(coord(rng), coord(rng), 0.0, s);
+    std::vector<OutcomeClass> partition(2);
+    partition[0].hypotheses = hyps.stateMask(v % 6, 0);
+    partition[1].hypotheses = hyps.stateMask(v % 6, 1);
+    const HypothesisSet goal = v % 7 == 6 ? randomSubset(rng, hyps.size(), 0.5) : HypothesisSet(hyps.size());
+    roadmap.addVertex(s, hyps.all(), goal, v == 0 ? std::vector<OutcomeClass>{} : partition);
+  }
+  std::uniform_int_distribution<int> pick(0, n - 1);
+  for (int v = 1; v < n; ++v) {
+    const int u = pick(rng) % v;
+    roadmap.addEdge(u, v, space.distance(roadmap.vertex(u).state, roadmap.vertex(v).state),
+                    hyps.all(), true);
+  }
+  for (const auto strategy : {BeliefSolver::Strategy::kExhaustive, BeliefSolver::Strategy::kBounded}) {
+    BeliefSolver full(roadmap, hyps, 0.1, strategy);
+    ASSERT_TRUE(full.solve(0));
+    const Value v = full.value(0, 0);
+
+    BeliefSolver solver(roadmap, hyps, 0.1, strategy);
+    int polls = 0;
+    EXPECT_FALSE(solver.solve(0, [&]() { return ++polls >= 3; }));
+    EXPECT_FALSE(solver.solved());
+    EXPECT_EQ(polls, 3);
+    // The next solve starts afresh and finds the same value.
+    ASSERT_TRUE(solver.solve(0));
+    EXPECT_NEAR(solver.value(0, 0).cost, v.cost, 1e-9);
+
+    if (full.expandedCount() > BeliefSolver::kMemoryCheckBeliefs) {
+      BeliefSolver limited(roadmap, hyps, 0.1, strategy);
+      limited.setMemoryLimit(1);
+      EXPECT_FALSE(limited.solve(0));
+      EXPECT_LE(limited.expandedCount(), BeliefSolver::kMemoryCheckBeliefs + 1);
+      EXPECT_GT(limited.memoryBytes(), 1U);
+    }
+    std::printf("strategy %d: %zu beliefs expanded of %zu created\n", static_cast<int>(strategy),
+                full.expandedCount(), full.beliefs().size());
+  }
+}
+
+}  // namespace
+}  // namespace pto::core

@@ -91,6 +91,9 @@ struct Planner::Impl {
         roadmap(space),
         solver(roadmap, p.hypotheses(), options.cost.observation),
         sampler(p, space, options.seed) {
+    // The belief graph may not outgrow the memory limit during a solve either (the roadmap's
+    // share is checked between samples).
+    solver.setMemoryLimit(static_cast<std::size_t>(options.max_memory_mb) * 1024 * 1024);
     observation = makeObservationModel(p.scene(), p.hypotheses());
     if (p.chain()) {
       arm = std::make_unique<ArmModel>(p.chain(), p.scene().robot);
@@ -243,8 +246,9 @@ class Planner::Run {
     if (startIsFree()) {
       addStartVertices();
       sample();
-      // The samples since the last solve count too, unless the budget is spent.
-      if (!rule_.outOfTime()) solveAndReport();
+      // The samples since the last solve count too, unless the budget is spent or the caller
+      // cancelled (that solve would stop at once; skipping it keeps the cancel prompt).
+      if (result_.termination != Termination::kCancelled && !rule_.outOfTime()) solveAndReport();
       conclude();
     }
     m_.space.freeState(scratch_);
