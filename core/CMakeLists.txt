@@ -24,6 +24,7 @@ add_library(pto_core
   sensing/ray_cast_observation_model.cc
   sensing/observation_model.cc
   sensing/ray_caster.cc
+  planning/belief_bound.cc
   planning/belief_solver.cc
   planning/path_tree.cc
   planning/path_tree_extractor.cc
@@ -32,6 +33,7 @@ add_library(pto_core
   planning/roadmap.cc
   planning/sampler.cc
   planning/shortcutter.cc
+  planning/stop_rule.cc
 )
 add_library(pto::core ALIAS pto_core)
 target_include_directories(pto_core PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
@@ -83,5 +85,6 @@ if(PTO_BUILD_TESTS)
       planning/belief_solver_test.cc
       planning/planner_test.cc
       planning/sampler_test.cc
+      planning/stop_rule_test.cc
     LIBS pto::core pto::core_testing fcl)
 endif()

@@ -1,35 +1,18 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "pto/core/world/hypothesis_set.h"
 #include "pto/core/world/hypothesis_space.h"
+#include "pto/core/planning/belief_bound.h"
+#include "pto/core/planning/belief_value.h"
 #include "pto/core/planning/roadmap.h"
 
 namespace pto::core {
-
-/// A value of the dynamic programme, ordered lexicographically: first the probability mass that
-/// is left unsolved (conditional on the belief), then the expected cost. A complete policy has
-/// unsolved == 0, and then cost is its exact expected cost-to-go.
-/// Ties in cost (within kCostTolerance) go to the policy with fewer expected observations, so
-/// that a free observation that changes nothing is not taken.
-struct Value {
-  double unsolved = 1.0;
-  double cost = 0.0;
-  double observations = 0.0;  ///< expected number of observations taken
-
-  static constexpr double kMassTolerance = 1e-12;
-  static constexpr double kCostTolerance = 1e-9;
-  bool operator<(const Value& o) const {
-    if (unsolved < o.unsolved - kMassTolerance) return true;
-    if (unsolved > o.unsolved + kMassTolerance) return false;
-    if (cost < o.cost - kCostTolerance) return true;
-    if (cost > o.cost + kCostTolerance) return false;
-    return observations < o.observations;
-  }
-};
 
 /// The belief graph G_belief over a roadmap and its exact dynamic programme.
 ///
@@ -44,15 +27,29 @@ struct Value {
 /// with the observation values sum_c P(c | b) V(v, c) + observation cost, and with "give up"
 /// (everything unsolved) everywhere. The result is the exact optimum over all path trees in the
 /// belief graph.
+///
+/// Two strategies give the same values at the start (to 1e-9; tested):
+/// - kExhaustive builds every reachable belief and solves all of them (the reference).
+/// - kBounded (the default) is a best-first search over the belief graph (AO*): a belief that
+///   no expanded belief's optimal policy enters yet is valued by a lower bound, the
+///   fully observable cost-to-go (BeliefBound); beliefs are expanded only at the entry vertices
+///   where the current optimal policy from the start enters them, and values are re-solved from
+///   finer to coarser beliefs only where a child's value changed. It stops when the optimal
+///   policy enters only expanded beliefs; then its value is exact, because every other choice
+///   is valued at a lower bound that it already beats.
 class BeliefSolver {
  public:
+  enum class Strategy { kBounded, kExhaustive };
   /// What the optimal policy does at (vertex, belief). Values are exact at every belief's entry
   /// vertices and along the optimal motions from them; elsewhere they may be upper bounds.
   enum class Action : int { kGiveUp = -1, kGoal = -2, kObserve = -3 };
 
   /// How a belief splits at the vertices of one partition (shared by all such vertices).
   struct Split {
-    std::vector<int> children;  ///< belief ids
+    int partition = -1;         ///< the roadmap partition
+    /// Belief ids; kBounded: -1 until the optimal policy enters the child (only then is it
+    /// created, so a belief of 65,536 hypotheses does not hash thousands of children).
+    std::vector<int> children;
     std::vector<int> classes;   ///< outcome class index in the vertex's partition, per child
   };
   struct Observation {
@@ -81,12 +78,28 @@ class BeliefSolver {
       return vertex < static_cast<int>(local_index.size()) ? local_index[vertex] : -1;
     }
     std::vector<int> local_index;  ///< dense, by vertex id
+    std::vector<int> parents;      ///< beliefs that split into this one (kBounded; may repeat)
+    bool dirty = false;            ///< kBounded: values to be solved again
   };
 
-  BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses, double observation_cost);
+  BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses, double observation_cost,
+               Strategy strategy = Strategy::kBounded);
+  ~BeliefSolver();
+  BeliefSolver(const BeliefSolver&) = delete;
+  BeliefSolver& operator=(const BeliefSolver&) = delete;
+
+  void setStrategy(Strategy strategy) { strategy_ = strategy; }
+  /// A solve stops (returns false, keeping what it built so memoryBytes() shows it) once the
+  /// belief graph holds more than `bytes`, measured every kMemoryCheckBeliefs beliefs built.
+  /// 0: no limit.
+  void setMemoryLimit(std::size_t bytes) { memory_limit_ = bytes; }
+  static constexpr std::size_t kMemoryCheckBeliefs = 256;
+  [[nodiscard]] Strategy strategy() const { return strategy_; }
 
   /// Rebuilds the belief graph from the roadmap's current state and solves it. Returns false,
-  /// leaving no usable solution, when `interrupted` (polled now and then) returns true.
+  /// leaving no usable solution, when `interrupted` returns true; it is polled at least every
+  /// kInterruptPolls units of work (a belief explored or solved, 1024 heap pops, one bound
+  /// search), so a stop is seen within milliseconds.
   bool solve(int start_vertex, std::function<bool()> interrupted = {});
   /// True after a solve() that ran to the end.
   [[nodiscard]] bool solved() const { return solved_; }
@@ -99,19 +112,90 @@ class BeliefSolver {
   /// at any other vertex.
   [[nodiscard]] Value value(int belief, int vertex) const;
   [[nodiscard]] std::size_t observationEdgeCount() const { return observation_edges_; }
+  /// Beliefs whose reachable vertices were built (all of beliefs() for kExhaustive).
+  [[nodiscard]] std::size_t expandedCount() const { return expanded_; }
+  /// Approximate bytes held now (after a kBounded solve, beliefs off the optimal policy hold no
+  /// per-vertex data any more).
   [[nodiscard]] std::size_t memoryBytes() const;
+  /// memoryBytes() at the end of the last complete solve, before anything was released: the
+  /// solve's peak.
+  [[nodiscard]] std::size_t solveBytes() const { return solve_bytes_; }
   [[nodiscard]] double observationCost() const { return observation_cost_; }
 
  private:
   int beliefId(const HypothesisSet& set);
+  void reset();
+  bool solveExhaustive(int start_vertex);
+  bool solveBounded(int start_vertex);
+  /// kBounded: adds `vertex` to the belief's entries and extends its reach and observations.
+  void addEntry(int b, int vertex);
+  /// kBounded: solves the dirty beliefs from finest to coarsest, marking parents dirty where an
+  /// entry value changed.
+  bool resolveDirty();
+  /// kBounded: follows the optimal policy from the start and collects (belief, vertex) pairs
+  /// where it enters a belief at a vertex not yet among its entries. False when there is none.
+  bool collectTips(int start_vertex);
+  [[nodiscard]] bool stopRequested() const { return interrupted_ && interrupted_(); }
+  /// Polled after each belief built: true when over the memory limit.
+  [[nodiscard]] bool overMemory();
   /// Fills mask_ok_: for every distinct edge mask of the roadmap, is it valid in all of `set`?
   void decideMasks(const HypothesisSet& set);
   void explore(int b);
+  /// Adds the observations at the vertices in reach_ (new to the belief of `set`) to
+  /// observations_ and `splits` (kExhaustive: creating the children and their entries).
+  void addObservations(const HypothesisSet& set, std::vector<Split>& splits);
+  /// The value of child `k` of split `split` of belief `b` at `vertex` as the observation reads
+  /// it, with the child's prior mass: the child's entry value, or (kBounded, not entered there
+  /// yet, perhaps not created yet) its lower bound.
+  struct ChildValue {
+    Value value;
+    double probability = 0.0;
+  };
+  ChildValue childValue(int b, int split, int k, int vertex);
+  /// kBounded: where the optimal policy enters a belief at a vertex that is not an entry yet
+  /// (parent -1: the initial belief at the start).
+  struct Tip {
+    int parent = -1;
+    int split = -1;
+    int child = -1;
+    int vertex = -1;
+  };
+  /// Creates the tip's child belief if needed and links it into its parent's split.
+  int materialize(const Tip& tip);
+  void markDirty(int b);
+  /// kBounded: frees the per-vertex data of beliefs the optimal policy does not enter.
+  void releaseOffPolicy(int start_vertex);
   bool solveBelief(int b);
 
   const Roadmap& roadmap_;
   const HypothesisSpace& hypotheses_;
   double observation_cost_;
+  Strategy strategy_;
+  std::unique_ptr<BeliefBound> bound_;  // kBounded
+  std::size_t expanded_ = 0;
+  std::size_t solve_bytes_ = 0;
+  std::size_t memory_limit_ = 0;
+  std::size_t built_since_check_ = 0;
+  std::vector<Tip> tips_;
+  std::vector<std::pair<int, int>> dirty_;  // min-heap of (size, belief)
+  struct ChildKey {
+    int b, split, k, vertex;
+    bool operator==(const ChildKey& o) const {
+      return b == o.b && split == o.split && k == o.k && vertex == o.vertex;
+    }
+  };
+  struct ChildKeyHash {
+    std::size_t operator()(const ChildKey& key) const {
+      std::size_t h = static_cast<std::size_t>(key.b) * 0x9e3779b97f4a7c15ULL;
+      h ^= static_cast<std::size_t>(key.split) + 0x7f4a7c15ULL + (h << 6) + (h >> 2);
+      h ^= static_cast<std::size_t>(key.k) + 0x9e3779b9ULL + (h << 6) + (h >> 2);
+      h ^= static_cast<std::size_t>(key.vertex) + 0x85ebca6bULL + (h << 6) + (h >> 2);
+      return h;
+    }
+  };
+  using ChildBounds = std::unordered_map<ChildKey, ChildValue, ChildKeyHash>;
+  ChildBounds bound_cache_;  // child bounds by (belief, split, child, vertex)
+  std::vector<char> on_policy_;  // by belief, after collectTips
   std::vector<Belief> beliefs_;
   std::unordered_map<HypothesisSet, int, HypothesisSetHash> ids_;
   std::size_t observation_edges_ = 0;
