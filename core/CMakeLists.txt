@@ -41,10 +41,12 @@ if(PTO_WITH_OSMESA)
 endif()
 
 # pto::core_testing — independent oracles and fixtures for tests, benchmarks and result validation:
-# the exact tree checker, the built-in test scenes, a PNG writer for test artefacts. Not installed
+# the exact tree checker and its collision oracle (ReferenceCollision), the built-in test scenes, a
+# PNG writer for test artefacts. Not installed
 # with the client package; nothing in pto_core depends on it.
 add_library(pto_core_testing
   testing/png_writer.cc
+  testing/reference_collision.cc
   testing/test_scenes.cc
   testing/tree_checker.cc
 )
@@ -52,6 +54,8 @@ add_library(pto::core_testing ALIAS pto_core_testing)
 target_link_libraries(pto_core_testing
   PUBLIC pto::core
   PRIVATE fcl pto::build_flags)
+# test_scenes.cc reads the shipped URDF from the source tree.
+target_compile_definitions(pto_core_testing PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(PTO_BUILD_TESTS)
   set(PTO_CORE_RENDERED_TESTS "")
@@ -75,5 +79,6 @@ if(PTO_BUILD_TESTS)
       planning/belief_solver_test.cc
       planning/planner_test.cc
       planning/sampler_test.cc
+      testing/tree_checker_test.cc
     LIBS pto::core pto::core_testing fcl)
 endif()

@@ -458,6 +458,7 @@ core::PlannerOptions fromProto(const pb::PlannerOptions& p) {
   if (p.has_gamma_factor()) o.gamma_factor = p.gamma_factor();
   o.max_connection_radius = p.max_connection_radius();
   if (p.has_collision_resolution()) o.collision_resolution = p.collision_resolution();
+  o.safety_margin = p.safety_margin();
   o.cost.dimension_weights = doubles(p.cost().dimension_weights());
   o.cost.observation = p.cost().observation();
   o.max_vertices = p.max_vertices();
@@ -480,6 +481,7 @@ void toProto(const core::PlannerOptions& o, pb::PlannerOptions* out) {
   out->set_gamma_factor(o.gamma_factor);
   out->set_max_connection_radius(o.max_connection_radius);
   out->set_collision_resolution(o.collision_resolution);
+  out->set_safety_margin(o.safety_margin);
   setDoubles(o.cost.dimension_weights, out->mutable_cost()->mutable_dimension_weights());
   out->mutable_cost()->set_observation(o.cost.observation);
   out->set_max_vertices(o.max_vertices);

@@ -136,6 +136,7 @@ core::Scene fullScene() {
   o.gamma_factor = 2.5;
   o.max_connection_radius = 3.5;
   o.collision_resolution = 0.01;
+  o.safety_margin = 0.03;
   o.cost.dimension_weights = {1.0, 2.0, 0.25};
   o.cost.observation = 0.75;
   o.max_vertices = 5000;
@@ -268,6 +269,7 @@ void expectEq(const core::Scene& a, const core::Scene& b) {
   EXPECT_EQ(oa.gamma_factor, ob.gamma_factor);
   EXPECT_EQ(oa.max_connection_radius, ob.max_connection_radius);
   EXPECT_EQ(oa.collision_resolution, ob.collision_resolution);
+  EXPECT_EQ(oa.safety_margin, ob.safety_margin);
   EXPECT_EQ(oa.cost.dimension_weights, ob.cost.dimension_weights);
   EXPECT_EQ(oa.cost.observation, ob.cost.observation);
   EXPECT_EQ(oa.max_vertices, ob.max_vertices);

@@ -7,6 +7,9 @@
 
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
+#include "pto/core/collision/collision_world.h"
+#include "pto/core/robot/configuration_space.h"
+#include "pto/core/testing/reference_collision.h"
 #include "pto/core/testing/tree_checker.h"
 #include "pto/server/scene_file.h"
 
@@ -18,7 +21,6 @@ struct Case {
   std::uint64_t iterations;  ///< the sample budget (a cap when stopping at the first tree)
   int min_observations;
   bool stop_at_first_complete = false;  ///< the 10-DoF arm scenes: the first complete tree
-  double checker_step = 0.005;          ///< the independent checker's step, metres
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.file; }
@@ -40,7 +42,7 @@ TEST_P(ShippedScene, IsSolvedCompletelyWithAValidTree) {
   EXPECT_LE(r.tree->expected_cost, r.dp_cost + 1e-9);
   // Every hypothesis' trajectory is collision-free in its own world (for the arm: every link,
   // and the links against each other), the observations tell the branches apart.
-  for (const auto& p : core::TreeChecker(problem, c.checker_step).check(*r.tree)) {
+  for (const auto& p : core::TreeChecker(problem).check(*r.tree)) {
     ADD_FAILURE() << c.file << ": " << p;
   }
   std::printf("%s: expected cost %.3f, %d observations, %llu vertices, first complete %.3f s\n",
@@ -51,12 +53,60 @@ TEST_P(ShippedScene, IsSolvedCompletelyWithAValidTree) {
 INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
                          ::testing::Values(Case{"doors.json", 600, 2}, Case{"parking.json", 1500, 2},
                                            Case{"corridor.json", 1500, 1},
-                                           Case{"warehouse.json", 3000, 1, true, 0.01},
-                                           Case{"search_and_rescue.json", 3000, 2, true, 0.01}),
+                                           Case{"warehouse.json", 3000, 1, true},
+                                           Case{"search_and_rescue.json", 3000, 2, true}),
                          [](const auto& param_info) {
                            std::string name = param_info.param.file;
                            return name.substr(0, name.find('.'));
                          });
+
+// The doors defect of issue 13. Planned with seed 2 and 8000 samples, the code before the fix put
+// this roadmap edge into the trajectories of door_a=open,door_b=closed,door_c=closed and
+// door_a=closed,door_b=closed,door_c=closed: the disk (r = 0.2) swings round the west end of the
+// static wall `west_wall_west_of_door_b` and cuts its south-west corner (-3.3, -0.65), over
+// 6.5 mm of the motion, between two states that clearance stepping (from b to a) visited 2 cm
+// apart. The configurations are the ones the tree checker reported.
+TEST(ShippedScene, DoorsEdgeThatCutTheWallCornerIsRejected) {
+  core::Scene scene = server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+  const auto problem = core::Problem::create(scene);
+  const core::HypothesisSpace& hyps = problem->hypotheses();
+  core::CollisionWorld world(problem->scene(), hyps);
+  const core::ConfigurationSpace space(scene.robot, scene.planner.cost);
+  const core::Configuration qa{-3.5984182018067239, -0.54969329256291921, -2.7874853342471995};
+  const core::Configuration qb{-3.4040483926215033, -0.86090518451272757, 3.0792973031187048};
+  auto* a = space.allocState();
+  auto* b = space.allocState();
+  auto* s = space.allocState();
+  space.fromConfiguration(qa, a);
+  space.fromConfiguration(qb, b);
+  const core::HypothesisSet ends = world.stateMask(space, a) & world.stateMask(space, b);
+  EXPECT_EQ(ends, hyps.all());
+  const auto ca = world.stateClearance(space, a), cb = world.stateClearance(space, b);
+  core::ConfigurationSpace::Motion motion(space, a, b);
+  const double sweep = space.sweepBound(a, b, motion.length());
+  // Both ways (the roadmap checks an edge from its older vertex), with the end states'
+  // clearances as the planner has them and without, as the shortcutter checks.
+  core::ConfigurationSpace::Motion back(space, b, a);
+  const double res = scene.planner.collision_resolution;
+  EXPECT_TRUE(world.motionMask(space, motion, sweep, ends, res, &ca, &cb).empty());
+  EXPECT_TRUE(world.motionMask(space, back, sweep, ends, res, &cb, &ca).empty());
+  EXPECT_TRUE(world.motionMask(space, motion, sweep, ends, res).empty());
+  EXPECT_TRUE(world.motionMask(space, back, sweep, ends, res).empty());
+  // It really collides: FCL finds the disk in the wall at 10 um steps along it.
+  core::ReferenceCollision exact(scene.robot, nullptr, scene.obstacles);
+  int colliding = 0;
+  const int steps = static_cast<int>(sweep / 1e-5);
+  for (int i = 0; i <= steps; ++i) {
+    motion.at(static_cast<double>(i) / steps, s);
+    colliding += exact.collides(space.toConfiguration(s));
+  }
+  EXPECT_GT(colliding, 0);
+  std::printf("doors edge: sweep %.4f m, %d of %d states 10 um apart in the wall\n", sweep,
+              colliding, steps + 1);
+  space.freeState(a);
+  space.freeState(b);
+  space.freeState(s);
+}
 
 TEST(ShippedScene, WarehouseTreeLooksThroughTheWindowFirst) {
   // The window: x in [3.4, 4.6] in the wall y = 3 (sill 0.6 m, lintel 1.4 m). The tree's first

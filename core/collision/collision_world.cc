@@ -6,9 +6,6 @@
 
 #include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
 #include <fcl/broadphase/default_broadphase_callbacks.h>
-#include <fcl/geometry/shape/box.h>
-#include <fcl/geometry/shape/cylinder.h>
-#include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
@@ -23,33 +20,23 @@ namespace {
 using CollisionObject = fcl::CollisionObjectd;
 using GeometryPtr = std::shared_ptr<fcl::CollisionGeometryd>;
 
-// Distances below this count as contact: FCL's GJK distances are not exact near contact.
+// FCL's GJK distances are not exact: a reported distance may exceed the true one by up to this
+// much (metres).
 constexpr double kContactMargin = 1e-4;
+// Taken off every distance before it decides a step: FCL's error, and as much again kept clear,
+// so that an independent checker with its own (smaller) error still proves the motion free.
+constexpr double kStepAllowance = 2.0 * kContactMargin;
+// The shortest step a motion check takes: where a geometry leaves less room than this (beyond
+// the safety margin and kStepAllowance), the motion is not provably free of it and is rejected.
+// It bounds a check at sweep / kMinStep states (10^4 per metre, only while grazing).
+constexpr double kMinStep = 1e-4;
+// Rounding of the float clearances (values below kClearanceCap), metres.
+constexpr double kFloatSlack = 1e-6;
 // End-state clearances are measured up to this distance (metres): enough to skip the checks of
 // any motion shorter than twice the cap.
 constexpr double kClearanceCap = 3.0;
 
 GeometryPtr makeGeometry(const Shape& shape) { return makeFclGeometry(shape); }
-
-GeometryPtr makeRobotGeometry(const Footprint& f) {
-  if (f.type == FootprintType::kDisk) return std::make_shared<fcl::Cylinderd>(f.radius, f.height);
-  return std::make_shared<fcl::Boxd>(f.size.x(), f.size.y(), f.height);
-}
-
-double robotBoundingRadius(const Footprint& f) {
-  const double half_h = 0.5 * f.height;
-  if (f.type == FootprintType::kDisk) return std::hypot(f.radius, half_h);
-  return std::hypot(0.5 * f.size.norm(), half_h);
-}
-
-fcl::Transform3d robotTransform(const Footprint& f, double x, double y, double yaw) {
-  fcl::Transform3d t = fcl::Transform3d::Identity();
-  const double c = std::cos(yaw), s = std::sin(yaw);
-  t.translation() = Eigen::Vector3d(x + c * f.offset.x() - s * f.offset.y(),
-                                    y + s * f.offset.x() + c * f.offset.y(), 0.5 * f.height);
-  t.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return t;
-}
 
 std::unique_ptr<CollisionObject> makeObject(const Solid& solid) {
   auto obj = std::make_unique<CollisionObject>(makeGeometry(solid.shape), solid.pose.isometry());
@@ -69,13 +56,12 @@ struct CollisionWorld::Impl {
   };
   /// One collision shape of the robot: the footprint prism, or one shape of an arm's link.
   struct Part {
-    std::unique_ptr<CollisionObject> object;
-    int link = -1;                                          ///< arm link, -1 for the footprint
-    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();  ///< in the link's frame
-    double radius = 0.0;                                    ///< bounding sphere about its origin
+    std::unique_ptr<CollisionObject> object;  ///< placed in the world
+    RobotPrimitive shape;
   };
 
   Footprint footprint;
+  double margin = 0.0;  ///< PlannerOptions::safety_margin
   int hypothesis_count = 0;
   std::vector<Part> parts;
   std::unique_ptr<ArmModel> arm;            // mobile manipulators only
@@ -91,7 +77,7 @@ struct CollisionWorld::Impl {
   void place(double x, double y, double yaw) {
     PTO_ASSERT(arm == nullptr);
     auto& robot = *parts[0].object;
-    robot.setTransform(robotTransform(footprint, x, y, yaw));
+    robot.setTransform(footprintPose(footprint, x, y, yaw));
     robot.computeAABB();
   }
 
@@ -107,7 +93,7 @@ struct CollisionWorld::Impl {
     space.values(s, values.data());
     arm->place(values.data());
     for (auto& part : parts) {
-      part.object->setTransform(arm->linkPose(part.link) * part.origin);
+      part.object->setTransform(arm->linkPose(part.shape.link) * part.shape.origin);
       part.object->computeAABB();
     }
   }
@@ -179,7 +165,7 @@ struct CollisionWorld::Impl {
   }
 
   static double partBound(const Part& part, const StateSolid& s) {
-    return (part.object->getTranslation() - s.centre).norm() - part.radius - s.radius;
+    return (part.object->getTranslation() - s.centre).norm() - part.shape.radius - s.radius;
   }
 
   bool collidesWith(const StateSolid& s) {
@@ -205,6 +191,61 @@ struct CollisionWorld::Impl {
     return best;
   }
 
+  /// How far the robot may move from where it is placed keeping the margin from the static
+  /// world (and, for an arm, half the distance between its links), FCL's error taken off.
+  /// Measured up to a little more than `rest` (the rest of the motion's sweep); `moved`: how far
+  /// any robot point has moved since the last call in this motion.
+  double staticStep(double rest, double moved) {
+    const double cap = rest + margin + kStepAllowance + kMinStep;
+    double usable = staticDistanceAlong(cap, moved) - margin;
+    if (usable - kStepAllowance >= kMinStep) usable = std::min(usable, selfClearance(cap));
+    return usable - kStepAllowance;
+  }
+
+  /// Whether the placed robot comes closer than the margin to the static world (touches it,
+  /// with no margin) or to a state solid.
+  bool staticTouches() {
+    if (margin <= 0.0) return staticCollision();
+    return staticDistance(2.0 * margin) <= margin;
+  }
+  bool touches(const StateSolid& s) {
+    if (lowerBound(s) > margin) return false;
+    return margin <= 0.0 ? collidesWith(s) : distanceTo(s) <= margin;
+  }
+
+  /// The step that the active state solids leave (at most `step`), at the placed state: a solid
+  /// that leaves less than kMinStep removes its hypotheses from `mask` and the solids that can
+  /// no longer change it are dropped.
+  double solidSteps(HypothesisSet& mask, double step, Stats& stats) {
+    for (std::size_t k = 0; k < active.size();) {
+      const auto& s = state_solids[active[k]];
+      // The cheap bound decides when it already leaves the step as it is.
+      double usable = lowerBound(s) - margin - kStepAllowance;
+      if (usable < step) {
+        ++stats.distance_queries;
+        usable = distanceTo(s) - margin - kStepAllowance;
+      }
+      if (usable < kMinStep) {
+        mask.subtract(s.hypotheses);
+        active[k] = active.back();
+        active.pop_back();
+        continue;
+      }
+      step = std::min(step, usable);
+      ++k;
+    }
+    // Drop solids that can no longer change the answer.
+    for (std::size_t k = 0; k < active.size();) {
+      if (!state_solids[active[k]].hypotheses.intersects(mask)) {
+        active[k] = active.back();
+        active.pop_back();
+      } else {
+        ++k;
+      }
+    }
+    return step;
+  }
+
   /// Cheap lower bound on the distance from the robot to a state solid.
   double lowerBound(const StateSolid& s) const {
     double best = std::numeric_limits<double>::infinity();
@@ -218,27 +259,15 @@ CollisionWorld::CollisionWorld(const Scene& scene, const HypothesisSpace& hypoth
     : impl_(std::make_unique<Impl>()) {
   auto& m = *impl_;
   m.footprint = scene.robot.footprint;
+  m.margin = scene.planner.safety_margin;
   m.hypothesis_count = hypotheses.size();
   if (scene.robot.kind == RobotKind::kMobileManipulator) {
     PTO_DEMAND(chain != nullptr);
     m.self = std::make_unique<SelfCollision>(*chain);
     m.arm = std::make_unique<ArmModel>(std::move(chain), scene.robot);
-    const auto& c = m.arm->chain();
-    for (int l = 0; l < c.linkCount(); ++l) {
-      for (const auto& cs : c.collisionShapes(l)) {
-        Impl::Part part;
-        part.object = std::make_unique<CollisionObject>(makeGeometry(cs.shape));
-        part.link = l;
-        part.origin = cs.origin;
-        part.radius = boundingRadius(cs.shape);
-        m.parts.push_back(std::move(part));
-      }
-    }
-  } else {
-    Impl::Part part;
-    part.object = std::make_unique<CollisionObject>(makeRobotGeometry(m.footprint));
-    part.radius = robotBoundingRadius(m.footprint);
-    m.parts.push_back(std::move(part));
+  }
+  for (auto& prim : robotPrimitives(m.footprint, m.arm ? &m.arm->chain() : nullptr)) {
+    m.parts.push_back({std::make_unique<CollisionObject>(prim.geometry), prim});
   }
   for (const auto& solid : scene.obstacles) {
     m.static_objects.push_back(makeObject(solid));
@@ -268,11 +297,10 @@ HypothesisSet CollisionWorld::maskHere() {
   auto& m = *impl_;
   ++stats_.pose_checks;
   HypothesisSet mask(m.hypothesis_count);
-  if (m.staticCollision() || m.selfCollision()) return mask;
+  if (m.staticTouches() || m.selfCollision()) return mask;
   mask = HypothesisSet(m.hypothesis_count, true);
   for (const auto& s : m.state_solids) {
-    if (m.lowerBound(s) > 0.0) continue;
-    if (m.collidesWith(s)) mask.subtract(s.hypotheses);
+    if (m.touches(s)) mask.subtract(s.hypotheses);
   }
   return mask;
 }
@@ -319,15 +347,18 @@ CollisionWorld::Clearance CollisionWorld::stateClearance(const ConfigurationSpac
 
 HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
                                          ConfigurationSpace::Motion& motion, double sweep,
-                                         const HypothesisSet& endpoints, double resolution,
+                                         const HypothesisSet& endpoints, double /*resolution*/,
                                          const Clearance* from, const Clearance* to) {
   auto& m = *impl_;
   ++stats_.motion_checks;
   HypothesisSet mask = endpoints;
   if (mask.empty() || sweep <= 0.0) return mask;
-  // A geometry is out of reach when every state of the motion is closer to one of its ends
-  // than that end's clearance: sweep < clearance(from) + clearance(to). (float: keep a margin.)
-  const double reach = sweep * (1.0 + 1e-6) + 2.0 * kContactMargin;
+  // A geometry is out of reach when every state of the motion keeps more than the margin and
+  // the allowance from it: a state at fraction t is within t * sweep of `from` and (1 - t) *
+  // sweep of `to`, so its distance is at least (clearance(from) + clearance(to) - sweep) / 2,
+  // less FCL's error. (The clearances are floats: keep a little more.)
+  const double reach =
+      sweep * (1.0 + 1e-6) + 2.0 * (m.margin + kStepAllowance) + kFloatSlack;
   const bool have_clearance = from != nullptr && to != nullptr;
   const bool check_static =
       !have_clearance || static_cast<double>(from->static_distance) + to->static_distance <= reach;
@@ -349,6 +380,11 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
     scratch_space_ = space.space();
     scratch_ = scratch_space_->allocState();
   }
+  // Clearance stepping: at each visited state, `step` is the distance the robot may still move
+  // keeping the margin from every geometry that matters (its distance, less the margin and
+  // FCL's error); the next state is that far along the sweep bound. A step is never longer than
+  // the clearance it was decided on, so the balls around the visited states cover the whole
+  // motion. Where a geometry leaves less than kMinStep, the motion is not provably free of it.
   ConfigurationSpace::State* state = scratch_;
   double t = 0.0;
   double t_before = 0.0;
@@ -357,105 +393,23 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
     motion.at(t, state);
     m.placeState(space, state);
     ++stats_.motion_states;
-    double clearance = std::numeric_limits<double>::infinity();
+    double step = std::numeric_limits<double>::infinity();
     if (check_static) {
       ++stats_.distance_queries;
-      // Clearance beyond the rest of the sweep is never needed.
-      const double cap = (1.0 - t) * sweep + resolution;
-      clearance = m.staticDistanceAlong(cap, (t - t_before) * sweep);
-      if (clearance > kContactMargin) clearance = std::min(clearance, m.selfClearance(cap));
-      if (clearance <= kContactMargin) {
+      step = m.staticStep((1.0 - t) * sweep, (t - t_before) * sweep);
+      if (step < kMinStep) {
         mask.clear();
         break;
       }
     }
-    for (std::size_t k = 0; k < m.active.size();) {
-      const auto& s = m.state_solids[m.active[k]];
-      double d = m.lowerBound(s);
-      if (d < clearance) {
-        ++stats_.distance_queries;
-        d = m.distanceTo(s);
-      }
-      if (d <= kContactMargin) {
-        mask.subtract(s.hypotheses);
-        m.active[k] = m.active.back();
-        m.active.pop_back();
-        continue;
-      }
-      clearance = std::min(clearance, d);
-      ++k;
-    }
+    step = m.solidSteps(mask, step, stats_);
     if (mask.empty()) break;
     if (!check_static && m.active.empty()) break;
-    // Drop solids that can no longer change the answer.
-    for (std::size_t k = 0; k < m.active.size();) {
-      if (!m.state_solids[m.active[k]].hypotheses.intersects(mask)) {
-        m.active[k] = m.active.back();
-        m.active.pop_back();
-      } else {
-        ++k;
-      }
-    }
-    const double step = std::max(clearance - kContactMargin, resolution);
     t_before = t;
     t += step / sweep;
     if (t >= 1.0) break;  // the end state was checked as a vertex
   }
   return mask;
-}
-
-namespace {
-
-/// The independent checks' world: one FCL object per solid, made once per call.
-std::vector<std::unique_ptr<CollisionObject>> makeObjects(const std::vector<Solid>& solids) {
-  std::vector<std::unique_ptr<CollisionObject>> objects;
-  objects.reserve(solids.size());
-  for (const auto& solid : solids) objects.push_back(makeObject(solid));
-  return objects;
-}
-
-bool touchesAny(const CollisionObject& body,
-                const std::vector<std::unique_ptr<CollisionObject>>& objects) {
-  for (const auto& obj : objects) {
-    fcl::CollisionRequestd request;
-    fcl::CollisionResultd result;
-    if (fcl::collide(&body, obj.get(), request, result) > 0) return true;
-  }
-  return false;
-}
-
-}  // namespace
-
-bool CollisionWorld::collides(const Robot& robot, const std::vector<Solid>& solids, double x,
-                              double y, double yaw) {
-  const CollisionObject body(makeRobotGeometry(robot.footprint),
-                             robotTransform(robot.footprint, x, y, yaw));
-  return touchesAny(body, makeObjects(solids));
-}
-
-bool CollisionWorld::collides(const Robot& robot, const std::shared_ptr<const KinematicChain>& chain,
-                              const std::vector<Solid>& solids, const Configuration& q,
-                              SelfCollision* self) {
-  if (robot.kind != RobotKind::kMobileManipulator) {
-    return collides(robot, solids, q[0], q[1], q.size() > 2 ? q[2] : 0.0);
-  }
-  PTO_DEMAND(chain != nullptr && static_cast<int>(q.size()) == 3 + chain->dof());
-  ArmModel arm(chain, robot);
-  arm.place(q.data());
-  std::unique_ptr<SelfCollision> own;
-  if (self == nullptr) {
-    own = std::make_unique<SelfCollision>(*chain);
-    self = own.get();
-  }
-  if (self->collides(arm.linkPoses())) return true;
-  const auto objects = makeObjects(solids);
-  for (int l = 0; l < chain->linkCount(); ++l) {
-    for (const auto& cs : chain->collisionShapes(l)) {
-      const CollisionObject part(makeGeometry(cs.shape), arm.linkPose(l) * cs.origin);
-      if (touchesAny(part, objects)) return true;
-    }
-  }
-  return false;
 }
 
 }  // namespace pto::core

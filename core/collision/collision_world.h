@@ -18,9 +18,16 @@ class SelfCollision;
 /// which the object is in that state. So a check costs one query per geometry, never one full
 /// check per hypothesis, and any number of hypotheses is handled.
 ///
-/// Motions are checked by clearance stepping: at each visited state the distance to every
-/// geometry still relevant bounds how far the robot can move before it could touch it, and the
-/// next state is that far along (never less than `resolution`).
+/// Motions are checked by clearance stepping, a proof rather than a sample: at each visited
+/// state the distance to every geometry still relevant bounds how far the robot can move before
+/// it could come closer than the safety margin (PlannerOptions::safety_margin, 0 by default), and
+/// the next state is that far along the motion's sweep bound, so the balls about the visited
+/// states cover the whole motion. A step is never longer than the clearance it was decided on
+/// (less an allowance of 1e-4 m for FCL's distance error, twice); where a geometry leaves less
+/// than 1e-4 m to step, the motion is not provably free of it and is rejected in its hypotheses.
+/// So an accepted motion keeps at least the margin (plus 1e-4 m, given FCL's error below that)
+/// from everything in its mask's hypotheses; states keep the margin (touch nothing, with none).
+/// The margin is kept from obstacles and object solids; an arm's links keep off each other.
 ///
 /// FCL stays behind this interface. Not thread safe (it owns the robot's collision object):
 /// make one per planner. Construction is cheap.
@@ -57,8 +64,11 @@ class CollisionWorld {
 
   /// Hypotheses in which the whole motion is free, given `endpoints`, the hypotheses in which
   /// both end states are free (the end states themselves are not checked again). `sweep` bounds
-  /// the displacement of any robot point over the whole motion. With the end states'
-  /// clearances, geometries that the motion provably cannot reach are skipped.
+  /// the displacement of any robot point over the whole motion, and the displacement between
+  /// fractions t and t' of it by |t - t'| times `sweep` (ConfigurationSpace::sweepBound). With
+  /// the end states' clearances, geometries that the motion provably cannot reach are skipped.
+  /// `resolution` is not used by this checker (clearance stepping needs none); it is kept for
+  /// checkers that step at a fixed resolution.
   [[nodiscard]] HypothesisSet motionMask(const ConfigurationSpace& space,
                                          ConfigurationSpace::Motion& motion, double sweep,
                                          const HypothesisSet& endpoints, double resolution,
@@ -74,17 +84,6 @@ class CollisionWorld {
     std::uint64_t motions_skipped = 0;  ///< decided by the end states' clearances alone
   };
   [[nodiscard]] const Stats& stats() const { return stats_; }
-
-  /// True when the robot at the pose collides with a solid of `solids` (an independent check:
-  /// used by tests and the trajectory checker, not by the planner).
-  [[nodiscard]] static bool collides(const Robot& robot, const std::vector<Solid>& solids, double x,
-                                     double y, double yaw);
-  /// The same at a configuration of any robot kind (an arm also against itself, with `self`
-  /// when given: building one costs milliseconds, so callers that check many keep one).
-  [[nodiscard]] static bool collides(const Robot& robot,
-                                     const std::shared_ptr<const KinematicChain>& chain,
-                                     const std::vector<Solid>& solids, const Configuration& q,
-                                     SelfCollision* self = nullptr);
 
  private:
   HypothesisSet maskHere();      // the mask where the robot was last placed

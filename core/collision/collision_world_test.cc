@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pto/core/testing/reference_collision.h"
 #include "pto/core/testing/test_scenes.h"
 
 namespace pto::core {
@@ -69,16 +70,6 @@ Scene sevenObjectScene(RobotKind kind) {
   return scene;
 }
 
-/// The static obstacles plus the solids of every object's state in hypothesis h.
-std::vector<Solid> worldOf(const Scene& scene, const HypothesisSpace& hyps, int h) {
-  std::vector<Solid> world = scene.obstacles;
-  for (int o = 0; o < hyps.objectCount(); ++o) {
-    const auto& solids = scene.objects[o].states[hyps.stateOf(h, o)].solids;
-    world.insert(world.end(), solids.begin(), solids.end());
-  }
-  return world;
-}
-
 /// All solids that can be in the scene: static and every state's.
 std::vector<Solid> allSolids(const Scene& scene) {
   std::vector<Solid> out = scene.obstacles;
@@ -123,7 +114,7 @@ PoseStats checkPoseMasks(const Scene& scene, int n_poses, std::uint64_t seed) {
   const HypothesisSpace hyps(scene);
   CollisionWorld world(scene, hyps);
   std::vector<std::vector<Solid>> worlds;
-  for (int h = 0; h < hyps.size(); ++h) worlds.push_back(worldOf(scene, hyps, h));
+  for (int h = 0; h < hyps.size(); ++h) worlds.push_back(hypothesisWorld(scene, hyps, h));
   PoseSampler sample(scene, seed);
   PoseStats stats;
   for (int i = 0; i < n_poses; ++i) {
@@ -132,7 +123,7 @@ PoseStats checkPoseMasks(const Scene& scene, int n_poses, std::uint64_t seed) {
     const HypothesisSet mask = world.poseMask(x, y, yaw);
     EXPECT_EQ(mask.size(), hyps.size());
     for (int h = 0; h < hyps.size(); ++h) {
-      const bool free = !CollisionWorld::collides(scene.robot, worlds[h], x, y, yaw);
+      const bool free = !ReferenceCollision::collides(scene.robot, worlds[h], x, y, yaw);
       EXPECT_EQ(mask.test(h), free) << scene.id << ": pose (" << x << ", " << y << ", " << yaw
                                     << ") hypothesis " << hyps.name(h);
     }
@@ -192,7 +183,7 @@ std::vector<char> perSolidCollisions(const Robot& robot, const std::vector<Solid
   for (std::size_t i = 0; i < solids.size(); ++i) {
     const Eigen::Vector3d& c = solids[i].pose.position;
     if (std::hypot(c.x() - x, c.y() - y) > footprint_radius + reach[i] + 1e-6) continue;
-    out[i] = CollisionWorld::collides(robot, {solids[i]}, x, y, yaw);
+    out[i] = ReferenceCollision::collides(robot, {solids[i]}, x, y, yaw);
   }
   return out;
 }
@@ -406,12 +397,11 @@ TEST(CollisionWorld, MotionMaskEdgeCases) {
   space.freeState(b);
 }
 
-TEST(CollisionWorld, ThinSolidCrossedFromNearContactIsFoundAtFineResolution) {
+TEST(CollisionWorld, ThinSolidCrossedFromNearContactIsFoundAtAnyResolution) {
   // A 5 mm plate of an uncertain object; a 1 cm robot starts 3 mm in front of it and crosses it
   // (overlapping it for 15 mm of travel). Clearance stepping never steps further than the
-  // clearance unless it is below `resolution`, so with a resolution at the contact margin the
-  // crossing is found. (At the planner's default resolution of 2 cm it is stepped over, as
-  // PlannerOptions::collision_resolution allows.)
+  // clearance, whatever `resolution` says, so the crossing is found at the planner's default
+  // resolution of 2 cm too (before the fix it was stepped over there).
   Scene scene = testing::emptyScene(RobotKind::kDisk);
   scene.robot.footprint.radius = 0.005;
   UncertainObject plate;
@@ -430,11 +420,250 @@ TEST(CollisionWorld, ThinSolidCrossedFromNearContactIsFoundAtFineResolution) {
   const HypothesisSet endpoints = world.poseMask(-0.0025 - r - 0.003, 0.0, 0.0) &
                                   world.poseMask(0.0025 + r + 0.003, 0.0, 0.0);
   ASSERT_EQ(endpoints, hyps.all());
-  ConfigurationSpace::Motion m(space, a, b);
-  EXPECT_EQ(world.motionMask(space, m, space.sweepBound(a, b), endpoints, 1e-4),
-            hyps.stateMask(0, 1));
+  for (const double resolution : {1e-4, 0.02}) {
+    ConfigurationSpace::Motion m(space, a, b);
+    EXPECT_EQ(world.motionMask(space, m, space.sweepBound(a, b), endpoints, resolution),
+              hyps.stateMask(0, 1))
+        << "resolution " << resolution;
+  }
   space.freeState(a);
   space.freeState(b);
+}
+
+/// A robot and one box, static (`as_object` false) or the solid of an uncertain object's state
+/// "present" (state 1).
+Scene cornerScene(RobotKind kind, const Solid& box, bool as_object) {
+  Scene scene = testing::emptyScene(kind);
+  if (as_object) {
+    UncertainObject o;
+    o.id = "wall";
+    o.states.push_back(ObjectState{"absent", {}});
+    o.states.push_back(ObjectState{"present", {box}});
+    scene.objects.push_back(o);
+  } else {
+    scene.obstacles.push_back(box);
+  }
+  return scene;
+}
+
+/// Straight motions of `scene`'s robot, at a fixed yaw, through `deep` (a pose where the robot
+/// overlaps the box a little), along `direction`, starting `before` metres ahead of it and
+/// ending 0.5 m after it, for 41 values of `before` in [0.3, 0.7]: each must be rejected in the
+/// hypotheses with the box (its end states are free). Returns how many were rejected.
+int rejectedGrazes(const Scene& scene, const Eigen::Vector2d& deep,
+                   const Eigen::Vector2d& direction, double yaw) {
+  const HypothesisSpace hyps(scene);
+  CollisionWorld world(scene, hyps);
+  const ConfigurationSpace space(scene.robot, scene.planner.cost);
+  const bool object = !scene.objects.empty();
+  const HypothesisSet with_box = object ? hyps.stateMask(0, 1) : hyps.all();
+  // The motions really collide there: the independent check says so.
+  EXPECT_TRUE(ReferenceCollision::collides(scene.robot, object ? scene.objects[0].states[1].solids
+                                                               : scene.obstacles,
+                                           deep.x(), deep.y(), yaw));
+  auto* a = space.allocState();
+  auto* b = space.allocState();
+  int rejected = 0;
+  for (int i = 0; i <= 40; ++i) {
+    const Eigen::Vector2d pa = deep - (0.3 + 0.01 * i) * direction;
+    const Eigen::Vector2d pb = deep + 0.5 * direction;
+    space.setPose2(pa.x(), pa.y(), yaw, a);
+    space.setPose2(pb.x(), pb.y(), yaw, b);
+    const HypothesisSet ends =
+        world.stateMask(space, a) & world.stateMask(space, b);
+    EXPECT_EQ(ends, hyps.all());
+    const auto ca = world.stateClearance(space, a), cb = world.stateClearance(space, b);
+    ConfigurationSpace::Motion m(space, a, b);
+    const HypothesisSet mask = world.motionMask(space, m, space.sweepBound(a, b), ends,
+                                                scene.planner.collision_resolution, &ca, &cb);
+    const bool ok = !mask.intersects(with_box);
+    EXPECT_TRUE(ok) << "the motion from " << pa.transpose() << " grazes the box, yet it is free";
+    rejected += ok;
+  }
+  space.freeState(a);
+  space.freeState(b);
+  return rejected;
+}
+
+// The doors defect (issue 13): the disk footprint (r = 0.2) passed 0.19997 m from the west end
+// of `west_wall_west_of_door_b` (27 um deep, over ~7 mm of motion). The same wall, motions that
+// pass its north-west corner at 0.19997 m along the diagonal, at the scene's resolution (2 cm):
+// the code before the fix accepted 5 of these 41 (as a static wall and as an object's solid).
+TEST(CollisionWorld, DiskMotionGrazingABoxCornerBy27MicronsIsRejected) {
+  const Solid wall = testing::box(-2.85, -0.6, 0.5, 0.9, 0.1, 1.0);
+  const Eigen::Vector2d corner(-3.3, -0.55);
+  const Eigen::Vector2d nw = Eigen::Vector2d(-1.0, 1.0).normalized();
+  const Eigen::Vector2d ne = Eigen::Vector2d(1.0, 1.0).normalized();
+  for (const bool as_object : {false, true}) {
+    Scene scene = cornerScene(RobotKind::kDisk, wall, as_object);
+    scene.robot.footprint.radius = 0.2;
+    EXPECT_EQ(rejectedGrazes(scene, corner + 0.19997 * nw, ne, 0.0), 41) << as_object;
+  }
+}
+
+// The SE(2) box footprint clipped `room_south_east_of_door_a` by 1.4 mm. Here a 0.5 x 0.3 box
+// robot turned by 0.3 rad moves along x with its lowest corner 1.4 mm below the top corner of a
+// box turned by 45 degrees (overlapping it for ~8 mm of travel): rejected every time (the code
+// before the fix accepted 32 of 41).
+TEST(CollisionWorld, BoxFootprintClippingACornerBy1Point4MillimetresIsRejected) {
+  const Solid diamond = testing::box(0.0, -std::sqrt(0.5), 0.5, 1.0, 1.0, 1.0, M_PI / 4);
+  const double yaw = 0.3, hx = 0.25, hy = 0.15, depth = 0.0014;
+  // The centre of the robot whose lowest corner, R(yaw) (-hx, -hy), is at (0, -depth).
+  const Eigen::Vector2d deep(hx * std::cos(yaw) - hy * std::sin(yaw),
+                             -depth + hx * std::sin(yaw) + hy * std::cos(yaw));
+  for (const bool as_object : {false, true}) {
+    Scene scene = cornerScene(RobotKind::kSE2, diamond, as_object);
+    scene.robot.footprint.type = FootprintType::kBox;
+    scene.robot.footprint.size = Eigen::Vector2d(2 * hx, 2 * hy);
+    EXPECT_EQ(rejectedGrazes(scene, deep, Eigen::Vector2d(1.0, 0.0), yaw), 41) << as_object;
+  }
+}
+
+TEST(CollisionWorld, SafetyMarginIsKeptByStatesAndMotions) {
+  // A disk (r = 0.2) beside a wall (x in [0, 1], y in [-1, 1]); the robot's centre at
+  // x = -0.25 leaves 5 cm. A door 5 cm thick across x = -1 (face at x = -0.975).
+  Scene scene = testing::emptyScene(RobotKind::kDisk);
+  scene.robot.footprint.radius = 0.2;
+  scene.obstacles.push_back(testing::box(0.5, 0.0, 0.5, 1.0, 2.0, 1.0));
+  scene.objects.push_back(testing::door("door", -1.0, 0.0, 2.0));
+  const HypothesisSpace hyps(scene);
+  const ConfigurationSpace space(scene.robot, scene.planner.cost);
+  auto* a = space.allocState();
+  auto* b = space.allocState();
+  auto check = [&](double margin, double x_from, double x_to, double y_from, double y_to) {
+    scene.planner.safety_margin = margin;
+    CollisionWorld world(scene, hyps);
+    space.setPose2(x_from, y_from, 0.0, a);
+    space.setPose2(x_to, y_to, 0.0, b);
+    const HypothesisSet ends = world.stateMask(space, a) & world.stateMask(space, b);
+    ConfigurationSpace::Motion m(space, a, b);
+    return world.motionMask(space, m, space.sweepBound(a, b), ends, 0.02);
+  };
+  // Along the wall 5 cm off it (and 55 cm from the door): free with a 3 cm margin, not with 10 cm
+  // (then not even its end states are).
+  EXPECT_EQ(check(0.0, -0.25, -0.25, -0.5, 0.5), hyps.all());
+  EXPECT_EQ(check(0.03, -0.25, -0.25, -0.5, 0.5), hyps.all());
+  EXPECT_TRUE(check(0.1, -0.25, -0.25, -0.5, 0.5).empty());
+  // Over the wall's top face 5 cm above it, from end states 0.45 m from its corners: free with
+  // a 3 cm margin; with 8 cm the end states are free and the motion is not.
+  EXPECT_EQ(check(0.03, -0.6, 1.6, 1.25, 1.25), hyps.all());
+  EXPECT_TRUE(check(0.08, -0.6, 1.6, 1.25, 1.25).empty());
+  {
+    scene.planner.safety_margin = 0.08;
+    CollisionWorld world(scene, hyps);
+    EXPECT_EQ(world.poseMask(-0.6, 1.25, 0.0), hyps.all());
+    EXPECT_EQ(world.poseMask(1.6, 1.25, 0.0), hyps.all());
+  }
+  // Along the door 7 cm off its face: a 5 cm margin keeps it, one of 8 cm does not where it is
+  // closed.
+  EXPECT_EQ(check(0.05, -0.705, -0.705, -0.5, 0.5), hyps.all());
+  EXPECT_EQ(check(0.08, -0.705, -0.705, -0.5, 0.5), hyps.stateMask(0, 0));
+  space.freeState(a);
+  space.freeState(b);
+}
+
+/// The first configuration found in collision with the motion a -> b (fractions [t0, t1],
+/// clearances d0, d1 at its ends), by bisection down to intervals of `kFloor` metres of sweep:
+/// an interval whose end clearances cover it is free; a shorter one is checked at its middle.
+constexpr double kFloor = 1e-5;
+bool bisectCollides(const ConfigurationSpace& space, ConfigurationSpace::Motion& motion,
+                    ReferenceCollision& world, ConfigurationSpace::State* s, double sweep,
+                    double t0, double t1, double d0, double d1, double& closest) {
+  const double len = (t1 - t0) * sweep;
+  if (d0 + d1 > len + 2e-5) return false;  // every point is nearer one end than its clearance
+  const double tm = 0.5 * (t0 + t1);
+  motion.at(tm, s);
+  const Configuration q = space.toConfiguration(s);
+  if (len <= kFloor) return world.collides(q);
+  const auto c = world.clearance(q, 1.0);
+  const double dm = std::min(c.world, c.self);
+  closest = std::min(closest, dm);
+  if (dm <= 0.0 && world.collides(q)) return true;
+  return bisectCollides(space, motion, world, s, sweep, t0, tm, d0, std::max(0.0, dm), closest) ||
+         bisectCollides(space, motion, world, s, sweep, tm, t1, std::max(0.0, dm), d1, closest);
+}
+
+/// Random roadmaps: `n` vertices (half near solids), each connected to the next 8 with the
+/// planner's queries; every (accepted motion, hypothesis of its mask) pair, up to 4 hypotheses
+/// per motion, is bisected against FCL down to 10 um. Returns the accepted pairs that came
+/// within 1 cm of contact.
+int bisectAcceptedMotions(const Scene& scene, int n, std::uint64_t seed) {
+  const HypothesisSpace hyps(scene);
+  CollisionWorld world(scene, hyps);
+  const ConfigurationSpace space(scene.robot, scene.planner.cost);
+  std::vector<std::unique_ptr<ReferenceCollision>> exact;
+  for (int h = 0; h < hyps.size(); ++h) {
+    exact.push_back(std::make_unique<ReferenceCollision>(scene.robot, nullptr,
+                                                         hypothesisWorld(scene, hyps, h)));
+  }
+  PoseSampler sample(scene, seed);
+  std::vector<ConfigurationSpace::State*> states;
+  std::vector<HypothesisSet> valid;
+  std::vector<CollisionWorld::Clearance> clearance;
+  while (static_cast<int>(states.size()) < n) {
+    double x, y, yaw;
+    sample(x, y, yaw);
+    auto* st = space.allocState();
+    space.setPose2(x, y, yaw, st);
+    HypothesisSet mask = world.stateMask(space, st);
+    if (mask.empty()) {
+      space.freeState(st);
+      continue;
+    }
+    states.push_back(st);
+    valid.push_back(mask);
+    clearance.push_back(world.stateClearance(space, st));
+  }
+  auto* s = space.allocState();
+  int accepted = 0, near_contact = 0, collisions = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < std::min(n, i + 9); ++j) {
+      const HypothesisSet ends = valid[i] & valid[j];
+      if (ends.empty()) continue;
+      ConfigurationSpace::Motion motion(space, states[i], states[j]);
+      const double sweep = space.sweepBound(states[i], states[j], motion.length());
+      if (sweep > 4.0) continue;  // a car's long detour: keep the test fast
+      const HypothesisSet mask = world.motionMask(space, motion, sweep, ends, 0.02, &clearance[i],
+                                                  &clearance[j]);
+      int checked = 0;
+      mask.forEach([&](int h) {
+        if (checked++ >= 4) return;
+        ++accepted;
+        auto& w = *exact[h];
+        const Configuration qa = space.toConfiguration(states[i]);
+        const Configuration qb = space.toConfiguration(states[j]);
+        const double da = w.clearance(qa, 1.0).world, db = w.clearance(qb, 1.0).world;
+        double closest = std::min(da, db);
+        if (bisectCollides(space, motion, w, s, sweep, 0.0, 1.0, da, db, closest)) {
+          ++collisions;
+          ADD_FAILURE() << scene.id << ": accepted motion " << i << " -> " << j
+                        << " collides in hypothesis " << hyps.name(h);
+        }
+        near_contact += closest < 0.01;
+      });
+    }
+  }
+  for (auto* st : states) space.freeState(st);
+  space.freeState(s);
+  std::cout << "[ bisect   ] " << scene.id << " kind=" << static_cast<int>(scene.robot.kind)
+            << ": " << accepted << " accepted (motion, hypothesis) pairs bisected to 10 um, "
+            << near_contact << " within 1 cm of contact, " << collisions << " collisions\n";
+  EXPECT_EQ(collisions, 0);
+  return near_contact;
+}
+
+TEST(CollisionWorld, AcceptedMotionsOfRandomRoadmapsBisectFreeTo10Microns) {
+  EXPECT_GT(bisectAcceptedMotions(testing::twoDoorScene(), 150, 21), 10);
+  Scene corridor = testing::corridorScene();
+  corridor.robot.bounds = Bounds2{3.5, 4.5, -1.0, 2.5};  // along the wall: many grazes
+  EXPECT_GT(bisectAcceptedMotions(corridor, 150, 22), 10);
+  for (const RobotKind kind : {RobotKind::kDisk, RobotKind::kSE2}) {
+    EXPECT_GT(bisectAcceptedMotions(sevenObjectScene(kind), 120, 23), 10);
+  }
+  // Cars' curves are long (fewer accepted motions within the sweep cap): more vertices.
+  for (const RobotKind kind : {RobotKind::kReedsShepp, RobotKind::kDubins}) {
+    EXPECT_GT(bisectAcceptedMotions(sevenObjectScene(kind), 400, 24), 5);
+  }
 }
 
 }  // namespace

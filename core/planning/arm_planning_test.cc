@@ -17,6 +17,7 @@
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/robot/self_collision.h"
+#include "pto/core/testing/reference_collision.h"
 #include "pto/core/testing/test_scenes.h"
 #include "pto/core/testing/tree_checker.h"
 
@@ -180,9 +181,9 @@ TEST(ArmCollision, MotionMasksNeverMissAContactThatDenseChecksFind) {
     bool contact = false;
     for (int i = 0; i <= steps && !contact; ++i) {
       motion.at(static_cast<double>(i) / steps, s);
-      contact = CollisionWorld::collides(problem->scene().robot, problem->chain(),
-                                         problem->scene().obstacles, space.toConfiguration(s),
-                                         &self);
+      contact = ReferenceCollision::collides(problem->scene().robot, problem->chain(),
+                                             problem->scene().obstacles,
+                                             space.toConfiguration(s), &self);
     }
     if (!mask.empty()) {
       ++free_motions;
@@ -258,7 +259,7 @@ TEST(ArmPlanning, LooksBeforeItDrivesAndEveryTrajectoryIsFree) {
               static_cast<int>(result.stats.vertices), result.stats.elapsed);
   ASSERT_TRUE(result.tree.has_value()) << result.message;
   EXPECT_EQ(result.status, PlanStatus::kComplete) << result.message;
-  const TreeChecker checker(problem, 0.01);
+  const TreeChecker checker(problem);
   const auto problems = checker.check(*result.tree);
   EXPECT_TRUE(problems.empty()) << problems.front();
 }

@@ -1,165 +1,213 @@
 #include "pto/core/testing/tree_checker.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include "pto/core/robot/arm_model.h"
-#include "pto/core/collision/collision_world.h"
 #include "pto/core/robot/configuration_space.h"
-#include "pto/core/sensing/observation_model.h"
 #include "pto/core/robot/self_collision.h"
+#include "pto/core/sensing/observation_model.h"
+#include "pto/core/testing/reference_collision.h"
 
 namespace pto::core {
 namespace {
 
+// FCL's distance error the proof allows for (metres): every distance is used less this.
+constexpr double kDistanceError = 1e-5;
+// The shortest step: a motion that leaves less room than this is not proved free.
+constexpr double kMinStep = 1e-5;
+
 bool contains(const std::vector<int>& v, int x) {
-  for (int y : v) {
-    if (y == x) return true;
-  }
-  return false;
+  return std::find(v.begin(), v.end(), x) != v.end();
 }
 
+/// Every digit: a reported configuration can be put into a test again.
 std::string str(const Configuration& q) {
   std::ostringstream out;
+  out.precision(17);
   out << "(";
   for (std::size_t i = 0; i < q.size(); ++i) out << (i ? ", " : "") << q[i];
   out << ")";
   return out.str();
 }
 
+/// Node n's children: each holds part of n's belief, together all of it, none twice; each
+/// child's outcome is what its hypotheses look like; its path starts at n.
+void checkChildren(const PathTree& tree, int n, const HypothesisSpace& hyps,
+                   std::vector<std::string>& problems) {
+  const auto& node = tree.nodes[n];
+  std::vector<int> covered;
+  for (int c : node.children) {
+    const auto& child = tree.nodes[c];
+    if (child.parent != n) problems.push_back("node " + std::to_string(c) + " has the wrong parent");
+    for (int h : child.belief) {
+      if (!contains(node.belief, h)) {
+        problems.push_back("node " + std::to_string(c) + " holds hypothesis " + hyps.name(h) +
+                           " that its parent does not");
+      }
+      if (contains(covered, h)) {
+        problems.push_back("hypothesis " + hyps.name(h) + " is in two children of node " +
+                           std::to_string(n));
+      }
+      covered.push_back(h);
+      for (const auto& seen : child.outcome) {
+        const int o = hyps.objectIndex(seen.object);
+        if (o < 0 || hyps.stateName(o, hyps.stateOf(h, o)) != seen.state) {
+          problems.push_back("node " + std::to_string(c) + ": hypothesis " + hyps.name(h) +
+                             " does not have " + seen.object + "=" + seen.state);
+        }
+      }
+    }
+    if (!child.path.empty() && child.path.front() != node.configuration) {
+      problems.push_back("node " + std::to_string(c) + "'s path does not start at its parent");
+    }
+  }
+  if (!node.children.empty() && covered.size() != node.belief.size()) {
+    problems.push_back("the children of node " + std::to_string(n) + " do not cover its belief");
+  }
+  if (node.kind != PathTreeNodeKind::kObservation && node.kind != PathTreeNodeKind::kStart &&
+      !node.children.empty()) {
+    problems.push_back("leaf node " + std::to_string(n) + " has children");
+  }
+}
+
+/// The scene's own camera, asked again at observation node n, must separate its children's
+/// hypotheses (`arm`: the mobile manipulator's model, null for other kinds).
+void checkObservation(const PathTree& tree, int n, const HypothesisSpace& hyps,
+                      ObservationModel& camera, ArmModel* arm,
+                      std::vector<std::string>& problems) {
+  const auto& node = tree.nodes[n];
+  const Configuration& q = node.configuration;
+  std::vector<OutcomeClass> classes;
+  if (arm != nullptr) {
+    arm->place(q.data());
+    classes = camera.observeFrom(arm->cameraPose(), arm->bodySolids(true));
+  } else {
+    classes = camera.observe(q[0], q[1], q.size() > 2 ? q[2] : 0.0);
+  }
+  std::vector<int> outcome(hyps.size(), -1);  // class of each hypothesis (-1: nothing seen)
+  for (int k = 0; k < static_cast<int>(classes.size()); ++k) {
+    classes[k].hypotheses.forEach([&](int h) { outcome[h] = k; });
+  }
+  for (int c : node.children) {
+    for (int h : tree.nodes[c].belief) {
+      for (int d : node.children) {
+        if (d == c) continue;
+        for (int g : tree.nodes[d].belief) {
+          if (outcome[h] != outcome[g] && outcome[h] >= 0 && outcome[g] >= 0) continue;
+          problems.push_back("observation node " + std::to_string(n) + " cannot tell " +
+                             hyps.name(h) + " from " + hyps.name(g));
+        }
+      }
+    }
+  }
+}
+
+/// Proves the motion a -> b free of `world` with `margin` to spare, by clearance stepping: at
+/// each visited state (fraction t) the room r = min(distance - margin, half the arm's self
+/// distance) - kDistanceError covers the motion up to t + r / sweep (no point moves further
+/// than sweep times the fraction travelled). Empty when proved; else where it fails.
+std::string proveMotion(const ConfigurationSpace& space, ReferenceCollision& world,
+                        const ConfigurationSpace::State* a, const ConfigurationSpace::State* b,
+                        double margin, ConfigurationSpace::State* scratch) {
+  const double sweep = space.sweepBound(a, b);
+  ConfigurationSpace::Motion motion(space, a, b);
+  double t = 0.0;
+  while (true) {
+    motion.at(t, scratch);
+    const Configuration here = space.toConfiguration(scratch);
+    const double rest = (1.0 - t) * sweep;
+    const auto c = world.clearance(here, rest + margin + kDistanceError + kMinStep);
+    const double room = std::min(c.world - margin, c.self) - kDistanceError;
+    if (room < kMinStep) {
+      std::ostringstream why;
+      why << (c.world <= 0.0 || c.self <= 0.0 ? "collision: " : "") << "not provably free at "
+          << str(here) << " (distance " << c.world << ", half self distance "
+          << c.self << ", margin " << margin << ")";
+      return why.str();
+    }
+    if (room >= rest) return "";
+    t += room / sweep;
+  }
+}
+
 }  // namespace
 
-TreeChecker::TreeChecker(std::shared_ptr<const Problem> problem, double step)
-    : problem_(std::move(problem)), step_(step) {}
+TreeChecker::TreeChecker(std::shared_ptr<const Problem> problem) : problem_(std::move(problem)) {}
 
 std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
+  if (tree.nodes.empty()) return {"the tree has no nodes"};
+  const int n_h = problem_->hypotheses().size();
+  if (static_cast<int>(tree.trajectories.size()) != n_h) {
+    return {"trajectory count " + std::to_string(tree.trajectories.size()) +
+            " != hypothesis count " + std::to_string(n_h)};
+  }
   std::vector<std::string> problems;
+  checkStructure(tree, problems);
+  checkTrajectories(tree, problems);
+  checkSharedPrefixes(tree, problems);
+  return problems;
+}
+
+void TreeChecker::checkStructure(const PathTree& tree, std::vector<std::string>& problems) const {
   const Scene& scene = problem_->scene();
   const HypothesisSpace& hyps = problem_->hypotheses();
-  const int n_h = hyps.size();
-  if (tree.nodes.empty()) return {"the tree has no nodes"};
-  if (static_cast<int>(tree.trajectories.size()) != n_h) {
-    problems.push_back("trajectory count " + std::to_string(tree.trajectories.size()) +
-                       " != hypothesis count " + std::to_string(n_h));
-    return problems;
-  }
-  ConfigurationSpace space(scene.robot, scene.planner.cost, problem_->chain());
   std::unique_ptr<ArmModel> arm;
-  std::unique_ptr<SelfCollision> self;
-  if (problem_->chain()) {
-    arm = std::make_unique<ArmModel>(problem_->chain(), scene.robot);
-    self = std::make_unique<SelfCollision>(*problem_->chain());
-  }
-
-  // Structure: beliefs partition along the tree, outcomes are what the hypotheses look like.
+  if (problem_->chain()) arm = std::make_unique<ArmModel>(problem_->chain(), scene.robot);
   const auto camera = makeObservationModel(scene, hyps);
   for (int n = 0; n < static_cast<int>(tree.nodes.size()); ++n) {
-    const auto& node = tree.nodes[n];
-    std::vector<int> covered;
-    for (int c : node.children) {
-      const auto& child = tree.nodes[c];
-      if (child.parent != n) problems.push_back("node " + std::to_string(c) + " has the wrong parent");
-      for (int h : child.belief) {
-        if (!contains(node.belief, h)) {
-          problems.push_back("node " + std::to_string(c) + " holds hypothesis " + hyps.name(h) +
-                             " that its parent does not");
-        }
-        if (contains(covered, h)) {
-          problems.push_back("hypothesis " + hyps.name(h) + " is in two children of node " +
-                             std::to_string(n));
-        }
-        covered.push_back(h);
-        for (const auto& seen : child.outcome) {
-          const int o = hyps.objectIndex(seen.object);
-          if (o < 0 || hyps.stateName(o, hyps.stateOf(h, o)) != seen.state) {
-            problems.push_back("node " + std::to_string(c) + ": hypothesis " + hyps.name(h) +
-                               " does not have " + seen.object + "=" + seen.state);
-          }
-        }
-      }
-      if (!child.path.empty() && child.path.front() != node.configuration) {
-        problems.push_back("node " + std::to_string(c) + "'s path does not start at its parent");
-      }
-    }
-    if (!node.children.empty() && covered.size() != node.belief.size()) {
-      problems.push_back("the children of node " + std::to_string(n) + " do not cover its belief");
-    }
-    if (node.kind != PathTreeNodeKind::kObservation && node.kind != PathTreeNodeKind::kStart &&
-        !node.children.empty()) {
-      problems.push_back("leaf node " + std::to_string(n) + " has children");
-    }
-    if (node.kind == PathTreeNodeKind::kObservation) {
-      // The camera, asked again at the node, must separate the children's hypotheses.
-      double x = node.configuration[0], y = node.configuration[1];
-      double yaw = node.configuration.size() > 2 ? node.configuration[2] : 0.0;
-      // The scene's own camera model, asked again: class of each hypothesis (-1: nothing seen).
-      std::vector<int> outcome(n_h, -1);
-      std::vector<OutcomeClass> classes;
-      if (arm) {
-        arm->place(node.configuration.data());
-        classes = camera->observeFrom(arm->cameraPose(), arm->bodySolids(true));
-      } else {
-        classes = camera->observe(x, y, yaw);
-      }
-      for (int k = 0; k < static_cast<int>(classes.size()); ++k) {
-        classes[k].hypotheses.forEach([&](int h) { outcome[h] = k; });
-      }
-      for (int c : node.children) {
-        for (int h : tree.nodes[c].belief) {
-          for (int d : node.children) {
-            if (d == c) continue;
-            for (int g : tree.nodes[d].belief) {
-              const bool differ = outcome[h] != outcome[g] && outcome[h] >= 0 && outcome[g] >= 0;
-              if (!differ) {
-                problems.push_back("observation node " + std::to_string(n) + " cannot tell " +
-                                   hyps.name(h) + " from " + hyps.name(g));
-              }
-            }
-          }
-        }
-      }
+    checkChildren(tree, n, hyps, problems);
+    if (tree.nodes[n].kind == PathTreeNodeKind::kObservation) {
+      checkObservation(tree, n, hyps, *camera, arm.get(), problems);
     }
   }
+}
 
-  // Trajectories: collision-free in their own world, goal reached, costs add up.
+void TreeChecker::checkTrajectories(const PathTree& tree,
+                                    std::vector<std::string>& problems) const {
+  const Scene& scene = problem_->scene();
+  const HypothesisSpace& hyps = problem_->hypotheses();
+  const double margin = scene.planner.safety_margin;
+  ConfigurationSpace space(scene.robot, scene.planner.cost, problem_->chain());
+  std::unique_ptr<SelfCollision> self;
+  if (problem_->chain()) self = std::make_unique<SelfCollision>(*problem_->chain());
   auto* a = space.allocState();
   auto* b = space.allocState();
   auto* s = space.allocState();
   double expected = 0.0;
   for (const auto& t : tree.trajectories) {
     const int h = t.hypothesis;
-    std::vector<Solid> world = scene.obstacles;
-    for (int o = 0; o < hyps.objectCount(); ++o) {
-      const auto& solids = scene.objects[o].states[hyps.stateOf(h, o)].solids;
-      world.insert(world.end(), solids.begin(), solids.end());
-    }
+    ReferenceCollision world(scene.robot, problem_->chain(), hypothesisWorld(scene, hyps, h),
+                             self.get());
     double motion_cost = 0.0;
-    bool reported = false;
-    for (std::size_t k = 0; k < t.waypoints.size() && !reported; ++k) {
+    bool failed = false;  // the cost is only added up along a trajectory that passed
+    for (std::size_t k = 0; k < t.waypoints.size() && !failed; ++k) {
       space.fromConfiguration(t.waypoints[k], b);
       if (!space.inBounds(b)) {
         problems.push_back(t.name + ": waypoint " + str(t.waypoints[k]) + " out of bounds");
-        reported = true;
+        failed = true;
+        continue;
       }
-      if (k == 0) continue;
+      if (k == 0) {
+        if (world.collides(t.waypoints[0])) {
+          problems.push_back(t.name + ": collision at its start " + str(t.waypoints[0]));
+          failed = true;
+        }
+        continue;
+      }
       space.fromConfiguration(t.waypoints[k - 1], a);
       motion_cost += space.distance(a, b);
-      const int steps = 1 + static_cast<int>(space.sweepBound(a, b) / step_);
-      ConfigurationSpace::Motion motion(space, a, b);
-      for (int i = 0; i <= steps && !reported; ++i) {
-        motion.at(static_cast<double>(i) / steps, s);
-        const Configuration here = space.toConfiguration(s);
-        if (CollisionWorld::collides(scene.robot, problem_->chain(), world, here, self.get())) {
-          problems.push_back(t.name + ": collision at " + str(here) + " between " +
-                             str(t.waypoints[k - 1]) + " and " + str(t.waypoints[k]));
-          reported = true;
-        }
+      const std::string why = proveMotion(space, world, a, b, margin, s);
+      if (!why.empty()) {
+        problems.push_back(t.name + ": " + why + " between " + str(t.waypoints[k - 1]) +
+                           " and " + str(t.waypoints[k]));
+        failed = true;
       }
     }
     if (t.solved) {
       const auto& q = t.waypoints.back();
-      const HypothesisSet goal =
-          problem_->goalMaskAt(q[0], q[1], q.size() > 2 ? q[2] : 0.0);
+      const HypothesisSet goal = problem_->goalMaskAt(q[0], q[1], q.size() > 2 ? q[2] : 0.0);
       if (!goal.test(h)) problems.push_back(t.name + ": trajectory ends outside its goal regions");
     }
     int observations = 0;
@@ -167,9 +215,9 @@ std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
       if (tree.nodes[n].kind == PathTreeNodeKind::kObservation) ++observations;
     }
     const double cost = motion_cost + observations * scene.planner.cost.observation;
-    if (std::fabs(cost - t.cost) > 1e-6 * std::max(1.0, cost)) {
-      problems.push_back(t.name + ": cost " + std::to_string(t.cost) + " but its waypoints add up to " +
-                         std::to_string(cost));
+    if (!failed && std::fabs(cost - t.cost) > 1e-6 * std::max(1.0, cost)) {
+      problems.push_back(t.name + ": cost " + std::to_string(t.cost) +
+                         " but its waypoints add up to " + std::to_string(cost));
     }
     expected += hyps.prior(h) * t.cost;
   }
@@ -180,8 +228,12 @@ std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
     problems.push_back("expected cost " + std::to_string(tree.expected_cost) +
                        " != sum of prior times cost " + std::to_string(expected));
   }
+}
 
-  // Shared prefixes: two hypotheses follow the same waypoints down to the node where they part.
+void TreeChecker::checkSharedPrefixes(const PathTree& tree,
+                                      std::vector<std::string>& problems) const {
+  const HypothesisSpace& hyps = problem_->hypotheses();
+  const int n_h = hyps.size();
   auto depthPath = [&](int leaf) {
     std::vector<int> path;
     for (int n = leaf; n >= 0; n = tree.nodes[n].parent) path.insert(path.begin(), n);
@@ -214,7 +266,6 @@ std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
       }
     }
   }
-  return problems;
 }
 
 }  // namespace pto::core

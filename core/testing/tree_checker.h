@@ -1,5 +1,6 @@
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -9,22 +10,32 @@
 namespace pto::core {
 
 /// An independent check of a path tree against its scene, sharing nothing with the planner's
-/// masks: every hypothesis' trajectory is interpolated densely and checked for collision in that
-/// hypothesis' own world (static solids plus its objects' state solids) with plain FCL calls;
-/// solved trajectories must end in a goal region of their hypothesis; the tree's structure must
-/// be a partition (an observation node's children split its belief, and each child's outcome is
-/// what its hypotheses really look like); two hypotheses must follow the same waypoints until the
-/// observation node where the camera (queried again here) tells them apart; costs must add up.
+/// masks. It runs three phases:
+///  - structure: the tree is a partition (an observation node's children split its belief, and
+///    each child's outcome is what its hypotheses really look like), and the camera, queried
+///    again at every observation node, tells its children's hypotheses apart;
+///  - trajectories: every hypothesis' trajectory is proved collision free in that hypothesis'
+///    own world (static solids plus its objects' state solids; an arm also against itself) by
+///    clearance stepping with plain FCL distances (ReferenceCollision): each motion is covered
+///    by balls about visited states, each no larger than the distance there less the safety
+///    margin (PlannerOptions::safety_margin) and FCL's error (1e-5 m), stepped along the
+///    configuration space's sweep bound; a motion whose clearance falls below that is reported.
+///    Solved trajectories end in a goal region of their hypothesis, and costs add up;
+///  - shared prefixes: two hypotheses follow the same waypoints until the observation node
+///    where they part.
 class TreeChecker {
  public:
-  explicit TreeChecker(std::shared_ptr<const Problem> problem, double step = 0.005);
+  explicit TreeChecker(std::shared_ptr<const Problem> problem);
 
   /// Human-readable problems; empty when the tree passes.
   [[nodiscard]] std::vector<std::string> check(const PathTree& tree) const;
 
  private:
+  void checkStructure(const PathTree& tree, std::vector<std::string>& problems) const;
+  void checkTrajectories(const PathTree& tree, std::vector<std::string>& problems) const;
+  void checkSharedPrefixes(const PathTree& tree, std::vector<std::string>& problems) const;
+
   std::shared_ptr<const Problem> problem_;
-  double step_;
 };
 
 }  // namespace pto::core

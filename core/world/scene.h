@@ -208,6 +208,8 @@ struct PlannerOptions {
   double gamma_factor = 1.1;            ///< multiple of the asymptotic-optimality bound (>= 1)
   double max_connection_radius = 0.0;   ///< cap on r(n) in metric units; 0: no cap
   double collision_resolution = 0.02;   ///< largest unchecked motion of any robot point, metres
+  /// Distance every state and motion keeps from obstacles and object solids, metres (>= 0).
+  double safety_margin = 0.0;
   CostWeights cost;
   std::uint64_t max_vertices = 0;       ///< graph-size limit; 0: none
   std::uint64_t max_memory_mb = 0;      ///< planner memory limit; 0: none

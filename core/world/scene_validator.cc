@@ -577,6 +577,7 @@ class SceneChecker {
     }
     requireNonNegative(o.max_connection_radius, "planner.max_connection_radius");
     requirePositive(o.collision_resolution, "planner.collision_resolution");
+    requireNonNegative(o.safety_margin, "planner.safety_margin");
     if (scene_.robot.kind != RobotKind::kMobileManipulator) {
       // Motion checks may step this far unchecked near obstacles: never more than the robot is
       // wide, so the robot cannot jump over an obstacle. (A mobile manipulator's body is its

@@ -767,6 +767,18 @@ TEST(SceneValidator, RejectsCollisionResolutionWiderThanTheRobot) {
   EXPECT_NO_THROW(validateScene(scene));
 }
 
+TEST(SceneValidator, RejectsNegativeOrNonFiniteSafetyMargin) {
+  Scene scene = validScene();
+  scene.planner.safety_margin = -0.01;
+  EXPECT_TRUE(failsAt(scene, "planner.safety_margin"));
+  scene.planner.safety_margin = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(failsAt(scene, "planner.safety_margin"));
+  scene.planner.safety_margin = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(failsAt(scene, "planner.safety_margin"));
+  scene.planner.safety_margin = 0.05;
+  EXPECT_NO_THROW(validateScene(scene));
+}
+
 TEST(SceneValidator, RejectsNegativeMaxConnectionRadius) {
   Scene scene = validScene();
   scene.planner.max_connection_radius = -0.1;

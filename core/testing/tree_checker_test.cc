@@ -1,0 +1,101 @@
+#include "pto/core/testing/tree_checker.h"
+
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "pto/core/robot/configuration_space.h"
+#include "pto/core/testing/test_scenes.h"
+
+namespace pto::core {
+namespace {
+
+/// A disk robot (r = 0.2) and the wall `west_wall_west_of_door_b` of scenes/doors.json, whose
+/// north-west corner is at (-3.3, -0.55).
+Scene wallScene(double margin) {
+  Scene scene = testing::emptyScene(RobotKind::kDisk);
+  scene.obstacles.push_back(testing::box(-2.85, -0.6, 0.5, 0.9, 0.1, 1.0));
+  scene.planner.safety_margin = margin;
+  return scene;
+}
+
+/// A tree of one unsolved hypothesis that moves straight from `a` to `b`.
+PathTree straightTree(const Scene& scene, const Configuration& a, const Configuration& b) {
+  const ConfigurationSpace space(scene.robot, scene.planner.cost);
+  auto* sa = space.allocState();
+  auto* sb = space.allocState();
+  space.fromConfiguration(a, sa);
+  space.fromConfiguration(b, sb);
+  const double cost = space.distance(sa, sb);
+  space.freeState(sa);
+  space.freeState(sb);
+  PathTree tree;
+  tree.hypothesis_names = {"all"};
+  tree.priors = {1.0};
+  PathTreeNode root;
+  root.configuration = a;
+  root.belief = {0};
+  root.path = {a};
+  root.children = {1};
+  PathTreeNode leaf;
+  leaf.kind = PathTreeNodeKind::kUnsolved;
+  leaf.configuration = b;
+  leaf.belief = {0};
+  leaf.parent = 0;
+  leaf.path = {a, b};
+  leaf.path_cost = cost;
+  tree.nodes = {root, leaf};
+  HypothesisTrajectory t;
+  t.hypothesis = 0;
+  t.name = "all";
+  t.cost = cost;
+  t.leaf = 1;
+  t.waypoints = {a, b};
+  tree.trajectories = {t};
+  tree.expected_cost = cost;
+  return tree;
+}
+
+/// The motion along the north-east diagonal that passes the corner at `distance` (between the
+/// disk's centre and the corner) to its north-west.
+PathTree cornerTree(const Scene& scene, double distance) {
+  const Eigen::Vector2d corner(-3.3, -0.55);
+  const Eigen::Vector2d p = corner + distance * Eigen::Vector2d(-1.0, 1.0).normalized();
+  const Eigen::Vector2d d = Eigen::Vector2d(1.0, 1.0).normalized();
+  const Eigen::Vector2d a = p - 0.5 * d, b = p + 0.5 * d;
+  return straightTree(scene, {a.x(), a.y()}, {b.x(), b.y()});
+}
+
+std::string joined(const std::vector<std::string>& problems) {
+  std::string s;
+  for (const auto& p : problems) s += p + "\n";
+  return s;
+}
+
+TEST(TreeChecker, ProvesMotionsFreeAndFindsA27MicronCornerGraze) {
+  const Scene scene = wallScene(0.0);
+  const TreeChecker checker(Problem::create(scene));
+  // 1 cm clear of the corner: proved free.
+  EXPECT_TRUE(checker.check(cornerTree(scene, 0.21)).empty())
+      << joined(checker.check(cornerTree(scene, 0.21)));
+  // 0.19997: 27 um into the wall, for about 7 mm of the motion (the doors defect).
+  const auto problems = checker.check(cornerTree(scene, 0.19997));
+  ASSERT_EQ(problems.size(), 1U) << joined(problems);
+  EXPECT_NE(problems[0].find("all: "), std::string::npos) << problems[0];
+  EXPECT_NE(problems[0].find("not provably free at"), std::string::npos) << problems[0];
+}
+
+TEST(TreeChecker, ReportsMotionsInsideTheSafetyMargin) {
+  // With a 2 cm margin the pass 1 cm clear is not enough; 3 cm clear is.
+  const Scene scene = wallScene(0.02);
+  const TreeChecker checker(Problem::create(scene));
+  const auto problems = checker.check(cornerTree(scene, 0.21));
+  ASSERT_EQ(problems.size(), 1U) << joined(problems);
+  EXPECT_NE(problems[0].find("not provably free at"), std::string::npos) << problems[0];
+  EXPECT_NE(problems[0].find("margin 0.02"), std::string::npos) << problems[0];
+  EXPECT_TRUE(checker.check(cornerTree(scene, 0.23)).empty())
+      << joined(checker.check(cornerTree(scene, 0.23)));
+}
+
+}  // namespace
+}  // namespace pto::core
