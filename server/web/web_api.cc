@@ -12,7 +12,7 @@
 #include "pto/core/robot/arm_model.h"
 #include "pto/server/job_conversion.h"
 #include "pto/server/metrics.h"
-#include "pto/server/scene_conversion.h"
+#include "pto/io/scene_conversion.h"
 #include "pto/server/web/job_event_stream.h"
 #include "pto/v1/scene_service.pb.h"
 
@@ -204,7 +204,7 @@ WebReply WebApi::jobScene(const std::string& job_id) const {
   }
   response.mutable_info()->set_hypothesis_count(
       static_cast<std::int32_t>(job->problem()->hypotheses().size()));
-  *response.mutable_scene() = sceneToProto(job->problem()->scene());
+  *response.mutable_scene() = io::sceneToProto(job->problem()->scene());
   // The arm's description can be large and the page does not read it.
   response.mutable_scene()->mutable_robot()->mutable_arm()->clear_urdf();
   return {200, toWebJson(response)};
@@ -245,7 +245,7 @@ WebReply WebApi::jobArm(const std::string& job_id) const {
       }
       core::Scene body;
       body.obstacles = arm.bodySolids(/*without_camera_body=*/false);
-      const pto::v1::Scene body_proto = sceneToProto(body);
+      const pto::v1::Scene body_proto = io::sceneToProto(body);
       auto* solids = (*pose.mutable_fields())["body"].mutable_list_value();
       for (const pto::v1::Solid& solid : body_proto.obstacles()) {
         (void)google::protobuf::util::JsonStringToMessage(

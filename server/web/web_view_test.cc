@@ -16,7 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "pto/server/pto_server.h"
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_file.h"
 #include "pto/server/web/job_event_stream.h"
 #include "pto/server/web/web_api.h"
 #include "pto/v1/planner_service.pb.h"
