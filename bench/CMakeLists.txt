@@ -12,7 +12,7 @@ target_link_libraries(pto-bench PRIVATE pto::server PkgConfig::CAIRO pto::build_
 
 # pto-core-benchmark: core's hot paths (core_benchmark) next to the bare FCL and OSMesa costs
 # they are compared with (limits_benchmark). Scene files are read through pto::server.
-add_executable(pto-core-benchmark core_benchmark.cc limits_benchmark.cc
+add_executable(pto-core-benchmark core_benchmark.cc limits_benchmark.cc collision_benchmark.cc
 )
 target_compile_definitions(pto-core-benchmark PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(pto-core-benchmark

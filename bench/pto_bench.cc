@@ -71,7 +71,10 @@ std::vector<std::string> settings(const pto::core::Scene& s) {
           "gamma_factor = " + gamma.str(),
           std::string("observation_model = ") +
               (p.observation_model == pto::core::ObservationModelKind::kRendered ? "rendered"
-                                                                                  : "raycast")};
+                                                                                  : "raycast"),
+          std::string("collision_checker = ") +
+              (p.collision_checker == pto::core::CollisionCheckerKind::kExact ? "exact"
+                                                                               : "spheres")};
 }
 
 /// Per-run costs at grid time k, +inf for runs without a complete tree by then.
@@ -218,10 +221,14 @@ int main(int argc, char** argv) {
   std::vector<double> cameras;
   std::string csv_path, ompl_path, plot_prefix;
   std::string observation;
+  std::string collision;
   bool start_views = false;
   bool stop_at_first = false;
   app.add_option("scenes", scenes, "scene files")->required();
   app.add_option("--observation", observation, "raycast or rendered (default: the scene's)");
+  app.add_option("--collision", collision,
+                 "collision_checker: spheres or exact (default: the scene's, SPHERES)")
+      ->check(CLI::IsMember({"spheres", "exact"}));
   app.add_flag("--start-views", start_views, "add the camera views from the start position");
   app.add_flag("--stop-at-first-complete", stop_at_first,
                "end each run at its first complete tree (the scaling study)");
@@ -262,6 +269,9 @@ int main(int argc, char** argv) {
     using pto::core::ObservationModelKind;
     if (observation == "raycast") base.planner.observation_model = ObservationModelKind::kRayCast;
     if (observation == "rendered") base.planner.observation_model = ObservationModelKind::kRendered;
+    using pto::core::CollisionCheckerKind;
+    if (collision == "spheres") base.planner.collision_checker = CollisionCheckerKind::kSpheres;
+    if (collision == "exact") base.planner.collision_checker = CollisionCheckerKind::kExact;
     if (start_views) base.planner.sampler.start_views = true;
     if (stop_at_first) base.planner.stop_at_first_complete = true;
     std::vector<Config> configs;

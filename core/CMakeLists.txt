@@ -12,8 +12,13 @@ add_library(pto_core
   robot/configuration_space.cc
   robot/kinematic_chain.cc
   robot/self_collision.cc
+  collision/collision_checker.cc
   collision/collision_world.cc
   collision/fcl_geometry.cc
+  collision/sphere_checker.cc
+  collision/sphere_kernels.cc
+  collision/sphere_model.cc
+  collision/sphere_world.cc
   sensing/geometric_observation_model.cc
   sensing/observation_model.cc
   sensing/ray_caster.cc
@@ -31,7 +36,7 @@ target_include_directories(pto_core PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}
 target_include_directories(pto_core SYSTEM PUBLIC ${OMPL_INCLUDE_DIRS})
 target_link_libraries(pto_core
   PUBLIC Eigen3::Eigen ${OMPL_LIBRARIES} Threads::Threads
-  PRIVATE fcl spdlog::spdlog pto::build_flags)
+  PRIVATE fcl spdlog::spdlog hwy::hwy pto::build_flags)
 # URDF parsing (kinematic_chain.cc) only; no urdfdom types in core's headers.
 target_link_libraries(pto_core PRIVATE urdfdom::urdfdom_model)
 if(PTO_WITH_OSMESA)
@@ -44,6 +49,7 @@ endif()
 # the exact tree checker, the built-in test scenes, a PNG writer for test artefacts. Not installed
 # with the client package; nothing in pto_core depends on it.
 add_library(pto_core_testing
+  testing/checker_agreement.cc
   testing/png_writer.cc
   testing/test_scenes.cc
   testing/tree_checker.cc
@@ -52,6 +58,8 @@ add_library(pto::core_testing ALIAS pto_core_testing)
 target_link_libraries(pto_core_testing
   PUBLIC pto::core
   PRIVATE fcl pto::build_flags)
+# pandaUrdf() reads scenes/robots/panda_mobile.urdf from the source tree.
+target_compile_definitions(pto_core_testing PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(PTO_BUILD_TESTS)
   set(PTO_CORE_RENDERED_TESTS "")
@@ -69,6 +77,8 @@ if(PTO_BUILD_TESTS)
       robot/kinematic_chain_test.cc
       robot/self_collision_test.cc
       collision/collision_world_test.cc
+      collision/sphere_checker_test.cc
+      collision/sphere_model_test.cc
       sensing/geometric_observation_model_test.cc
       sensing/ray_caster_test.cc
       planning/arm_planning_test.cc

@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev
-  libfcl-dev libeigen3-dev libosmesa6-dev libspdlog-dev
+  libfcl-dev libhwy-dev libeigen3-dev libosmesa6-dev libspdlog-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto openssl
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libcpp-httplib-dev libcairo2-dev libssl-dev liburdfdom-dev

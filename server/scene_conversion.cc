@@ -445,6 +445,30 @@ pb::PlannerOptions::ObservationModel toProto(core::ObservationModelKind model) {
   return pb::PlannerOptions::OBSERVATION_MODEL_UNSPECIFIED;
 }
 
+core::CollisionCheckerKind fromProto(pb::PlannerOptions::CollisionChecker checker,
+                                     const std::string& field) {
+  switch (checker) {
+    case pb::PlannerOptions::COLLISION_CHECKER_UNSPECIFIED:
+      return core::PlannerOptions{}.collision_checker;
+    case pb::PlannerOptions::SPHERES:
+      return core::CollisionCheckerKind::kSpheres;
+    case pb::PlannerOptions::EXACT:
+      return core::CollisionCheckerKind::kExact;
+    default:
+      unknownEnum(field, checker);
+  }
+}
+
+pb::PlannerOptions::CollisionChecker toProto(core::CollisionCheckerKind checker) {
+  switch (checker) {
+    case core::CollisionCheckerKind::kSpheres:
+      return pb::PlannerOptions::SPHERES;
+    case core::CollisionCheckerKind::kExact:
+      return pb::PlannerOptions::EXACT;
+  }
+  return pb::PlannerOptions::COLLISION_CHECKER_UNSPECIFIED;
+}
+
 core::PlannerOptions fromProto(const pb::PlannerOptions& p) {
   core::PlannerOptions o;
   if (p.has_time_budget()) o.time_budget = p.time_budget();
@@ -465,6 +489,7 @@ core::PlannerOptions fromProto(const pb::PlannerOptions& p) {
   if (p.has_shortcut_rounds()) o.shortcut_rounds = p.shortcut_rounds();
   o.stop_at_first_complete = p.stop_at_first_complete();
   o.observation_model = fromProto(p.observation_model(), "planner.observation_model");
+  o.collision_checker = fromProto(p.collision_checker(), "planner.collision_checker");
   return o;
 }
 
@@ -487,6 +512,7 @@ void toProto(const core::PlannerOptions& o, pb::PlannerOptions* out) {
   out->set_shortcut_rounds(o.shortcut_rounds);
   out->set_stop_at_first_complete(o.stop_at_first_complete);
   out->set_observation_model(toProto(o.observation_model));
+  out->set_collision_checker(toProto(o.collision_checker));
 }
 
 // ----- Path trees -------------------------------------------------------------------------------

@@ -143,6 +143,7 @@ core::Scene fullScene() {
   o.shortcut_rounds = 0;  // explicitly 0: not the default 50
   o.stop_at_first_complete = true;
   o.observation_model = core::ObservationModelKind::kRendered;
+  o.collision_checker = core::CollisionCheckerKind::kExact;  // not the default
   return scene;
 }
 
@@ -275,6 +276,7 @@ void expectEq(const core::Scene& a, const core::Scene& b) {
   EXPECT_EQ(oa.shortcut_rounds, ob.shortcut_rounds);
   EXPECT_EQ(oa.stop_at_first_complete, ob.stop_at_first_complete);
   EXPECT_EQ(oa.observation_model, ob.observation_model);
+  EXPECT_EQ(oa.collision_checker, ob.collision_checker);
 }
 
 std::string failedField(const std::function<void()>& f) {
@@ -422,11 +424,14 @@ TEST(SceneConversion, UnspecifiedEnumsMeanCoreDefaults) {
   proto.mutable_planner()->set_connection(pto::v1::PlannerOptions::CONNECTION_RULE_UNSPECIFIED);
   proto.mutable_planner()->set_observation_model(
       pto::v1::PlannerOptions::OBSERVATION_MODEL_UNSPECIFIED);
+  proto.mutable_planner()->set_collision_checker(
+      pto::v1::PlannerOptions::COLLISION_CHECKER_UNSPECIFIED);
   const core::Scene scene = sceneFromProto(proto);
   EXPECT_EQ(scene.robot.kind, core::Robot{}.kind);
   EXPECT_EQ(scene.hypotheses.generation, core::Hypotheses{}.generation);
   EXPECT_EQ(scene.planner.connection, core::PlannerOptions{}.connection);
   EXPECT_EQ(scene.planner.observation_model, core::PlannerOptions{}.observation_model);
+  EXPECT_EQ(scene.planner.collision_checker, core::CollisionCheckerKind::kSpheres);
 }
 
 // ----- Structurally invalid protos --------------------------------------------------------------
@@ -455,6 +460,13 @@ TEST(SceneConversion, RejectsUnknownObservationModel) {
   proto.mutable_planner()->set_observation_model(
       static_cast<pto::v1::PlannerOptions::ObservationModel>(3));
   EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "planner.observation_model");
+}
+
+TEST(SceneConversion, RejectsUnknownCollisionChecker) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_planner()->set_collision_checker(
+      static_cast<pto::v1::PlannerOptions::CollisionChecker>(5));
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "planner.collision_checker");
 }
 
 TEST(SceneConversion, RejectsSolidWithoutShape) {

@@ -7,6 +7,11 @@ pto_add_test(NAME pto_scenes_test LABEL integration TIMEOUT 600
   SOURCES shipped_scenes_test.cc ${PTO_SCENES_RENDERED_TESTS}
   LIBS pto::server pto::core_testing)
 
+# The sphere checker against FCL on every shipped scene (PTO_AGREEMENT_SCALE=50: the full counts).
+pto_add_test(NAME pto_sphere_agreement_test LABEL integration TIMEOUT 600
+  SOURCES sphere_agreement_test.cc
+  LIBS pto::server pto::core_testing)
+
 # The pto-server binary as a process: port 0, data directory, SIGTERM, restart.
 pto_add_test(NAME pto_server_process_test LABEL integration TIMEOUT 300
   SOURCES server_process_test.cc server_process.cc

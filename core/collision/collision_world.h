@@ -3,6 +3,7 @@
 #include <memory>
 #include <vector>
 
+#include "pto/core/collision/collision_checker.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/world/hypothesis_set.h"
 #include "pto/core/world/hypothesis_space.h"
@@ -24,13 +25,13 @@ class SelfCollision;
 ///
 /// FCL stays behind this interface. Not thread safe (it owns the robot's collision object):
 /// make one per planner. Construction is cheap.
-class CollisionWorld {
+class CollisionWorld final : public CollisionChecker {
  public:
   /// `chain`: the arm of a kMobileManipulator (required for that kind; its links are the
   /// robot's body, and they are checked against each other too).
   CollisionWorld(const Scene& scene, const HypothesisSpace& hypotheses,
                  std::shared_ptr<const KinematicChain> chain = nullptr);
-  ~CollisionWorld();
+  ~CollisionWorld() override;
   CollisionWorld(const CollisionWorld&) = delete;
   CollisionWorld& operator=(const CollisionWorld&) = delete;
 
@@ -40,20 +41,17 @@ class CollisionWorld {
   /// The same for any state of `space` (an arm's links at its joints; empty when the arm
   /// touches itself).
   [[nodiscard]] HypothesisSet stateMask(const ConfigurationSpace& space,
-                                        const ConfigurationSpace::State* s);
+                                        const ConfigurationSpace::State* s) override;
 
   /// Lower bounds on the distance from the robot at a pose to the static world and to each
   /// uncertain object's state solid (0 where it touches). A motion whose sweep is shorter than
   /// the sum of its end states' clearances to a geometry cannot touch that geometry.
-  struct Clearance {
-    float static_distance = 0.0F;
-    std::vector<float> solids;
-  };
+  using Clearance = CollisionClearance;
   [[nodiscard]] Clearance poseClearance(double x, double y, double yaw);
   /// The same for any state; for an arm the static clearance also holds half the distance
   /// between its links (two links close in by at most twice any point's displacement).
   [[nodiscard]] Clearance stateClearance(const ConfigurationSpace& space,
-                                         const ConfigurationSpace::State* s);
+                                         const ConfigurationSpace::State* s) override;
 
   /// Hypotheses in which the whole motion is free, given `endpoints`, the hypotheses in which
   /// both end states are free (the end states themselves are not checked again). `sweep` bounds
@@ -63,17 +61,10 @@ class CollisionWorld {
                                          ConfigurationSpace::Motion& motion, double sweep,
                                          const HypothesisSet& endpoints, double resolution,
                                          const Clearance* from = nullptr,
-                                         const Clearance* to = nullptr);
+                                         const Clearance* to = nullptr) override;
 
-  /// Counters for benchmarks and tests.
-  struct Stats {
-    std::uint64_t pose_checks = 0;
-    std::uint64_t distance_queries = 0;
-    std::uint64_t motion_checks = 0;
-    std::uint64_t motion_states = 0;
-    std::uint64_t motions_skipped = 0;  ///< decided by the end states' clearances alone
-  };
-  [[nodiscard]] const Stats& stats() const { return stats_; }
+  using Stats = CollisionStats;
+  [[nodiscard]] const Stats& stats() const override { return stats_; }
 
   /// True when the robot at the pose collides with a solid of `solids` (an independent check:
   /// used by tests and the trajectory checker, not by the planner).

@@ -13,22 +13,8 @@
 namespace pto::core {
 namespace {
 
-Solid cylinder(double x, double y, double z, double radius, double length) {
-  Solid s;
-  s.shape.type = ShapeType::kCylinder;
-  s.shape.radius = radius;
-  s.shape.length = length;
-  s.pose.position = Eigen::Vector3d(x, y, z);
-  return s;
-}
-
-Solid sphere(double x, double y, double z, double radius) {
-  Solid s;
-  s.shape.type = ShapeType::kSphere;
-  s.shape.radius = radius;
-  s.pose.position = Eigen::Vector3d(x, y, z);
-  return s;
-}
+using testing::cylinder;
+using testing::sphere;
 
 /// Seven binary uncertain objects (128 hypotheses: masks of two words) of every shape type, some
 /// with geometry in both states, one with several solids, one hanging above the robot's height.

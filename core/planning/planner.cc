@@ -7,7 +7,7 @@
 #include "pto/core/robot/arm_model.h"
 #include "pto/core/planning/belief_solver.h"
 #include "pto/core/base/check.h"
-#include "pto/core/collision/collision_world.h"
+#include "pto/core/collision/collision_checker.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/base/errors.h"
 #include "pto/core/sensing/observation_model.h"
@@ -89,7 +89,7 @@ struct Planner::Impl {
       : problem(p),
         options(p.scene().planner),
         space(p.scene().robot, options.cost, p.chain()),
-        collision(p.scene(), p.hypotheses(), p.chain()),
+        collision(makeCollisionChecker(p.scene(), p.hypotheses(), p.chain())),
         roadmap(space),
         solver(roadmap, p.hypotheses(), options.cost.observation),
         sampler(p, space, options.seed) {
@@ -127,7 +127,7 @@ struct Planner::Impl {
     HypothesisSet valid;
     {
       ScopedTimer t(stats.time_collision);
-      valid = collision.stateMask(space, state);
+      valid = collision->stateMask(space, state);
     }
     if (valid.empty()) return -1;
     HypothesisSet goal = problem.goalMaskAt(x, y, yaw) & valid;
@@ -162,7 +162,7 @@ struct Planner::Impl {
     const int id = roadmap.addVertex(owned, valid, std::move(goal), std::move(partition));
     PTO_ASSERT(id == v);
     ScopedTimer t(stats.time_collision);
-    clearances.push_back(collision.stateClearance(space, owned));
+    clearances.push_back(collision->stateClearance(space, owned));
     for (int u : neighbours) connect(u, id);
     return id;
   }
@@ -175,29 +175,31 @@ struct Planner::Impl {
     const bool radius_rule = options.connection == ConnectionRule::kRadius;
     const double limit = radius_rule ? radius(roadmap.vertexCount()) :
                                        std::numeric_limits<double>::infinity();
-    auto check = [&](ConfigurationSpace::Motion& motion, const ConfigurationSpace::State* a,
-                     const ConfigurationSpace::State* b) {
-      return collision.motionMask(space, motion, space.sweepBound(a, b, motion.length()),
-                                  endpoints, options.collision_resolution, &clearances[u],
-                                  &clearances[v]);
+    // The motion from vertex a to vertex b, with each end's clearance on its own side.
+    auto check = [&](ConfigurationSpace::Motion& motion, int a, int b) {
+      const auto* sa = roadmap.vertex(a).state;
+      const auto* sb = roadmap.vertex(b).state;
+      return collision->motionMask(space, motion, space.sweepBound(sa, sb, motion.length()),
+                                   endpoints, options.collision_resolution, &clearances[a],
+                                   &clearances[b]);
     };
     if (space.lowerBound(su, sv) > limit) return;
     if (space.symmetric()) {
       ConfigurationSpace::Motion motion(space, su, sv);
       const double c = motion.length();
       if (c > limit) return;
-      HypothesisSet mask = check(motion, su, sv);
+      HypothesisSet mask = check(motion, u, v);
       if (!mask.empty()) roadmap.addEdge(u, v, c, std::move(mask), true);
       return;
     }
     ConfigurationSpace::Motion forward(space, su, sv);
     if (forward.length() <= limit) {
-      HypothesisSet mask = check(forward, su, sv);
+      HypothesisSet mask = check(forward, u, v);
       if (!mask.empty()) roadmap.addEdge(u, v, forward.length(), std::move(mask), false);
     }
     ConfigurationSpace::Motion backward(space, sv, su);
     if (backward.length() <= limit) {
-      HypothesisSet mask = check(backward, sv, su);
+      HypothesisSet mask = check(backward, v, u);
       if (!mask.empty()) roadmap.addEdge(v, u, backward.length(), std::move(mask), false);
     }
   }
@@ -205,12 +207,12 @@ struct Planner::Impl {
   const Problem& problem;
   const PlannerOptions& options;
   ConfigurationSpace space;
-  CollisionWorld collision;
+  std::unique_ptr<CollisionChecker> collision;  ///< planner option collision_checker
   Roadmap roadmap;
   BeliefSolver solver;
   Sampler sampler;
   std::unique_ptr<ObservationModel> observation;
-  std::vector<CollisionWorld::Clearance> clearances;  ///< per roadmap vertex
+  std::vector<CollisionChecker::Clearance> clearances;  ///< per roadmap vertex
   std::unique_ptr<ArmModel> arm;                      ///< mobile manipulators: camera and body
   std::vector<double> arm_values;                     ///< scratch configuration
   double gamma = 1.0;
@@ -238,10 +240,10 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
     stats.edges = m.roadmap.edgeCount();
     stats.belief_nodes = m.solver.beliefs().size();
     stats.observation_edges = m.solver.observationEdgeCount();
-    stats.pose_checks = m.collision.stats().pose_checks;
-    stats.motion_checks = m.collision.stats().motion_checks;
-    stats.distance_queries = m.collision.stats().distance_queries;
-    stats.motions_skipped = m.collision.stats().motions_skipped;
+    stats.pose_checks = m.collision->stats().pose_checks;
+    stats.motion_checks = m.collision->stats().motion_checks;
+    stats.distance_queries = m.collision->stats().distance_queries;
+    stats.motions_skipped = m.collision->stats().motions_skipped;
     stats.renders = m.observation->renders();
     stats.memory_bytes = m.roadmap.memoryBytes() + m.solver.memoryBytes();
     stats.elapsed = seconds(start_time);
@@ -251,7 +253,7 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
   ConfigurationSpace::State* scratch = m.space.allocState();
   m.space.fromConfiguration(problem_->scene().start, scratch);
   {
-    const HypothesisSet free = m.collision.stateMask(m.space, scratch);
+    const HypothesisSet free = m.collision->stateMask(m.space, scratch);
     if (free.count() != hyps.size()) {
       std::string names;
       int listed = 0;
@@ -278,7 +280,7 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
     }
   }
 
-  Shortcutter shortcutter(m.space, m.collision, hyps, opt.collision_resolution);
+  Shortcutter shortcutter(m.space, *m.collision, hyps, opt.collision_resolution);
   std::mt19937_64 shortcut_rng(opt.seed ^ 0x9e3779b97f4a7c15ULL);
   PathTreeExtractor extractor(m.roadmap, m.solver, hyps);
   Value best_dp{1.0, 0.0};

@@ -2,7 +2,7 @@
 
 namespace pto::core {
 
-Shortcutter::Shortcutter(const ConfigurationSpace& space, CollisionWorld& collision,
+Shortcutter::Shortcutter(const ConfigurationSpace& space, CollisionChecker& collision,
                          const HypothesisSpace& hypotheses, double resolution)
     : space_(space), collision_(collision), hypotheses_(hypotheses), resolution_(resolution) {}
 

@@ -2,7 +2,7 @@
 
 #include <random>
 
-#include "pto/core/collision/collision_world.h"
+#include "pto/core/collision/collision_checker.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/world/hypothesis_space.h"
 #include "pto/core/planning/path_tree.h"
@@ -16,7 +16,7 @@ namespace pto::core {
 /// rises.
 class Shortcutter {
  public:
-  Shortcutter(const ConfigurationSpace& space, CollisionWorld& collision,
+  Shortcutter(const ConfigurationSpace& space, CollisionChecker& collision,
               const HypothesisSpace& hypotheses, double resolution);
 
   /// Shortcuts every node's path with `rounds` random attempts each (plus one greedy pass that
@@ -28,7 +28,7 @@ class Shortcutter {
   bool free(const Configuration& a, const Configuration& b, const HypothesisSet& belief);
 
   const ConfigurationSpace& space_;
-  CollisionWorld& collision_;
+  CollisionChecker& collision_;
   const HypothesisSpace& hypotheses_;
   double resolution_;
 };

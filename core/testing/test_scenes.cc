@@ -23,6 +23,23 @@ Solid box(double x, double y, double z, double sx, double sy, double sz, double 
   return s;
 }
 
+Solid cylinder(double x, double y, double z, double radius, double length) {
+  Solid s;
+  s.shape.type = ShapeType::kCylinder;
+  s.shape.radius = radius;
+  s.shape.length = length;
+  s.pose.position = Eigen::Vector3d(x, y, z);
+  return s;
+}
+
+Solid sphere(double x, double y, double z, double radius) {
+  Solid s;
+  s.shape.type = ShapeType::kSphere;
+  s.shape.radius = radius;
+  s.pose.position = Eigen::Vector3d(x, y, z);
+  return s;
+}
+
 std::string pandaUrdf() {
   std::ifstream in(PTO_SOURCE_DIR "/scenes/robots/panda_mobile.urdf");
   std::stringstream text;

@@ -20,6 +20,9 @@ void PrintTo(const HypothesisSet& set, std::ostream* os);
 namespace pto::core::testing {
 
 Solid box(double x, double y, double z, double sx, double sy, double sz, double yaw = 0.0);
+/// A vertical cylinder centred at (x, y, z).
+Solid cylinder(double x, double y, double z, double radius, double length);
+Solid sphere(double x, double y, double z, double radius);
 
 /// The shipped Panda-on-a-base URDF (scenes/robots/panda_mobile.urdf) as text.
 std::string pandaUrdf();

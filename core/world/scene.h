@@ -199,6 +199,11 @@ enum class ObservationModelKind {
   kRendered,  ///< offscreen rendering (OSMesa)
 };
 
+enum class CollisionCheckerKind {
+  kSpheres,  ///< conservative sphere models of the robot, SIMD distances (SphereChecker)
+  kExact,    ///< FCL on the exact primitives (CollisionWorld)
+};
+
 struct PlannerOptions {
   double time_budget = 5.0;        ///< seconds of wall time; 0: no time limit
   std::uint64_t max_iterations = 0; ///< samples drawn; 0: no cap
@@ -214,6 +219,7 @@ struct PlannerOptions {
   int shortcut_rounds = 50;             ///< random shortcut attempts per node; 0: no shortcutting
   bool stop_at_first_complete = false;  ///< stop as soon as a complete path tree is found
   ObservationModelKind observation_model = ObservationModelKind::kRayCast;
+  CollisionCheckerKind collision_checker = CollisionCheckerKind::kSpheres;
 };
 
 struct Scene {

@@ -1,0 +1,134 @@
+// The two collision checkers side by side (issue 13): a configuration's mask over all hypotheses
+// and the motion mask of a roadmap edge, on the shipped scenes, EXACT (FCL, CollisionWorld) and
+// SPHERES (SphereChecker) in the same run. Run (docs/benchmarks.md):
+//   ./build/release/bench/pto-core-benchmark --benchmark_filter=Checker \
+//       --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+
+#include <algorithm>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "pto/core/collision/collision_world.h"
+#include "pto/core/collision/sphere_checker.h"
+#include "pto/core/planning/problem.h"
+#include "pto/core/planning/sampler.h"
+#include "pto/core/robot/configuration_space.h"
+#include "pto/server/scene_file.h"
+
+namespace pto::core {
+namespace {
+
+const char* const kScenes[] = {"warehouse", "search_and_rescue", "doors", "parking"};
+constexpr int kConfigurations = 1000;
+constexpr int kVertices = 1000;    // free vertices drawn by the scene's sampler
+constexpr int kEdgeSources = 200;  // each joined to its kNeighbours nearest vertices
+constexpr int kNeighbours = 5;
+
+struct Edge {
+  int a, b;
+};
+
+/// One scene with both checkers, random configurations and roadmap-like edges.
+struct CheckerFixture {
+  explicit CheckerFixture(int scene_id) {
+    problem = Problem::create(server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" +
+                                                    kScenes[scene_id] + ".json"));
+    const Scene& scene = problem->scene();
+    space = std::make_unique<ConfigurationSpace>(scene.robot, scene.planner.cost, problem->chain());
+    checkers[0] = std::make_unique<CollisionWorld>(scene, problem->hypotheses(), problem->chain());
+    checkers[1] = std::make_unique<SphereChecker>(scene, problem->hypotheses(), problem->chain());
+    std::mt19937_64 rng(1);
+    for (int i = 0; i < kConfigurations; ++i) {
+      configs.push_back(space->allocState());
+      space->sampleUniform(rng, configs.back());
+    }
+    Sampler sampler(*problem, *space, 1);
+    auto* s = space->allocState();
+    while (static_cast<int>(vertices.size()) < kVertices) {
+      sampler.sample(s);
+      if (!space->inBounds(s) || checkers[0]->stateMask(*space, s).empty()) continue;
+      vertices.push_back(space->allocState());
+      space->copyState(vertices.back(), s);
+    }
+    space->freeState(s);
+    for (int c = 0; c < 2; ++c) {
+      for (auto* v : vertices) {
+        masks[c].push_back(checkers[c]->stateMask(*space, v));
+        clearances[c].push_back(checkers[c]->stateClearance(*space, v));
+      }
+    }
+    for (int a = 0; a < kEdgeSources; ++a) {
+      std::vector<std::pair<double, int>> d;
+      for (int b = 0; b < kVertices; ++b) {
+        if (b != a) d.emplace_back(space->distance(vertices[a], vertices[b]), b);
+      }
+      std::partial_sort(d.begin(), d.begin() + kNeighbours, d.end());
+      for (int k = 0; k < kNeighbours; ++k) edges.push_back({a, d[k].second});
+    }
+  }
+
+  std::shared_ptr<const Problem> problem;
+  std::unique_ptr<ConfigurationSpace> space;
+  std::unique_ptr<CollisionChecker> checkers[2];
+  std::vector<ConfigurationSpace::State*> configs;
+  std::vector<ConfigurationSpace::State*> vertices;
+  std::vector<HypothesisSet> masks[2];
+  std::vector<CollisionChecker::Clearance> clearances[2];
+  std::vector<Edge> edges;
+};
+
+CheckerFixture& fixture(int scene_id) {
+  static std::map<int, std::unique_ptr<CheckerFixture>> cache;
+  auto& f = cache[scene_id];
+  if (!f) f = std::make_unique<CheckerFixture>(scene_id);
+  return *f;
+}
+
+/// A uniform random configuration's mask over all hypotheses. Args: scene, checker (0 EXACT,
+/// 1 SPHERES).
+void BM_CheckerConfigurationMask(benchmark::State& state) {
+  auto& f = fixture(static_cast<int>(state.range(0)));
+  auto& checker = *f.checkers[state.range(1)];
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(checker.stateMask(*f.space, f.configs[i]));
+    i = (i + 1) % f.configs.size();
+  }
+  state.SetLabel(std::string(kScenes[state.range(0)]) + (state.range(1) ? " SPHERES" : " EXACT"));
+}
+BENCHMARK(BM_CheckerConfigurationMask)
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+
+/// The motion mask of a roadmap edge (nearest neighbours among free sampled vertices), with the
+/// end states' masks and clearances as the planner passes them.
+void BM_CheckerEdgeMotionMask(benchmark::State& state) {
+  auto& f = fixture(static_cast<int>(state.range(0)));
+  const int c = static_cast<int>(state.range(1));
+  auto& checker = *f.checkers[c];
+  const double resolution = f.problem->scene().planner.collision_resolution;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Edge& e = f.edges[i];
+    const auto* a = f.vertices[e.a];
+    const auto* b = f.vertices[e.b];
+    ConfigurationSpace::Motion motion(*f.space, a, b);
+    const HypothesisSet ends = f.masks[c][e.a] & f.masks[c][e.b];
+    benchmark::DoNotOptimize(checker.motionMask(*f.space, motion,
+                                                f.space->sweepBound(a, b, motion.length()), ends,
+                                                resolution, &f.clearances[c][e.a],
+                                                &f.clearances[c][e.b]));
+    i = (i + 1) % f.edges.size();
+  }
+  state.SetLabel(std::string(kScenes[state.range(0)]) + (c ? " SPHERES" : " EXACT"));
+}
+BENCHMARK(BM_CheckerEdgeMotionMask)
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace pto::core

@@ -1,0 +1,76 @@
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "pto/core/robot/configuration_space.h"
+#include "pto/core/robot/kinematic_chain.h"
+#include "pto/core/world/hypothesis_set.h"
+#include "pto/core/world/hypothesis_space.h"
+#include "pto/core/world/scene.h"
+
+namespace pto::core {
+
+/// Lower bounds on the distance from the robot at a state to the static world and to each
+/// uncertain object's state solid (0 where it touches), in the order of the scene's objects,
+/// their states and their solids. A motion whose sweep is shorter than the sum of its end states'
+/// clearances to a geometry cannot touch that geometry. Values are capped (a checker measures
+/// up to some distance).
+struct CollisionClearance {
+  float static_distance = 0.0F;
+  std::vector<float> solids;
+};
+
+/// Counters for benchmarks and tests.
+struct CollisionStats {
+  std::uint64_t pose_checks = 0;
+  std::uint64_t distance_queries = 0;
+  std::uint64_t motion_checks = 0;
+  std::uint64_t motion_states = 0;
+  std::uint64_t motions_skipped = 0;  ///< decided by the end states' clearances alone
+};
+
+/// The collision queries of the planner, the shortcutter and the benchmarks, with hypothesis
+/// masks: a state's or motion's answer is the set of hypotheses in which it is free. Two
+/// implementations: CollisionWorld (FCL on the exact primitives, planner option
+/// collision_checker = EXACT) and SphereChecker (conservative sphere models, SIMD; SPHERES).
+/// Both are conservative where it matters: a state or motion called free in a hypothesis is free
+/// there on the exact primitives.
+///
+/// Not thread safe (implementations keep scratch state): one per planner.
+class CollisionChecker {
+ public:
+  using Clearance = CollisionClearance;
+  using Stats = CollisionStats;
+
+  virtual ~CollisionChecker() = default;
+
+  /// Hypotheses in which the robot at state `s` of `space` touches nothing (empty when it touches
+  /// a static obstacle or itself).
+  [[nodiscard]] virtual HypothesisSet stateMask(const ConfigurationSpace& space,
+                                                const ConfigurationSpace::State* s) = 0;
+  /// Clearances at a state (see CollisionClearance; for an arm the static clearance also holds
+  /// half the distance between its checked link pairs).
+  [[nodiscard]] virtual Clearance stateClearance(const ConfigurationSpace& space,
+                                                 const ConfigurationSpace::State* s) = 0;
+  /// Hypotheses in which the whole motion is free, given `endpoints`, the hypotheses in which
+  /// both end states are free (the end states are not checked again). `sweep` bounds the
+  /// displacement of any robot point over the motion; `resolution` is the planner's
+  /// collision_resolution; `from`/`to` are the end states' clearances from stateClearance of
+  /// the same checker, when known.
+  [[nodiscard]] virtual HypothesisSet motionMask(const ConfigurationSpace& space,
+                                                 ConfigurationSpace::Motion& motion, double sweep,
+                                                 const HypothesisSet& endpoints, double resolution,
+                                                 const Clearance* from = nullptr,
+                                                 const Clearance* to = nullptr) = 0;
+  [[nodiscard]] virtual const Stats& stats() const = 0;
+};
+
+/// The checker the scene's planner options select (PlannerOptions::collision_checker).
+/// `chain`: the arm of a kMobileManipulator (required for that kind).
+[[nodiscard]] std::unique_ptr<CollisionChecker> makeCollisionChecker(
+    const Scene& scene, const HypothesisSpace& hypotheses,
+    std::shared_ptr<const KinematicChain> chain = nullptr);
+
+}  // namespace pto::core

@@ -1,0 +1,117 @@
+// The sphere checker against FCL on the exact primitives (CollisionWorld): never free where FCL
+// collides (configurations and motions, all hypotheses), tight, and the same masks almost always.
+// The full counts of issue 13 (10^5 configurations, 10^4 motions on the shipped scenes) run in
+// tests/sphere_agreement_test.cc; these are smaller and on core's own scenes.
+
+#include "pto/core/collision/sphere_checker.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "pto/core/collision/collision_world.h"
+#include "pto/core/planning/problem.h"
+#include "pto/core/testing/checker_agreement.h"
+#include "pto/core/testing/test_scenes.h"
+
+namespace pto::core {
+namespace {
+
+const std::vector<double> kForward = {0.0, -0.3, 0.0, -2.2, 0.0, 3.4708, -2.3562};
+
+/// A tight 3 x 3 m room for the Panda on its base: a shelf board, a pole, a ball, a tilted box,
+/// and a crate that may be present.
+Scene clutteredArmScene() {
+  Scene scene = testing::emptyScene(RobotKind::kSE2);
+  scene.robot.kind = RobotKind::kMobileManipulator;
+  scene.robot.arm.urdf = testing::pandaUrdf();
+  scene.robot.arm.camera_link = "camera_link";
+  scene.robot.camera.mount = Pose{};
+  scene.robot.bounds = Bounds2{-1.2, 1.2, -1.2, 1.2};
+  scene.obstacles = {testing::box(1.1, 0.0, 0.7, 0.5, 1.4, 0.04),
+                     testing::cylinder(-0.9, 0.8, 0.75, 0.08, 1.5),
+                     testing::sphere(0.0, -1.1, 0.9, 0.2),
+                     testing::box(-1.0, -0.9, 0.5, 0.4, 0.3, 1.0, 0.6)};
+  UncertainObject crate;
+  crate.id = "crate";
+  crate.states = {{"absent", {}}, {"present", {testing::box(0.2, 0.9, 0.45, 0.5, 0.4, 0.9, 0.3)}}};
+  scene.objects.push_back(crate);
+  Configuration q = {0.0, 0.0, 0.0};
+  q.insert(q.end(), kForward.begin(), kForward.end());
+  scene.start = q;
+  scene.goals[0].configuration = q;
+  return scene;
+}
+
+/// An SE(2) box robot among the two doors.
+Scene boxRobotScene(RobotKind kind) {
+  Scene scene = testing::twoDoorScene();
+  scene.robot.kind = kind;
+  scene.robot.footprint.type = FootprintType::kBox;
+  scene.robot.footprint.size = Eigen::Vector2d(0.6, 0.3);
+  scene.robot.footprint.offset = Eigen::Vector2d(0.15, 0.0);
+  return scene;
+}
+
+testing::CheckerAgreement measure(const Scene& scene, int configurations, int motions,
+                                   double max_coordinate_step, double oracle_step) {
+  const auto problem = Problem::create(scene);
+  SphereChecker spheres(problem->scene(), problem->hypotheses(), problem->chain());
+  const auto a = testing::compareWithExact(*problem, spheres, configurations, motions,
+                                           max_coordinate_step, oracle_step, 11);
+  std::printf("%s: %s\n", scene.id.c_str(), a.summary().c_str());
+  return a;
+}
+
+void expectAgreement(const testing::CheckerAgreement& a) {
+  EXPECT_EQ(a.violations, 0);
+  EXPECT_EQ(a.motion_violations, 0);
+  EXPECT_GE(a.equalShare(), 0.95);
+  EXPECT_GT(a.motions_free, 0);  // the motion check was exercised on free motions too
+}
+
+TEST(SphereChecker, ArmAmongClutterIsNeverFreeWhereFclCollides) {
+  Scene scene = clutteredArmScene();
+  scene.id = "arm clutter";
+  expectAgreement(measure(scene, 3000, 150, 0.25, 0.005));
+}
+
+TEST(SphereChecker, PlanarRobotsAreNeverFreeWhereFclCollides) {
+  for (RobotKind kind : {RobotKind::kSE2, RobotKind::kReedsShepp}) {
+    Scene scene = boxRobotScene(kind);
+    scene.id = kind == RobotKind::kSE2 ? "two doors, SE2 box" : "two doors, Reeds-Shepp box";
+    expectAgreement(measure(scene, 5000, 300, 0.5, 0.002));
+  }
+  Scene disk = testing::twoDoorScene();
+  disk.id = "two doors, disk";
+  expectAgreement(measure(disk, 5000, 300, 0.5, 0.002));
+}
+
+TEST(SphereChecker, AMotionThroughAClosedDoorIsFreeOnlyWhereItIsOpen) {
+  const auto problem = Problem::create(testing::twoDoorScene());
+  const ConfigurationSpace space(problem->scene().robot, problem->scene().planner.cost);
+  SphereChecker spheres(problem->scene(), problem->hypotheses());
+  CollisionWorld exact(problem->scene(), problem->hypotheses());
+  std::mt19937_64 rng(2);
+  auto* a = space.allocState();
+  auto* b = space.allocState();
+  int crossing = 0;
+  for (int i = 0; i < 2000; ++i) {
+    space.sampleUniform(rng, a);
+    space.sampleUniform(rng, b);
+    const HypothesisSet ends = spheres.stateMask(space, a) & spheres.stateMask(space, b);
+    if (ends.empty()) continue;
+    ConfigurationSpace::Motion m(space, a, b);
+    const HypothesisSet s = spheres.motionMask(space, m, space.sweepBound(a, b), ends, 0.02);
+    const HypothesisSet e = exact.motionMask(space, m, space.sweepBound(a, b), ends, 0.02);
+    EXPECT_TRUE(s.isSubsetOf(e));
+    if (!s.empty() && s != ends) ++crossing;  // free in some hypotheses only: through a door
+  }
+  EXPECT_GT(crossing, 0);
+  space.freeState(a);
+  space.freeState(b);
+}
+
+}  // namespace
+}  // namespace pto::core
