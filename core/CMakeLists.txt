@@ -19,8 +19,13 @@ add_library(pto_core
   robot/configuration_space.cc
   robot/kinematic_chain.cc
   robot/self_collision.cc
+  collision/collision_checker.cc
   collision/collision_world.cc
   collision/fcl_geometry.cc
+  collision/sphere_checker.cc
+  collision/sphere_kernels.cc
+  collision/sphere_model.cc
+  collision/sphere_world.cc
   sensing/ray_cast_observation_model.cc
   sensing/observation_model.cc
   sensing/ray_caster.cc
@@ -40,7 +45,7 @@ target_include_directories(pto_core PUBLIC $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}
 target_include_directories(pto_core SYSTEM PUBLIC ${OMPL_INCLUDE_DIRS})
 target_link_libraries(pto_core
   PUBLIC pto::core_base Eigen3::Eigen ${OMPL_LIBRARIES} Threads::Threads
-  PRIVATE fcl spdlog::spdlog pto::build_flags)
+  PRIVATE fcl spdlog::spdlog hwy::hwy pto::build_flags)
 # URDF parsing (kinematic_chain.cc) only; no urdfdom types in core's headers.
 target_link_libraries(pto_core PRIVATE urdfdom::urdfdom_model)
 if(PTO_WITH_OSMESA)
@@ -54,6 +59,7 @@ endif()
 # PNG writer for test artefacts. Not installed
 # with the client package; nothing in pto_core depends on it.
 add_library(pto_core_testing
+  testing/checker_agreement.cc
   testing/png_writer.cc
   testing/reference_collision.cc
   testing/test_scenes.cc
@@ -82,6 +88,8 @@ if(PTO_BUILD_TESTS)
       robot/kinematic_chain_test.cc
       robot/self_collision_test.cc
       collision/collision_world_test.cc
+      collision/sphere_checker_test.cc
+      collision/sphere_model_test.cc
       sensing/ray_cast_observation_model_test.cc
       sensing/ray_caster_test.cc
       planning/arm_planning_test.cc

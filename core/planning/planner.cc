@@ -7,7 +7,7 @@
 #include "pto/core/robot/arm_model.h"
 #include "pto/core/planning/belief_solver.h"
 #include "pto/core/base/check.h"
-#include "pto/core/collision/collision_world.h"
+#include "pto/core/collision/collision_checker.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/base/errors.h"
 #include "pto/core/sensing/observation_model.h"
@@ -87,7 +87,7 @@ struct Planner::Impl {
       : problem(p),
         options(p.scene().planner),
         space(p.scene().robot, options.cost, p.chain()),
-        collision(p.scene(), p.hypotheses(), p.chain()),
+        collision(makeCollisionChecker(p.scene(), p.hypotheses(), p.chain())),
         roadmap(space),
         solver(roadmap, p.hypotheses(), options.cost.observation),
         sampler(p, space, options.seed) {
@@ -128,7 +128,7 @@ struct Planner::Impl {
     HypothesisSet valid;
     {
       ScopedTimer t(stats.time_collision);
-      valid = collision.stateMask(space, state);
+      valid = collision->stateMask(space, state);
     }
     if (valid.empty()) return -1;
     HypothesisSet goal = problem.goalMaskAt(x, y, yaw) & valid;
@@ -163,7 +163,7 @@ struct Planner::Impl {
     const int id = roadmap.addVertex(owned, valid, std::move(goal), std::move(partition));
     PTO_ASSERT(id == v);
     ScopedTimer t(stats.time_collision);
-    clearances.push_back(collision.stateClearance(space, owned));
+    clearances.push_back(collision->stateClearance(space, owned));
     for (int u : neighbours) connect(u, id);
     return id;
   }
@@ -176,29 +176,31 @@ struct Planner::Impl {
     const bool radius_rule = options.connection == ConnectionRule::kRadius;
     const double limit = radius_rule ? radius(roadmap.vertexCount()) :
                                        std::numeric_limits<double>::infinity();
-    auto check = [&](ConfigurationSpace::Motion& motion, const ConfigurationSpace::State* a,
-                     const ConfigurationSpace::State* b) {
-      return collision.motionMask(space, motion, space.sweepBound(a, b, motion.length()),
-                                  endpoints, options.collision_resolution, &clearances[u],
-                                  &clearances[v]);
+    // The motion from vertex a to vertex b, with each end's clearance on its own side.
+    auto check = [&](ConfigurationSpace::Motion& motion, int a, int b) {
+      const auto* sa = roadmap.vertex(a).state;
+      const auto* sb = roadmap.vertex(b).state;
+      return collision->motionMask(space, motion, space.sweepBound(sa, sb, motion.length()),
+                                   endpoints, options.collision_resolution, &clearances[a],
+                                   &clearances[b]);
     };
     if (space.lowerBound(su, sv) > limit) return;
     if (space.symmetric()) {
       ConfigurationSpace::Motion motion(space, su, sv);
       const double c = motion.length();
       if (c > limit) return;
-      HypothesisSet mask = check(motion, su, sv);
+      HypothesisSet mask = check(motion, u, v);
       if (!mask.empty()) roadmap.addEdge(u, v, c, std::move(mask), true);
       return;
     }
     ConfigurationSpace::Motion forward(space, su, sv);
     if (forward.length() <= limit) {
-      HypothesisSet mask = check(forward, su, sv);
+      HypothesisSet mask = check(forward, u, v);
       if (!mask.empty()) roadmap.addEdge(u, v, forward.length(), std::move(mask), false);
     }
     ConfigurationSpace::Motion backward(space, sv, su);
     if (backward.length() <= limit) {
-      HypothesisSet mask = check(backward, sv, su);
+      HypothesisSet mask = check(backward, v, u);
       if (!mask.empty()) roadmap.addEdge(v, u, backward.length(), std::move(mask), false);
     }
   }
@@ -206,12 +208,12 @@ struct Planner::Impl {
   const Problem& problem;
   const PlannerOptions& options;
   ConfigurationSpace space;
-  CollisionWorld collision;
+  std::unique_ptr<CollisionChecker> collision;  ///< planner option collision_checker
   Roadmap roadmap;
   BeliefSolver solver;
   Sampler sampler;
   std::unique_ptr<ObservationModel> observation;
-  std::vector<CollisionWorld::Clearance> clearances;  ///< per roadmap vertex
+  std::vector<CollisionChecker::Clearance> clearances;  ///< per roadmap vertex
   std::unique_ptr<ArmModel> arm;                      ///< mobile manipulators: camera and body
   std::vector<double> arm_values;                     ///< scratch configuration
   double gamma = 1.0;
@@ -237,7 +239,7 @@ class Planner::Run {
         opt_(m_.options),
         hyps_(planner.problem_->hypotheses()),
         rule_(opt_, [&stop]() { return static_cast<bool>(stop()); }, Clock::now()),
-        shortcutter_(m_.space, m_.collision, hyps_, opt_.collision_resolution),
+        shortcutter_(m_.space, *m_.collision, hyps_, opt_.collision_resolution),
         shortcut_rng_(opt_.seed ^ 0x9e3779b97f4a7c15ULL),
         extractor_(m_.roadmap, m_.solver, hyps_) {}
 
@@ -260,7 +262,7 @@ class Planner::Run {
   /// The start must be free in every hypothesis, or the problem is ill-posed.
   bool startIsFree() {
     m_.space.fromConfiguration(planner_.problem_->scene().start, scratch_);
-    const HypothesisSet free = m_.collision.stateMask(m_.space, scratch_);
+    const HypothesisSet free = m_.collision->stateMask(m_.space, scratch_);
     if (free.count() == hyps_.size()) return true;
     std::string names;
     int listed = 0;
@@ -372,10 +374,10 @@ class Planner::Run {
     s.belief_nodes = m_.solver.beliefs().size();
     s.beliefs_expanded = m_.solver.expandedCount();
     s.observation_edges = m_.solver.observationEdgeCount();
-    s.pose_checks = m_.collision.stats().pose_checks;
-    s.motion_checks = m_.collision.stats().motion_checks;
-    s.distance_queries = m_.collision.stats().distance_queries;
-    s.motions_skipped = m_.collision.stats().motions_skipped;
+    s.pose_checks = m_.collision->stats().pose_checks;
+    s.motion_checks = m_.collision->stats().motion_checks;
+    s.distance_queries = m_.collision->stats().distance_queries;
+    s.motions_skipped = m_.collision->stats().motions_skipped;
     s.renders = m_.observation->renders();
     s.memory_bytes = m_.roadmap.memoryBytes() + m_.solver.memoryBytes();
     s.peak_memory_bytes =
