@@ -27,3 +27,9 @@ endif()
 add_executable(pto-service-bench service_overhead_bench.cc)
 target_compile_definitions(pto-service-bench PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(pto-service-bench PRIVATE pto::server pto::build_flags)
+
+# pto-soak-bench: one server under a long mixed load; resident memory every 10 s, GetJob and
+# improvement delivery latency (issue 17).
+add_executable(pto-soak-bench soak_bench.cc)
+target_compile_definitions(pto-soak-bench PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(pto-soak-bench PRIVATE pto::server pto::build_flags)

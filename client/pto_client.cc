@@ -167,11 +167,19 @@ grpc::Status PtoClient::cancelJob(const std::string& job_id, pto::v1::Job* job,
 }
 
 grpc::Status PtoClient::getJob(const std::string& job_id, pto::v1::Job* job,
-                               std::optional<milliseconds> timeout) {
+                               std::optional<milliseconds> timeout, bool include_tree) {
   pto::v1::JobRequest request;
   request.set_job_id(job_id);
+  if (!include_tree) request.set_include_tree(false);
   return retrying(timeout, [&](grpc::ClientContext& context) {
     return planner_->GetJob(&context, request, job);
+  });
+}
+
+grpc::Status PtoClient::serverInfo(pto::v1::ServerInfo* info, std::optional<milliseconds> timeout) {
+  const pto::v1::GetServerInfoRequest request;
+  return retrying(timeout, [&](grpc::ClientContext& context) {
+    return planner_->GetServerInfo(&context, request, info);
   });
 }
 

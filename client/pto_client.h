@@ -67,8 +67,13 @@ class PtoClient {
                         std::optional<std::chrono::milliseconds> timeout = std::nullopt);
   grpc::Status cancelJob(const std::string& job_id, pto::v1::Job* job,
                          std::optional<std::chrono::milliseconds> timeout = std::nullopt);
+  /// `include_tree` false: the state and statistics without the best tree.
   grpc::Status getJob(const std::string& job_id, pto::v1::Job* job,
-                      std::optional<std::chrono::milliseconds> timeout = std::nullopt);
+                      std::optional<std::chrono::milliseconds> timeout = std::nullopt,
+                      bool include_tree = true);
+  /// The server's version, limits and features (GetServerInfo).
+  grpc::Status serverInfo(pto::v1::ServerInfo* info,
+                          std::optional<std::chrono::milliseconds> timeout = std::nullopt);
   /// Every page, newest first; JOB_STATE_UNSPECIFIED: all states.
   grpc::Status listJobs(pto::v1::JobState state, std::vector<pto::v1::Job>* jobs,
                         std::optional<std::chrono::milliseconds> timeout = std::nullopt);

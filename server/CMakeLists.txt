@@ -9,6 +9,7 @@ add_library(pto_server
   job_stream.cc
   metrics.cc
   plan_request.cc
+  request_limits.cc
   planner_service.cc
   pto_server.cc
   scene_conversion.cc
@@ -20,6 +21,7 @@ add_library(pto_server
   status_mapping.cc
 )
 add_library(pto::server ALIAS pto_server)
+target_compile_definitions(pto_server PRIVATE PTO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(pto_server
   PUBLIC pto::core pto::proto
   PRIVATE OpenSSL::Crypto gRPC::grpc++_reflection httplib::httplib pto::build_flags)

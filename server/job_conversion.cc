@@ -155,6 +155,8 @@ pto::v1::Job jobToProto(const JobSnapshot& s, bool with_best) {
   job.set_submitted_unix_ms(unixMillis(s.submitted));
   job.set_started_unix_ms(unixMillis(s.started));
   job.set_finished_unix_ms(unixMillis(s.finished));
+  job.set_time_budget(s.time_budget);
+  job.set_tree_dropped(s.tree_dropped);
   *job.mutable_progress() = progressToProto(s.progress);
   if (with_best && s.best) *job.mutable_best() = improvementToProto(s);
   if (isFinal(s.state)) {

@@ -7,6 +7,7 @@
 
 #include "pto/core/base/check.h"
 #include "pto/core/base/log.h"
+#include "pto/server/request_limits.h"
 
 namespace pto::server {
 
@@ -24,6 +25,13 @@ const char* toString(JobState state) {
       return "failed";
   }
   return "unknown";
+}
+
+double plannableSeconds(std::chrono::system_clock::time_point deadline) {
+  const double left =
+      std::chrono::duration<double>(deadline - std::chrono::system_clock::now()).count();
+  // A quarter of the time, at most kFinalMessageSeconds, is left for the final message.
+  return left - std::min(kFinalMessageSeconds, 0.25 * left);
 }
 
 bool isFinal(JobState s) {
@@ -61,7 +69,7 @@ std::string number(double v) {
 }  // namespace
 
 Job::Job(std::string id, JobMetadata meta, std::shared_ptr<const core::Problem> problem)
-    : id_(std::move(id)), problem_(std::move(problem)) {
+    : id_(std::move(id)), problem_(std::move(problem)), deadline_(meta.deadline) {
   snapshot_.id = id_;
   snapshot_.meta = std::move(meta);
   snapshot_.submitted = std::chrono::system_clock::now();
@@ -93,6 +101,7 @@ void Job::cancel(std::string reason) {
   if (was_queued) {
     // Not started: it ends here; the worker that pops it skips it.
     update([](JobSnapshot& s) {
+      if (s.state != JobState::kQueued) return;  // timed out in the queue meanwhile
       s.state = JobState::kCancelled;
       s.finished = std::chrono::system_clock::now();
     });
@@ -127,6 +136,7 @@ void Job::update(F&& change) {
 JobManager::JobManager(Options options) : options_(options) {
   const int n = options_.workers > 0 ? options_.workers : 1;
   for (int i = 0; i < n; ++i) workers_.emplace_back([this] { workerLoop(); });
+  deadline_thread_ = std::thread([this] { deadlineLoop(); });
 }
 
 JobManager::~JobManager() { shutdown(std::chrono::milliseconds(0)); }
@@ -142,7 +152,7 @@ std::shared_ptr<Job> JobManager::submit(std::shared_ptr<const core::Problem> pro
     std::snprintf(id, sizeof(id), "job-%llu-%08llx", static_cast<unsigned long long>(next_id_++),
                   static_cast<unsigned long long>(rng() & 0xffffffffULL));
     std::string line = "event=job_submitted job=" + std::string(id);
-    if (!meta.label.empty()) line += " label=" + logValue(meta.label);
+    if (!meta.label.empty()) line += " label=" + logValue(clipped(meta.label));
     if (!meta.scene_id.empty()) {
       line += " scene=" + logValue(meta.scene_id) + " version=" + std::to_string(meta.scene_version);
     }
@@ -151,6 +161,7 @@ std::shared_ptr<Job> JobManager::submit(std::shared_ptr<const core::Problem> pro
     jobs_.emplace(job->id(), job);
     queue_.push_back(job);
     work_.notify_one();
+    deadlines_.notify_one();
     core::log::info(line);
   }
   return job;
@@ -232,9 +243,83 @@ void JobManager::shutdown(std::chrono::milliseconds grace) {
     stopping_ = true;
   }
   work_.notify_all();
+  deadlines_.notify_all();
   for (auto& w : workers_) {
     if (w.joinable()) w.join();
   }
+  if (deadline_thread_.joinable()) deadline_thread_.join();
+}
+
+std::size_t JobManager::queuePosition(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (std::size_t i = 0; i < queue_.size(); ++i) {
+    if (queue_[i]->id() == id) return i + 1;
+  }
+  return 0;
+}
+
+void JobManager::deadlineLoop() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!stopping_) {
+    const auto now = std::chrono::system_clock::now();
+    auto next = std::chrono::system_clock::time_point::max();
+    std::vector<std::shared_ptr<Job>> expired;
+    for (auto it = queue_.begin(); it != queue_.end();) {
+      const auto& deadline = (*it)->deadline_;
+      if (deadline && !(*it)->cancelRequested() && *deadline - now <= kQueuedExpiry) {
+        expired.push_back(*it);
+        it = queue_.erase(it);
+        continue;
+      }
+      if (deadline) next = std::min(next, *deadline - kQueuedExpiry);
+      ++it;
+    }
+    if (!expired.empty()) {
+      lock.unlock();
+      for (const auto& job : expired) {
+        timeOut(*job, "the call's deadline came while the job waited in the queue");
+        finished(job);
+      }
+      lock.lock();
+      continue;
+    }
+    if (next == std::chrono::system_clock::time_point::max()) {
+      deadlines_.wait(lock);
+    } else {
+      deadlines_.wait_until(lock, next);
+    }
+  }
+}
+
+void JobManager::timeOut(Job& job, const std::string& why) {
+  core::PlanResult result;
+  result.status = core::PlanStatus::kNoSolution;
+  result.termination = core::Termination::kTimeBudget;
+  result.message = why;
+  const core::HypothesisSpace& hypotheses = job.problem_->hypotheses();
+  for (int h = 0; h < hypotheses.size(); ++h) result.unsolved.push_back(hypotheses.name(h));
+  job.update([&](JobSnapshot& s) {
+    if (isFinal(s.state)) return;
+    s.meta.server_limited_time = true;
+    s.result = std::move(result);
+    s.state = JobState::kDone;
+    s.finished = std::chrono::system_clock::now();
+  });
+}
+
+bool JobManager::fitToDeadline(Job& job, core::Planner& planner) {
+  double budget = job.problem_->scene().planner.time_budget;
+  if (job.deadline_) {
+    const double plannable = plannableSeconds(*job.deadline_);
+    if (plannable < kMinPlanningSeconds) return false;
+    if (budget <= 0.0 || budget > plannable) {
+      budget = plannable;
+      planner.limitTimeBudget(budget);
+      job.update([](JobSnapshot& s) { s.meta.server_limited_time = true; });
+    }
+  }
+  job.update([&](JobSnapshot& s) { s.time_budget = budget; });
+  return true;
 }
 
 void JobManager::workerLoop() {
@@ -262,8 +347,10 @@ void JobManager::finished(const std::shared_ptr<Job>& job) {
   PTO_ASSERT(isFinal(s.state));
   std::string line = "event=job_finished job=" + s.id + " state=" + toString(s.state);
   if (s.result) {
-    line += std::string(" status=") + core::toString(s.result->status) +
-            " termination=" + core::toString(s.result->termination) +
+    // A cancelled job's planner result says what its tree was, not how the job ended: the
+    // status is the planner's only for a job done by itself.
+    if (s.state == JobState::kDone) line += std::string(" status=") + core::toString(s.result->status);
+    line += std::string(" termination=") + core::toString(s.result->termination) +
             " expected_cost=" + number(s.progress.best_cost) +
             " solved=" + number(s.progress.best_solved_probability);
   }
@@ -275,12 +362,67 @@ void JobManager::finished(const std::shared_ptr<Job>& job) {
     core::log::info(line);
   }
   if (options_.on_finished) options_.on_finished(s);
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::shared_ptr<Job>> drop;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    drop = trimHistory(job);
+  }
+  // Outside the lock: updating a job calls its listeners.
+  for (const auto& old : drop) {
+    old->update([](JobSnapshot& snapshot) {
+      snapshot.best.reset();
+      snapshot.tree_dropped = true;
+    });
+  }
+}
+
+std::vector<std::shared_ptr<Job>> JobManager::trimHistory(const std::shared_ptr<Job>& job) {
+  std::vector<std::shared_ptr<Job>> drop;
   finished_order_.push_back(job->id());
   while (finished_order_.size() > options_.max_finished) {
     jobs_.erase(finished_order_.front());
     finished_order_.pop_front();
   }
+  const JobSnapshot s = job->snapshot();
+  if (s.best) {
+    const std::size_t bytes = approximateBytes(*s.best);
+    kept_trees_.emplace_back(job, bytes);
+    kept_tree_bytes_ += bytes;
+  }
+  const std::size_t limit = options_.max_finished_tree_bytes;
+  while (limit > 0 && kept_tree_bytes_ > limit && !kept_trees_.empty()) {
+    auto [oldest, bytes] = std::move(kept_trees_.front());
+    kept_trees_.pop_front();
+    kept_tree_bytes_ -= bytes;
+    drop.push_back(std::move(oldest));
+  }
+  // Records that left the history release their trees' accounting too.
+  while (!kept_trees_.empty() && jobs_.count(kept_trees_.front().first->id()) == 0) {
+    kept_tree_bytes_ -= kept_trees_.front().second;
+    kept_trees_.pop_front();
+  }
+  return drop;
+}
+
+std::size_t approximateBytes(const core::PathTree& tree) {
+  const auto configurations = [](const std::vector<core::Configuration>& list) {
+    std::size_t bytes = list.capacity() * sizeof(core::Configuration);
+    for (const core::Configuration& q : list) bytes += q.capacity() * sizeof(double);
+    return bytes;
+  };
+  std::size_t bytes = sizeof(tree) + tree.priors.capacity() * sizeof(double);
+  for (const std::string& name : tree.hypothesis_names) bytes += sizeof(name) + name.capacity();
+  for (const core::PathTreeNode& node : tree.nodes) {
+    bytes += sizeof(node) + node.belief.capacity() * sizeof(int) +
+             node.children.capacity() * sizeof(int) + configurations(node.path);
+    for (const core::ObservedState& o : node.outcome) {
+      bytes += sizeof(o) + o.object.capacity() + o.state.capacity();
+    }
+  }
+  for (const core::HypothesisTrajectory& t : tree.trajectories) {
+    bytes += sizeof(t) + t.name.capacity() + configurations(t.waypoints);
+  }
+  return bytes;
 }
 
 void JobManager::run(const std::shared_ptr<Job>& job) {
@@ -293,6 +435,10 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
   core::log::info("event=job_started job=" + job->id());
   try {
     core::Planner planner(job->problem_);
+    if (!fitToDeadline(*job, planner)) {
+      timeOut(*job, "the call's deadline left no time to plan when the job started");
+      return;
+    }
     auto last_progress = std::chrono::steady_clock::now() - options_.progress_interval;
     planner.onImprovement([&](const core::PathTree& tree, const core::PlannerStats& stats) {
       auto best = std::make_shared<const core::PathTree>(tree);

@@ -34,7 +34,27 @@ struct JobMetadata {
   bool server_limited_time = false;
   bool server_limited_graph = false;
   bool server_limited_memory = false;
+  /// The deadline of the Plan call that owns the job, if any: the worker fits the time budget to
+  /// it when the job starts, and a job still queued when it comes too close ends TIMED_OUT.
+  std::optional<std::chrono::system_clock::time_point> deadline;
 };
+
+/// How long the final message may take to reach the client, at most: a job running to a call's
+/// deadline stops planning this long before it (or a quarter of the time left, if less).
+inline constexpr double kFinalMessageSeconds = 0.25;
+
+/// Seconds a job may plan from now and still send its final message before `deadline`.
+[[nodiscard]] double plannableSeconds(std::chrono::system_clock::time_point deadline);
+
+/// Approximate heap bytes of a path tree (its nodes, paths, trajectories and names).
+[[nodiscard]] std::size_t approximateBytes(const core::PathTree& tree);
+
+/// A job that reaches a worker with less plannable time than this before its call's deadline
+/// ends TIMED_OUT at once, without planning.
+inline constexpr double kMinPlanningSeconds = 0.1;
+/// A job still queued this close to its call's deadline ends TIMED_OUT, so that its final
+/// message reaches the client before the deadline.
+inline constexpr std::chrono::milliseconds kQueuedExpiry{200};
 
 [[nodiscard]] const char* toString(JobState state);
 /// Done, cancelled or failed: the job will not change again.
@@ -50,11 +70,16 @@ struct JobSnapshot {
   std::uint64_t improvements = 0;
   core::PlannerStats progress;
   std::shared_ptr<const core::PathTree> best;  ///< the best tree so far, if any
+  /// A finished job whose best tree the history dropped to stay within its memory bound.
+  bool tree_dropped = false;
   double best_elapsed = 0.0;                   ///< planner time at which `best` was found
   std::chrono::system_clock::time_point best_found;  ///< wall-clock time of the same
   std::optional<core::PlanResult> result;      ///< set once the job has finished (without tree)
   std::string message;                         ///< why it failed or was cancelled
   std::chrono::system_clock::time_point submitted, started, finished;
+  /// The time budget the planner got when the job started, after the server's cap and the
+  /// call's deadline; 0 for no limit (or a job that never started).
+  double time_budget = 0.0;
 
   /// Wall time from start to finish, seconds; 0 for a job that never started.
   [[nodiscard]] double runSeconds() const {
@@ -95,6 +120,7 @@ class Job {
 
   const std::string id_;
   const std::shared_ptr<const core::Problem> problem_;
+  const std::optional<std::chrono::system_clock::time_point> deadline_;
   std::atomic<bool> cancel_{false};
   mutable std::mutex mutex_;
   mutable std::condition_variable changed_;
@@ -112,6 +138,10 @@ class JobManager {
     int workers = 2;
     std::size_t max_queued = 64;
     std::size_t max_finished = 1000;
+    /// Finished jobs' best trees kept, in all, bytes (0: no bound). Past it the trees of the oldest
+    /// finished jobs are dropped first (their records stay, with `tree_dropped`); past
+    /// max_finished the oldest records go too.
+    std::size_t max_finished_tree_bytes = std::size_t{256} << 20;
     /// Progress listeners are called at most this often per job (improvements always).
     std::chrono::milliseconds progress_interval{200};
     /// Called once per job as it reaches a final state, on the thread that finished it (a worker,
@@ -147,23 +177,39 @@ class JobManager {
   [[nodiscard]] bool accepting() const;
   [[nodiscard]] std::size_t queued() const;
   [[nodiscard]] std::size_t running() const;
+  /// 1 for the next job to start, 2 for the one after it, ...; 0 when `id` is not queued.
+  [[nodiscard]] std::size_t queuePosition(const std::string& id) const;
 
  private:
   void workerLoop();
   void run(const std::shared_ptr<Job>& job);
   void finished(const std::shared_ptr<Job>& job);
+  /// Adds `job` to the history and bounds it by count and by the memory of the trees it keeps
+  /// (mutex_ held); returns the jobs whose trees are to be dropped.
+  std::vector<std::shared_ptr<Job>> trimHistory(const std::shared_ptr<Job>& job);
+  /// Runs on its own thread: ends queued jobs whose call's deadline has come too close.
+  void deadlineLoop();
+  /// Ends a job that never planned as TIMED_OUT (done, stopped by the server's time limit).
+  static void timeOut(Job& job, const std::string& why);
+  /// The planner's time budget for a job starting now; false when its deadline leaves too little.
+  static bool fitToDeadline(Job& job, core::Planner& planner);
 
   const Options options_;
   mutable std::mutex mutex_;
   std::condition_variable work_;
+  std::condition_variable deadlines_;  ///< wakes deadlineLoop: a new job, or stopping
   std::deque<std::shared_ptr<Job>> queue_;
   std::map<std::string, std::shared_ptr<Job>> jobs_;
   std::deque<std::string> finished_order_;
+  /// Finished jobs still holding their trees, oldest first, with the trees' approximate bytes.
+  std::deque<std::pair<std::shared_ptr<Job>, std::size_t>> kept_trees_;
+  std::size_t kept_tree_bytes_ = 0;
   std::size_t running_ = 0;
   bool stopping_ = false;
   bool accepting_ = true;
   std::uint64_t next_id_ = 1;
   std::vector<std::thread> workers_;
+  std::thread deadline_thread_;
 };
 
 }  // namespace pto::server

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -142,6 +143,40 @@ TEST(JobManager, ShutdownCancelsRunningJobsAfterTheGracePeriod) {
   EXPECT_EQ(endless->snapshot().message, "the server is shutting down");
   EXPECT_EQ(quick->snapshot().state, JobState::kDone);
   EXPECT_EQ(manager->submit(endlessProblem()), nullptr);  // no longer accepting
+}
+
+TEST(JobManager, TheHistoryDropsTheOldestFinishedJobsTreesPastItsMemoryBound) {
+  // Room for about two doors trees: the third finished job's tree pushes the first one's out.
+  const auto problem = sceneProblem("doors.json", 0.0, 300);
+  std::size_t tree_bytes = 0;
+  {
+    JobManager probe(JobManager::Options{});
+    auto job = probe.submit(problem);
+    ASSERT_TRUE(job->waitFinished(milliseconds(60000)));
+    ASSERT_TRUE(job->snapshot().best);
+    tree_bytes = approximateBytes(*job->snapshot().best);
+  }
+  ASSERT_GT(tree_bytes, 1000u);
+  JobManager::Options options;
+  options.workers = 1;
+  options.max_finished_tree_bytes = tree_bytes * 5 / 2;
+  JobManager manager(options);
+  std::vector<std::shared_ptr<Job>> jobs;
+  for (int i = 0; i < 4; ++i) {
+    jobs.push_back(manager.submit(problem));
+    ASSERT_TRUE(jobs.back()->waitFinished(milliseconds(60000)));
+  }
+  // finished() runs just after the final state: wait until the fourth has been accounted.
+  for (int i = 0; i < 1000 && jobs[1]->snapshot().best; ++i) std::this_thread::sleep_for(milliseconds(5));
+  EXPECT_FALSE(jobs[0]->snapshot().best);
+  EXPECT_TRUE(jobs[0]->snapshot().tree_dropped);
+  EXPECT_FALSE(jobs[1]->snapshot().best);
+  EXPECT_TRUE(jobs[2]->snapshot().best);
+  EXPECT_TRUE(jobs[3]->snapshot().best);
+  EXPECT_FALSE(jobs[3]->snapshot().tree_dropped);
+  // The records stay, with their results.
+  EXPECT_EQ(manager.find(jobs[0]->id()), jobs[0]);
+  EXPECT_TRUE(jobs[0]->snapshot().result);
 }
 
 }  // namespace

@@ -51,7 +51,9 @@ void JobStream::pump() {
   message_.Clear();
   message_.set_job_id(snapshot.id);
   const auto now = std::chrono::steady_clock::now();
-  if (snapshot.best && snapshot.improvements > sent_improvements_) {
+  if (stateMessage(snapshot)) {
+    sending_ = Sent::kState;
+  } else if (snapshot.best && snapshot.improvements > sent_improvements_) {
     *message_.mutable_improvement() = improvementToProto(snapshot);
     sent_improvements_ = snapshot.improvements;
     sent_sequence_ = snapshot.sequence;
@@ -81,6 +83,17 @@ void JobStream::pump() {
   in_flight_ = true;
   lock.unlock();
   StartWrite(&message_);
+}
+
+bool JobStream::stateMessage(const JobSnapshot& snapshot) {
+  const bool queued = snapshot.state == JobState::kQueued;
+  if (state_sent_ && (running_sent_ || queued || isFinal(snapshot.state))) return false;
+  pto::v1::PlanState& state = *message_.mutable_state();
+  state.set_state(jobStateToProto(snapshot.state));
+  if (queued) state.set_queue_position(static_cast<std::uint32_t>(jobs_.queuePosition(snapshot.id)));
+  if (!queued) running_sent_ = true;
+  state_sent_ = true;
+  return true;
 }
 
 void JobStream::OnWriteDone(bool ok) {

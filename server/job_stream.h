@@ -3,7 +3,8 @@
 // One server stream of a job's updates (Plan and WatchJob): a ServerWriteReactor fed by the job's
 // listener.
 //
-// The stream never queues: it keeps one write in flight, and when that write completes it sends
+// The first message is the job's state (PlanState: queued with its position, running, ...), sent
+// at once; another follows when a queued job starts. Then the stream never queues: it keeps one write in flight, and when that write completes it sends
 // whatever is newest — the latest better tree if one arrived since the last sent, else the final
 // message once the job has finished, else fresh progress (at most one per progress_interval). A
 // slow or stalled client therefore only ever skips intermediate trees and progress, and the
@@ -59,11 +60,14 @@ class JobStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
     int active = 0;               ///< listener calls in progress
     bool done = false;
   };
-  enum class Sent { kNothing, kProgress, kImprovement, kFinal };
+  enum class Sent { kNothing, kState, kProgress, kImprovement, kFinal };
 
   ~JobStream() override = default;
   /// Sends the newest update, or finishes, unless a write is in flight.
   void pump();
+  /// Fills message_ with the job's state when the stream owes one (its first message, and the
+  /// job leaving the queue); false when it owes none.
+  bool stateMessage(const JobSnapshot& snapshot);
   /// For a stream that owns its job: cancels it, naming the deadline or the client.
   void cancelOwnedJob();
 
@@ -79,6 +83,8 @@ class JobStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
   bool finishing_ = false;      // Finish called (or about to be)
   bool cancelled_ = false;      // the call is cancelled or broken
   bool final_sent_ = false;
+  bool state_sent_ = false;     // the first message (PlanState) has gone
+  bool running_sent_ = false;   // a PlanState after the job left the queue has gone
   Sent sending_ = Sent::kNothing;
   std::uint64_t sent_improvements_ = 0;
   std::uint64_t sent_sequence_ = 0;

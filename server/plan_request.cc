@@ -12,6 +12,8 @@
 #include <google/protobuf/message.h>
 
 #include "pto/core/base/errors.h"
+#include "pto/core/world/scene_validator.h"
+#include "pto/server/request_limits.h"
 #include "pto/server/scene_conversion.h"
 #include "pto/server/status_mapping.h"
 
@@ -73,9 +75,9 @@ double parseDouble(const std::string& text, const std::string& field) {
   char* end = nullptr;
   const double value = t.empty() ? 0.0 : std::strtod(t.c_str(), &end);
   if (t.empty() || end != t.c_str() + t.size()) {
-    throw core::InvalidInputError(field, "not a number: '" + text + "'");
+    throw core::InvalidInputError(field, "not a number: '" + clipped(text) + "'");
   }
-  if (!std::isfinite(value)) throw core::InvalidInputError(field, "must be finite, got " + text);
+  if (!std::isfinite(value)) throw core::InvalidInputError(field, "must be finite, got " + clipped(text));
   return value;
 }
 
@@ -85,10 +87,10 @@ Int parseInteger(const std::string& text, const std::string& field) {
   Int value{};
   const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), value);
   if (t.empty() || ec == std::errc::invalid_argument || ptr != t.data() + t.size()) {
-    throw core::InvalidInputError(field, "not an integer: '" + text + "'");
+    throw core::InvalidInputError(field, "not an integer: '" + clipped(text) + "'");
   }
   if (ec == std::errc::result_out_of_range) {
-    throw core::InvalidInputError(field, "out of range: " + text);
+    throw core::InvalidInputError(field, "out of range: " + clipped(text));
   }
   return value;
 }
@@ -97,7 +99,7 @@ bool parseBool(const std::string& text, const std::string& field) {
   const std::string t = lower(trimmed(text));
   if (t == "true" || t == "1") return true;
   if (t == "false" || t == "0") return false;
-  throw core::InvalidInputError(field, "expected true or false, got '" + text + "'");
+  throw core::InvalidInputError(field, "expected true or false, got '" + clipped(text) + "'");
 }
 
 const pb::EnumValueDescriptor* parseEnum(const pb::EnumDescriptor* type, const std::string& text,
@@ -110,7 +112,7 @@ const pb::EnumValueDescriptor* parseEnum(const pb::EnumDescriptor* type, const s
     if (lower(value->name()) == t) return value;
     names += (names.empty() ? "" : ", ") + value->name();
   }
-  throw core::InvalidInputError(field, "unknown value '" + text + "'; expected one of " + names);
+  throw core::InvalidInputError(field, "unknown value '" + clipped(text) + "'; expected one of " + names);
 }
 
 void setScalar(pb::Message& message, const pb::FieldDescriptor* field, const std::string& text,
@@ -189,14 +191,10 @@ std::vector<std::string> overriddenOptions(const pto::v1::PlanOverrides& o) {
   return names;
 }
 
+// Every override field sets the option of the same name; the options are validated afterwards
+// with the scene, by the one set of rules in core (scene_validator), whichever way they were set.
 void applyOverrides(const pto::v1::PlanOverrides& o, pto::v1::PlannerOptions& options) {
-  if (o.has_time_budget()) {
-    if (!std::isfinite(o.time_budget()) || o.time_budget() <= 0.0) {
-      throw core::InvalidInputError("overrides.time_budget",
-                                    "must be a finite number of seconds > 0");
-    }
-    options.set_time_budget(o.time_budget());
-  }
+  if (o.has_time_budget()) options.set_time_budget(o.time_budget());
   if (o.has_max_iterations()) options.set_max_iterations(o.max_iterations());
   if (o.has_seed()) options.set_seed(o.seed());
   if (o.has_sampler()) *options.mutable_sampler() = o.sampler();
@@ -211,6 +209,105 @@ bool capAt(std::uint64_t limit, std::uint64_t& value) {
   if (limit == 0 || (value != 0 && value <= limit)) return false;
   value = limit;
   return true;
+}
+
+// The request's own strings: label and parameters, within their limits.
+void checkRequestStrings(const pto::v1::PlanRequest& request) {
+  checkLength("label", request.label(), limits::kMaxLabelLength);
+  if (request.parameters().size() > limits::kMaxParameters) {
+    throw core::InvalidInputError("parameters", "at most " + std::to_string(limits::kMaxParameters) +
+                                                    " entries, got " +
+                                                    std::to_string(request.parameters().size()));
+  }
+  for (const auto& [key, value] : request.parameters()) {
+    checkLength("parameters", key, limits::kMaxParameterKeyLength);
+    checkLength("parameters." + key, value, limits::kMaxParameterValueLength);
+  }
+}
+
+// The scene the request names, with what the job records of it; `prefix` goes before the
+// scene's own field paths in errors.
+struct SourceScene {
+  pto::v1::Scene scene;
+  JobMetadata meta;
+  std::string prefix;
+};
+
+grpc::Status loadStoredScene(const pto::v1::SceneRef& ref, const SceneRegistry& registry,
+                             SourceScene& out) {
+  using grpc::StatusCode;
+  if (ref.scene_id().empty()) return {StatusCode::INVALID_ARGUMENT, "stored.scene_id: is required"};
+  if (ref.version() < 0) {
+    return {StatusCode::INVALID_ARGUMENT,
+            "stored.version: must be >= 0 (0: the latest), got " + std::to_string(ref.version())};
+  }
+  std::optional<std::int64_t> version;
+  if (ref.version() != 0) version = ref.version();
+  auto stored = registry.get(ref.scene_id(), version);
+  if (!stored) {
+    RegistryError error = stored.error();
+    error.field = "stored." + (error.field.empty() ? std::string("scene_id") : error.field);
+    return toGrpcStatus(error);
+  }
+  out.scene = *stored.value().scene;
+  out.meta.scene_id = stored.value().record.id;
+  out.meta.scene_version = stored.value().record.version;
+  out.prefix = "stored scene '" + out.meta.scene_id + "' version " +
+               std::to_string(out.meta.scene_version) + " no longer validates: ";
+  return grpc::Status::OK;
+}
+
+grpc::Status loadScene(const pto::v1::PlanRequest& request, const SceneRegistry& registry,
+                       SourceScene& out) {
+  switch (request.scene_source_case()) {
+    case pto::v1::PlanRequest::kStored:
+      return loadStoredScene(request.stored(), registry, out);
+    case pto::v1::PlanRequest::kInlineScene:
+      out.scene = request.inline_scene();
+      out.prefix = "inline_scene.";
+      return grpc::Status::OK;
+    case pto::v1::PlanRequest::SCENE_SOURCE_NOT_SET:
+      break;
+  }
+  return {grpc::StatusCode::INVALID_ARGUMENT,
+          "scene_source: a stored scene (stored.scene_id) or an inline scene (inline_scene) "
+          "is required"};
+}
+
+// A scene validation error as the request's field: a planner option the request set is named
+// where the request set it (overrides.<option>, else parameters.<option>), anything else in the
+// scene. A stored scene that no longer validates is FAILED_PRECONDITION.
+grpc::Status sceneErrorStatus(const core::InvalidInputError& e, const pto::v1::PlanRequest& request,
+                              const std::string& prefix) {
+  using grpc::StatusCode;
+  const std::string& field = e.field();
+  const std::string message = std::string(e.what()).substr(field.size());  // ": ..."
+  if (field.rfind(kPlannerPrefix, 0) == 0) {
+    const std::string option = field.substr(kPlannerPrefix.size());
+    const std::string name = head(option);
+    const std::vector<std::string> overridden = overriddenOptions(request.overrides());
+    if (std::find(overridden.begin(), overridden.end(), name) != overridden.end()) {
+      return {StatusCode::INVALID_ARGUMENT, "overrides." + option + message};
+    }
+    for (const auto& [key, value] : request.parameters()) {
+      if (head(key) == name) return {StatusCode::INVALID_ARGUMENT, "parameters." + option + message};
+    }
+  }
+  if (request.has_stored()) return {StatusCode::FAILED_PRECONDITION, prefix + e.what()};
+  return {StatusCode::INVALID_ARGUMENT,
+          field.empty() ? "inline_scene" + message : prefix + e.what()};
+}
+
+// The server's per-job limits lower what the (validated) options ask; a deadline is fitted
+// when the job starts (JobManager).
+void applyServerLimits(const JobLimits& limits, core::PlannerOptions& options, JobMetadata& meta) {
+  if (limits.max_seconds > 0.0 &&
+      (options.time_budget <= 0.0 || options.time_budget > limits.max_seconds)) {
+    options.time_budget = limits.max_seconds;
+    meta.server_limited_time = true;
+  }
+  meta.server_limited_graph = capAt(limits.max_vertices, options.max_vertices);
+  meta.server_limited_memory = capAt(limits.max_memory_mb, options.max_memory_mb);
 }
 
 }  // namespace
@@ -246,111 +343,37 @@ grpc::Status resolvePlanRequest(const pto::v1::PlanRequest& request,
                                 const SceneRegistry& registry, const JobLimits& limits,
                                 std::optional<std::chrono::system_clock::time_point> deadline,
                                 ResolvedPlan& out) {
-  using grpc::StatusCode;
-  pto::v1::Scene scene;
-  JobMetadata meta;
-  meta.label = request.label();
-  std::string scene_prefix;
-  switch (request.scene_source_case()) {
-    case pto::v1::PlanRequest::kStored: {
-      const pto::v1::SceneRef& ref = request.stored();
-      if (ref.scene_id().empty()) {
-        return {StatusCode::INVALID_ARGUMENT, "stored.scene_id: is required"};
-      }
-      if (ref.version() < 0) {
-        return {StatusCode::INVALID_ARGUMENT,
-                "stored.version: must be >= 0 (0: the latest), got " +
-                    std::to_string(ref.version())};
-      }
-      std::optional<std::int64_t> version;
-      if (ref.version() != 0) version = ref.version();
-      auto stored = registry.get(ref.scene_id(), version);
-      if (!stored) {
-        RegistryError error = stored.error();
-        error.field = "stored." + (error.field.empty() ? std::string("scene_id") : error.field);
-        return toGrpcStatus(error);
-      }
-      scene = *stored.value().scene;
-      meta.scene_id = stored.value().record.id;
-      meta.scene_version = stored.value().record.version;
-      scene_prefix = "stored scene '" + meta.scene_id + "' version " +
-                     std::to_string(meta.scene_version) + " no longer validates: ";
-      break;
-    }
-    case pto::v1::PlanRequest::kInlineScene:
-      scene = request.inline_scene();
-      scene_prefix = "inline_scene.";
-      break;
-    case pto::v1::PlanRequest::SCENE_SOURCE_NOT_SET:
-      return {StatusCode::INVALID_ARGUMENT,
-              "scene_source: a stored scene (stored.scene_id) or an inline scene (inline_scene) "
-              "is required"};
+  if (deadline && plannableSeconds(*deadline) <= 0.0) {
+    return {grpc::StatusCode::DEADLINE_EXCEEDED, "the call's deadline leaves no time to plan"};
   }
-
-  const std::vector<std::string> overridden = overriddenOptions(request.overrides());
-  pto::v1::PlannerOptions& options = *scene.mutable_planner();
+  SourceScene source;
+  grpc::Status status = loadScene(request, registry, source);
+  if (!status.ok()) return status;
+  source.meta.label = request.label();
+  source.meta.deadline = deadline;
   try {
+    checkRequestStrings(request);
     // Sorted keys: with several bad parameters, the error names the same one every time.
     std::vector<std::pair<std::string, std::string>> parameters(request.parameters().begin(),
                                                                 request.parameters().end());
     std::sort(parameters.begin(), parameters.end());
+    pto::v1::PlannerOptions& options = *source.scene.mutable_planner();
     for (const auto& [key, value] : parameters) applyPlannerParameter(key, value, options);
     applyOverrides(request.overrides(), options);
   } catch (const core::InvalidInputError& e) {
-    return {StatusCode::INVALID_ARGUMENT, e.what()};
+    return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
   }
-
-  // The server's limits, then the deadline; they only ever lower what was asked.
-  double budget = options.has_time_budget() ? options.time_budget() : core::PlannerOptions{}.time_budget;
-  if (limits.max_seconds > 0.0 && (budget <= 0.0 || budget > limits.max_seconds)) {
-    budget = limits.max_seconds;
-    meta.server_limited_time = true;
-  }
-  if (deadline) {
-    const double left =
-        std::chrono::duration<double>(*deadline - std::chrono::system_clock::now()).count();
-    // Leave a quarter of the time, at most 250 ms, for the final message.
-    const double usable = left - std::min(0.25, 0.25 * left);
-    if (usable <= 0.0) {
-      return {StatusCode::DEADLINE_EXCEEDED, "the call's deadline leaves no time to plan"};
-    }
-    if (budget <= 0.0 || budget > usable) {
-      budget = usable;
-      meta.server_limited_time = true;
-    }
-  }
-  options.set_time_budget(budget);
-  std::uint64_t vertices = options.max_vertices();
-  meta.server_limited_graph = capAt(limits.max_vertices, vertices);
-  options.set_max_vertices(vertices);
-  std::uint64_t memory = options.max_memory_mb();
-  meta.server_limited_memory = capAt(limits.max_memory_mb, memory);
-  options.set_max_memory_mb(memory);
-
   try {
-    out.problem = core::Problem::create(sceneFromProto(scene));
+    // Validated as asked, before any server limit could hide a bad value (a negative budget
+    // would otherwise become the server's limit).
+    core::Scene scene = sceneFromProto(source.scene);
+    core::validateScene(scene);
+    applyServerLimits(limits, scene.planner, source.meta);
+    out.problem = core::Problem::create(std::move(scene));
   } catch (const core::InvalidInputError& e) {
-    const std::string& field = e.field();
-    const std::string message = std::string(e.what()).substr(field.size());  // ": ..."
-    if (field.rfind(kPlannerPrefix, 0) == 0) {
-      const std::string option = field.substr(kPlannerPrefix.size());
-      const std::string name = head(option);
-      if (std::find(overridden.begin(), overridden.end(), name) != overridden.end()) {
-        return {StatusCode::INVALID_ARGUMENT, "overrides." + option + message};
-      }
-      for (const auto& [key, value] : request.parameters()) {
-        if (head(key) == name) {
-          return {StatusCode::INVALID_ARGUMENT, "parameters." + option + message};
-        }
-      }
-    }
-    if (request.has_stored()) {
-      return {StatusCode::FAILED_PRECONDITION, scene_prefix + e.what()};
-    }
-    return {StatusCode::INVALID_ARGUMENT,
-            field.empty() ? "inline_scene" + message : scene_prefix + e.what()};
+    return sceneErrorStatus(e, request, source.prefix);
   }
-  out.meta = std::move(meta);
+  out.meta = std::move(source.meta);
   return grpc::Status::OK;
 }
 

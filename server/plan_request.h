@@ -5,10 +5,13 @@
 // deadline.
 //
 // Order: the scene's own planner options, then `parameters`, then `overrides` (so an override
-// wins over a parameter of the same name), then the server's limits, which only ever lower a
-// budget: a time budget of 0 ("no limit") or above the limit becomes the limit, and the same for
-// the vertex and memory limits. A deadline on the call lowers the time budget further, leaving a
-// margin for the final message to reach the client in time.
+// wins over a parameter of the same name). The options are then validated with the scene by
+// core's one set of rules, however they were set (a negative time budget is INVALID_ARGUMENT
+// naming inline_scene.planner.time_budget, parameters.time_budget or overrides.time_budget).
+// Then the server's limits, which only ever lower a budget: a time budget of 0 ("no limit") or
+// above the limit becomes the limit, and the same for the vertex and memory limits. A deadline
+// on the call is recorded with the job; its worker fits the time budget to it when the job
+// starts (plannableSeconds), leaving a margin for the final message to reach the client.
 //
 // `parameters` keys are PlannerOptions field names in the scene schema (proto/pto/v1/scene.proto),
 // nested ones with a dot ("sampler.camera", "cost.observation"); values are text: numbers,

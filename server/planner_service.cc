@@ -1,7 +1,7 @@
 #include "pto/server/planner_service.h"
 
+#include <algorithm>
 #include <charconv>
-#include <exception>
 #include <string>
 
 #include "pto/core/base/errors.h"
@@ -9,12 +9,20 @@
 #include "pto/server/job_conversion.h"
 #include "pto/server/job_stream.h"
 #include "pto/server/metrics.h"
+#include "pto/server/request_limits.h"
+#include "pto/server/status_mapping.h"
 
 namespace pto::server {
 namespace {
 
 constexpr int kDefaultJobPageSize = 100;
 constexpr int kMaxJobPageSize = 1000;
+constexpr std::chrono::milliseconds kCancelWait{1000};
+
+bool listed(const JobSnapshot& s, const pto::v1::ListJobsRequest& request) {
+  return (request.label().empty() || s.meta.label == request.label()) &&
+         (request.scene_id().empty() || s.meta.scene_id == request.scene_id());
+}
 
 // A stream that only reports an error: finishes at once and deletes itself when done.
 class FailedStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
@@ -22,20 +30,6 @@ class FailedStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> 
   explicit FailedStream(const grpc::Status& status) { Finish(status); }
   void OnDone() override { delete this; }
 };
-
-// Runs a handler returning a status; never lets an exception escape to gRPC.
-template <typename Handler>
-grpc::Status guarded(Handler&& handler) {
-  try {
-    return handler();
-  } catch (const core::InvalidInputError& e) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
-  } catch (const std::exception& e) {
-    return {grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what()};
-  } catch (...) {
-    return {grpc::StatusCode::INTERNAL, "internal error"};
-  }
-}
 
 }  // namespace
 
@@ -131,10 +125,11 @@ grpc::Status PlannerServiceImpl::findJob(const pto::v1::JobRequest& request,
   if (request.job_id().empty()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "job_id: is required"};
   }
+  checkLength("job_id", request.job_id(), limits::kMaxJobIdLength);
   job = jobs_.find(request.job_id());
   if (job == nullptr) {
-    return {grpc::StatusCode::NOT_FOUND,
-            "job_id: no job '" + request.job_id() + "' (finished jobs are kept for a while)"};
+    return {grpc::StatusCode::NOT_FOUND, "job_id: no job '" + clipped(request.job_id()) +
+                                             "' (finished jobs are kept for a while)"};
   }
   return grpc::Status::OK;
 }
@@ -143,7 +138,7 @@ grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::WatchJob(
     grpc::CallbackServerContext* context, const pto::v1::JobRequest* request) {
   grpc::Status status = authorize(*context);
   std::shared_ptr<Job> job;
-  if (status.ok()) status = findJob(*request, job);
+  if (status.ok()) status = guarded([&] { return findJob(*request, job); });
   if (!status.ok()) return failedStream("WatchJob", status);
   return startStream(context, std::move(job), /*owns_job=*/false, "WatchJob");
 }
@@ -156,6 +151,9 @@ grpc::ServerUnaryReactor* PlannerServiceImpl::CancelJob(grpc::CallbackServerCont
     grpc::Status status = findJob(*request, job);
     if (!status.ok()) return status;
     jobs_.cancel(job->id(), "cancelled by CancelJob");
+    // The reply is the state after the cancel: a queued job has ended already, a running one
+    // stops within one planner iteration (waited for up to kCancelWait).
+    job->waitFinished(kCancelWait);
     *response = jobToProto(job->snapshot(), false);
     return grpc::Status::OK;
   });
@@ -168,7 +166,7 @@ grpc::ServerUnaryReactor* PlannerServiceImpl::GetJob(grpc::CallbackServerContext
     std::shared_ptr<Job> job;
     grpc::Status status = findJob(*request, job);
     if (!status.ok()) return status;
-    *response = jobToProto(job->snapshot(), true);
+    *response = jobToProto(job->snapshot(), !request->has_include_tree() || request->include_tree());
     return grpc::Status::OK;
   });
 }
@@ -177,6 +175,16 @@ grpc::ServerUnaryReactor* PlannerServiceImpl::ListJobs(grpc::CallbackServerConte
                                                        const pto::v1::ListJobsRequest* request,
                                                        pto::v1::ListJobsResponse* response) {
   return unary(context, "ListJobs", [&] { return list(*request, *response); });
+}
+
+grpc::ServerUnaryReactor* PlannerServiceImpl::GetServerInfo(
+    grpc::CallbackServerContext* context, const pto::v1::GetServerInfoRequest* /*request*/,
+    pto::v1::ServerInfo* response) {
+  return unary(context, "GetServerInfo", [&] {
+    *response = options_.info;
+    response->mutable_limits()->set_max_page_size(kMaxJobPageSize);
+    return grpc::Status::OK;
+  });
 }
 
 grpc::Status PlannerServiceImpl::list(const pto::v1::ListJobsRequest& request,
@@ -191,19 +199,30 @@ grpc::Status PlannerServiceImpl::list(const pto::v1::ListJobsRequest& request,
   // The token is the position of the next job in the newest-first listing.
   std::size_t offset = 0;
   const std::string& token = request.page_token();
+  checkLength("page_token", token, limits::kMaxPageTokenLength);
   if (!token.empty()) {
     const auto [ptr, ec] = std::from_chars(token.data(), token.data() + token.size(), offset);
     if (ec != std::errc() || ptr != token.data() + token.size()) {
       return {grpc::StatusCode::INVALID_ARGUMENT, "page_token: not a token from ListJobs"};
     }
   }
-  const std::vector<JobSnapshot> all = jobs_.list(state);
-  for (std::size_t i = offset; i < all.size() && i < offset + page_size; ++i) {
-    *response.add_jobs() = jobToProto(all[i], false);
+  checkLength("label", request.label(), limits::kMaxLabelLength);
+  checkLength("scene_id", request.scene_id(), kMaxSceneIdLength);
+  std::vector<JobSnapshot> all = jobs_.list(state);
+  all.erase(std::remove_if(all.begin(), all.end(),
+                           [&](const JobSnapshot& s) { return !listed(s, request); }),
+            all.end());
+  // A page ends at page_size jobs, or before the one that would take it past half the message
+  // limit (whatever the jobs hold, a page always fits; it holds at least one job).
+  std::size_t bytes = 0;
+  std::size_t next = offset;
+  for (; next < all.size() && next < offset + page_size; ++next) {
+    pto::v1::Job job = jobToProto(all[next], false);
+    bytes += job.ByteSizeLong() + 8;
+    if (next > offset && bytes > options_.max_page_bytes) break;
+    *response.add_jobs() = std::move(job);
   }
-  if (offset + page_size < all.size()) {
-    response.set_next_page_token(std::to_string(offset + page_size));
-  }
+  if (next < all.size()) response.set_next_page_token(std::to_string(next));
   return grpc::Status::OK;
 }
 

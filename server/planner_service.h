@@ -30,6 +30,10 @@ class PlannerServiceImpl final : public pto::v1::PlannerService::CallbackService
     std::chrono::milliseconds progress_interval{250};
     const BearerTokenAuthenticator* auth = nullptr;  ///< optional: calls need a bearer token
     Metrics* metrics = nullptr;                      ///< optional
+    /// A ListJobs page stops before it would pass this many bytes (half the message limit).
+    std::size_t max_page_bytes = std::size_t{32} << 20;
+    /// What GetServerInfo answers (the server fills it from its options).
+    pto::v1::ServerInfo info;
   };
 
   /// `jobs` and `registry` (and the options' pointers) must outlive the service.
@@ -54,6 +58,9 @@ class PlannerServiceImpl final : public pto::v1::PlannerService::CallbackService
   grpc::ServerUnaryReactor* ListJobs(grpc::CallbackServerContext* context,
                                      const pto::v1::ListJobsRequest* request,
                                      pto::v1::ListJobsResponse* response) override;
+  grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* context,
+                                          const pto::v1::GetServerInfoRequest* request,
+                                          pto::v1::ServerInfo* response) override;
 
  private:
   /// Resolves and submits; OK with the job, or the error.

@@ -10,7 +10,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <limits>
+#include <set>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -25,6 +28,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "pto/core/base/check.h"
 #include "pto/core/planning/planner.h"
+#include "pto/server/in_memory_scene_registry.h"
 #include "pto/server/pto_server.h"
 #include "pto/server/scene_conversion.h"
 #include "pto/server/scene_file.h"
@@ -311,15 +315,17 @@ TEST(PlannerService, TwoWatchersOneLeavesTheJobGoesOn) {
   EXPECT_EQ(log.updates.back().final().status(), pto::v1::PLAN_STATUS_COMPLETE);
   EXPECT_EQ(log.updates.back().final().termination(), "time_budget");
 
-  // A watcher that joins after the end gets the best tree and the final message.
+  // A watcher that joins after the end gets the job's state, the best tree and the final.
   grpc::ClientContext late_context;
   Fixture::deadline(late_context);
   auto late = f.planner().WatchJob(&late_context, watch);
   const StreamLog late_log = readAll(*late);
   ASSERT_TRUE(late_log.status.ok());
-  ASSERT_EQ(late_log.updates.size(), 2u);
-  EXPECT_TRUE(late_log.updates[0].has_improvement());
-  EXPECT_TRUE(late_log.updates[1].has_final());
+  ASSERT_EQ(late_log.updates.size(), 3u);
+  ASSERT_TRUE(late_log.updates[0].has_state());
+  EXPECT_EQ(late_log.updates[0].state().state(), pto::v1::JOB_STATE_DONE);
+  EXPECT_TRUE(late_log.updates[1].has_improvement());
+  EXPECT_TRUE(late_log.updates[2].has_final());
 }
 
 TEST(PlannerService, CancelJobStopsTheJobPromptly) {
@@ -609,6 +615,48 @@ TEST(PlannerService, ServerLimitsCapTheJobAndReportTimedOut) {
   EXPECT_LE(done.progress().vertices(), 3u);
 }
 
+struct ReflectionAnswer {
+  grpc::Status status;
+  std::string text;  ///< the answer's wire bytes
+};
+
+// Reflection (grpc.reflection.v1alpha): list the services through a generic stream; the request
+// is ServerReflectionRequest{list_services: ""} (field 7) on the wire.
+ReflectionAnswer listServicesByReflection(const std::shared_ptr<grpc::Channel>& channel) {
+  grpc::GenericStub generic(channel);
+  grpc::CompletionQueue cq;
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  auto call = generic.PrepareCall(
+      &context, "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
+  void* tag = nullptr;
+  bool ok = false;
+  ReflectionAnswer answer;
+  call->StartCall(reinterpret_cast<void*>(1));
+  cq.Next(&tag, &ok);
+  const std::string wire("\x3a\x00", 2);
+  grpc::Slice slice(wire);
+  grpc::ByteBuffer out(&slice, 1);
+  call->WriteLast(out, grpc::WriteOptions(), reinterpret_cast<void*>(2));
+  cq.Next(&tag, &ok);
+  grpc::ByteBuffer in;
+  call->Read(&in, reinterpret_cast<void*>(3));
+  if (cq.Next(&tag, &ok) && ok) {
+    std::vector<grpc::Slice> slices;
+    if (in.Dump(&slices).ok()) {
+      for (const auto& s : slices) {
+        answer.text += std::string(reinterpret_cast<const char*>(s.begin()), s.size());
+      }
+    }
+  }
+  call->Finish(&answer.status, reinterpret_cast<void*>(4));
+  cq.Next(&tag, &ok);
+  cq.Shutdown();
+  while (cq.Next(&tag, &ok)) {
+  }
+  return answer;
+}
+
 TEST(PlannerService, HealthAndReflectionAreOn) {
   Fixture f;
   auto health = grpc::health::v1::Health::NewStub(f.channel());
@@ -619,39 +667,36 @@ TEST(PlannerService, HealthAndReflectionAreOn) {
   ASSERT_TRUE(health->Check(&context, request, &response).ok());
   EXPECT_EQ(response.status(), grpc::health::v1::HealthCheckResponse::SERVING);
 
-  // Reflection (grpc.reflection.v1alpha): list the services through a generic stream; the
-  // request is ServerReflectionRequest{list_services: ""} (field 7) on the wire.
-  grpc::GenericStub generic(f.channel());
-  grpc::CompletionQueue cq;
-  grpc::ClientContext rcontext;
-  Fixture::deadline(rcontext);
-  auto call = generic.PrepareCall(&rcontext,
-                                  "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
-  void* tag = nullptr;
-  bool ok = false;
-  call->StartCall(reinterpret_cast<void*>(1));
-  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
-  const std::string wire("\x3a\x00", 2);
-  grpc::Slice slice(wire);
-  grpc::ByteBuffer out(&slice, 1);
-  call->WriteLast(out, grpc::WriteOptions(), reinterpret_cast<void*>(2));
-  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
-  grpc::ByteBuffer in;
-  call->Read(&in, reinterpret_cast<void*>(3));
-  ASSERT_TRUE(cq.Next(&tag, &ok) && ok);
-  std::vector<grpc::Slice> slices;
-  ASSERT_TRUE(in.Dump(&slices).ok());
-  std::string answer;
-  for (const auto& s : slices) answer += std::string(reinterpret_cast<const char*>(s.begin()), s.size());
-  EXPECT_NE(answer.find("pto.v1.PlannerService"), std::string::npos);
-  EXPECT_NE(answer.find("pto.v1.SceneService"), std::string::npos);
-  EXPECT_NE(answer.find("grpc.health.v1.Health"), std::string::npos);
-  grpc::Status status;
-  call->Finish(&status, reinterpret_cast<void*>(4));
-  ASSERT_TRUE(cq.Next(&tag, &ok));
-  cq.Shutdown();
-  while (cq.Next(&tag, &ok)) {
+  const ReflectionAnswer answer = listServicesByReflection(f.channel());
+  ASSERT_TRUE(answer.status.ok()) << answer.status.error_message();
+  EXPECT_NE(answer.text.find("pto.v1.PlannerService"), std::string::npos);
+  EXPECT_NE(answer.text.find("pto.v1.SceneService"), std::string::npos);
+  EXPECT_NE(answer.text.find("grpc.health.v1.Health"), std::string::npos);
+}
+
+TEST(PlannerService, ReflectionCanBeTurnedOffAndIsOffWithTokensByDefault) {
+  ServerOptions options = localOptions();
+  options.reflection = "off";
+  {
+    Fixture f(options);
+    EXPECT_EQ(listServicesByReflection(f.channel()).status.error_code(),
+              grpc::StatusCode::UNIMPLEMENTED);
   }
+  const std::string dir = tempDir("reflection");
+  writeFile(dir + "/tokens", "secret-1\n");
+  options.reflection.clear();
+  options.token_file = dir + "/tokens";
+  {
+    Fixture f(options);
+    EXPECT_EQ(listServicesByReflection(f.channel()).status.error_code(),
+              grpc::StatusCode::UNIMPLEMENTED);
+  }
+  options.reflection = "open";
+  {
+    Fixture f(options);
+    EXPECT_TRUE(listServicesByReflection(f.channel()).status.ok());
+  }
+  fs::remove_all(dir);
 }
 
 class WithToken {
@@ -905,6 +950,378 @@ TEST(PlannerServiceLoad, FiftyConcurrentSmallJobsFinishWithTheEnginesResults) {
   pto::v1::ListJobsResponse response;
   ASSERT_TRUE(f.planner().ListJobs(&context, list, &response).ok());
   EXPECT_EQ(response.jobs_size(), kThreads * kJobsPerThread);
+}
+
+// ---- Issue 17: what an outside client found ----------------------------------------------------
+
+// The status of SubmitPlan and of Plan for one request; they must agree.
+grpc::Status submitAndPlan(Fixture& f, const pto::v1::PlanRequest& request) {
+  pto::v1::Job job;
+  const grpc::Status submitted = f.submit(request, job);
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  const StreamLog log = readAll(*f.planner().Plan(&context, request));
+  EXPECT_EQ(log.status.error_code(), submitted.error_code());
+  EXPECT_EQ(log.status.error_message(), submitted.error_message());
+  return submitted;
+}
+
+// A doors request that sets nothing but the scene: the scene's options stand.
+pto::v1::PlanRequest plainDoors() {
+  pto::v1::PlanRequest request;
+  *request.mutable_inline_scene() = doors();
+  return request;
+}
+
+TEST(PlannerService, EveryPlannerOptionIsValidatedTheSameWayThroughSceneParametersAndOverrides) {
+  Fixture f;
+  struct Way {
+    const char* name;
+    std::function<void(pto::v1::PlanRequest&)> set;
+    std::string message;
+  };
+  struct Option {
+    std::vector<Way> ways;
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<Option> options = {
+      {{{"scene", [](auto& r) { r.mutable_inline_scene()->mutable_planner()->set_time_budget(-5); },
+         "inline_scene.planner.time_budget: must be >= 0, got -5"},
+        {"parameters", [](auto& r) { (*r.mutable_parameters())["time_budget"] = "-5"; },
+         "parameters.time_budget: must be >= 0, got -5"},
+        {"overrides", [](auto& r) { r.mutable_overrides()->set_time_budget(-5); },
+         "overrides.time_budget: must be >= 0, got -5"}}},
+      {{{"scene", [&](auto& r) { r.mutable_inline_scene()->mutable_planner()->set_time_budget(nan); },
+         "inline_scene.planner.time_budget: must be a finite number, got nan"},
+        {"overrides", [&](auto& r) { r.mutable_overrides()->set_time_budget(nan); },
+         "overrides.time_budget: must be a finite number, got nan"}}},
+      {{{"scene",
+         [](auto& r) { r.mutable_inline_scene()->mutable_planner()->mutable_sampler()->set_goal(2); },
+         "inline_scene.planner.sampler.goal: must be in [0, 1], got 2"},
+        {"parameters", [](auto& r) { (*r.mutable_parameters())["sampler.goal"] = "2"; },
+         "parameters.sampler.goal: must be in [0, 1], got 2"},
+        {"overrides", [](auto& r) { r.mutable_overrides()->mutable_sampler()->set_goal(2); },
+         "overrides.sampler.goal: must be in [0, 1], got 2"}}},
+      {{{"scene",
+         [](auto& r) {
+           r.mutable_inline_scene()->mutable_planner()->set_observation_model(
+               static_cast<pto::v1::PlannerOptions::ObservationModel>(77));
+         },
+         "inline_scene.planner.observation_model: unknown enum value 77"},
+        {"overrides",
+         [](auto& r) {
+           r.mutable_overrides()->set_observation_model(
+               static_cast<pto::v1::PlannerOptions::ObservationModel>(77));
+         },
+         "overrides.observation_model: unknown enum value 77"}}},
+      {{{"scene", [](auto& r) { r.mutable_inline_scene()->mutable_planner()->set_gamma_factor(0.5); },
+         "inline_scene.planner.gamma_factor: must be >= 1, got 0.5"},
+        {"parameters", [](auto& r) { (*r.mutable_parameters())["gamma_factor"] = "0.5"; },
+         "parameters.gamma_factor: must be >= 1, got 0.5"}}},
+  };
+  for (const Option& option : options) {
+    for (const Way& way : option.ways) {
+      SCOPED_TRACE(way.message);
+      pto::v1::PlanRequest request = plainDoors();
+      way.set(request);
+      const grpc::Status status = submitAndPlan(f, request);
+      EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+      EXPECT_EQ(status.error_message(), way.message);
+    }
+  }
+  // A budget of 0 ("no limit of its own") is valid every way, and becomes the server's limit.
+  pto::v1::PlanRequest zero = plainDoors();
+  zero.mutable_overrides()->set_time_budget(0.0);
+  zero.mutable_overrides()->set_max_iterations(50);
+  pto::v1::Job job;
+  ASSERT_TRUE(f.submit(zero, job).ok());
+  const pto::v1::Job done = f.waitState(job.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(done.time_budget(), localOptions().max_job_seconds);
+}
+
+// One Plan call from a client thread: when its first message and its final came, and what.
+struct TimedPlan {
+  pto::v1::PlanUpdate first;
+  pto::v1::PlanFinal final;
+  grpc::Status status;
+  int finals = 0;
+  std::chrono::system_clock::time_point deadline, final_at;
+};
+
+TEST(PlannerService, QueuedPlanCallsGetTheirJobIdAtOnceAndEveryFinalBeforeTheirDeadline) {
+  // One worker, four 1 s jobs, 2.5 s deadlines (the issue's 2 s / 5 s, halved): the third job
+  // starts with less than its budget left and is fitted to its deadline; the fourth is still
+  // queued when its deadline comes close and ends TIMED_OUT. Every call gets its final in time.
+  ServerOptions options = localOptions();
+  options.workers = 1;
+  Fixture f(options);
+  constexpr int kCalls = 4;
+  std::vector<TimedPlan> calls(kCalls);
+  std::vector<std::thread> threads;
+  std::atomic<int> started{0};
+  for (int i = 0; i < kCalls; ++i) {
+    threads.emplace_back([&, i] {
+      TimedPlan& call = calls[i];
+      grpc::ClientContext context;
+      call.deadline = std::chrono::system_clock::now() + milliseconds(2500);
+      context.set_deadline(call.deadline);
+      auto reader = f.planner().Plan(&context, doorsRequest(1.0, 0));
+      pto::v1::PlanUpdate update;
+      bool first = true;
+      while (reader->Read(&update)) {
+        if (first) {
+          call.first = update;
+          ++started;
+          first = false;
+        }
+        if (update.has_final()) {
+          call.final = update.final();
+          call.final_at = std::chrono::system_clock::now();
+          ++call.finals;
+        }
+      }
+      call.status = reader->Finish();
+    });
+    // One call after the other, each once the one before has its first message.
+    while (started.load() < i + 1) std::this_thread::sleep_for(milliseconds(1));
+  }
+  for (auto& t : threads) t.join();
+  for (int i = 0; i < kCalls; ++i) {
+    SCOPED_TRACE("call " + std::to_string(i));
+    const TimedPlan& call = calls[i];
+    EXPECT_TRUE(call.status.ok()) << call.status.error_code() << " " << call.status.error_message();
+    ASSERT_TRUE(call.first.has_state()) << "the first message is the job's state";
+    EXPECT_FALSE(call.first.job_id().empty());
+    ASSERT_EQ(call.finals, 1);
+    EXPECT_LT(call.final_at, call.deadline) << "the final arrived after the deadline";
+    const pto::v1::Job job = f.get(call.first.job_id());
+    EXPECT_EQ(job.state(), pto::v1::JOB_STATE_DONE) << "no job is cancelled by its deadline";
+    EXPECT_TRUE(call.final.status() == pto::v1::PLAN_STATUS_COMPLETE ||
+                call.final.status() == pto::v1::PLAN_STATUS_TIMED_OUT)
+        << call.final.status();
+  }
+  // The last call waited behind three jobs; it was queued, at a position, and ran out of time.
+  EXPECT_EQ(calls[3].first.state().state(), pto::v1::JOB_STATE_QUEUED);
+  EXPECT_GE(calls[3].first.state().queue_position(), 1u);
+  EXPECT_EQ(calls[3].final.status(), pto::v1::PLAN_STATUS_TIMED_OUT);
+  EXPECT_EQ(calls[3].final.termination(), "time_budget");
+  EXPECT_EQ(calls[3].final.message(), "the call's deadline came while the job waited in the queue");
+  // The third started with less than 1 s to its deadline: its budget was fitted to it.
+  const pto::v1::Job third = f.get(calls[2].first.job_id());
+  EXPECT_GT(third.time_budget(), 0.0);
+  EXPECT_LT(third.time_budget(), 1.0);
+}
+
+TEST(PlannerService, ClientStringsHaveLimitsNamedInTheError) {
+  Fixture f;
+  const auto expectInvalid = [&](const pto::v1::PlanRequest& request, const std::string& message) {
+    const grpc::Status status = submitAndPlan(f, request);
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_EQ(status.error_message(), message);
+  };
+  pto::v1::PlanRequest r = doorsRequest(1.0, 10);
+  r.set_label(std::string(300, 'l'));
+  expectInvalid(r, "label: must be at most 256 bytes, got 300");
+  r = doorsRequest(1.0, 10);
+  (*r.mutable_parameters())[std::string(200, 'k')] = "1";
+  expectInvalid(r, "parameters: must be at most 128 bytes, got 200");
+  r = doorsRequest(1.0, 10);
+  (*r.mutable_parameters())["gamma_factor"] = std::string(5000, '1');
+  expectInvalid(r, "parameters.gamma_factor: must be at most 4096 bytes, got 5000");
+  r = doorsRequest(1.0, 10);
+  for (int i = 0; i < 65; ++i) (*r.mutable_parameters())["p" + std::to_string(i)] = "1";
+  expectInvalid(r, "parameters: at most 64 entries, got 65");
+  r = doorsRequest(1.0, 10);
+  r.mutable_inline_scene()->set_description(std::string(5000, 'd'));
+  expectInvalid(r, "inline_scene.description: must be at most 4096 bytes, got 5000");
+  r = doorsRequest(1.0, 10);
+  r.mutable_inline_scene()->mutable_objects(0)->set_id(std::string(200, 'o'));
+  expectInvalid(r, "inline_scene.objects[0].id: must be at most 128 bytes, got 200");
+  r = doorsRequest(1.0, 10);
+  r.mutable_inline_scene()->mutable_goals(0)->set_name(std::string(200, 'g'));
+  expectInvalid(r, "inline_scene.goals[0].name: must be at most 128 bytes, got 200");
+  // A bad value is quoted by a short prefix only.
+  r = doorsRequest(1.0, 10);
+  (*r.mutable_parameters())["gamma_factor"] = std::string(4000, 'x');
+  expectInvalid(r, "parameters.gamma_factor: not a number: '" + std::string(40, 'x') +
+                       "...(4000 bytes)'");
+}
+
+TEST(PlannerService, ALongJobIdIsRefusedWithoutBeingEchoed) {
+  Fixture f;
+  pto::v1::JobRequest request;
+  request.set_job_id(std::string(8000, 'j'));
+  const std::string expected = "job_id: must be at most 64 bytes, got 8000";
+  pto::v1::Job job;
+  {
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    const grpc::Status s = f.planner().GetJob(&c, request, &job);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_EQ(s.error_message(), expected);
+  }
+  {
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    const grpc::Status s = f.planner().CancelJob(&c, request, &job);
+    EXPECT_EQ(s.error_message(), expected);
+  }
+  {
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    const StreamLog log = readAll(*f.planner().WatchJob(&c, request));
+    EXPECT_EQ(log.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_EQ(log.status.error_message(), expected);
+  }
+  // An unknown id within the limit is quoted by a prefix; the channel still works after.
+  request.set_job_id(std::string(60, 'k'));
+  grpc::ClientContext c;
+  Fixture::deadline(c);
+  const grpc::Status s = f.planner().GetJob(&c, request, &job);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(s.error_message(), "job_id: no job '" + std::string(40, 'k') +
+                                   "...(60 bytes)' (finished jobs are kept for a while)");
+  pto::v1::Job submitted;
+  EXPECT_TRUE(f.submit(doorsRequest(1.0, 20), submitted).ok());
+}
+
+TEST(PlannerService, ListJobsPagesStayWithinTheirByteBudgetAndFilter) {
+  // The service on its own gRPC server, with a tiny page budget: 3000 bytes.
+  JobManager::Options job_options;
+  job_options.workers = 2;
+  JobManager jobs(job_options);
+  InMemorySceneRegistry registry;
+  PlannerServiceImpl::Options service_options;
+  service_options.max_page_bytes = 3000;
+  PlannerServiceImpl service(jobs, registry, service_options);
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+  builder.RegisterService(&service);
+  const std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  ASSERT_NE(server, nullptr);
+  auto stub = pto::v1::PlannerService::NewStub(
+      grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials()));
+  constexpr int kJobs = 30;
+  std::set<std::string> submitted, labelled;
+  for (int i = 0; i < kJobs; ++i) {
+    pto::v1::PlanRequest request = doorsRequest(1.0, 20);
+    request.set_label((i % 3 == 0 ? "A" : "B") + std::string(250, 'x'));
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    pto::v1::Job job;
+    ASSERT_TRUE(stub->SubmitPlan(&c, request, &job).ok());
+    submitted.insert(job.job_id());
+    if (i % 3 == 0) labelled.insert(job.job_id());
+  }
+  const auto listAll = [&](pto::v1::ListJobsRequest request) {
+    std::set<std::string> seen;
+    int pages = 0;
+    while (true) {
+      grpc::ClientContext c;
+      Fixture::deadline(c);
+      pto::v1::ListJobsResponse response;
+      EXPECT_TRUE(stub->ListJobs(&c, request, &response).ok());
+      EXPECT_LE(response.ByteSizeLong(), 3000u);
+      EXPECT_GE(response.jobs_size(), 1);
+      for (const auto& job : response.jobs()) EXPECT_TRUE(seen.insert(job.job_id()).second);
+      ++pages;
+      if (response.next_page_token().empty() || pages > kJobs) break;
+      request.set_page_token(response.next_page_token());
+    }
+    EXPECT_GT(pages, 1);
+    return seen;
+  };
+  EXPECT_EQ(listAll({}), submitted);
+  pto::v1::ListJobsRequest by_label;
+  by_label.set_label("A" + std::string(250, 'x'));
+  EXPECT_EQ(listAll(by_label), labelled);
+  jobs.shutdown(milliseconds(0));
+  server->Shutdown();
+}
+
+TEST(PlannerService, GetJobCanLeaveOutTheTreeAndCancelJobAnswersTheStateAfter) {
+  Fixture f;
+  pto::v1::Job submitted;
+  ASSERT_TRUE(f.submit(doorsRequest(20.0, 0), submitted).ok());
+  pto::v1::Job job = f.get(submitted.job_id());
+  for (int i = 0; i < 2000 && !job.has_best(); ++i) {
+    std::this_thread::sleep_for(milliseconds(5));
+    job = f.get(submitted.job_id());
+  }
+  ASSERT_TRUE(job.has_best()) << "the default includes the tree";
+  pto::v1::JobRequest request;
+  request.set_job_id(submitted.job_id());
+  request.set_include_tree(false);
+  {
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    pto::v1::Job small;
+    ASSERT_TRUE(f.planner().GetJob(&c, request, &small).ok());
+    EXPECT_FALSE(small.has_best());
+    EXPECT_EQ(small.job_id(), submitted.job_id());
+    EXPECT_LT(small.ByteSizeLong(), job.ByteSizeLong());
+  }
+  grpc::ClientContext c;
+  Fixture::deadline(c);
+  pto::v1::Job cancelled;
+  ASSERT_TRUE(f.planner().CancelJob(&c, request, &cancelled).ok());
+  EXPECT_EQ(cancelled.state(), pto::v1::JOB_STATE_CANCELLED) << "the state after the cancel";
+  EXPECT_EQ(cancelled.final().status(), pto::v1::PLAN_STATUS_CANCELLED);
+}
+
+TEST(PlannerService, PutSceneStoresUnderItsSceneIdWhateverTheScenesOwnIdSays) {
+  Fixture f;
+  pto::v1::PutSceneRequest put;
+  put.set_scene_id("doors");
+  *put.mutable_scene() = doors();
+  put.mutable_scene()->set_id("not-doors");
+  pto::v1::SceneInfo info;
+  {
+    grpc::ClientContext c;
+    Fixture::deadline(c);
+    ASSERT_TRUE(f.scenes().PutScene(&c, put, &info).ok());
+  }
+  EXPECT_EQ(info.scene_id(), "doors");
+  pto::v1::GetSceneRequest get;
+  get.set_scene_id("not-doors");
+  pto::v1::GetSceneResponse got;
+  grpc::ClientContext c;
+  Fixture::deadline(c);
+  EXPECT_EQ(f.scenes().GetScene(&c, get, &got).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST(PlannerService, GetServerInfoTellsTheVersionEveryLimitAndTheFeatures) {
+  ServerOptions options = localOptions();
+  options.max_message_mb = 8;
+  Fixture f(options);
+  grpc::ClientContext c;
+  Fixture::deadline(c);
+  pto::v1::ServerInfo info;
+  ASSERT_TRUE(f.planner().GetServerInfo(&c, pto::v1::GetServerInfoRequest{}, &info).ok());
+  EXPECT_FALSE(info.version().empty());
+  const pto::v1::ServerLimits& l = info.limits();
+  EXPECT_EQ(l.max_hypotheses(), 4096u);
+  EXPECT_EQ(l.max_solids(), 10000u);
+  EXPECT_EQ(l.max_goals(), 1000u);
+  EXPECT_EQ(l.max_message_bytes(), 8u << 20);
+  EXPECT_EQ(l.max_label_length(), 256u);
+  EXPECT_EQ(l.max_job_id_length(), 64u);
+  EXPECT_EQ(l.max_job_seconds(), 30.0);
+  EXPECT_EQ(l.max_queued(), 16u);
+  EXPECT_EQ(l.workers(), 2u);
+  EXPECT_EQ(l.max_page_size(), 1000u);
+  EXPECT_FALSE(info.features().bearer_tokens());
+  EXPECT_FALSE(info.features().tls());
+  EXPECT_TRUE(info.features().reflection());
+  EXPECT_FALSE(info.features().persistent_scenes());
+  // A label at the advertised limit passes, one byte more does not.
+  pto::v1::PlanRequest request = doorsRequest(1.0, 10);
+  request.set_label(std::string(l.max_label_length(), 'x'));
+  pto::v1::Job job;
+  EXPECT_TRUE(f.submit(request, job).ok());
+  request.set_label(std::string(l.max_label_length() + 1, 'x'));
+  EXPECT_EQ(f.submit(request, job).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "pto/server/pto_server.h"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -7,8 +8,11 @@
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/impl/server_builder_option.h>
 
+#include "pto/core/base/limits.h"
 #include "pto/core/base/log.h"
+#include "pto/server/request_limits.h"
 #include "pto/server/file_scene_registry.h"
 #include "pto/server/in_memory_scene_registry.h"
 
@@ -38,6 +42,63 @@ std::shared_ptr<grpc::ServerCredentials> credentials(const ServerOptions& o) {
   return grpc::SslServerCredentials(ssl);
 }
 
+// Server reflection on or off for one builder. Linking gRPC's reflection library registers its
+// plugin for every server of the process; this option removes it, or makes sure it is there.
+class ReflectionOption final : public grpc::ServerBuilderOption {
+ public:
+  explicit ReflectionOption(bool on) : on_(on) {}
+  void UpdateArguments(grpc::ChannelArguments* /*args*/) override {}
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
+    const auto reflection = [](const std::unique_ptr<grpc::ServerBuilderPlugin>& plugin) {
+      return plugin->name() == grpc::reflection::ProtoServerReflectionPlugin().name();
+    };
+    plugins->erase(std::remove_if(plugins->begin(), plugins->end(), reflection), plugins->end());
+    if (on_) plugins->push_back(std::make_unique<grpc::reflection::ProtoServerReflectionPlugin>());
+  }
+
+ private:
+  const bool on_;
+};
+
+bool reflectionOn(const ServerOptions& o) {
+  return o.reflection.empty() ? o.token_file.empty() : o.reflection == "open";
+}
+
+pto::v1::ServerInfo serverInfo(const ServerOptions& o, int workers) {
+  namespace core_limits = core::limits;
+  pto::v1::ServerInfo info;
+  info.set_version(PTO_VERSION);
+  pto::v1::ServerLimits& l = *info.mutable_limits();
+  l.set_max_hypotheses(core_limits::kMaxHypotheses);
+  l.set_max_objects(core_limits::kMaxObjects);
+  l.set_max_states_per_object(core_limits::kMaxStatesPerObject);
+  l.set_max_solids(core_limits::kMaxSolids);
+  l.set_max_goals(core_limits::kMaxGoals);
+  l.set_max_name_length(core_limits::kMaxNameLength);
+  l.set_max_description_length(core_limits::kMaxDescriptionLength);
+  l.set_max_message_bytes(static_cast<std::uint64_t>(o.max_message_mb) << 20);
+  l.set_max_label_length(limits::kMaxLabelLength);
+  l.set_max_parameters(limits::kMaxParameters);
+  l.set_max_parameter_key_length(limits::kMaxParameterKeyLength);
+  l.set_max_parameter_value_length(limits::kMaxParameterValueLength);
+  l.set_max_job_id_length(limits::kMaxJobIdLength);
+  l.set_max_scene_id_length(kMaxSceneIdLength);
+  l.set_max_job_seconds(o.max_job_seconds);
+  l.set_max_job_vertices(o.max_job_vertices);
+  l.set_max_job_memory_mb(o.max_job_memory_mb);
+  l.set_max_queued(static_cast<std::uint32_t>(o.max_queued));
+  l.set_workers(static_cast<std::uint32_t>(workers));
+  l.set_job_history(static_cast<std::uint32_t>(o.job_history));
+  pto::v1::ServerFeatures& f = *info.mutable_features();
+  f.set_bearer_tokens(!o.token_file.empty());
+  f.set_tls(!o.tls_cert.empty());
+  f.set_mutual_tls(!o.tls_client_ca.empty());
+  f.set_reflection(reflectionOn(o));
+  f.set_persistent_scenes(!o.data_dir.empty());
+  f.set_metrics(!o.metrics_address.empty());
+  return info;
+}
+
 // How long the streams may take, after their jobs have ended, to deliver their final messages.
 constexpr std::chrono::seconds kDrainTime{5};
 
@@ -45,52 +106,79 @@ constexpr std::chrono::seconds kDrainTime{5};
 
 std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
   std::unique_ptr<PtoServer> s(new PtoServer());
+  s->openRegistry(options);
+  s->loadTokens(options);
+  const int workers = s->startJobs(options);
+  s->makeServices(options, workers);
+  s->watchGauges();
+  s->startGrpc(options);
+  s->startMetricsEndpoint(options);
+  core::log::info("event=server_started port=" + std::to_string(s->port_) +
+                  " workers=" + std::to_string(workers) +
+                  " tls=" + (options.tls_cert.empty() ? "off" : options.tls_client_ca.empty() ? "on" : "mutual") +
+                  " auth=" + (s->auth_ ? "bearer" : "off"));
+  return s;
+}
 
+void PtoServer::openRegistry(const ServerOptions& options) {
   if (options.data_dir.empty()) {
-    s->registry_ = std::make_unique<InMemorySceneRegistry>();
-  } else {
-    auto opened = FileSceneRegistry::open(options.data_dir);
-    if (!opened) throw std::runtime_error("--data-dir: " + opened.error().toString());
-    const FileSceneRegistry::LoadReport& report = opened.value()->loadReport();
-    for (const std::string& problem : report.skipped) {
-      core::log::warn("event=scene_file_skipped " + problem);
-    }
-    s->registry_ = std::move(opened).value();
-    core::log::info("event=scenes_loaded dir=" + options.data_dir +
-                    " scenes=" + std::to_string(s->registry_->size()));
+    registry_ = std::make_unique<InMemorySceneRegistry>();
+    return;
   }
-  if (!options.token_file.empty()) {
-    try {
-      s->auth_ = std::make_unique<BearerTokenAuthenticator>(
-          BearerTokenAuthenticator::fromFile(options.token_file));
-    } catch (const std::exception& e) {
-      throw std::runtime_error(std::string("--token-file: ") + e.what());
-    }
+  auto opened = FileSceneRegistry::open(options.data_dir);
+  if (!opened) throw std::runtime_error("--data-dir: " + opened.error().toString());
+  const FileSceneRegistry::LoadReport& report = opened.value()->loadReport();
+  for (const std::string& problem : report.skipped) {
+    core::log::warn("event=scene_file_skipped " + problem);
   }
+  registry_ = std::move(opened).value();
+  core::log::info("event=scenes_loaded dir=" + options.data_dir +
+                  " scenes=" + std::to_string(registry_->size()));
+}
 
+void PtoServer::loadTokens(const ServerOptions& options) {
+  if (options.token_file.empty()) return;
+  try {
+    auth_ = std::make_unique<BearerTokenAuthenticator>(
+        BearerTokenAuthenticator::fromFile(options.token_file));
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("--token-file: ") + e.what());
+  }
+}
+
+int PtoServer::startJobs(const ServerOptions& options) {
   JobManager::Options jobs;
   jobs.workers = options.workers > 0 ? options.workers
                                      : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   jobs.max_queued = options.max_queued;
-  Metrics* metrics = &s->metrics_;
+  jobs.max_finished = options.job_history;
+  jobs.max_finished_tree_bytes = options.job_history_mb << 20;
+  Metrics* metrics = &metrics_;
   jobs.on_finished = [metrics](const JobSnapshot& snapshot) {
     metrics->jobFinished(toString(snapshot.state), snapshot.runSeconds(),
                          snapshot.progress.iterations);
   };
-  s->jobs_ = std::make_unique<JobManager>(jobs);
+  jobs_ = std::make_unique<JobManager>(jobs);
+  return jobs.workers;
+}
 
+void PtoServer::makeServices(const ServerOptions& options, int workers) {
   PlannerServiceImpl::Options planner;
   planner.limits.max_seconds = options.max_job_seconds;
   planner.limits.max_vertices = options.max_job_vertices;
   planner.limits.max_memory_mb = options.max_job_memory_mb;
-  planner.auth = s->auth_.get();
-  planner.metrics = metrics;
-  s->scene_service_ = std::make_unique<SceneServiceImpl>(*s->registry_, s->auth_.get(), metrics);
-  s->planner_service_ = std::make_unique<PlannerServiceImpl>(*s->jobs_, *s->registry_, planner);
+  planner.auth = auth_.get();
+  planner.metrics = &metrics_;
+  planner.max_page_bytes = static_cast<std::size_t>(options.max_message_mb) << 19;  // half
+  planner.info = serverInfo(options, workers);
+  scene_service_ = std::make_unique<SceneServiceImpl>(*registry_, auth_.get(), &metrics_);
+  planner_service_ = std::make_unique<PlannerServiceImpl>(*jobs_, *registry_, planner);
+}
 
-  JobManager* job_manager = s->jobs_.get();
-  SceneRegistry* registry = s->registry_.get();
-  s->metrics_.setGaugeSource([job_manager, registry] {
+void PtoServer::watchGauges() {
+  JobManager* job_manager = jobs_.get();
+  SceneRegistry* registry = registry_.get();
+  metrics_.setGaugeSource([job_manager, registry] {
     MetricsGauges g;
     for (const char* state : {"queued", "running", "done", "cancelled", "failed"}) {
       g.jobs_by_state[state] = 0;
@@ -105,35 +193,33 @@ std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
     g.scenes_stored = registry->size();
     return g;
   });
+}
 
+void PtoServer::startGrpc(const ServerOptions& options) {
   grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(options.listen, credentials(options), &s->port_);
+  builder.SetOption(std::make_unique<ReflectionOption>(reflectionOn(options)));
+  builder.AddListeningPort(options.listen, credentials(options), &port_);
   const int max_bytes = options.max_message_mb * 1024 * 1024;
   builder.SetMaxReceiveMessageSize(max_bytes);
   builder.SetMaxSendMessageSize(max_bytes);
-  builder.RegisterService(s->scene_service_.get());
-  builder.RegisterService(s->planner_service_.get());
-  s->server_ = builder.BuildAndStart();
-  if (s->server_ == nullptr || s->port_ == 0) {
+  builder.RegisterService(scene_service_.get());
+  builder.RegisterService(planner_service_.get());
+  server_ = builder.BuildAndStart();
+  if (server_ == nullptr || port_ == 0) {
     throw std::runtime_error("--listen: cannot listen on '" + options.listen + "'");
   }
-  s->server_->GetHealthCheckService()->SetServingStatus(true);
+  server_->GetHealthCheckService()->SetServingStatus(true);
+}
 
-  if (!options.metrics_address.empty()) {
-    try {
-      s->metrics_http_ = MetricsHttpServer::start(options.metrics_address, s->metrics_);
-    } catch (const std::exception& e) {
-      s->server_->Shutdown();
-      throw std::runtime_error(std::string("--metrics-address: ") + e.what());
-    }
+void PtoServer::startMetricsEndpoint(const ServerOptions& options) {
+  if (options.metrics_address.empty()) return;
+  try {
+    metrics_http_ = MetricsHttpServer::start(options.metrics_address, metrics_);
+  } catch (const std::exception& e) {
+    server_->Shutdown();
+    throw std::runtime_error(std::string("--metrics-address: ") + e.what());
   }
-  core::log::info("event=server_started port=" + std::to_string(s->port_) +
-                  " workers=" + std::to_string(jobs.workers) +
-                  " tls=" + (options.tls_cert.empty() ? "off" : options.tls_client_ca.empty() ? "on" : "mutual") +
-                  " auth=" + (s->auth_ ? "bearer" : "off"));
-  return s;
 }
 
 PtoServer::~PtoServer() { shutdown(std::chrono::milliseconds(0)); }

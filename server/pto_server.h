@@ -53,6 +53,15 @@ class PtoServer {
 
  private:
   PtoServer() = default;
+  // The steps of start(), in order; each throws std::runtime_error naming the flag at fault.
+  void openRegistry(const ServerOptions& options);
+  void loadTokens(const ServerOptions& options);
+  /// Returns the number of workers.
+  int startJobs(const ServerOptions& options);
+  void makeServices(const ServerOptions& options, int workers);
+  void watchGauges();
+  void startGrpc(const ServerOptions& options);
+  void startMetricsEndpoint(const ServerOptions& options);
 
   std::unique_ptr<SceneRegistry> registry_;
   std::unique_ptr<BearerTokenAuthenticator> auth_;

@@ -14,11 +14,30 @@
 
 #include <pthread.h>
 
+#include <google/protobuf/stubs/logging.h>
+
 #include "pto/core/base/log.h"
 #include "pto/server/pto_server.h"
 #include "pto/server/server_options.h"
 
 namespace {
+
+// protobuf's own messages (e.g. "String field ... contains invalid UTF-8 data" for a request that
+// then does not parse) into the server's log, in its format, at warn level and one line each.
+void protobufLog(google::protobuf::LogLevel level, const char* /*file*/, int /*line*/,
+                 const std::string& message) {
+  constexpr std::size_t kMaxLength = 300;
+  std::string text = message.substr(0, kMaxLength);
+  for (char& c : text) {
+    if (c == '\n' || c == '\r' || c == '"') c = ' ';
+  }
+  const std::string line = "event=protobuf_log message=\"" + text + "\"";
+  if (level >= google::protobuf::LOGLEVEL_ERROR) {
+    pto::core::log::warn(line);
+  } else {
+    pto::core::log::debug(line);
+  }
+}
 
 pto::core::log::Level parseLevel(const std::string& name) {
   using pto::core::log::Level;
@@ -63,6 +82,7 @@ int main(int argc, char** argv) {
                                                          : pto::core::log::Format::kText);
   pto::core::log::setLevel(parseLevel(options.log_level));
   pto::core::log::routeOmplMessages();
+  google::protobuf::SetLogHandler(&protobufLog);
 
   std::unique_ptr<pto::server::PtoServer> server;
   try {

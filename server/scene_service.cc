@@ -1,7 +1,6 @@
 #include "pto/server/scene_service.h"
 
 #include <chrono>
-#include <exception>
 #include <limits>
 #include <memory>
 
@@ -33,15 +32,11 @@ template <typename Handler>
 grpc::ServerUnaryReactor* SceneServiceImpl::finishWith(grpc::CallbackServerContext* context,
                                                        const char* method, Handler&& handler) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  grpc::Status status;
-  try {
-    status = auth_ != nullptr ? auth_->check(context->client_metadata()) : grpc::Status::OK;
-    if (status.ok()) status = handler();
-  } catch (const std::exception& e) {
-    status = grpc::Status(grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what());
-  } catch (...) {
-    status = grpc::Status(grpc::StatusCode::INTERNAL, "internal error");
-  }
+  grpc::Status status = guarded([&] {
+    const grpc::Status auth =
+        auth_ != nullptr ? auth_->check(context->client_metadata()) : grpc::Status::OK;
+    return auth.ok() ? handler() : auth;
+  });
   if (metrics_ != nullptr) metrics_->rpcFinished(method, status.error_code());
   reactor->Finish(status);
   return reactor;

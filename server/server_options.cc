@@ -23,6 +23,7 @@ constexpr long long kMaxQueued = 1000000;
 constexpr double kMaxJobSeconds = 7 * 24 * 3600.0;
 constexpr long long kMaxJobMemoryMb = 16LL * 1024 * 1024;  // 16 TiB
 constexpr int kMaxMessageMb = 1024;
+constexpr long long kMaxJobHistory = 1000000;
 constexpr double kMaxShutdownGraceSeconds = 3600.0;
 constexpr const char* kRunHelp = "\nRun with --help for more information.\n";
 
@@ -195,6 +196,11 @@ std::vector<Setting> settings() {
            }),
       seconds("shutdown-grace", "on SIGTERM, how long running jobs may go on",
               &O::shutdown_grace_seconds, true, kMaxShutdownGraceSeconds),
+      choice("reflection", "server reflection (default: open, off with --token-file)",
+             &O::reflection, {"open", "off"}),
+      integer("job-history", "finished jobs kept", &O::job_history, 1, kMaxJobHistory),
+      integer("job-history-mb", "memory of the finished jobs' trees kept, MiB (0: no bound)",
+              &O::job_history_mb, 0, kMaxJobMemoryMb),
   };
 }
 

@@ -46,6 +46,14 @@ struct ServerOptions {
   /// On SIGTERM/SIGINT, how long running jobs may go on before they are cancelled, seconds.
   /// --shutdown-grace.
   double shutdown_grace_seconds = 10;
+  /// Server reflection: "open" (anyone may read the schema), "off", or empty: open without
+  /// --token-file, off with it (reflection cannot take the bearer token check). --reflection.
+  std::string reflection;
+  /// Finished jobs kept for GetJob/WatchJob/ListJobs, by count. --job-history.
+  std::size_t job_history = 1000;
+  /// Memory of the best trees the job history keeps, MiB (0: no bound); past it the oldest
+  /// finished jobs' trees are dropped first. --job-history-mb.
+  std::size_t job_history_mb = 256;
 };
 
 /// What parseServerOptions found. exit_code >= 0 means: print `output` and exit with that code

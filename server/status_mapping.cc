@@ -1,5 +1,9 @@
 #include "pto/server/status_mapping.h"
 
+#include <exception>
+
+#include "pto/core/base/errors.h"
+
 namespace pto::server {
 
 grpc::Status toGrpcStatus(const RegistryError& error) {
@@ -16,6 +20,18 @@ grpc::Status toGrpcStatus(const RegistryError& error) {
       break;
   }
   return {code, error.toString()};
+}
+
+grpc::Status statusFromCurrentException() {
+  try {
+    throw;
+  } catch (const core::InvalidInputError& e) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
+  } catch (const std::exception& e) {
+    return {grpc::StatusCode::INTERNAL, std::string("internal error: ") + e.what()};
+  } catch (...) {
+    return {grpc::StatusCode::INTERNAL, "internal error"};
+  }
 }
 
 }  // namespace pto::server

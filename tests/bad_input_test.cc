@@ -248,9 +248,25 @@ TEST(BadInput, PlanRequests) {
   EXPECT_EQ(planRejection(request), "3 parameters.gamma_factor: must be finite, got NaN");
   request.clear_parameters();
   request.mutable_overrides()->set_time_budget(-1.0);
-  EXPECT_EQ(planRejection(request),
-            "3 overrides.time_budget: must be a finite number of seconds > 0");
+  EXPECT_EQ(planRejection(request), "3 overrides.time_budget: must be >= 0, got -1");
   request.clear_overrides();
+  // The same rule whichever way the budget is set (a negative one used to mean "no limit").
+  (*request.mutable_parameters())["time_budget"] = "-5";
+  EXPECT_EQ(planRejection(request), "3 parameters.time_budget: must be >= 0, got -5");
+  request.clear_parameters();
+  v1::PlanRequest inline_request;
+  *inline_request.mutable_inline_scene() = doors();
+  inline_request.mutable_inline_scene()->mutable_planner()->set_time_budget(-5);
+  EXPECT_EQ(planRejection(inline_request),
+            "3 inline_scene.planner.time_budget: must be >= 0, got -5");
+  // Client strings have limits.
+  request.set_label(std::string(50 << 20, 'l'));
+  EXPECT_EQ(planRejection(request), "3 label: must be at most 256 bytes, got 52428800");
+  request.clear_label();
+  inline_request.mutable_inline_scene()->mutable_planner()->set_time_budget(1);
+  inline_request.mutable_inline_scene()->set_description(std::string(5000, 'd'));
+  EXPECT_EQ(planRejection(inline_request),
+            "3 inline_scene.description: must be at most 4096 bytes, got 5000");
   request.mutable_stored()->set_scene_id("missing");
   EXPECT_EQ(planRejection(request), "5 stored.scene_id: no scene 'missing'");
 }

@@ -5,12 +5,15 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
 
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
@@ -205,6 +208,69 @@ TEST_F(ServerProcessTest, BadFlagsExitWithUsageErrorsNamingTheFlag) {
   ServerProcess server({"--listen", "256.0.0.1:1"}, log_);
   EXPECT_EQ(server.wait(), 1);
   EXPECT_NE(readFile(log_).find("--listen"), std::string::npos) << readFile(log_);
+}
+
+// Sends `wire` as the request of a unary `method` (no parsing on the client); the status.
+grpc::Status rawUnary(const std::shared_ptr<grpc::Channel>& channel, const std::string& method,
+                      const std::string& wire) {
+  grpc::GenericStub generic(channel);
+  grpc::ClientContext context;
+  deadline(context);
+  grpc::Slice slice(wire);
+  grpc::ByteBuffer request(&slice, 1);
+  grpc::ByteBuffer response;
+  std::mutex mutex;
+  std::condition_variable done_cv;
+  bool done = false;
+  grpc::Status status;
+  generic.UnaryCall(&context, method, grpc::StubOptions(), &request, &response,
+                    [&](grpc::Status s) {
+                      const std::lock_guard<std::mutex> lock(mutex);
+                      status = std::move(s);
+                      done = true;
+                      done_cv.notify_all();
+                    });
+  std::unique_lock<std::mutex> lock(mutex);
+  done_cv.wait(lock, [&] { return done; });
+  return status;
+}
+
+TEST_F(ServerProcessTest, AnUnparseableRequestIsAnsweredAndProtobufsComplaintIsInTheLogFormat) {
+  ServerProcess server(flags(), log_);
+  const int port = server.readPort();
+  ASSERT_GT(port, 0);
+  auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
+                                     grpc::InsecureChannelCredentials());
+  // PlanRequest{label: "\xff\xfe"}: field 5, length 2, not UTF-8.
+  const grpc::Status status =
+      rawUnary(channel, "/pto.v1.PlannerService/SubmitPlan", std::string("\x2a\x02\xff\xfe", 4));
+  std::cerr << "unparseable request: " << status.error_code() << " '" << status.error_message()
+            << "'\n";
+  // gRPC C++ answers a request it cannot parse itself, UNIMPLEMENTED with an empty message
+  // (docs/bad-inputs.md); the service never sees it.
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED);
+  // The server goes on.
+  auto health = grpc::health::v1::Health::NewStub(channel);
+  grpc::ClientContext context;
+  deadline(context);
+  grpc::health::v1::HealthCheckRequest hq;
+  grpc::health::v1::HealthCheckResponse hr;
+  EXPECT_TRUE(health->Check(&context, hq, &hr).ok());
+  EXPECT_EQ(server.stop(SIGTERM, milliseconds(10000)), 0);
+  const std::string log = readFile(log_);
+  EXPECT_EQ(log.find("[libprotobuf"), std::string::npos) << log;
+  EXPECT_NE(log.find("event=protobuf_log"), std::string::npos) << log;
+  // protobuf's lines are JSON objects like the server's own (--log-format json).
+  std::size_t start = 0;
+  while (start < log.size()) {
+    const std::size_t end = log.find('\n', start);
+    const std::string line = log.substr(start, end - start);
+    if (line.find("protobuf") != std::string::npos) {
+      EXPECT_EQ(line.front(), '{') << line;
+    }
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
 }
 
 }  // namespace

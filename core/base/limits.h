@@ -15,6 +15,11 @@ inline constexpr std::size_t kMaxStatesPerObject = 64;    ///< states of one unc
 inline constexpr std::size_t kMaxSolids = 10000;          ///< obstacles + state solids + probes
 inline constexpr std::size_t kMaxGoals = 1000;            ///< goal regions
 
+// Strings: every id and name of a scene (ids, state, hypothesis, goal, solid and link names,
+// the state names they refer to) and its description, bytes.
+inline constexpr std::size_t kMaxNameLength = 128;
+inline constexpr std::size_t kMaxDescriptionLength = 4096;
+
 // Camera.
 inline constexpr double kMaxHorizontalFovDeg = 180.0;     ///< exclusive; the lower bound is 0
 inline constexpr int kMaxImageSize = 4096;                ///< width and height, pixels

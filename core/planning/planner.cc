@@ -228,7 +228,10 @@ std::size_t Planner::connectionK(std::size_t n) const { return impl_->k(n); }
 PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
   auto& m = *impl_;
   const auto start_time = Clock::now();
-  const PlannerOptions& opt = m.options;
+  PlannerOptions opt = m.options;
+  if (time_limit_ > 0.0 && (opt.time_budget <= 0.0 || opt.time_budget > time_limit_)) {
+    opt.time_budget = time_limit_;
+  }
   const HypothesisSpace& hyps = problem_->hypotheses();
   PlanResult result;
   PlannerStats& stats = result.stats;

@@ -96,6 +96,10 @@ class Planner {
   /// Called after every dynamic-programme run.
   void onProgress(ProgressCallback cb) { on_progress_ = std::move(cb); }
 
+  /// Lowers this run's time budget to `seconds` (> 0) when the scene's is unlimited or longer,
+  /// e.g. to fit a caller's deadline known only when the run starts. Call before solve().
+  void limitTimeBudget(double seconds) { time_limit_ = seconds; }
+
   /// Plans until the time budget, the iteration cap, a graph or memory limit, or `stop`.
   [[nodiscard]] PlanResult solve(const ompl::base::PlannerTerminationCondition& stop =
                                      ompl::base::plannerNonTerminatingCondition());
@@ -110,6 +114,7 @@ class Planner {
   std::unique_ptr<Impl> impl_;
   ImprovementCallback on_improvement_;
   ProgressCallback on_progress_;
+  double time_limit_ = 0.0;  ///< 0: the scene's time budget stands
 };
 
 [[nodiscard]] const char* toString(PlanStatus status);

@@ -125,6 +125,7 @@ class SceneChecker {
       : scene_(scene), dimension_(configurationDimension(scene.robot.kind)) {}
 
   void run() {
+    checkStringLengths();
     checkRobot();
     checkSizeCaps();
     for (std::size_t i = 0; i < scene_.obstacles.size(); ++i) {
@@ -225,6 +226,62 @@ class SceneChecker {
       for (std::size_t k = 0; k < arm.joint_weights.size(); ++k) {
         requirePositive(arm.joint_weights[k], item(wpath, k));
       }
+    }
+  }
+
+  // Before anything quotes a name in a message: every name within kMaxNameLength.
+  void checkStringLengths() const {
+    const auto length = [](const std::string& text, const std::string& field, std::size_t max) {
+      if (text.size() > max) {
+        fail(field, "must be at most " + std::to_string(max) + " bytes, got " +
+                        std::to_string(text.size()));
+      }
+    };
+    const auto name = [&](const std::string& text, const std::string& field) {
+      length(text, field, limits::kMaxNameLength);
+    };
+    const auto assignments = [&](const std::vector<StateAssignment>& list, const std::string& path) {
+      for (std::size_t k = 0; k < list.size(); ++k) {
+        name(list[k].object, item(path, k) + ".object");
+        name(list[k].state, item(path, k) + ".state");
+      }
+    };
+    const auto solids = [&](const std::vector<Solid>& list, const std::string& path) {
+      for (std::size_t k = 0; k < list.size(); ++k) name(list[k].name, item(path, k) + ".name");
+    };
+    name(scene_.id, "id");
+    length(scene_.description, "description", limits::kMaxDescriptionLength);
+    name(scene_.robot.arm.camera_link, "robot.arm.camera_link");
+    solids(scene_.obstacles, "obstacles");
+    for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
+      const UncertainObject& object = scene_.objects[i];
+      const std::string path = item("objects", i);
+      name(object.id, path + ".id");
+      for (std::size_t k = 0; k < object.states.size(); ++k) {
+        name(object.states[k].name, item(path + ".states", k) + ".name");
+        solids(object.states[k].solids, item(path + ".states", k) + ".solids");
+      }
+      if (object.probe) name(object.probe->name, path + ".probe.name");
+    }
+    const Hypotheses& h = scene_.hypotheses;
+    for (std::size_t i = 0; i < h.explicit_hypotheses.size(); ++i) {
+      const std::string path = item("hypotheses.explicit_hypotheses", i);
+      name(h.explicit_hypotheses[i].name, path + ".name");
+      assignments(h.explicit_hypotheses[i].states, path + ".states");
+    }
+    for (std::size_t i = 0; i < h.excluded.size(); ++i) {
+      assignments(h.excluded[i], item("hypotheses.excluded", i) + ".states");
+    }
+    name(h.present_state, "hypotheses.present_state");
+    name(h.absent_state, "hypotheses.absent_state");
+    for (std::size_t i = 0; i < scene_.goals.size(); ++i) {
+      const Goal& goal = scene_.goals[i];
+      const std::string path = item("goals", i);
+      name(goal.name, path + ".name");
+      for (std::size_t k = 0; k < goal.hypotheses.size(); ++k) {
+        name(goal.hypotheses[k], item(path + ".hypotheses", k));
+      }
+      assignments(goal.when, path + ".when");
     }
   }
 
