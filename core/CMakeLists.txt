@@ -52,6 +52,8 @@ add_library(pto::core_testing ALIAS pto_core_testing)
 target_link_libraries(pto_core_testing
   PUBLIC pto::core
   PRIVATE fcl pto::build_flags)
+# test_scenes.cc reads the shipped robots (scenes/robots/).
+target_compile_definitions(pto_core_testing PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(PTO_BUILD_TESTS)
   set(PTO_CORE_RENDERED_TESTS "")

@@ -128,10 +128,15 @@ pto::v1::PlanFinal finalToProto(const JobSnapshot& s) {
           f.set_message(std::string("stopped by the server's ") + core::toString(r.termination) +
                         " limit before a complete tree");
         }
-      } else if (r.status == core::PlanStatus::kIncomplete) {
-        f.set_status(pto::v1::PLAN_STATUS_INCOMPLETE);
       } else {
-        f.set_status(pto::v1::PLAN_STATUS_NO_SOLUTION);
+        // No tree at all is not a proof that none exists (the planner proves no impossibility):
+        // INCOMPLETE, saying so. NO_SOLUTION stays for a proven impossibility.
+        f.set_status(pto::v1::PLAN_STATUS_INCOMPLETE);
+        if (r.status == core::PlanStatus::kNoSolution) {
+          f.set_message(std::string("no hypothesis reaches a goal yet: the planner stopped (") +
+                        core::toString(r.termination) +
+                        ") before finding a path to one; this does not prove there is none");
+        }
       }
       break;
     }

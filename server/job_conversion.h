@@ -6,7 +6,9 @@
 // Final status: a finished job whose planner reported a complete tree is COMPLETE; an invalid
 // start is FAILED with the planner's message; a job stopped before a complete tree by a limit
 // the server imposed (its per-job limits or the call's deadline, JobMetadata) is TIMED_OUT;
-// otherwise INCOMPLETE when some hypothesis is solved and NO_SOLUTION when none is. Cancelled
+// otherwise INCOMPLETE, also when no hypothesis is solved (with a message saying that this
+// proves nothing): NO_SOLUTION is kept for a proven impossibility, which the planner does not
+// establish today. Cancelled
 // and failed jobs are CANCELLED and FAILED with the reason.
 
 #include "pto/core/planning/path_tree.h"

@@ -1324,5 +1324,18 @@ TEST(PlannerService, GetServerInfoTellsTheVersionEveryLimitAndTheFeatures) {
   EXPECT_EQ(f.submit(request, job).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
 }
 
+TEST(PlannerService, NoTreeWithinTheJobsOwnBudgetIsIncompleteNotNoSolution) {
+  Fixture f;
+  pto::v1::Job submitted;
+  ASSERT_TRUE(f.submit(doorsRequest(20.0, 1), submitted).ok());  // one sample: no tree
+  const pto::v1::Job done = f.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(done.final().status(), pto::v1::PLAN_STATUS_INCOMPLETE);
+  EXPECT_EQ(done.final().termination(), "iteration_limit");
+  EXPECT_EQ(done.final().message(),
+            "no hypothesis reaches a goal yet: the planner stopped (iteration_limit) before "
+            "finding a path to one; this does not prove there is none");
+  EXPECT_EQ(done.final().unsolved_hypotheses_size(), 8);
+}
+
 }  // namespace
 }  // namespace pto::server
