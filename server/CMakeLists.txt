@@ -9,6 +9,7 @@ add_library(pto_server
   job_stream.cc
   metrics.cc
   plan_request.cc
+  request_limits.cc
   planner_service.cc
   pto_server.cc
   scene_index.cc
@@ -19,6 +20,7 @@ add_library(pto_server
 )
 add_library(pto::server ALIAS pto_server)
 include(web/web.cmake)  # the web view (server/web): sources, embedded page, its test
+target_compile_definitions(pto_server PRIVATE PTO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(pto_server
   PUBLIC pto::core pto::io pto::proto_grpc
   PRIVATE pto::io_files OpenSSL::Crypto gRPC::grpc++_reflection httplib::httplib pto::build_flags)

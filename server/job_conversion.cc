@@ -128,10 +128,15 @@ pto::v1::PlanFinal finalToProto(const JobSnapshot& s) {
           f.set_message(std::string("stopped by the server's ") + core::toString(r.termination) +
                         " limit before a complete tree");
         }
-      } else if (r.status == core::PlanStatus::kIncomplete) {
-        f.set_status(pto::v1::PLAN_STATUS_INCOMPLETE);
       } else {
-        f.set_status(pto::v1::PLAN_STATUS_NO_SOLUTION);
+        // No tree at all is not a proof that none exists (the planner proves no impossibility):
+        // INCOMPLETE, saying so. NO_SOLUTION stays for a proven impossibility.
+        f.set_status(pto::v1::PLAN_STATUS_INCOMPLETE);
+        if (r.status == core::PlanStatus::kNoSolution) {
+          f.set_message(std::string("no hypothesis reaches a goal yet: the planner stopped (") +
+                        core::toString(r.termination) +
+                        ") before finding a path to one; this does not prove there is none");
+        }
       }
       break;
     }
@@ -155,6 +160,8 @@ pto::v1::Job jobToProto(const JobSnapshot& s, bool with_best) {
   job.set_submitted_unix_ms(unixMillis(s.submitted));
   job.set_started_unix_ms(unixMillis(s.started));
   job.set_finished_unix_ms(unixMillis(s.finished));
+  job.set_time_budget(s.time_budget);
+  job.set_tree_dropped(s.tree_dropped);
   *job.mutable_progress() = progressToProto(s.progress);
   if (with_best && s.best) *job.mutable_best() = improvementToProto(s);
   if (isFinal(s.state)) {

@@ -21,6 +21,11 @@ inline constexpr std::size_t kMaxStatesPerObject = 64;    ///< max_states_per_ob
 inline constexpr std::size_t kMaxSolids = 10000;          ///< max_solids: obstacles + state solids + probes
 inline constexpr std::size_t kMaxGoals = 1000;            ///< max_goals: goal regions
 
+// Strings: every id and name of a scene (ids, state, hypothesis, goal, solid and link names,
+// the state names they refer to) and its description, bytes.
+inline constexpr std::size_t kMaxNameLength = 128;
+inline constexpr std::size_t kMaxDescriptionLength = 4096;
+
 // Camera.
 /// max_horizontal_fov_deg: exclusive; the lower bound is 0.
 inline constexpr double kMaxHorizontalFovDeg = 180.0;

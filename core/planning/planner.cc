@@ -236,7 +236,7 @@ class Planner::Run {
   Run(Planner& planner, const ompl::base::PlannerTerminationCondition& stop)
       : planner_(planner),
         m_(*planner.impl_),
-        opt_(m_.options),
+        opt_(withTimeLimit(m_.options, planner.time_limit_)),
         hyps_(planner.problem_->hypotheses()),
         rule_(opt_, [&stop]() { return static_cast<bool>(stop()); }, Clock::now()),
         shortcutter_(m_.space, *m_.collision, hyps_, opt_.collision_resolution),
@@ -259,6 +259,15 @@ class Planner::Run {
   }
 
  private:
+  /// The scene's options with the time budget lowered to `limit` (> 0) where it is unlimited or
+  /// longer; `limit` 0 leaves them as they are.
+  static PlannerOptions withTimeLimit(PlannerOptions options, double limit) {
+    if (limit > 0.0 && (options.time_budget <= 0.0 || options.time_budget > limit)) {
+      options.time_budget = limit;
+    }
+    return options;
+  }
+
   /// The start must be free in every hypothesis, or the problem is ill-posed.
   bool startIsFree() {
     m_.space.fromConfiguration(planner_.problem_->scene().start, scratch_);
@@ -403,7 +412,7 @@ class Planner::Run {
 
   Planner& planner_;
   Impl& m_;
-  const PlannerOptions& opt_;
+  const PlannerOptions opt_;  ///< the scene's, with the caller's time limit (limitTimeBudget)
   const HypothesisSpace& hyps_;
   StopRule rule_;
   Shortcutter shortcutter_;
