@@ -244,12 +244,12 @@ class SceneChecker {
     };
     const auto assignments = [&](const std::vector<StateAssignment>& list, const std::string& path) {
       for (std::size_t k = 0; k < list.size(); ++k) {
-        name(list[k].object, item(path, k) + ".object");
-        name(list[k].state, item(path, k) + ".state");
+        name(list[k].object, fieldItem(path, k) + ".object");
+        name(list[k].state, fieldItem(path, k) + ".state");
       }
     };
     const auto solids = [&](const std::vector<Solid>& list, const std::string& path) {
-      for (std::size_t k = 0; k < list.size(); ++k) name(list[k].name, item(path, k) + ".name");
+      for (std::size_t k = 0; k < list.size(); ++k) name(list[k].name, fieldItem(path, k) + ".name");
     };
     name(scene_.id, "id");
     length(scene_.description, "description", limits::kMaxDescriptionLength);
@@ -257,31 +257,31 @@ class SceneChecker {
     solids(scene_.obstacles, "obstacles");
     for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
       const UncertainObject& object = scene_.objects[i];
-      const std::string path = item("objects", i);
+      const std::string path = fieldItem("objects", i);
       name(object.id, path + ".id");
       for (std::size_t k = 0; k < object.states.size(); ++k) {
-        name(object.states[k].name, item(path + ".states", k) + ".name");
-        solids(object.states[k].solids, item(path + ".states", k) + ".solids");
+        name(object.states[k].name, fieldItem(path + ".states", k) + ".name");
+        solids(object.states[k].solids, fieldItem(path + ".states", k) + ".solids");
       }
       if (object.probe) name(object.probe->name, path + ".probe.name");
     }
     const Hypotheses& h = scene_.hypotheses;
     for (std::size_t i = 0; i < h.explicit_hypotheses.size(); ++i) {
-      const std::string path = item("hypotheses.explicit_hypotheses", i);
+      const std::string path = fieldItem("hypotheses.explicit_hypotheses", i);
       name(h.explicit_hypotheses[i].name, path + ".name");
       assignments(h.explicit_hypotheses[i].states, path + ".states");
     }
     for (std::size_t i = 0; i < h.excluded.size(); ++i) {
-      assignments(h.excluded[i], item("hypotheses.excluded", i) + ".states");
+      assignments(h.excluded[i], fieldItem("hypotheses.excluded", i) + ".states");
     }
     name(h.present_state, "hypotheses.present_state");
     name(h.absent_state, "hypotheses.absent_state");
     for (std::size_t i = 0; i < scene_.goals.size(); ++i) {
       const Goal& goal = scene_.goals[i];
-      const std::string path = item("goals", i);
+      const std::string path = fieldItem("goals", i);
       name(goal.name, path + ".name");
       for (std::size_t k = 0; k < goal.hypotheses.size(); ++k) {
-        name(goal.hypotheses[k], item(path + ".hypotheses", k));
+        name(goal.hypotheses[k], fieldItem(path + ".hypotheses", k));
       }
       assignments(goal.when, path + ".when");
     }
