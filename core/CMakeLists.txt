@@ -1,4 +1,5 @@
-# pto::core — the planning library. Depends on OMPL, FCL, Eigen, spdlog and (PTO_WITH_OSMESA) OSMesa.
+# pto::core — the planning library. Depends on OMPL, FCL, Eigen, spdlog and (PTO_WITH_OSMESA, through
+# pto_core_render) OSMesa.
 # Its folders are its layers (docs/architecture.md): base <- world <- robot <- collision, sensing
 # <- planning. testing/ is not part of it: pto::core_testing holds the test oracles.
 # pto::core_base — core/base's header-only part (errors.h, field_path.h, limits.h, check.h): the
@@ -23,6 +24,7 @@ add_library(pto_core
   collision/fcl_geometry.cc
   sensing/ray_cast_observation_model.cc
   sensing/observation_model.cc
+  sensing/observation_model_factory.cc
   sensing/ray_caster.cc
   planning/belief_solver.cc
   planning/path_tree.cc
@@ -41,11 +43,21 @@ target_link_libraries(pto_core
   PRIVATE fcl spdlog::spdlog pto::build_flags)
 # URDF parsing (kinematic_chain.cc) only; no urdfdom types in core's headers.
 target_link_libraries(pto_core PRIVATE urdfdom::urdfdom_model)
+# pto_core_render — the rendered camera (OSMesa) behind makeRenderedObservationModel
+# (sensing/rendered_observation_model_factory.h), as Drake keeps render_gl: the only sources that
+# see GL. Without OSMesa the factory throws (rendered_observation_model_unavailable.cc). An object
+# library, so its objects go into pto_core's archive (it uses core and core's factory uses it).
 if(PTO_WITH_OSMESA)
-  target_sources(pto_core PRIVATE sensing/rendered_observation_model.cc)
-  target_link_libraries(pto_core PRIVATE PkgConfig::OSMESA)
-  target_compile_definitions(pto_core PRIVATE PTO_WITH_OSMESA=1)
+  add_library(pto_core_render OBJECT
+    sensing/rendered_observation_model.cc
+    sensing/rendered_observation_model_factory.cc)
+  target_link_libraries(pto_core_render PUBLIC PkgConfig::OSMESA)
+else()
+  add_library(pto_core_render OBJECT sensing/rendered_observation_model_unavailable.cc)
 endif()
+target_include_directories(pto_core_render PRIVATE $<BUILD_INTERFACE:${PTO_INCLUDE_TREE}>)
+target_link_libraries(pto_core_render PRIVATE Eigen3::Eigen pto::build_flags)
+target_link_libraries(pto_core PRIVATE pto_core_render)
 
 # pto::core_testing — independent oracles and fixtures for tests, benchmarks and result validation:
 # the exact tree checker, the built-in test scenes, a PNG writer for test artefacts. Not installed

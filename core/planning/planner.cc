@@ -10,7 +10,7 @@
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/base/errors.h"
-#include "pto/core/sensing/observation_model.h"
+#include "pto/core/sensing/observation_model_factory.h"
 #include "pto/core/planning/path_tree_extractor.h"
 #include "pto/core/planning/roadmap.h"
 #include "pto/core/planning/sampler.h"

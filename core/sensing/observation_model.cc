@@ -2,12 +2,6 @@
 
 #include <map>
 
-#include "pto/core/base/errors.h"
-#include "pto/core/sensing/ray_cast_observation_model.h"
-#ifdef PTO_WITH_OSMESA
-#include "pto/core/sensing/rendered_observation_model.h"
-#endif
-
 namespace pto::core {
 
 std::vector<OutcomeClass> partitionByOutcome(const HypothesisSpace& hypotheses,
@@ -37,19 +31,6 @@ std::vector<OutcomeClass> partitionByOutcome(const HypothesisSpace& hypotheses,
   }
   if (classes.size() < 2) return {};
   return classes;
-}
-
-std::unique_ptr<ObservationModel> makeObservationModel(const Scene& scene,
-                                                       const HypothesisSpace& hypotheses) {
-  if (scene.planner.observation_model == ObservationModelKind::kRendered) {
-#ifdef PTO_WITH_OSMESA
-    return std::make_unique<RenderedObservationModel>(scene, hypotheses);
-#else
-    throw InvalidInputError("planner.observation_model",
-                            "the rendered camera model is not available in this build");
-#endif
-  }
-  return std::make_unique<RayCastObservationModel>(scene, hypotheses);
 }
 
 }  // namespace pto::core

@@ -25,7 +25,9 @@ struct OutcomeClass {
 /// hypothesis a sampler happened to draw. An observation at belief b splits b into its
 /// intersections with the classes.
 ///
-/// An instance may keep per-thread resources (a GL context): one instance per planner.
+/// An instance may keep per-thread resources (a GL context): one instance per planner. The
+/// implementations (ray_cast_observation_model.h, rendered_observation_model.h) are made by
+/// makeObservationModel (observation_model_factory.h); this header includes neither.
 class ObservationModel {
  public:
   virtual ~ObservationModel() = default;
@@ -49,10 +51,5 @@ class ObservationModel {
 /// than two classes result. Shared by every model.
 [[nodiscard]] std::vector<OutcomeClass> partitionByOutcome(const HypothesisSpace& hypotheses,
                                                            const std::vector<HypothesisSet>& seen);
-
-/// The model the scene asks for (planner.observation_model). Throws InvalidInputError when it
-/// is the rendered model and this build has no OSMesa.
-[[nodiscard]] std::unique_ptr<ObservationModel> makeObservationModel(const Scene& scene,
-                                                                     const HypothesisSpace& hypotheses);
 
 }  // namespace pto::core

@@ -113,6 +113,15 @@ struct RenderedObservationModel::Context {
   std::vector<std::uint8_t> buffer;  ///< RGBA, row 0 at the bottom
 };
 
+// What of the scene a camera pose can see: the objects whose probe is in the frustum, those with
+// solids in it (the occluders; per state, whether it has any), and the union of both (relevant).
+struct RenderedObservationModel::View {
+  std::vector<int> probe_objects;
+  std::vector<int> occluders;
+  std::vector<std::vector<char>> state_in_view;
+  std::vector<char> relevant;
+};
+
 struct RenderedObservationModel::Counts {
   std::vector<int> solid;  ///< per object, pixels showing its solids
   std::vector<int> probe;  ///< per object, unoccluded pixels of its probe volume
@@ -220,19 +229,7 @@ bool RenderedObservationModel::inFrustum(const Eigen::Isometry3d& world_to_cam,
   return true;
 }
 
-void RenderedObservationModel::renderImage(const Eigen::Isometry3d& world_to_cam,
-                                           const std::vector<std::pair<int, int>>& solid_states,
-                                           const std::vector<int>& probe_objects, Counts& counts,
-                                           IdImage* image) {
-  const auto start = std::chrono::steady_clock::now();
-  const int w = camera_.width;
-  const int h = camera_.height;
-  const int n_pixels = w * h;
-  const int n_o = static_cast<int>(objects_.size());
-  counts.solid.assign(n_o, 0);
-  counts.probe.assign(n_o, 0);
-  std::vector<std::uint8_t>& buffer = context_->buffer;
-
+void RenderedObservationModel::setUpView(const Eigen::Isometry3d& world_to_cam) {
   // Camera frame (x forward, y left, z up) to GL eye coordinates (x right, y up, looking down -z).
   Eigen::Matrix4d cam_to_eye = Eigen::Matrix4d::Zero();
   cam_to_eye(0, 1) = -1.0;
@@ -241,7 +238,7 @@ void RenderedObservationModel::renderImage(const Eigen::Isometry3d& world_to_cam
   cam_to_eye(3, 3) = 1.0;
   const Eigen::Matrix4d view = cam_to_eye * world_to_cam.matrix();
 
-  glViewport(0, 0, w, h);
+  glViewport(0, 0, camera_.width, camera_.height);
   glMatrixMode(GL_PROJECTION);
   glLoadIdentity();
   glFrustum(-camera_.near * tan_h_, camera_.near * tan_h_, -camera_.near * tan_v_,
@@ -260,31 +257,40 @@ void RenderedObservationModel::renderImage(const Eigen::Isometry3d& world_to_cam
   glClearColor(0.0F, 0.0F, 0.0F, 0.0F);
   glClearDepth(1.0);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-  glEnableClientState(GL_VERTEX_ARRAY);
-  auto draw = [this](int m) {
-    const Mesh& mesh = meshes_[m];
-    glVertexPointer(3, GL_FLOAT, 0, mesh.vertices.data());
-    glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(mesh.vertices.size() / 3));
-  };
+}
 
-  // Pass 1: every occluder, depth written; objects in their id (object index + 1).
+void RenderedObservationModel::drawMesh(int m) const {
+  const Mesh& mesh = meshes_[m];
+  glVertexPointer(3, GL_FLOAT, 0, mesh.vertices.data());
+  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(mesh.vertices.size() / 3));
+}
+
+void RenderedObservationModel::drawOccluders(const Eigen::Isometry3d& world_to_cam,
+                                             const std::vector<std::pair<int, int>>& solid_states) {
   setColour(kStaticColour | 0xFF000000u);
   for (int m : static_meshes_) {
-    if (inFrustum(world_to_cam, meshes_[m])) draw(m);
+    if (inFrustum(world_to_cam, meshes_[m])) drawMesh(m);
   }
-  for (int m : body_meshes_) draw(m);
+  for (int m : body_meshes_) drawMesh(m);
   for (const auto& [o, s] : solid_states) {
     setColour(static_cast<std::uint32_t>(o + 1) | 0xFF000000u);
-    for (int m : objects_[o].state_meshes[s]) draw(m);
+    for (int m : objects_[o].state_meshes[s]) drawMesh(m);
   }
   glFinish();
+}
+
+void RenderedObservationModel::countSolidPixels(bool any_solids, Counts& counts,
+                                                IdImage* image) const {
+  const int w = camera_.width;
+  const int h = camera_.height;
+  const int n_pixels = w * h;
   if (image) {
     image->width = w;
     image->height = h;
     image->ids.assign(n_pixels, IdImage::kBackground);
   }
-  for (int i = 0; i < n_pixels && (image || !solid_states.empty()); ++i) {
-    const std::uint32_t v = pixelAt(buffer, i) & 0xFFFFFFu;
+  for (int i = 0; i < n_pixels && (image || any_solids); ++i) {
+    const std::uint32_t v = pixelAt(context_->buffer, i) & 0xFFFFFFu;
     if (v == 0) continue;
     int id = IdImage::kStatic;
     if (v != kStaticColour) {
@@ -293,42 +299,90 @@ void RenderedObservationModel::renderImage(const Eigen::Isometry3d& world_to_cam
     }
     if (image) image->ids[(h - 1 - i / w) * w + i % w] = id;
   }
+}
 
-  // Pass 2: probe volumes behind the occluders' depth, one colour bit each (logical OR), so
-  // probes hide neither occluders nor each other.
-  if (!probe_objects.empty()) {
-    glDepthMask(GL_FALSE);
-    glDepthFunc(GL_LEQUAL);
-    glEnable(GL_COLOR_LOGIC_OP);
-    glLogicOp(GL_OR);
-    const int n_probes = static_cast<int>(probe_objects.size());
-    for (int first = 0; first < n_probes; first += kProbeBitsPerPass) {
-      const int last = std::min(n_probes, first + kProbeBitsPerPass);
-      glClear(GL_COLOR_BUFFER_BIT);
-      for (int k = first; k < last; ++k) {
-        setColour(std::uint32_t{1} << (k - first));
-        draw(objects_[probe_objects[k]].probe_mesh);
-      }
-      glFinish();
-      for (int i = 0; i < n_pixels; ++i) {
-        std::uint32_t bits = pixelAt(buffer, i);
-        while (bits) {
-          const int k = first + __builtin_ctz(bits);
-          bits &= bits - 1;
-          const int o = probe_objects[k];
-          ++counts.probe[o];
-          if (image) {
-            int& id = image->ids[(h - 1 - i / w) * w + i % w];
-            if (id < 0) id = o;
-          }
+void RenderedObservationModel::drawAndCountProbes(const std::vector<int>& probe_objects,
+                                                  Counts& counts, IdImage* image) {
+  const int w = camera_.width;
+  const int h = camera_.height;
+  const int n_pixels = w * h;
+  glDepthMask(GL_FALSE);
+  glDepthFunc(GL_LEQUAL);
+  glEnable(GL_COLOR_LOGIC_OP);
+  glLogicOp(GL_OR);
+  const int n_probes = static_cast<int>(probe_objects.size());
+  for (int first = 0; first < n_probes; first += kProbeBitsPerPass) {
+    const int last = std::min(n_probes, first + kProbeBitsPerPass);
+    glClear(GL_COLOR_BUFFER_BIT);
+    for (int k = first; k < last; ++k) {
+      setColour(std::uint32_t{1} << (k - first));
+      drawMesh(objects_[probe_objects[k]].probe_mesh);
+    }
+    glFinish();
+    for (int i = 0; i < n_pixels; ++i) {
+      std::uint32_t bits = pixelAt(context_->buffer, i);
+      while (bits) {
+        const int k = first + __builtin_ctz(bits);
+        bits &= bits - 1;
+        const int o = probe_objects[k];
+        ++counts.probe[o];
+        if (image) {
+          int& id = image->ids[(h - 1 - i / w) * w + i % w];
+          if (id < 0) id = o;
         }
       }
     }
-    glDisable(GL_COLOR_LOGIC_OP);
   }
+  glDisable(GL_COLOR_LOGIC_OP);
+}
+
+void RenderedObservationModel::renderImage(const Eigen::Isometry3d& world_to_cam,
+                                           const std::vector<std::pair<int, int>>& solid_states,
+                                           const std::vector<int>& probe_objects, Counts& counts,
+                                           IdImage* image) {
+  const auto start = std::chrono::steady_clock::now();
+  const int n_o = static_cast<int>(objects_.size());
+  counts.solid.assign(n_o, 0);
+  counts.probe.assign(n_o, 0);
+  setUpView(world_to_cam);
+  glEnableClientState(GL_VERTEX_ARRAY);
+  // Pass 1: every occluder, depth written; objects in their id (object index + 1).
+  drawOccluders(world_to_cam, solid_states);
+  countSolidPixels(!solid_states.empty(), counts, image);
+  // Pass 2: probe volumes behind the occluders' depth, one colour bit each (logical OR), so
+  // probes hide neither occluders nor each other.
+  if (!probe_objects.empty()) drawAndCountProbes(probe_objects, counts, image);
   glDisableClientState(GL_VERTEX_ARRAY);
   stats_.render_seconds +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+RenderedObservationModel::View RenderedObservationModel::cull(
+    const Eigen::Isometry3d& world_to_cam) const {
+  const int n_o = static_cast<int>(objects_.size());
+  View view;
+  view.state_in_view.resize(n_o);
+  view.relevant.assign(n_o, 0);
+  for (int o = 0; o < n_o; ++o) {
+    const ObjectInfo& info = objects_[o];
+    if (inFrustum(world_to_cam, meshes_[info.probe_mesh])) {
+      view.probe_objects.push_back(o);
+      view.relevant[o] = 1;
+    }
+    bool any = false;
+    view.state_in_view[o].assign(info.state_meshes.size(), 0);
+    for (std::size_t s = 0; s < info.state_meshes.size(); ++s) {
+      for (int m : info.state_meshes[s]) {
+        if (inFrustum(world_to_cam, meshes_[m])) view.state_in_view[o][s] = 1;
+      }
+      any |= view.state_in_view[o][s] != 0;
+    }
+    if (any) {
+      view.occluders.push_back(o);
+      view.relevant[o] = 1;
+    }
+  }
+  return view;
 }
 
 std::vector<HypothesisSet> RenderedObservationModel::visibility(double x, double y, double yaw) {
@@ -343,30 +397,11 @@ std::vector<HypothesisSet> RenderedObservationModel::visibilityFrom(
   std::vector<HypothesisSet> seen(n_o, HypothesisSet(n_h));
   const Eigen::Isometry3d world_to_cam = camera.inverse();
 
-  // Cull: probes in view, and the (object, state)s with solids in view (the occluders).
-  std::vector<int> probe_objects;
-  std::vector<int> occluders;
-  std::vector<std::vector<char>> state_in_view(n_o);
-  std::vector<char> relevant(n_o, 0);
-  for (int o = 0; o < n_o; ++o) {
-    const ObjectInfo& info = objects_[o];
-    if (inFrustum(world_to_cam, meshes_[info.probe_mesh])) {
-      probe_objects.push_back(o);
-      relevant[o] = 1;
-    }
-    bool any = false;
-    state_in_view[o].assign(info.state_meshes.size(), 0);
-    for (std::size_t s = 0; s < info.state_meshes.size(); ++s) {
-      for (int m : info.state_meshes[s]) {
-        if (inFrustum(world_to_cam, meshes_[m])) state_in_view[o][s] = 1;
-      }
-      any |= state_in_view[o][s] != 0;
-    }
-    if (any) {
-      occluders.push_back(o);
-      relevant[o] = 1;
-    }
-  }
+  const View view = cull(world_to_cam);
+  const std::vector<int>& probe_objects = view.probe_objects;
+  const std::vector<int>& occluders = view.occluders;
+  const std::vector<std::vector<char>>& state_in_view = view.state_in_view;
+  const std::vector<char>& relevant = view.relevant;
   if (probe_objects.empty() && occluders.empty()) {
     ++stats_.culled;
     return seen;

@@ -86,6 +86,7 @@ class RenderedObservationModel : public ObservationModel {
   struct ObjectInfo;
   struct Context;
   struct Counts;
+  struct View;
 
   void makeCurrent();
   /// Tessellates a shape placed at `pose` into meshes_; returns its index.
@@ -96,6 +97,16 @@ class RenderedObservationModel : public ObservationModel {
                    const std::vector<std::pair<int, int>>& solid_states,
                    const std::vector<int>& probe_objects, Counts& counts, IdImage* image);
   [[nodiscard]] bool inFrustum(const Eigen::Isometry3d& world_to_cam, const Mesh& mesh) const;
+  /// visibilityFrom's first step: what the camera at `world_to_cam` (inverse pose) can see.
+  [[nodiscard]] View cull(const Eigen::Isometry3d& world_to_cam) const;
+  // renderImage's steps: GL state, projection and view for the camera, buffers cleared; the
+  // occluders in their ids (pass 1) and their pixels counted; the probes (pass 2) and theirs.
+  void setUpView(const Eigen::Isometry3d& world_to_cam);
+  void drawMesh(int m) const;
+  void drawOccluders(const Eigen::Isometry3d& world_to_cam,
+                     const std::vector<std::pair<int, int>>& solid_states);
+  void countSolidPixels(bool any_solids, Counts& counts, IdImage* image) const;
+  void drawAndCountProbes(const std::vector<int>& probe_objects, Counts& counts, IdImage* image);
 
   const HypothesisSpace& hypotheses_;
   Camera camera_;

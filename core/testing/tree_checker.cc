@@ -6,7 +6,7 @@
 #include "pto/core/robot/arm_model.h"
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/robot/configuration_space.h"
-#include "pto/core/sensing/observation_model.h"
+#include "pto/core/sensing/observation_model_factory.h"
 #include "pto/core/robot/self_collision.h"
 
 namespace pto::core {

@@ -32,94 +32,111 @@ HypothesisSpace::HypothesisSpace(const Scene& scene) {
     for (const auto& s : obj.states) states.push_back(s.name);
     state_names_.push_back(std::move(states));
   }
-  const int n_objects = objectCount();
-  const auto& spec = scene.hypotheses;
-
-  auto assignmentToStates = [&](const std::vector<StateAssignment>& assignment,
-                                const std::string& field) {
-    std::vector<int> states(n_objects, -1);
-    for (std::size_t i = 0; i < assignment.size(); ++i) {
-      const int o = objectIndex(assignment[i].object);
-      if (o < 0) {
-        throw InvalidInputError(fieldItem(field, i) + ".object",
-                                "unknown object '" + assignment[i].object + "'");
-      }
-      const int s = stateIndex(o, assignment[i].state);
-      if (s < 0) {
-        throw InvalidInputError(fieldItem(field, i) + ".state",
-                                "object '" + assignment[i].object + "' has no state '" +
-                                    assignment[i].state + "'");
-      }
-      states[o] = s;
-    }
-    for (int o = 0; o < n_objects; ++o) {
-      if (states[o] < 0) {
-        throw InvalidInputError(field, "no state given for object '" + object_ids_[o] + "'");
-      }
-    }
-    return states;
-  };
-
-  switch (spec.generation) {
-    case HypothesisGeneration::kExplicit: {
-      bool any_prior = false;
-      for (const auto& h : spec.explicit_hypotheses) any_prior |= h.probability > 0.0;
-      for (std::size_t i = 0; i < spec.explicit_hypotheses.size(); ++i) {
-        const auto& h = spec.explicit_hypotheses[i];
-        const std::string field = "hypotheses.explicit[" + std::to_string(i) + "]";
-        add(h.name, assignmentToStates(h.states, field + ".states"), any_prior ? h.probability : 1.0);
-      }
+  switch (scene.hypotheses.generation) {
+    case HypothesisGeneration::kExplicit:
+      addExplicit(scene.hypotheses);
       break;
-    }
     case HypothesisGeneration::kAllCombinations:
-    case HypothesisGeneration::kAllCombinationsExcept: {
-      double total = 1.0;
-      for (int o = 0; o < n_objects; ++o) total *= stateCount(o);
-      if (total > kMaxHypotheses) {
-        // Up to 64 objects with 64 states each: the product may not fit an integer.
-        char count[32];
-        std::snprintf(count, sizeof count, total < 1e15 ? "%.0f" : "%.3g", total);
-        throw InvalidInputError("hypotheses", "all combinations of the objects' states give " +
-                                                  std::string(count) +
-                                                  " hypotheses, more than the limit of " +
-                                                  std::to_string(kMaxHypotheses));
-      }
-      std::vector<std::vector<int>> excluded;
-      for (std::size_t i = 0; i < spec.excluded.size(); ++i) {
-        excluded.push_back(
-            assignmentToStates(spec.excluded[i], "hypotheses.excluded[" + std::to_string(i) + "]"));
-      }
-      std::vector<int> states(n_objects, 0);
-      while (true) {
-        if (std::find(excluded.begin(), excluded.end(), states) == excluded.end()) {
-          add(combinationName(scene, states), states, 1.0);
-        }
-        int o = n_objects - 1;
-        while (o >= 0 && ++states[o] == stateCount(o)) states[o--] = 0;
-        if (o < 0) break;
-      }
+    case HypothesisGeneration::kAllCombinationsExcept:
+      addAllCombinations(scene);
       break;
+    case HypothesisGeneration::kExactlyOnePresent:
+      addExactlyOnePresent(scene.hypotheses);
+      break;
+  }
+  checkAndNormalize();
+  state_masks_.resize(objectCount());
+  for (int o = 0; o < objectCount(); ++o) {
+    state_masks_[o].assign(stateCount(o), HypothesisSet(size()));
+    for (int h = 0; h < size(); ++h) state_masks_[o][states_[h][o]].set(h);
+  }
+}
+
+std::vector<int> HypothesisSpace::assignmentToStates(const std::vector<StateAssignment>& assignment,
+                                                     const std::string& field) const {
+  const int n_objects = objectCount();
+  std::vector<int> states(n_objects, -1);
+  for (std::size_t i = 0; i < assignment.size(); ++i) {
+    const int o = objectIndex(assignment[i].object);
+    if (o < 0) {
+      throw InvalidInputError(fieldItem(field, i) + ".object",
+                              "unknown object '" + assignment[i].object + "'");
     }
-    case HypothesisGeneration::kExactlyOnePresent: {
-      std::vector<int> present(n_objects), absent(n_objects);
-      for (int o = 0; o < n_objects; ++o) {
-        present[o] = stateIndex(o, spec.present_state);
-        absent[o] = stateIndex(o, spec.absent_state);
-        if (present[o] < 0 || absent[o] < 0) {
-          throw InvalidInputError(present[o] < 0 ? "hypotheses.present_state" : "hypotheses.absent_state",
-                                  "object '" + object_ids_[o] + "' has no state '" +
-                                      (present[o] < 0 ? spec.present_state : spec.absent_state) + "'");
-        }
-      }
-      for (int p = 0; p < n_objects; ++p) {
-        std::vector<int> states = absent;
-        states[p] = present[p];
-        add(object_ids_[p] + "=" + spec.present_state, states, 1.0);
-      }
-      break;
+    const int s = stateIndex(o, assignment[i].state);
+    if (s < 0) {
+      throw InvalidInputError(fieldItem(field, i) + ".state",
+                              "object '" + assignment[i].object + "' has no state '" +
+                                  assignment[i].state + "'");
+    }
+    states[o] = s;
+  }
+  for (int o = 0; o < n_objects; ++o) {
+    if (states[o] < 0) {
+      throw InvalidInputError(field, "no state given for object '" + object_ids_[o] + "'");
     }
   }
+  return states;
+}
 
+void HypothesisSpace::addExplicit(const Hypotheses& spec) {
+  bool any_prior = false;
+  for (const auto& h : spec.explicit_hypotheses) any_prior |= h.probability > 0.0;
+  for (std::size_t i = 0; i < spec.explicit_hypotheses.size(); ++i) {
+    const auto& h = spec.explicit_hypotheses[i];
+    const std::string field = fieldItem("hypotheses.explicit", i);
+    add(h.name, assignmentToStates(h.states, field + ".states"), any_prior ? h.probability : 1.0);
+  }
+}
+
+void HypothesisSpace::addAllCombinations(const Scene& scene) {
+  const int n_objects = objectCount();
+  double total = 1.0;
+  for (int o = 0; o < n_objects; ++o) total *= stateCount(o);
+  if (total > kMaxHypotheses) {
+    // Up to 64 objects with 64 states each: the product may not fit an integer.
+    char count[32];
+    std::snprintf(count, sizeof count, total < 1e15 ? "%.0f" : "%.3g", total);
+    throw InvalidInputError("hypotheses", "all combinations of the objects' states give " +
+                                              std::string(count) +
+                                              " hypotheses, more than the limit of " +
+                                              std::to_string(kMaxHypotheses));
+  }
+  const auto& spec = scene.hypotheses;
+  std::vector<std::vector<int>> excluded;
+  for (std::size_t i = 0; i < spec.excluded.size(); ++i) {
+    excluded.push_back(assignmentToStates(spec.excluded[i], fieldItem("hypotheses.excluded", i)));
+  }
+  std::vector<int> states(n_objects, 0);
+  while (true) {
+    if (std::find(excluded.begin(), excluded.end(), states) == excluded.end()) {
+      add(combinationName(scene, states), states, 1.0);
+    }
+    int o = n_objects - 1;
+    while (o >= 0 && ++states[o] == stateCount(o)) states[o--] = 0;
+    if (o < 0) break;
+  }
+}
+
+void HypothesisSpace::addExactlyOnePresent(const Hypotheses& spec) {
+  const int n_objects = objectCount();
+  std::vector<int> present(n_objects), absent(n_objects);
+  for (int o = 0; o < n_objects; ++o) {
+    present[o] = stateIndex(o, spec.present_state);
+    absent[o] = stateIndex(o, spec.absent_state);
+    if (present[o] < 0 || absent[o] < 0) {
+      throw InvalidInputError(present[o] < 0 ? "hypotheses.present_state" : "hypotheses.absent_state",
+                              "object '" + object_ids_[o] + "' has no state '" +
+                                  (present[o] < 0 ? spec.present_state : spec.absent_state) + "'");
+    }
+  }
+  for (int p = 0; p < n_objects; ++p) {
+    std::vector<int> states = absent;
+    states[p] = present[p];
+    add(object_ids_[p] + "=" + spec.present_state, states, 1.0);
+  }
+}
+
+void HypothesisSpace::checkAndNormalize() {
   if (names_.empty()) throw InvalidInputError("hypotheses", "the hypothesis set is empty");
   if (size() > kMaxHypotheses) {
     throw InvalidInputError("hypotheses", std::to_string(size()) +
@@ -135,12 +152,6 @@ HypothesisSpace::HypothesisSpace(const Scene& scene) {
   double sum = 0.0;
   for (double p : priors_) sum += p;
   for (auto& p : priors_) p /= sum;
-
-  state_masks_.resize(n_objects);
-  for (int o = 0; o < n_objects; ++o) {
-    state_masks_[o].assign(stateCount(o), HypothesisSet(size()));
-    for (int h = 0; h < size(); ++h) state_masks_[o][states_[h][o]].set(h);
-  }
 }
 
 void HypothesisSpace::add(std::string name, std::vector<int> states, double prior) {

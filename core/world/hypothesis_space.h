@@ -42,6 +42,14 @@ class HypothesisSpace {
   [[nodiscard]] int hypothesisIndex(const std::string& name) const;      ///< -1 if unknown
 
  private:
+  // The constructor's steps: the hypotheses of each generation rule, then the checks on the
+  // whole set and the priors normalised.
+  [[nodiscard]] std::vector<int> assignmentToStates(const std::vector<StateAssignment>& assignment,
+                                                    const std::string& field) const;
+  void addExplicit(const Hypotheses& spec);
+  void addAllCombinations(const Scene& scene);
+  void addExactlyOnePresent(const Hypotheses& spec);
+  void checkAndNormalize();
   void add(std::string name, std::vector<int> states, double prior);
 
   std::vector<std::string> object_ids_;
