@@ -6,6 +6,7 @@
 
 #include "pto/core/robot/arm_model.h"
 #include "pto/core/robot/configuration_space.h"
+#include "pto/core/sensing/observation_model_factory.h"
 #include "pto/core/robot/self_collision.h"
 #include "pto/core/sensing/observation_model.h"
 #include "pto/core/testing/reference_collision.h"
