@@ -16,6 +16,12 @@ namespace {
 constexpr double kDefaultYawWeight = 0.5;
 constexpr double kDefaultJointWeight = 0.5;
 
+/// The angle wrapped into [-pi, pi): the yaw of every state.
+double wrapYaw(double yaw) {
+  yaw = std::remainder(yaw, 2.0 * M_PI);
+  return yaw >= M_PI ? yaw - 2.0 * M_PI : yaw;
+}
+
 /// R^2 with distance sqrt(wx dx^2 + wy dy^2).
 class WeightedPlaneSpace : public ob::RealVectorStateSpace {
  public:
@@ -71,10 +77,8 @@ class MobileArmSpace : public ob::RealVectorStateSpace {
     auto* r = out->as<StateType>()->values;
     const unsigned int n = getDimension();
     for (unsigned int i = 0; i < n; ++i) r[i] = p[i] + t * (q[i] - p[i]);
-    double dyaw = std::remainder(q[2] - p[2], 2.0 * M_PI);
-    double yaw = std::remainder(p[2] + t * dyaw, 2.0 * M_PI);
-    if (yaw >= M_PI) yaw -= 2.0 * M_PI;
-    r[2] = yaw;
+    const double dyaw = std::remainder(q[2] - p[2], 2.0 * M_PI);
+    r[2] = wrapYaw(p[2] + t * dyaw);
   }
   bool isMetricSpace() const override { return true; }
 
@@ -232,16 +236,11 @@ void ConfigurationSpace::setPose2(double x, double y, double yaw, State* out) co
     auto* v = out->as<ob::RealVectorStateSpace::StateType>()->values;
     v[0] = x;
     v[1] = y;
-    yaw = std::remainder(yaw, 2.0 * M_PI);
-    if (yaw >= M_PI) yaw -= 2.0 * M_PI;
-    v[2] = yaw;
+    v[2] = wrapYaw(yaw);
   } else {
     auto* se2 = out->as<ob::SE2StateSpace::StateType>();
     se2->setXY(x, y);
-    // Normalise into [-pi, pi).
-    yaw = std::remainder(yaw, 2.0 * M_PI);
-    if (yaw >= M_PI) yaw -= 2.0 * M_PI;
-    se2->setYaw(yaw);
+    se2->setYaw(wrapYaw(yaw));
   }
 }
 
