@@ -1,8 +1,8 @@
 // The two collision checkers side by side (issue 13): a configuration's mask over all hypotheses
 // and the motion mask of a roadmap edge, on the shipped scenes, EXACT (FCL, CollisionWorld) and
 // SPHERES (SphereChecker) in the same run. Run (docs/benchmarks.md):
-//   ./build/release/bench/pto-core-benchmark --benchmark_filter=Checker \
-//       --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//   ./build/release/bench/pto-core-benchmark --benchmark_filter=Checker
+//     --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
 #include <algorithm>
 #include <map>
@@ -124,6 +124,9 @@ void BM_CheckerEdgeMotionMask(benchmark::State& state) {
                                                 &f.clearances[c][e.b]));
     i = (i + 1) % f.edges.size();
   }
+  const auto& st = checker.stats();
+  state.counters["states_per_motion"] =
+      static_cast<double>(st.motion_states) / static_cast<double>(std::max<std::uint64_t>(1, st.motion_checks));
   state.SetLabel(std::string(kScenes[state.range(0)]) + (c ? " SPHERES" : " EXACT"));
 }
 BENCHMARK(BM_CheckerEdgeMotionMask)
