@@ -78,7 +78,8 @@ TEST(ShippedScene, BoundedSolveEqualsTheExhaustiveOneOnFixedRoadmaps) {
     core::Planner planner(problem);
     (void)planner.solve();
     const double obs = scene.planner.cost.observation;
-    core::BeliefSolver bounded(planner.roadmap(), problem->hypotheses(), obs);
+    core::BeliefSolver bounded(planner.roadmap(), problem->hypotheses(), obs,
+                               core::BeliefSolver::Strategy::kBounded);
     core::BeliefSolver exhaustive(planner.roadmap(), problem->hypotheses(), obs,
                                   core::BeliefSolver::Strategy::kExhaustive);
     ASSERT_TRUE(bounded.solve(0)) << f.file;

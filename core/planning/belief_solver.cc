@@ -42,8 +42,9 @@ int BeliefSolver::beliefId(const HypothesisSet& set) {
 bool BeliefSolver::solve(int start_vertex, std::function<bool()> interrupted) {
   interrupted_ = std::move(interrupted);
   reset();
-  solved_ = strategy_ == Strategy::kBounded ? solveBounded(start_vertex)
-                                            : solveExhaustive(start_vertex);
+  bounded_ = strategy_ == Strategy::kBounded ||
+             (strategy_ == Strategy::kAuto && hypotheses_.size() > kAutoBoundedAbove);
+  solved_ = bounded_ ? solveBounded(start_vertex) : solveExhaustive(start_vertex);
   return solved_;
 }
 
@@ -296,7 +297,7 @@ BeliefSolver::ChildValue BeliefSolver::childValue(int b, int split_index, int k,
       return {child.entry_value[static_cast<std::size_t>(it - child.entries.begin())],
               child.probability};
     }
-    if (strategy_ == Strategy::kExhaustive) return {Value{1.0, 0.0}, child.probability};
+    if (!bounded_) return {Value{1.0, 0.0}, child.probability};
   }
   // Not entered there yet: the child's lower bound (the child itself may not exist yet).
   const ChildKey key{b, split_index, k, vertex};
@@ -391,7 +392,7 @@ void BeliefSolver::addObservations(const HypothesisSet& set, std::vector<Split>&
         split.partition = p;
         // kBounded creates a child only when the optimal policy enters it (materialize()).
         for (const auto& part : parts) {
-          split.children.push_back(strategy_ == Strategy::kBounded ? -1 : beliefId(part));
+          split.children.push_back(bounded_ ? -1 : beliefId(part));
         }
         split_of_partition_[p] = static_cast<int>(splits.size());
         splits.push_back(std::move(split));
@@ -401,7 +402,7 @@ void BeliefSolver::addObservations(const HypothesisSet& set, std::vector<Split>&
     }
     const int k = split_of_partition_[p];
     if (k < 0) continue;
-    if (strategy_ == Strategy::kExhaustive) {
+    if (!bounded_) {
       for (int c : splits[k].children) {
         entry_links_.push_back(EntryLink{v, entry_head_[c]});
         entry_head_[c] = static_cast<int>(entry_links_.size()) - 1;

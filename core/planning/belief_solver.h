@@ -28,9 +28,9 @@ namespace pto::core {
 /// (everything unsolved) everywhere. The result is the exact optimum over all path trees in the
 /// belief graph.
 ///
-/// Two strategies give the same values at the start (to 1e-9; tested):
+/// Two strategies give the same values at the start (to 1e-9; tested), chosen by Strategy:
 /// - kExhaustive builds every reachable belief and solves all of them (the reference).
-/// - kBounded (the default) is a best-first search over the belief graph (AO*): a belief that
+/// - kBounded is a best-first search over the belief graph (AO*): a belief that
 ///   no expanded belief's optimal policy enters yet is valued by a lower bound, the
 ///   fully observable cost-to-go (BeliefBound); beliefs are expanded only at the entry vertices
 ///   where the current optimal policy from the start enters them, and values are re-solved from
@@ -39,7 +39,11 @@ namespace pto::core {
 ///   is valued at a lower bound that it already beats.
 class BeliefSolver {
  public:
-  enum class Strategy { kBounded, kExhaustive };
+  /// kAuto (the default): kBounded above kAutoBoundedAbove hypotheses, kExhaustive up to it,
+  /// where the whole belief graph is small and the bound's searches cost more than they save
+  /// (doors, 8 hypotheses: 2.5x the DP time at equal iterations). Both give the same values.
+  enum class Strategy { kAuto, kBounded, kExhaustive };
+  static constexpr int kAutoBoundedAbove = 16;
   /// What the optimal policy does at (vertex, belief). Values are exact at every belief's entry
   /// vertices and along the optimal motions from them; elsewhere they may be upper bounds.
   enum class Action : int { kGiveUp = -1, kGoal = -2, kObserve = -3 };
@@ -83,7 +87,7 @@ class BeliefSolver {
   };
 
   BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses, double observation_cost,
-               Strategy strategy = Strategy::kBounded);
+               Strategy strategy = Strategy::kAuto);
   ~BeliefSolver();
   BeliefSolver(const BeliefSolver&) = delete;
   BeliefSolver& operator=(const BeliefSolver&) = delete;
@@ -171,6 +175,7 @@ class BeliefSolver {
   const HypothesisSpace& hypotheses_;
   double observation_cost_;
   Strategy strategy_;
+  bool bounded_ = false;  // the strategy of the current solve
   std::unique_ptr<BeliefBound> bound_;  // kBounded
   std::size_t expanded_ = 0;
   std::size_t solve_bytes_ = 0;

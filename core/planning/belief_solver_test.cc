@@ -126,7 +126,7 @@ bool checkRandomInstance(int seed) {
   buildRandomRoadmap(rng, space, hyps.size(), 8, 18, roadmap);
   const double obs_cost = (seed % 2) * 0.25;
 
-  BeliefSolver solver(roadmap, hyps, obs_cost);
+  BeliefSolver solver(roadmap, hyps, obs_cost, BeliefSolver::Strategy::kBounded);
   EXPECT_TRUE(solver.solve(0));
   const Value dp = solver.value(BeliefSolver::initialBelief(), 0);
   // The unpruned solve of every reachable belief agrees with the bounded search.

@@ -102,8 +102,9 @@ class Planner {
 
   /// The roadmap after solve() (tests compare solver strategies on it).
   [[nodiscard]] const Roadmap& roadmap() const;
-  /// The belief solver's strategy (default kBounded; kExhaustive is the reference, for tests and
-  /// benchmarks). Call before solve().
+  /// The belief solver's strategy (default kAuto: bounded above 16 hypotheses; kExhaustive is
+  /// the reference, kBounded forces the bounded search; for tests and benchmarks). Call before
+  /// solve().
   void setBeliefStrategy(BeliefSolver::Strategy strategy);
 
  private:
