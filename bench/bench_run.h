@@ -46,7 +46,7 @@ struct Config {
   std::string name;
   double camera = 0.0;  ///< fraction of camera samples; goal keeps its share, uniform the rest
   /// The belief solver (kExhaustive: the unpruned reference solve).
-  core::BeliefSolver::Strategy strategy = core::BeliefSolver::Strategy::kBounded;
+  core::BeliefSolver::Strategy strategy = core::BeliefSolver::Strategy::kAuto;
 };
 
 /// The scene with the configuration's sampler mix.

@@ -243,10 +243,10 @@ int main(int argc, char** argv) {
                  "(goal keeps its share, uniform takes the rest; default: the scene's)")
       ->delimiter(',');
   app.add_option("--dp", solvers,
-                 "belief solvers, comma separated: bounded (default), exhaustive (the unpruned "
-                 "reference); one configuration each")
+                 "belief solvers, comma separated: auto (default: bounded above 16 hypotheses), "
+                 "bounded, exhaustive (the unpruned reference); one configuration each")
       ->delimiter(',')
-      ->check(CLI::IsMember({"bounded", "exhaustive"}));
+      ->check(CLI::IsMember({"auto", "bounded", "exhaustive"}));
   app.add_option("--csv", csv_path, "write one row per run to this CSV file");
   app.add_option("--ompl-log", ompl_path,
                  "write an OMPL benchmark log (one per scene: FILE, or FILE_<scene> for several)");
@@ -282,13 +282,14 @@ int main(int argc, char** argv) {
     std::vector<Config> configs;
     std::vector<double> mixes = cameras;
     if (mixes.empty()) mixes.push_back(base.planner.sampler.camera);
-    if (solvers.empty()) solvers.push_back("bounded");
+    if (solvers.empty()) solvers.push_back("auto");
     for (double c : mixes) {
       for (const auto& solver : solvers) {
-        const bool exhaustive = solver == "exhaustive";
-        configs.push_back({configName(c) + (exhaustive ? "+exhaustive" : ""), c,
-                           exhaustive ? pto::core::BeliefSolver::Strategy::kExhaustive
-                                      : pto::core::BeliefSolver::Strategy::kBounded});
+        using Strategy = pto::core::BeliefSolver::Strategy;
+        const Strategy strategy = solver == "exhaustive" ? Strategy::kExhaustive
+                                  : solver == "bounded"  ? Strategy::kBounded
+                                                         : Strategy::kAuto;
+        configs.push_back({configName(c) + (solver == "auto" ? "" : "+" + solver), c, strategy});
       }
     }
 

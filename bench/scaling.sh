@@ -7,14 +7,14 @@
 # peak RSS against the number of hypotheses.
 #
 #   bench/scaling.sh [SEEDS] [CAP_SECONDS] [OUT_CSV] [DP] [PLOT]
-#   defaults:         5       120          (temp)    bounded (none)
-#   DP: the belief solvers, comma separated (bounded, exhaustive), as pto-bench --dp.
+#   defaults:         5       120          (temp)    auto    (none)
+#   DP: the belief solvers, comma separated (auto, bounded, exhaustive), as pto-bench --dp.
 #   PTO_SCALING_DOORS="3 6 10" picks the chains.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 seeds="${1:-5}"
 cap="${2:-120}"
-dp="${4:-bounded}"
+dp="${4:-auto}"
 plot="${5:-}"
 bench="${PTO_BENCH:-$here/build/release/bench/pto-bench}"
 [[ -x "$bench" ]] || { echo "no $bench (build the pto-bench target of the release preset)" >&2; exit 1; }
@@ -52,7 +52,7 @@ for s, c in keys:
     total = sum(float(r["elapsed_s"]) for r in rs) or 1e-9
     split = [100 * sum(float(r[key]) for r in rs) / total for _, key in parts]
     first = (f"{statistics.median(firsts):.3f} s ({max(firsts):.3f} s)" if firsts else "none")
-    solver = "exhaustive" if c.endswith("+exhaustive") else "bounded"
+    solver = c.split("+", 1)[1] if "+" in c else "auto"
     print(f"| {s} | {solver} | {rs[0]['hypotheses']} | {sum(int(r['complete']) for r in rs)}/{len(rs)} "
           f"| {first} | {med('belief_nodes'):.0f} / {med('beliefs_expanded'):.0f} "
           f"| {med('vertices'):.0f} | {statistics.median(rss):.0f} MB ({max(rss):.0f} MB) | "
