@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <iterator>
 #include <string>
 
 #include "pto/core/base/errors.h"
@@ -18,6 +19,8 @@ namespace {
 constexpr int kDefaultJobPageSize = 100;
 constexpr int kMaxJobPageSize = 1000;
 constexpr std::chrono::milliseconds kCancelWait{1000};
+// Past this many remembered request ids, those of jobs no longer known are forgotten.
+constexpr std::size_t kMaxRememberedRequestIds = 1024;
 
 bool listed(const JobSnapshot& s, const pto::v1::ListJobsRequest& request) {
   return (request.label().empty() || s.meta.label == request.label()) &&
@@ -114,10 +117,34 @@ grpc::ServerUnaryReactor* PlannerServiceImpl::SubmitPlan(grpc::CallbackServerCon
   return unary(context, "SubmitPlan", [&] {
     // A submitted job outlives the call: the call's deadline does not limit it.
     std::shared_ptr<Job> job;
-    grpc::Status status = submit(*request, std::nullopt, job);
+    grpc::Status status = submitOnce(*request, job);
     if (status.ok()) *response = jobToProto(job->snapshot(), false);
     return status;
   });
+}
+
+grpc::Status PlannerServiceImpl::submitOnce(const pto::v1::PlanRequest& request,
+                                            std::shared_ptr<Job>& job) {
+  const std::string& id = request.request_id();
+  if (id.empty()) return submit(request, std::nullopt, job);
+  checkLength("request_id", id, limits::kMaxRequestIdLength);
+  const std::lock_guard<std::mutex> lock(request_ids_mutex_);
+  const auto known = request_ids_.find(id);
+  if (known != request_ids_.end()) {
+    job = jobs_.find(known->second);
+    if (job != nullptr) return grpc::Status::OK;
+    request_ids_.erase(known);  // the job has left the history
+  }
+  grpc::Status status = submit(request, std::nullopt, job);
+  if (!status.ok()) return status;
+  // Forget ids whose jobs have left the history, so the map stays as small as the history.
+  if (request_ids_.size() >= kMaxRememberedRequestIds) {
+    for (auto it = request_ids_.begin(); it != request_ids_.end();) {
+      it = jobs_.find(it->second) == nullptr ? request_ids_.erase(it) : std::next(it);
+    }
+  }
+  request_ids_.emplace(id, job->id());
+  return grpc::Status::OK;
 }
 
 grpc::Status PlannerServiceImpl::findJob(const pto::v1::JobRequest& request,

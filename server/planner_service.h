@@ -9,7 +9,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <map>
+#include <mutex>
 #include <optional>
+#include <string>
 
 #include <grpcpp/grpcpp.h>
 
@@ -80,9 +83,15 @@ class PlannerServiceImpl final : public pto::v1::PlannerService::CallbackService
   grpc::ServerWriteReactor<pto::v1::PlanUpdate>* failedStream(const char* method,
                                                                grpc::Status status);
 
+  /// SubmitPlan with a request_id: the job already submitted under it, if the server still knows
+  /// it, else a new one (under one lock, so that concurrent retries make one job).
+  grpc::Status submitOnce(const pto::v1::PlanRequest& request, std::shared_ptr<Job>& job);
+
   JobManager& jobs_;
   const SceneRegistry& registry_;
   const Options options_;
+  std::mutex request_ids_mutex_;
+  std::map<std::string, std::string> request_ids_;  ///< request_id -> job id (guarded)
   std::atomic<int> open_streams_{0};
 };
 

@@ -1337,5 +1337,22 @@ TEST(PlannerService, NoTreeWithinTheJobsOwnBudgetIsIncompleteNotNoSolution) {
   EXPECT_EQ(done.final().unsolved_hypotheses_size(), 8);
 }
 
+TEST(PlannerService, SubmitPlanWithARequestIdIsIdempotent) {
+  Fixture f;
+  pto::v1::PlanRequest request = doorsRequest(1.0, 50);
+  request.set_request_id("robot-7-task-12");
+  pto::v1::Job first, retry, other;
+  ASSERT_TRUE(f.submit(request, first).ok());
+  ASSERT_TRUE(f.submit(request, retry).ok());
+  EXPECT_EQ(retry.job_id(), first.job_id()) << "a retry returns the same job";
+  request.set_request_id("robot-7-task-13");
+  ASSERT_TRUE(f.submit(request, other).ok());
+  EXPECT_NE(other.job_id(), first.job_id());
+  request.set_request_id(std::string(65, 'r'));
+  const grpc::Status status = f.submit(request, other);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(status.error_message(), "request_id: must be at most 64 bytes, got 65");
+}
+
 }  // namespace
 }  // namespace pto::server

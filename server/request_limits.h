@@ -12,6 +12,7 @@ namespace pto::server::limits {
 
 inline constexpr std::size_t kMaxLabelLength = 256;           ///< PlanRequest.label, bytes
 inline constexpr std::size_t kMaxJobIdLength = 64;            ///< JobRequest.job_id, bytes
+inline constexpr std::size_t kMaxRequestIdLength = 64;        ///< PlanRequest.request_id, bytes
 inline constexpr std::size_t kMaxParameters = 64;             ///< PlanRequest.parameters entries
 inline constexpr std::size_t kMaxParameterKeyLength = 128;    ///< a parameters key, bytes
 inline constexpr std::size_t kMaxParameterValueLength = 4096; ///< a parameters value, bytes
