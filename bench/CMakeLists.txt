@@ -32,4 +32,4 @@ target_link_libraries(pto-service-bench PRIVATE pto::server pto::build_flags)
 # improvement delivery latency (issue 17).
 add_executable(pto-soak-bench soak_bench.cc)
 target_compile_definitions(pto-soak-bench PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-target_link_libraries(pto-soak-bench PRIVATE pto::server pto::build_flags)
+target_link_libraries(pto-soak-bench PRIVATE pto::server pto::io_wire pto::build_flags)

@@ -17,7 +17,7 @@
 #include "pto/core/planning/problem.h"
 #include "pto/core/planning/sampler.h"
 #include "pto/core/robot/configuration_space.h"
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_file.h"
 
 namespace pto::core {
 namespace {
@@ -35,7 +35,7 @@ struct Edge {
 /// One scene with both checkers, random configurations and roadmap-like edges.
 struct CheckerFixture {
   explicit CheckerFixture(int scene_id) {
-    problem = Problem::create(server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" +
+    problem = Problem::create(io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" +
                                                     kScenes[scene_id] + ".json"));
     const Scene& scene = problem->scene();
     space = std::make_unique<ConfigurationSpace>(scene.robot, scene.planner.cost, problem->chain());

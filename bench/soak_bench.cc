@@ -29,7 +29,7 @@
 #include "quantile.h"
 #include "pto/core/base/log.h"
 #include "pto/server/pto_server.h"
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 #include "pto/v1/scene_service.grpc.pb.h"
 
@@ -234,7 +234,7 @@ int main(int argc, char** argv) {
 
   pto::core::log::setLevel(pto::core::log::Level::kWarn);
   const pto::v1::Scene doors =
-      pto::server::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+      pto::io::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
   pto::server::ServerOptions options;
   options.listen = "127.0.0.1:0";
   options.workers = workers;

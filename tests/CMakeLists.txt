@@ -10,7 +10,7 @@ pto_add_test(NAME pto_scenes_test LABEL integration TIMEOUT 600
 # The sphere checker against FCL on every shipped scene (PTO_AGREEMENT_SCALE=50: the full counts).
 pto_add_test(NAME pto_sphere_agreement_test LABEL integration TIMEOUT 600
   SOURCES sphere_agreement_test.cc
-  LIBS pto::server pto::core_testing)
+  LIBS pto::io pto::core_testing)
 
 # The pto-server binary as a process: port 0, data directory, SIGTERM, restart.
 pto_add_test(NAME pto_server_process_test LABEL integration TIMEOUT 300

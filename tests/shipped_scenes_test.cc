@@ -97,6 +97,8 @@ TEST(ShippedScene, BoundedSolveEqualsTheExhaustiveOneOnFixedRoadmaps) {
                 f.file, planner.roadmap().vertexCount(), a.unsolved, a.cost,
                 bounded.expandedCount(), exhaustive.expandedCount());
   }
+}
+
 // The doors defect of issue 13. Planned with seed 2 and 8000 samples, the code before the fix put
 // this roadmap edge into the trajectories of door_a=open,door_b=closed,door_c=closed and
 // door_a=closed,door_b=closed,door_c=closed: the disk (r = 0.2) swings round the west end of the

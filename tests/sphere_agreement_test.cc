@@ -14,7 +14,7 @@
 #include "pto/core/collision/sphere_checker.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/testing/checker_agreement.h"
-#include "pto/server/scene_file.h"
+#include "pto/io/scene_file.h"
 
 namespace pto {
 namespace {
@@ -28,7 +28,7 @@ class SphereAgreement : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(SphereAgreement, IsConservativeAndTightAgainstFcl) {
   const auto problem = core::Problem::create(
-      server::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + GetParam() + ".json"));
+      io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + GetParam() + ".json"));
   core::SphereChecker spheres(problem->scene(), problem->hypotheses(), problem->chain());
   const bool arm = problem->chain() != nullptr;
   const auto a = core::testing::compareWithExact(*problem, spheres, 2000 * scale(), 100 * scale(),

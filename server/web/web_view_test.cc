@@ -17,6 +17,7 @@
 
 #include "pto/server/pto_server.h"
 #include "pto/io/scene_file.h"
+#include "pto/io/scene_proto_file.h"
 #include "pto/server/web/job_event_stream.h"
 #include "pto/server/web/web_api.h"
 #include "pto/v1/planner_service.pb.h"
@@ -55,7 +56,7 @@ ServerOptions webOptions() {
 struct Fixture {
   explicit Fixture(const ServerOptions& options = webOptions())
       : server(PtoServer::start(options)), web("127.0.0.1", server->webPort()) {
-    const pto::v1::Scene doors = loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+    const pto::v1::Scene doors = io::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
     EXPECT_TRUE(server->registry().put("doors", doors).ok());
     web.set_read_timeout(10, 0);
   }
@@ -162,7 +163,7 @@ TEST(WebView, SubmitsListsAndCancelsJobsWithTheirTrees) {
 TEST(WebView, ProjectsAMobileManipulatorsArmAtTheTreesNodes) {
   Fixture f;
   const pto::v1::Scene rescue =
-      loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/search_and_rescue.json");
+      io::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/search_and_rescue.json");
   ASSERT_TRUE(f.server->registry().put("rescue", rescue).ok());
   auto submitted = f.web.Post(
       "/api/jobs", R"({"stored": {"scene_id": "rescue"}, "overrides": {"time_budget": 20, "seed": 1}})",
