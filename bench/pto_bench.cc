@@ -215,10 +215,9 @@ void writeCsvRow(std::ofstream& csv, const std::string& scene_id, const std::str
   csv << "\n";
 }
 
-}  // namespace
 
-int main(int argc, char** argv) {
-  CLI::App app{"Benchmark the PTO engine over scenes, configurations and seeds"};
+/// The command line: which scenes, and what each run changes in them.
+struct BenchOptions {
   std::vector<std::string> scenes;
   int seeds = 10;
   double time_budget = -1.0;
@@ -232,46 +231,196 @@ int main(int argc, char** argv) {
   bool start_views = false;
   bool stop_at_first = false;
   std::vector<std::string> solvers;
-  app.add_option("scenes", scenes, "scene files")->required();
-  app.add_option("--observation", observation, "ray_cast or rendered (default: the scene's)")
+};
+
+void declareOptions(CLI::App& app, BenchOptions& o) {
+  app.add_option("scenes", o.scenes, "scene files")->required();
+  app.add_option("--observation", o.observation, "ray_cast or rendered (default: the scene's)")
       ->check(CLI::IsMember({"ray_cast", "raycast", "rendered"}));
-  app.add_option("--collision", collision,
+  app.add_option("--collision", o.collision,
                  "collision_checker: spheres or exact (default: the scene's, SPHERES)")
       ->check(CLI::IsMember({"spheres", "exact"}));
-  app.add_flag("--start-views", start_views, "add the camera views from the start position");
-  app.add_flag("--stop-at-first-complete", stop_at_first,
+  app.add_flag("--start-views", o.start_views, "add the camera views from the start position");
+  app.add_flag("--stop-at-first-complete", o.stop_at_first,
                "end each run at its first complete tree (the scaling study)");
-  app.add_option("--seeds", seeds, "seeds per scene and configuration (1..N)");
-  app.add_option("--time", time_budget, "time budget per run, seconds (default: the scene's)");
-  app.add_option("--iterations", iterations,
+  app.add_option("--seeds", o.seeds, "seeds per scene and configuration (1..N)");
+  app.add_option("--time", o.time_budget, "time budget per run, seconds (default: the scene's)");
+  app.add_option("--iterations", o.iterations,
                  "iteration cap per run (0: the scene's); with --time 0, runs of equal iterations");
-  app.add_option("--connection", connection, "radius or k_nearest (default: the scene's)")
+  app.add_option("--connection", o.connection, "radius or k_nearest (default: the scene's)")
       ->check(CLI::IsMember({"radius", "k_nearest", "knearest"}));
-  app.add_option("--gamma", gamma, "gamma_factor (default: the scene's)");
-  app.add_option("--sampler-camera", cameras,
+  app.add_option("--gamma", o.gamma, "gamma_factor (default: the scene's)");
+  app.add_option("--sampler-camera", o.cameras,
                  "fractions of camera samples, one configuration each, comma separated "
                  "(goal keeps its share, uniform takes the rest; default: the scene's)")
       ->delimiter(',');
-  app.add_option("--dp", solvers,
+  app.add_option("--dp", o.solvers,
                  "belief solvers, comma separated: auto (default: bounded above 16 hypotheses), "
                  "bounded, exhaustive (the unpruned reference); one configuration each")
       ->delimiter(',')
       ->check(CLI::IsMember({"auto", "bounded", "exhaustive"}));
-  app.add_option("--csv", csv_path, "write one row per run to this CSV file");
-  app.add_option("--ompl-log", ompl_path,
+  app.add_option("--csv", o.csv_path, "write one row per run to this CSV file");
+  app.add_option("--ompl-log", o.ompl_path,
                  "write an OMPL benchmark log (one per scene: FILE, or FILE_<scene> for several)");
-  app.add_option("--plot", plot_prefix,
+  app.add_option("--plot", o.plot_prefix,
                  "write PREFIX_<scene>.svg and .png: success and expected cost against time");
+}
+
+/// The command line's planner options over the scene's own.
+void applyOptions(const BenchOptions& o, pto::core::PlannerOptions& planner) {
+  if (o.time_budget >= 0.0) planner.time_budget = o.time_budget;
+  if (o.iterations > 0) planner.max_iterations = o.iterations;
+  if (o.connection == "radius") planner.connection = pto::core::ConnectionRule::kRadius;
+  // "knearest" is the spelling before k_nearest (the proto's K_NEAREST), still accepted.
+  if (o.connection == "k_nearest" || o.connection == "knearest") {
+    planner.connection = pto::core::ConnectionRule::kKNearest;
+  }
+  if (o.gamma > 0.0) planner.gamma_factor = o.gamma;
+  using pto::core::ObservationModelKind;
+  // "raycast" is the spelling before ray_cast (the proto's RAY_CAST), still accepted.
+  if (o.observation == "ray_cast" || o.observation == "raycast") {
+    planner.observation_model = ObservationModelKind::kRayCast;
+  }
+  if (o.observation == "rendered") planner.observation_model = ObservationModelKind::kRendered;
+  using pto::core::CollisionCheckerKind;
+  if (o.collision == "spheres") planner.collision_checker = CollisionCheckerKind::kSpheres;
+  if (o.collision == "exact") planner.collision_checker = CollisionCheckerKind::kExact;
+  if (o.start_views) planner.sampler.start_views = true;
+  if (o.stop_at_first) planner.stop_at_first_complete = true;
+}
+
+/// One configuration per camera fraction and belief solver.
+std::vector<Config> makeConfigs(const BenchOptions& o, const pto::core::PlannerOptions& planner) {
+  std::vector<Config> configs;
+  std::vector<double> mixes = o.cameras;
+  if (mixes.empty()) mixes.push_back(planner.sampler.camera);
+  std::vector<std::string> solvers = o.solvers;
+  if (solvers.empty()) solvers.push_back("auto");
+  for (double c : mixes) {
+    for (const auto& solver : solvers) {
+      using Strategy = pto::core::BeliefSolver::Strategy;
+      const Strategy strategy = solver == "exhaustive" ? Strategy::kExhaustive
+                                : solver == "bounded"  ? Strategy::kBounded
+                                                       : Strategy::kAuto;
+      configs.push_back({configName(c) + (solver == "auto" ? "" : "+" + solver), c, strategy});
+    }
+  }
+  return configs;
+}
+
+/// Where a scene's runs stand, for the progress line on a terminal.
+struct Progress {
+  bool terminal = false;
+  std::chrono::steady_clock::time_point started;
+  int done = 0;
+  int total = 0;
+  double budget = 0.0;
+};
+
+void printRunHeader(const std::string& scene_id, const ConfigRuns& runs, int seeds, double budget) {
+  std::printf("== %s %s: %d seeds, %.1f s budget\n", scene_id.c_str(), runs.config.name.c_str(),
+              seeds, budget);
+  for (const auto& s : runs.settings) std::printf("   %s\n", s.c_str());
+  std::printf("%4s %8s %9s %9s %12s %8s %8s %8s %9s %7s %8s %8s %8s\n", "seed", "complete",
+              "first[s]", "cost", "dp", "end[s]", "iters", "verts", "edges", "beliefs",
+              "expanded", "obsedges", "rss[MB]");
+}
+
+void printRun(int seed, const RunRecord& rec) {
+  const auto& st = rec.stats;
+  std::printf("%4d %8s %9.3f %9.3f %12.9f %8.3f %8" PRIu64 " %8" PRIu64 " %9" PRIu64
+              " %7" PRIu64 " %8" PRIu64 " %8" PRIu64 " %8.1f\n",
+              seed, rec.complete ? "yes" : "no", st.first_complete, rec.final_cost, rec.dp_cost,
+              st.elapsed, st.iterations, st.vertices, st.edges, st.belief_nodes,
+              st.beliefs_expanded, st.observation_edges,
+              static_cast<double>(rec.peak_rss_kb) / 1024.0);
+  std::fflush(stdout);
+}
+
+/// Every seed of one configuration, each in a forked child.
+ConfigRuns runConfig(const pto::core::Scene& base, const Config& config, int seeds,
+                     const pto::bench::Experiment& experiment, Progress& progress,
+                     std::ofstream& csv) {
+  const pto::core::Scene scene_config = pto::bench::configured(base, config);
+  ConfigRuns runs{config, settings(scene_config), {}};
+  printRunHeader(base.id, runs, seeds, progress.budget);
+  for (int seed = 1; seed <= seeds; ++seed) {
+    if (progress.terminal) {
+      const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                         progress.started).count();
+      std::fprintf(stderr, "\r\033[K[%d/%d] %s %s seed %d, %.0f s elapsed, about %.0f s left",
+                   progress.done + 1, progress.total, base.id.c_str(), config.name.c_str(), seed,
+                   spent, (progress.total - progress.done) * progress.budget);
+    }
+    pto::core::Scene scene = scene_config;
+    scene.planner.seed = static_cast<std::uint64_t>(seed);
+    RunRecord rec;
+    const bool ok = pto::bench::runForked(scene, config.strategy, rec);
+    ++progress.done;
+    if (progress.terminal) std::fprintf(stderr, "\r\033[K");
+    if (!ok) {
+      std::printf("%4d run failed\n", seed);
+      continue;
+    }
+    printRun(seed, rec);
+    runs.runs.push_back(rec);
+    if (csv.is_open()) {
+      writeCsvRow(csv, base.id, config.name, seed, rec, experiment.grid, progress.budget);
+    }
+  }
+  printSummary(base.id, runs, progress.budget, experiment.grid);
+  return runs;
+}
+
+/// Every configuration and seed of one scene, then its OMPL log and plots.
+void runScene(const std::string& path, pto::core::Scene base, const BenchOptions& o,
+              std::ofstream& csv) {
+  applyOptions(o, base.planner);
+  const std::vector<Config> configs = makeConfigs(o, base.planner);
+  const double budget = base.planner.time_budget;
+  pto::bench::Experiment experiment;
+  experiment.name = base.id;
+  experiment.start_date = pto::bench::utcNow();
+  experiment.time_limit = budget;
+  experiment.memory_limit = static_cast<double>(base.planner.max_memory_mb);
+  experiment.run_count = o.seeds;
+  experiment.grid = pto::bench::progressGrid(budget);
+  experiment.setup = "scene " + path + " (" + base.id + "), seeds 1.." + std::to_string(o.seeds);
+  Progress progress;
+  progress.terminal = isatty(STDERR_FILENO) != 0;
+  progress.started = std::chrono::steady_clock::now();
+  progress.total = o.seeds * static_cast<int>(configs.size());
+  progress.budget = budget;
+  for (const auto& config : configs) {
+    experiment.configs.push_back(runConfig(base, config, o.seeds, experiment, progress, csv));
+  }
+  experiment.total_time =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - progress.started).count();
+  if (!o.ompl_path.empty()) {
+    const std::string log = perScenePath(o.ompl_path, base.id, o.scenes.size() > 1);
+    if (pto::bench::writeOmplLog(log, experiment)) {
+      std::printf("  OMPL log: %s\n", log.c_str());
+    } else {
+      std::fprintf(stderr, "cannot write %s\n", log.c_str());
+    }
+  }
+  if (!o.plot_prefix.empty()) writePlots(o.plot_prefix, experiment);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Benchmark the PTO engine over scenes, configurations and seeds"};
+  BenchOptions options;
+  declareOptions(app, options);
   CLI11_PARSE(app, argc, argv);
   pto::core::log::setLevel(pto::core::log::Level::kWarn);
-  const bool terminal = isatty(STDERR_FILENO) != 0;
-
   std::ofstream csv;
-  if (!csv_path.empty()) {
-    csv.open(csv_path);
+  if (!options.csv_path.empty()) {
+    csv.open(options.csv_path);
     writeCsvHeader(csv);
   }
-  for (const auto& path : scenes) {
+  for (const auto& path : options.scenes) {
     pto::core::Scene base;
     try {
       base = pto::io::loadSceneFile(path);
@@ -279,105 +428,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "%s: %s\n", path.c_str(), e.what());
       return 4;
     }
-    if (time_budget >= 0.0) base.planner.time_budget = time_budget;
-    if (iterations > 0) base.planner.max_iterations = iterations;
-    if (connection == "radius") base.planner.connection = pto::core::ConnectionRule::kRadius;
-    // "knearest" is the spelling before k_nearest (the proto's K_NEAREST), still accepted.
-    if (connection == "k_nearest" || connection == "knearest") {
-      base.planner.connection = pto::core::ConnectionRule::kKNearest;
-    }
-    if (gamma > 0.0) base.planner.gamma_factor = gamma;
-    using pto::core::ObservationModelKind;
-    // "raycast" is the spelling before ray_cast (the proto's RAY_CAST), still accepted.
-    if (observation == "ray_cast" || observation == "raycast") {
-      base.planner.observation_model = ObservationModelKind::kRayCast;
-    }
-    if (observation == "rendered") base.planner.observation_model = ObservationModelKind::kRendered;
-    using pto::core::CollisionCheckerKind;
-    if (collision == "spheres") base.planner.collision_checker = CollisionCheckerKind::kSpheres;
-    if (collision == "exact") base.planner.collision_checker = CollisionCheckerKind::kExact;
-    if (start_views) base.planner.sampler.start_views = true;
-    if (stop_at_first) base.planner.stop_at_first_complete = true;
-    std::vector<Config> configs;
-    std::vector<double> mixes = cameras;
-    if (mixes.empty()) mixes.push_back(base.planner.sampler.camera);
-    if (solvers.empty()) solvers.push_back("auto");
-    for (double c : mixes) {
-      for (const auto& solver : solvers) {
-        using Strategy = pto::core::BeliefSolver::Strategy;
-        const Strategy strategy = solver == "exhaustive" ? Strategy::kExhaustive
-                                  : solver == "bounded"  ? Strategy::kBounded
-                                                         : Strategy::kAuto;
-        configs.push_back({configName(c) + (solver == "auto" ? "" : "+" + solver), c, strategy});
-      }
-    }
-
-    const double budget = base.planner.time_budget;
-    pto::bench::Experiment experiment;
-    experiment.name = base.id;
-    experiment.start_date = pto::bench::utcNow();
-    experiment.time_limit = budget;
-    experiment.memory_limit = static_cast<double>(base.planner.max_memory_mb);
-    experiment.run_count = seeds;
-    experiment.grid = pto::bench::progressGrid(budget);
-    experiment.setup = "scene " + path + " (" + base.id + "), seeds 1.." + std::to_string(seeds);
-    const auto started = std::chrono::steady_clock::now();
-    const int total_runs = seeds * static_cast<int>(configs.size());
-    int done = 0;
-    for (const auto& config : configs) {
-      const pto::core::Scene scene_config = pto::bench::configured(base, config);
-      ConfigRuns runs{config, settings(scene_config), {}};
-      std::printf("== %s %s: %d seeds, %.1f s budget\n", base.id.c_str(), config.name.c_str(),
-                  seeds, budget);
-      for (const auto& s : runs.settings) std::printf("   %s\n", s.c_str());
-      std::printf("%4s %8s %9s %9s %12s %8s %8s %8s %9s %7s %8s %8s %8s\n", "seed", "complete",
-                  "first[s]", "cost", "dp", "end[s]", "iters", "verts", "edges", "beliefs",
-                  "expanded", "obsedges", "rss[MB]");
-      for (int seed = 1; seed <= seeds; ++seed) {
-        if (terminal) {
-          const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                                             started).count();
-          std::fprintf(stderr, "\r\033[K[%d/%d] %s %s seed %d, %.0f s elapsed, about %.0f s left",
-                       done + 1, total_runs, base.id.c_str(), config.name.c_str(), seed, spent,
-                       (total_runs - done) * budget);
-        }
-        pto::core::Scene scene = scene_config;
-        scene.planner.seed = static_cast<std::uint64_t>(seed);
-        RunRecord rec;
-        const bool ok = pto::bench::runForked(scene, config.strategy, rec);
-        ++done;
-        if (terminal) std::fprintf(stderr, "\r\033[K");
-        if (!ok) {
-          std::printf("%4d run failed\n", seed);
-          continue;
-        }
-        const auto& st = rec.stats;
-        std::printf("%4d %8s %9.3f %9.3f %12.9f %8.3f %8" PRIu64 " %8" PRIu64 " %9" PRIu64
-                    " %7" PRIu64 " %8" PRIu64 " %8" PRIu64 " %8.1f\n",
-                    seed, rec.complete ? "yes" : "no", st.first_complete, rec.final_cost,
-                    rec.dp_cost, st.elapsed, st.iterations, st.vertices, st.edges,
-                    st.belief_nodes, st.beliefs_expanded, st.observation_edges,
-                    static_cast<double>(rec.peak_rss_kb) / 1024.0);
-        std::fflush(stdout);
-        runs.runs.push_back(rec);
-        if (csv.is_open()) {
-          writeCsvRow(csv, base.id, config.name, seed, rec, experiment.grid, budget);
-        }
-      }
-      printSummary(base.id, runs, budget, experiment.grid);
-      experiment.configs.push_back(std::move(runs));
-    }
-    experiment.total_time =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    if (!ompl_path.empty()) {
-      const std::string log = perScenePath(ompl_path, base.id, scenes.size() > 1);
-      if (pto::bench::writeOmplLog(log, experiment)) {
-        std::printf("  OMPL log: %s\n", log.c_str());
-      } else {
-        std::fprintf(stderr, "cannot write %s\n", log.c_str());
-      }
-    }
-    if (!plot_prefix.empty()) writePlots(plot_prefix, experiment);
+    runScene(path, std::move(base), options, csv);
   }
   return 0;
 }
