@@ -7,13 +7,16 @@ set -euo pipefail
 pattern='lib(grpc|gpr|cpp-httplib|httplib)[^ ]*\.so'
 reference="$1"
 shift
-if ! ldd "$reference" | grep -Eq "$pattern"; then
+# ldd's output is read whole before grep looks at it: `ldd | grep -q` under pipefail fails now and
+# then, when grep stops at the first match and ldd is killed by SIGPIPE.
+if ! grep -Eq "$pattern" <<<"$(ldd "$reference")"; then
   echo "no_grpc_test: the reference $reference shows no gRPC in ldd; the check cannot see it" >&2
   exit 1
 fi
 status=0
 for binary in "$@"; do
-  if linked="$(ldd "$binary" | grep -E "$pattern")"; then
+  libraries="$(ldd "$binary")"
+  if linked="$(grep -E "$pattern" <<<"$libraries")"; then
     echo "no_grpc_test: $binary links gRPC or httplib:" >&2
     echo "$linked" >&2
     status=1
