@@ -12,6 +12,7 @@ add_library(pto_server
   request_limits.cc
   planner_service.cc
   pto_server.cc
+  reflection_guard.cc
   scene_index.cc
   scene_registry.cc
   scene_service.cc

@@ -4,6 +4,7 @@
 
 #include "pto/server/job_conversion.h"
 #include "pto/server/metrics.h"
+#include "pto/server/wire_call.h"
 
 namespace pto::server {
 
@@ -82,7 +83,8 @@ void JobStream::pump() {
   }
   in_flight_ = true;
   lock.unlock();
-  StartWrite(&message_);
+  toWire(message_, wire_);
+  StartWrite(&wire_);
 }
 
 bool JobStream::stateMessage(const JobSnapshot& snapshot) {

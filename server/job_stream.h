@@ -33,7 +33,7 @@ namespace pto::server {
 
 class Metrics;
 
-class JobStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
+class JobStream final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
   struct Options {
     bool owns_job = false;
@@ -90,6 +90,7 @@ class JobStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
   std::uint64_t sent_sequence_ = 0;
   std::chrono::steady_clock::time_point last_progress_{};
   pto::v1::PlanUpdate message_;  // written only while no write is in flight
+  grpc::ByteBuffer wire_;        // message_ serialized (the service's methods are raw)
 };
 
 }  // namespace pto::server

@@ -12,6 +12,7 @@
 #include "pto/server/metrics.h"
 #include "pto/server/request_limits.h"
 #include "pto/server/status_mapping.h"
+#include "pto/server/wire_call.h"
 
 namespace pto::server {
 namespace {
@@ -28,7 +29,7 @@ bool listed(const JobSnapshot& s, const pto::v1::ListJobsRequest& request) {
 }
 
 // A stream that only reports an error: finishes at once and deletes itself when done.
-class FailedStream final : public grpc::ServerWriteReactor<pto::v1::PlanUpdate> {
+class FailedStream final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
  public:
   explicit FailedStream(const grpc::Status& status) { Finish(status); }
   void OnDone() override { delete this; }
@@ -40,29 +41,30 @@ PlannerServiceImpl::PlannerServiceImpl(JobManager& jobs, const SceneRegistry& re
                                        Options options)
     : jobs_(jobs), registry_(registry), options_(options) {}
 
-grpc::Status PlannerServiceImpl::authorize(const grpc::CallbackServerContext& context) const {
-  if (options_.auth == nullptr) return grpc::Status::OK;
-  return options_.auth->check(context.client_metadata());
+template <typename Request>
+grpc::Status PlannerServiceImpl::authorizedRequest(const grpc::CallbackServerContext& context,
+                                                   const grpc::ByteBuffer& bytes,
+                                                   Request& out) const {
+  grpc::Status status = authorizeCall(options_.auth, context);
+  return status.ok() ? parseWire(bytes, out) : status;
 }
 
-template <typename Handler>
+template <typename Request, typename Response, typename Handler>
 grpc::ServerUnaryReactor* PlannerServiceImpl::unary(grpc::CallbackServerContext* context,
-                                                    const char* method, Handler&& handler) {
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  grpc::Status status = authorize(*context);
-  if (status.ok()) status = guarded(handler);
-  if (options_.metrics != nullptr) options_.metrics->rpcFinished(method, status.error_code());
-  reactor->Finish(status);
-  return reactor;
+                                                    const char* method,
+                                                    const grpc::ByteBuffer* request,
+                                                    grpc::ByteBuffer* response, Handler&& handler) {
+  return answerUnary<Request, Response>(context, options_.auth, options_.metrics, method,
+                                        *request, *response, std::forward<Handler>(handler));
 }
 
-grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::failedStream(
+grpc::ServerWriteReactor<grpc::ByteBuffer>* PlannerServiceImpl::failedStream(
     const char* method, grpc::Status status) {
   if (options_.metrics != nullptr) options_.metrics->rpcFinished(method, status.error_code());
   return new FailedStream(status);
 }
 
-grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::startStream(
+grpc::ServerWriteReactor<grpc::ByteBuffer>* PlannerServiceImpl::startStream(
     grpc::CallbackServerContext* context, std::shared_ptr<Job> job, bool owns_job,
     const char* method) {
   JobStream::Options stream;
@@ -95,9 +97,10 @@ grpc::Status PlannerServiceImpl::submit(
   return grpc::Status::OK;
 }
 
-grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::Plan(
-    grpc::CallbackServerContext* context, const pto::v1::PlanRequest* request) {
-  grpc::Status status = authorize(*context);
+grpc::ServerWriteReactor<grpc::ByteBuffer>* PlannerServiceImpl::Plan(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* bytes) {
+  pto::v1::PlanRequest request;
+  grpc::Status status = authorizedRequest(*context, *bytes, request);
   std::shared_ptr<Job> job;
   if (status.ok()) {
     // The job lives while the call does: its time budget ends before the call's deadline.
@@ -105,22 +108,24 @@ grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::Plan(
     if (context->deadline() != std::chrono::system_clock::time_point::max()) {
       deadline = context->deadline();
     }
-    status = submit(*request, deadline, job);
+    status = submit(request, deadline, job);
   }
   if (!status.ok()) return failedStream("Plan", status);
   return startStream(context, std::move(job), /*owns_job=*/true, "Plan");
 }
 
 grpc::ServerUnaryReactor* PlannerServiceImpl::SubmitPlan(grpc::CallbackServerContext* context,
-                                                         const pto::v1::PlanRequest* request,
-                                                         pto::v1::Job* response) {
-  return unary(context, "SubmitPlan", [&] {
-    // A submitted job outlives the call: the call's deadline does not limit it.
-    std::shared_ptr<Job> job;
-    grpc::Status status = submitOnce(*request, job);
-    if (status.ok()) *response = jobToProto(job->snapshot(), false);
-    return status;
-  });
+                                                         const grpc::ByteBuffer* request,
+                                                         grpc::ByteBuffer* response) {
+  return unary<pto::v1::PlanRequest, pto::v1::Job>(
+      context, "SubmitPlan", request, response,
+      [&](const pto::v1::PlanRequest& plan, pto::v1::Job& reply) {
+        // A submitted job outlives the call: the call's deadline does not limit it.
+        std::shared_ptr<Job> job;
+        grpc::Status status = submitOnce(plan, job);
+        if (status.ok()) reply = jobToProto(job->snapshot(), false);
+        return status;
+      });
 }
 
 grpc::Status PlannerServiceImpl::submitOnce(const pto::v1::PlanRequest& request,
@@ -161,55 +166,66 @@ grpc::Status PlannerServiceImpl::findJob(const pto::v1::JobRequest& request,
   return grpc::Status::OK;
 }
 
-grpc::ServerWriteReactor<pto::v1::PlanUpdate>* PlannerServiceImpl::WatchJob(
-    grpc::CallbackServerContext* context, const pto::v1::JobRequest* request) {
-  grpc::Status status = authorize(*context);
+grpc::ServerWriteReactor<grpc::ByteBuffer>* PlannerServiceImpl::WatchJob(
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* bytes) {
+  pto::v1::JobRequest request;
+  grpc::Status status = authorizedRequest(*context, *bytes, request);
   std::shared_ptr<Job> job;
-  if (status.ok()) status = guarded([&] { return findJob(*request, job); });
+  if (status.ok()) status = guarded([&] { return findJob(request, job); });
   if (!status.ok()) return failedStream("WatchJob", status);
   return startStream(context, std::move(job), /*owns_job=*/false, "WatchJob");
 }
 
 grpc::ServerUnaryReactor* PlannerServiceImpl::CancelJob(grpc::CallbackServerContext* context,
-                                                        const pto::v1::JobRequest* request,
-                                                        pto::v1::Job* response) {
-  return unary(context, "CancelJob", [&] {
+                                                        const grpc::ByteBuffer* request,
+                                                        grpc::ByteBuffer* response) {
+  return unary<pto::v1::JobRequest, pto::v1::Job>(
+      context, "CancelJob", request, response,
+      [&](const pto::v1::JobRequest& find, pto::v1::Job& reply) {
     std::shared_ptr<Job> job;
-    grpc::Status status = findJob(*request, job);
+    grpc::Status status = findJob(find, job);
     if (!status.ok()) return status;
     jobs_.cancel(job->id(), "cancelled by CancelJob");
     // The reply is the state after the cancel: a queued job has ended already, a running one
     // stops within one planner iteration (waited for up to kCancelWait).
     job->waitFinished(kCancelWait);
-    *response = jobToProto(job->snapshot(), false);
+    reply = jobToProto(job->snapshot(), false);
     return grpc::Status::OK;
   });
 }
 
 grpc::ServerUnaryReactor* PlannerServiceImpl::GetJob(grpc::CallbackServerContext* context,
-                                                     const pto::v1::JobRequest* request,
-                                                     pto::v1::Job* response) {
-  return unary(context, "GetJob", [&] {
+                                                     const grpc::ByteBuffer* request,
+                                                     grpc::ByteBuffer* response) {
+  return unary<pto::v1::JobRequest, pto::v1::Job>(
+      context, "GetJob", request, response,
+      [&](const pto::v1::JobRequest& find, pto::v1::Job& reply) {
     std::shared_ptr<Job> job;
-    grpc::Status status = findJob(*request, job);
+    grpc::Status status = findJob(find, job);
     if (!status.ok()) return status;
-    *response = jobToProto(job->snapshot(), !request->has_include_tree() || request->include_tree());
+    reply = jobToProto(job->snapshot(), !find.has_include_tree() || find.include_tree());
     return grpc::Status::OK;
   });
 }
 
 grpc::ServerUnaryReactor* PlannerServiceImpl::ListJobs(grpc::CallbackServerContext* context,
-                                                       const pto::v1::ListJobsRequest* request,
-                                                       pto::v1::ListJobsResponse* response) {
-  return unary(context, "ListJobs", [&] { return list(*request, *response); });
+                                                       const grpc::ByteBuffer* request,
+                                                       grpc::ByteBuffer* response) {
+  return unary<pto::v1::ListJobsRequest, pto::v1::ListJobsResponse>(
+      context, "ListJobs", request, response,
+      [&](const pto::v1::ListJobsRequest& filter, pto::v1::ListJobsResponse& page) {
+        return list(filter, page);
+      });
 }
 
 grpc::ServerUnaryReactor* PlannerServiceImpl::GetServerInfo(
-    grpc::CallbackServerContext* context, const pto::v1::GetServerInfoRequest* /*request*/,
-    pto::v1::ServerInfo* response) {
-  return unary(context, "GetServerInfo", [&] {
-    *response = options_.info;
-    response->mutable_limits()->set_max_page_size(kMaxJobPageSize);
+    grpc::CallbackServerContext* context, const grpc::ByteBuffer* request,
+    grpc::ByteBuffer* response) {
+  return unary<pto::v1::GetServerInfoRequest, pto::v1::ServerInfo>(
+      context, "GetServerInfo", request, response,
+      [&](const pto::v1::GetServerInfoRequest& /*ask*/, pto::v1::ServerInfo& info) {
+    info = options_.info;
+    info.mutable_limits()->set_max_page_size(kMaxJobPageSize);
     return grpc::Status::OK;
   });
 }

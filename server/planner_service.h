@@ -26,7 +26,17 @@ namespace pto::server {
 class BearerTokenAuthenticator;
 class Metrics;
 
-class PlannerServiceImpl final : public pto::v1::PlannerService::CallbackService {
+/// Every method raw (wire_call.h): the token is checked before the request is parsed.
+using RawPlannerService = pto::v1::PlannerService::WithRawCallbackMethod_Plan<
+    pto::v1::PlannerService::WithRawCallbackMethod_SubmitPlan<
+        pto::v1::PlannerService::WithRawCallbackMethod_WatchJob<
+            pto::v1::PlannerService::WithRawCallbackMethod_CancelJob<
+                pto::v1::PlannerService::WithRawCallbackMethod_GetJob<
+                    pto::v1::PlannerService::WithRawCallbackMethod_ListJobs<
+                        pto::v1::PlannerService::WithRawCallbackMethod_GetServerInfo<
+                            pto::v1::PlannerService::Service>>>>>>>;
+
+class PlannerServiceImpl final : public RawPlannerService {
  public:
   struct Options {
     JobLimits limits;
@@ -42,28 +52,27 @@ class PlannerServiceImpl final : public pto::v1::PlannerService::CallbackService
   /// `jobs` and `registry` (and the options' pointers) must outlive the service.
   PlannerServiceImpl(JobManager& jobs, const SceneRegistry& registry, Options options);
 
-  grpc::ServerWriteReactor<pto::v1::PlanUpdate>* Plan(grpc::CallbackServerContext* context,
-                                                      const pto::v1::PlanRequest* request) override;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* Plan(grpc::CallbackServerContext* context,
+                                                   const grpc::ByteBuffer* request) override;
   grpc::ServerUnaryReactor* SubmitPlan(grpc::CallbackServerContext* context,
-                                       const pto::v1::PlanRequest* request,
-                                       pto::v1::Job* response) override;
-  grpc::ServerWriteReactor<pto::v1::PlanUpdate>* WatchJob(
-      grpc::CallbackServerContext* context, const pto::v1::JobRequest* request) override;
+                                       const grpc::ByteBuffer* request,
+                                       grpc::ByteBuffer* response) override;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* WatchJob(grpc::CallbackServerContext* context,
+                                                       const grpc::ByteBuffer* request) override;
   grpc::ServerUnaryReactor* CancelJob(grpc::CallbackServerContext* context,
-                                      const pto::v1::JobRequest* request,
-                                      pto::v1::Job* response) override;
+                                      const grpc::ByteBuffer* request,
+                                      grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* GetJob(grpc::CallbackServerContext* context,
-                                   const pto::v1::JobRequest* request,
-                                   pto::v1::Job* response) override;
+                                   const grpc::ByteBuffer* request,
+                                   grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* ListJobs(grpc::CallbackServerContext* context,
+                                     const grpc::ByteBuffer* request,
+                                     grpc::ByteBuffer* response) override;
+  grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* context,
+                                          const grpc::ByteBuffer* request,
+                                          grpc::ByteBuffer* response) override;
   /// Plan and WatchJob streams not yet done.
   [[nodiscard]] int openStreams() const { return open_streams_.load(); }
-
-  grpc::ServerUnaryReactor* ListJobs(grpc::CallbackServerContext* context,
-                                     const pto::v1::ListJobsRequest* request,
-                                     pto::v1::ListJobsResponse* response) override;
-  grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* context,
-                                          const pto::v1::GetServerInfoRequest* request,
-                                          pto::v1::ServerInfo* response) override;
 
  private:
   /// Resolves and submits; OK with the job, or the error.
@@ -73,15 +82,19 @@ class PlannerServiceImpl final : public pto::v1::PlannerService::CallbackService
   grpc::Status findJob(const pto::v1::JobRequest& request, std::shared_ptr<Job>& job) const;
   grpc::Status list(const pto::v1::ListJobsRequest& request,
                     pto::v1::ListJobsResponse& response) const;
-  grpc::Status authorize(const grpc::CallbackServerContext& context) const;
-  template <typename Handler>
+  template <typename Request, typename Response, typename Handler>
   grpc::ServerUnaryReactor* unary(grpc::CallbackServerContext* context, const char* method,
+                                  const grpc::ByteBuffer* request, grpc::ByteBuffer* response,
                                   Handler&& handler);
-  grpc::ServerWriteReactor<pto::v1::PlanUpdate>* startStream(grpc::CallbackServerContext* context,
-                                                              std::shared_ptr<Job> job,
-                                                              bool owns_job, const char* method);
-  grpc::ServerWriteReactor<pto::v1::PlanUpdate>* failedStream(const char* method,
-                                                               grpc::Status status);
+  /// The token checked, then the request parsed into `out`.
+  template <typename Request>
+  grpc::Status authorizedRequest(const grpc::CallbackServerContext& context,
+                                 const grpc::ByteBuffer& bytes, Request& out) const;
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* startStream(grpc::CallbackServerContext* context,
+                                                          std::shared_ptr<Job> job, bool owns_job,
+                                                          const char* method);
+  grpc::ServerWriteReactor<grpc::ByteBuffer>* failedStream(const char* method,
+                                                           grpc::Status status);
 
   /// SubmitPlan with a request_id: the job already submitted under it, if the server still knows
   /// it, else a new one (under one lock, so that concurrent retries make one job).

@@ -622,11 +622,13 @@ struct ReflectionAnswer {
 
 // Reflection (grpc.reflection.v1alpha): list the services through a generic stream; the request
 // is ServerReflectionRequest{list_services: ""} (field 7) on the wire.
-ReflectionAnswer listServicesByReflection(const std::shared_ptr<grpc::Channel>& channel) {
+ReflectionAnswer listServicesByReflection(const std::shared_ptr<grpc::Channel>& channel,
+                                          const std::string& authorization = "") {
   grpc::GenericStub generic(channel);
   grpc::CompletionQueue cq;
   grpc::ClientContext context;
   Fixture::deadline(context);
+  if (!authorization.empty()) context.AddMetadata("authorization", authorization);
   auto call = generic.PrepareCall(
       &context, "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
   void* tag = nullptr;
@@ -674,7 +676,7 @@ TEST(PlannerService, HealthAndReflectionAreOn) {
   EXPECT_NE(answer.text.find("grpc.health.v1.Health"), std::string::npos);
 }
 
-TEST(PlannerService, ReflectionCanBeTurnedOffAndIsOffWithTokensByDefault) {
+TEST(PlannerService, ReflectionCanBeTurnedOffAndNeedsATokenWithTokensByDefault) {
   ServerOptions options = localOptions();
   options.reflection = "off";
   {
@@ -684,11 +686,28 @@ TEST(PlannerService, ReflectionCanBeTurnedOffAndIsOffWithTokensByDefault) {
   }
   const std::string dir = tempDir("reflection");
   writeFile(dir + "/tokens", "secret-1\n");
-  options.reflection.clear();
+  options.reflection.clear();  // with tokens: "token"
   options.token_file = dir + "/tokens";
   {
     Fixture f(options);
     EXPECT_EQ(listServicesByReflection(f.channel()).status.error_code(),
+              grpc::StatusCode::CANCELLED);
+    EXPECT_EQ(listServicesByReflection(f.channel(), "Bearer wrong").status.error_code(),
+              grpc::StatusCode::CANCELLED);
+    const ReflectionAnswer answer = listServicesByReflection(f.channel(), "Bearer secret-1");
+    EXPECT_TRUE(answer.status.ok()) << answer.status.error_message();
+    EXPECT_NE(answer.text.find("pto.v1.PlannerService"), std::string::npos);
+    // The guard is on reflection only: the services answer with their own token check.
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    pto::v1::ListJobsResponse jobs;
+    EXPECT_EQ(f.planner().ListJobs(&context, pto::v1::ListJobsRequest{}, &jobs).error_code(),
+              grpc::StatusCode::UNAUTHENTICATED);
+  }
+  options.reflection = "off";
+  {
+    Fixture f(options);
+    EXPECT_EQ(listServicesByReflection(f.channel(), "Bearer secret-1").status.error_code(),
               grpc::StatusCode::UNIMPLEMENTED);
   }
   options.reflection = "open";

@@ -15,6 +15,7 @@
 #include "pto/core/base/limits.h"
 #include "pto/core/base/log.h"
 #include "pto/io/read_file.h"
+#include "pto/server/reflection_guard.h"
 #include "pto/server/request_limits.h"
 #include "pto/server/file_scene_registry.h"
 #include "pto/server/in_memory_scene_registry.h"
@@ -61,9 +62,13 @@ class ReflectionOption final : public grpc::ServerBuilderOption {
   const bool on_;
 };
 
-bool reflectionOn(const ServerOptions& o) {
-  return o.reflection.empty() ? o.token_file.empty() : o.reflection == "open";
+// "open", "off" or "token" (the default: open without tokens, token with them).
+std::string reflectionMode(const ServerOptions& o) {
+  if (!o.reflection.empty()) return o.reflection;
+  return o.token_file.empty() ? "open" : "token";
 }
+
+bool reflectionOn(const ServerOptions& o) { return reflectionMode(o) != "off"; }
 
 pto::v1::ServerInfo serverInfo(const ServerOptions& o, int workers) {
   namespace core_limits = core::limits;
@@ -228,6 +233,11 @@ void PtoServer::startGrpc(const ServerOptions& options) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
   builder.SetOption(std::make_unique<ReflectionOption>(reflectionOn(options)));
+  if (reflectionMode(options) == "token") {
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> guards;
+    guards.push_back(std::make_unique<ReflectionGuardFactory>(*auth_));
+    builder.experimental().SetInterceptorCreators(std::move(guards));
+  }
   builder.AddListeningPort(options.listen, credentials(options), &port_);
   const int max_bytes = options.max_message_mb * 1024 * 1024;
   builder.SetMaxReceiveMessageSize(max_bytes);

@@ -10,6 +10,7 @@
 #include "pto/server/bearer_auth.h"
 #include "pto/server/metrics.h"
 #include "pto/server/status_mapping.h"
+#include "pto/server/wire_call.h"
 
 namespace pto::server {
 namespace {
@@ -26,44 +27,47 @@ std::int64_t unixMillis(std::chrono::system_clock::time_point time) {
 
 }  // namespace
 
-// Checks the token, runs `handler` (returning a grpc::Status), finishes the call with its status
-// and never lets an exception escape to gRPC.
-template <typename Handler>
+// Checks the token, parses the request, runs `handler` and finishes the call (wire_call.h).
+template <typename Request, typename Response, typename Handler>
 grpc::ServerUnaryReactor* SceneServiceImpl::finishWith(grpc::CallbackServerContext* context,
-                                                       const char* method, Handler&& handler) {
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  grpc::Status status = guarded([&] {
-    const grpc::Status auth =
-        auth_ != nullptr ? auth_->check(context->client_metadata()) : grpc::Status::OK;
-    return auth.ok() ? handler() : auth;
-  });
-  if (metrics_ != nullptr) metrics_->rpcFinished(method, status.error_code());
-  reactor->Finish(status);
-  return reactor;
+                                                       const char* method,
+                                                       const grpc::ByteBuffer* request,
+                                                       grpc::ByteBuffer* response,
+                                                       Handler&& handler) {
+  return answerUnary<Request, Response>(context, auth_, metrics_, method, *request, *response,
+                                        std::forward<Handler>(handler));
 }
 
 grpc::ServerUnaryReactor* SceneServiceImpl::PutScene(grpc::CallbackServerContext* context,
-                                                     const pto::v1::PutSceneRequest* request,
-                                                     pto::v1::SceneInfo* response) {
-  return finishWith(context, "PutScene", [&] { return put(*request, *response); });
+                                                   const grpc::ByteBuffer* request,
+                                                   grpc::ByteBuffer* response) {
+  return finishWith<pto::v1::PutSceneRequest, pto::v1::SceneInfo>(
+      context, "PutScene", request, response,
+      [&](const pto::v1::PutSceneRequest& ask, pto::v1::SceneInfo& answer) { return put(ask, answer); });
 }
 
 grpc::ServerUnaryReactor* SceneServiceImpl::GetScene(grpc::CallbackServerContext* context,
-                                                     const pto::v1::GetSceneRequest* request,
-                                                     pto::v1::GetSceneResponse* response) {
-  return finishWith(context, "GetScene", [&] { return get(*request, *response); });
+                                                   const grpc::ByteBuffer* request,
+                                                   grpc::ByteBuffer* response) {
+  return finishWith<pto::v1::GetSceneRequest, pto::v1::GetSceneResponse>(
+      context, "GetScene", request, response,
+      [&](const pto::v1::GetSceneRequest& ask, pto::v1::GetSceneResponse& answer) { return get(ask, answer); });
 }
 
 grpc::ServerUnaryReactor* SceneServiceImpl::ListScenes(grpc::CallbackServerContext* context,
-                                                       const pto::v1::ListScenesRequest* request,
-                                                       pto::v1::ListScenesResponse* response) {
-  return finishWith(context, "ListScenes", [&] { return list(*request, *response); });
+                                                   const grpc::ByteBuffer* request,
+                                                   grpc::ByteBuffer* response) {
+  return finishWith<pto::v1::ListScenesRequest, pto::v1::ListScenesResponse>(
+      context, "ListScenes", request, response,
+      [&](const pto::v1::ListScenesRequest& ask, pto::v1::ListScenesResponse& answer) { return list(ask, answer); });
 }
 
 grpc::ServerUnaryReactor* SceneServiceImpl::DeleteScene(grpc::CallbackServerContext* context,
-                                                        const pto::v1::DeleteSceneRequest* request,
-                                                        pto::v1::DeleteSceneResponse* response) {
-  return finishWith(context, "DeleteScene", [&] { return remove(*request, *response); });
+                                                   const grpc::ByteBuffer* request,
+                                                   grpc::ByteBuffer* response) {
+  return finishWith<pto::v1::DeleteSceneRequest, pto::v1::DeleteSceneResponse>(
+      context, "DeleteScene", request, response,
+      [&](const pto::v1::DeleteSceneRequest& ask, pto::v1::DeleteSceneResponse& answer) { return remove(ask, answer); });
 }
 
 grpc::Status SceneServiceImpl::put(const pto::v1::PutSceneRequest& request,

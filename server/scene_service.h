@@ -30,7 +30,14 @@ namespace pto::server {
 class BearerTokenAuthenticator;
 class Metrics;
 
-class SceneServiceImpl final : public pto::v1::SceneService::CallbackService {
+/// Every method raw (wire_call.h): the token is checked before the request is parsed.
+using RawSceneService = pto::v1::SceneService::WithRawCallbackMethod_PutScene<
+    pto::v1::SceneService::WithRawCallbackMethod_GetScene<
+        pto::v1::SceneService::WithRawCallbackMethod_ListScenes<
+            pto::v1::SceneService::WithRawCallbackMethod_DeleteScene<
+                pto::v1::SceneService::Service>>>>;
+
+class SceneServiceImpl final : public RawSceneService {
  public:
   /// `registry` (and `auth`, `metrics` when given) must outlive the service and its server. With
   /// `auth`, every call needs a bearer token it accepts.
@@ -39,17 +46,17 @@ class SceneServiceImpl final : public pto::v1::SceneService::CallbackService {
       : registry_(registry), auth_(auth), metrics_(metrics) {}
 
   grpc::ServerUnaryReactor* PutScene(grpc::CallbackServerContext* context,
-                                     const pto::v1::PutSceneRequest* request,
-                                     pto::v1::SceneInfo* response) override;
+                                     const grpc::ByteBuffer* request,
+                                     grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* GetScene(grpc::CallbackServerContext* context,
-                                     const pto::v1::GetSceneRequest* request,
-                                     pto::v1::GetSceneResponse* response) override;
+                                     const grpc::ByteBuffer* request,
+                                     grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* ListScenes(grpc::CallbackServerContext* context,
-                                       const pto::v1::ListScenesRequest* request,
-                                       pto::v1::ListScenesResponse* response) override;
+                                     const grpc::ByteBuffer* request,
+                                     grpc::ByteBuffer* response) override;
   grpc::ServerUnaryReactor* DeleteScene(grpc::CallbackServerContext* context,
-                                        const pto::v1::DeleteSceneRequest* request,
-                                        pto::v1::DeleteSceneResponse* response) override;
+                                     const grpc::ByteBuffer* request,
+                                     grpc::ByteBuffer* response) override;
 
  private:
   grpc::Status put(const pto::v1::PutSceneRequest& request, pto::v1::SceneInfo& response);
@@ -65,8 +72,9 @@ class SceneServiceImpl final : public pto::v1::SceneService::CallbackService {
   int hypothesisCount(const SceneRecord& record);
   void fillInfo(const SceneRecord& record, int hypothesis_count, pto::v1::SceneInfo& info) const;
 
-  template <typename Handler>
+  template <typename Request, typename Response, typename Handler>
   grpc::ServerUnaryReactor* finishWith(grpc::CallbackServerContext* context, const char* method,
+                                       const grpc::ByteBuffer* request, grpc::ByteBuffer* response,
                                        Handler&& handler);
 
   SceneRegistry& registry_;

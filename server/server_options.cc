@@ -203,8 +203,9 @@ std::vector<Setting> settings() {
               &O::web_max_connections, 1, 1024),
       seconds("shutdown-grace", "on SIGTERM, how long running jobs may go on",
               &O::shutdown_grace_seconds, true, kMaxShutdownGraceSeconds),
-      choice("reflection", "server reflection (default: open, off with --token-file)",
-             &O::reflection, {"open", "off"}),
+      choice("reflection",
+             "server reflection: open, off or token (default: open; token with --token-file)",
+             &O::reflection, {"open", "off", "token"}),
       integer("job-history", "finished jobs kept", &O::job_history, 1, kMaxJobHistory),
       integer("job-history-mb", "memory of the finished jobs' trees kept, MiB (0: no bound)",
               &O::job_history_mb, 0, kMaxJobMemoryMb),
@@ -222,6 +223,9 @@ void checkCombinations(const ServerOptions& options,
   }
   if (!options.tls_client_ca.empty() && options.tls_cert.empty()) {
     throw UsageError(name("tls-client-ca"), "requires --tls-cert and --tls-key");
+  }
+  if (options.reflection == "token" && options.token_file.empty()) {
+    throw UsageError(name("reflection"), "'token' requires --token-file");
   }
 }
 

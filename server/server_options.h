@@ -51,8 +51,9 @@ struct ServerOptions {
   /// On SIGTERM/SIGINT, how long running jobs may go on before they are cancelled, seconds.
   /// --shutdown-grace.
   double shutdown_grace_seconds = 10;
-  /// Server reflection: "open" (anyone may read the schema), "off", or empty: open without
-  /// --token-file, off with it (reflection cannot take the bearer token check). --reflection.
+  /// Server reflection: "open" (anyone may read the schema), "off", "token" (callers with a
+  /// bearer token only; needs --token-file), or empty: open without --token-file, token with it.
+  /// --reflection.
   std::string reflection;
   /// Finished jobs kept for GetJob/WatchJob/ListJobs, by count. --job-history.
   std::size_t job_history = 1000;

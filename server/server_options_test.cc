@@ -217,6 +217,7 @@ TEST(ServerOptionsTest, BadValuesAreUsageErrorsNamingTheFlagOrVariable) {
       {{}, {{"PTO_TLS_CERT", "c.pem"}}, "PTO_TLS_CERT: requires --tls-key"},
       {{"--tls-key", "k.pem"}, {}, "--tls-key: requires --tls-cert"},
       {{"--tls-client-ca", "ca.pem"}, {}, "--tls-client-ca: requires --tls-cert and --tls-key"},
+      {{"--reflection", "token"}, {}, "--reflection: 'token' requires --token-file"},
   };
   for (const BadCase& bad : cases) {
     const ParsedOptions parsed = parse(bad.args, bad.env);

@@ -9,6 +9,7 @@
 #include <mutex>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -210,28 +211,33 @@ TEST_F(ServerProcessTest, BadFlagsExitWithUsageErrorsNamingTheFlag) {
   EXPECT_NE(readFile(log_).find("--listen"), std::string::npos) << readFile(log_);
 }
 
-// Sends `wire` as the request of a unary `method` (no parsing on the client); the status.
-grpc::Status rawUnary(const std::shared_ptr<grpc::Channel>& channel, const std::string& method,
-                      const std::string& wire) {
+// Sends `wire` as the request of `method` (no parsing on the client), with an "authorization"
+// header unless `authorization` is empty, and reads the reply or stream to its end; the status.
+grpc::Status rawCall(const std::shared_ptr<grpc::Channel>& channel, const std::string& method,
+                     const std::string& wire, const std::string& authorization) {
   grpc::GenericStub generic(channel);
   grpc::ClientContext context;
   deadline(context);
+  if (!authorization.empty()) context.AddMetadata("authorization", authorization);
+  grpc::CompletionQueue cq;
+  std::unique_ptr<grpc::GenericClientAsyncReaderWriter> call =
+      generic.PrepareCall(&context, method, &cq);
+  void* tag = nullptr;
+  bool ok = false;
+  const auto step = [&] { return cq.Next(&tag, &ok) && ok; };
+  call->StartCall(nullptr);
+  step();
   grpc::Slice slice(wire);
   grpc::ByteBuffer request(&slice, 1);
-  grpc::ByteBuffer response;
-  std::mutex mutex;
-  std::condition_variable done_cv;
-  bool done = false;
+  call->WriteLast(request, grpc::WriteOptions(), nullptr);
+  step();
+  grpc::ByteBuffer reply;
+  do {
+    call->Read(&reply, nullptr);
+  } while (step());
   grpc::Status status;
-  generic.UnaryCall(&context, method, grpc::StubOptions(), &request, &response,
-                    [&](grpc::Status s) {
-                      const std::lock_guard<std::mutex> lock(mutex);
-                      status = std::move(s);
-                      done = true;
-                      done_cv.notify_all();
-                    });
-  std::unique_lock<std::mutex> lock(mutex);
-  done_cv.wait(lock, [&] { return done; });
+  call->Finish(&status, nullptr);
+  step();
   return status;
 }
 
@@ -243,12 +249,13 @@ TEST_F(ServerProcessTest, AnUnparseableRequestIsAnsweredAndProtobufsComplaintIsI
                                      grpc::InsecureChannelCredentials());
   // PlanRequest{label: "\xff\xfe"}: field 5, length 2, not UTF-8.
   const grpc::Status status =
-      rawUnary(channel, "/pto.v1.PlannerService/SubmitPlan", std::string("\x2a\x02\xff\xfe", 4));
+      rawCall(channel, "/pto.v1.PlannerService/SubmitPlan", std::string("\x2a\x02\xff\xfe", 4), "");
   std::cerr << "unparseable request: " << status.error_code() << " '" << status.error_message()
             << "'\n";
-  // gRPC C++ answers a request it cannot parse itself, UNIMPLEMENTED with an empty message
-  // (docs/bad-inputs.md); the service never sees it.
-  EXPECT_EQ(status.error_code(), grpc::StatusCode::UNIMPLEMENTED);
+  // The services parse their requests themselves (server/wire_call.h): INVALID_ARGUMENT.
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(status.error_message().rfind("request: not a valid pto.v1.PlanRequest", 0), 0u)
+      << status.error_message();
   // The server goes on.
   auto health = grpc::health::v1::Health::NewStub(channel);
   grpc::ClientContext context;
@@ -274,3 +281,30 @@ TEST_F(ServerProcessTest, AnUnparseableRequestIsAnsweredAndProtobufsComplaintIsI
 }
 
 }  // namespace
+
+// With bearer tokens, the token is checked before the request is parsed: 30 MB that are no
+// protobuf message at all are refused UNAUTHENTICATED without a token (had the server parsed them
+// first, the answer would be the parse error), and only with a valid token does the parse fail.
+TEST_F(ServerProcessTest, WithTokensAnUnauthenticatedRequestIsRefusedBeforeItIsParsed) {
+  std::ofstream(root_ / "tokens") << "robot-token\n";
+  std::vector<std::string> with_tokens = flags();
+  with_tokens.insert(with_tokens.end(), {"--token-file", (root_ / "tokens").string()});
+  ServerProcess server(with_tokens, log_);
+  const int port = server.readPort();
+  ASSERT_GT(port, 0);
+  auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
+                                     grpc::InsecureChannelCredentials());
+  // Tag 0 is invalid in every protobuf message: these bytes parse as no message.
+  const std::string garbage(std::size_t{30} << 20, '\0');
+  for (const char* method : {"/pto.v1.PlannerService/SubmitPlan", "/pto.v1.PlannerService/Plan",
+                             "/pto.v1.SceneService/PutScene", "/pto.v1.PlannerService/GetJob"}) {
+    SCOPED_TRACE(method);
+    const grpc::Status refused = rawCall(channel, method, garbage, "");
+    EXPECT_EQ(refused.error_code(), grpc::StatusCode::UNAUTHENTICATED) << refused.error_message();
+    const grpc::Status parsed = rawCall(channel, method, garbage, "Bearer robot-token");
+    EXPECT_EQ(parsed.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << parsed.error_message();
+    EXPECT_EQ(parsed.error_message().rfind("request: not a valid pto.v1.", 0), 0u)
+        << parsed.error_message();
+  }
+  EXPECT_EQ(server.stop(SIGTERM, milliseconds(10000)), 0);
+}
