@@ -355,8 +355,18 @@ RegistryResult<SceneRecord> FileSceneRegistry::put(const std::string& id,
     return *std::move(error);
   }
   SceneRecord record = stored.record;
-  const std::lock_guard<std::mutex> lock(index_mutex_);
-  index_.insert(std::move(stored));
+  std::vector<std::int64_t> dropped;
+  {
+    const std::lock_guard<std::mutex> lock(index_mutex_);
+    index_.insert(std::move(stored));
+    dropped = index_.applyRetention(id, retention());
+  }
+  // Deleting can fail harmlessly: a file left behind is loaded again at start and dropped by
+  // the id's next put.
+  for (const std::int64_t version : dropped) {
+    std::error_code ec;
+    std::filesystem::remove(dir + "/" + std::to_string(version) + kVersionSuffix, ec);
+  }
   return record;
 }
 

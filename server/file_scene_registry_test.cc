@@ -154,6 +154,37 @@ TEST_P(SceneRegistryContract, VersionsIncreaseAndOldOnesStayReadable) {
   EXPECT_FALSE(registry().get("a", 3).ok());
 }
 
+TEST_P(SceneRegistryContract, RetentionKeepsTheLatestVersionsAndPinnedOnesAndNumbersGoOn) {
+  VersionRetention retention;
+  retention.keep_versions = 2;
+  retention.pinned = [](const std::string& id, std::int64_t version) {
+    return id == "a" && version == 1;
+  };
+  registry().setRetention(retention);
+  for (int i = 1; i <= 5; ++i) putOrDie(registry(), "a", sceneWith("v" + std::to_string(i)));
+  EXPECT_EQ(registry().get("a", 1).value().scene->description(), "v1");  // pinned
+  for (const std::int64_t dropped : {2, 3}) {
+    const auto gone = registry().get("a", dropped);
+    ASSERT_FALSE(gone.ok()) << dropped;
+    EXPECT_EQ(gone.error().code, RegistryErrorCode::kNotFound);
+    EXPECT_EQ(gone.error().field, "version");
+  }
+  EXPECT_EQ(registry().get("a", 4).value().scene->description(), "v4");
+  EXPECT_EQ(registry().get("a").value().record.version, 5);
+  // Version numbers are never reused, and the latest is always kept.
+  retention.keep_versions = 1;
+  retention.pinned = nullptr;
+  registry().setRetention(retention);
+  EXPECT_EQ(putOrDie(registry(), "a", sceneWith("v6")).version, 6);
+  EXPECT_FALSE(registry().get("a", 1).ok());
+  EXPECT_FALSE(registry().get("a", 5).ok());
+  EXPECT_EQ(registry().get("a").value().scene->description(), "v6");
+  // keep_versions 0 keeps everything.
+  registry().setRetention(VersionRetention{});
+  for (int i = 7; i <= 9; ++i) putOrDie(registry(), "a", sceneWith("v" + std::to_string(i)));
+  EXPECT_TRUE(registry().get("a", 6).ok());
+}
+
 TEST_P(SceneRegistryContract, DigestIsStableAndFollowsContent) {
   const SceneRecord one = putOrDie(registry(), "a", sceneWith("same"));
   const SceneRecord two = putOrDie(registry(), "b", sceneWith("same"));
@@ -278,6 +309,24 @@ TEST(FileSceneRegistry, PersistsAcrossRestart) {
   // Numbering continues where it stopped, removed versions included.
   EXPECT_EQ(putOrDie(*registry, "a", sceneWith("a3")).version, 3);
   EXPECT_EQ(putOrDie(*registry, "c", sceneWith("c2")).version, 2);
+}
+
+TEST(FileSceneRegistry, DroppedVersionsLeaveTheDiskAndStayGoneAfterARestart) {
+  const TempDir dir;
+  {
+    auto registry = openOrDie(dir.str());
+    VersionRetention retention;
+    retention.keep_versions = 2;
+    registry->setRetention(retention);
+    for (int i = 1; i <= 4; ++i) putOrDie(*registry, "a", sceneWith("a" + std::to_string(i)));
+  }
+  EXPECT_FALSE(fs::exists(dir.path() / "scenes" / "a" / "1.pb"));
+  EXPECT_FALSE(fs::exists(dir.path() / "scenes" / "a" / "2.pb"));
+  EXPECT_TRUE(fs::exists(dir.path() / "scenes" / "a" / "3.pb"));
+  auto registry = openOrDie(dir.str());
+  EXPECT_EQ(registry->loadReport().versions_loaded, 2);
+  EXPECT_FALSE(registry->get("a", 2).ok());
+  EXPECT_EQ(putOrDie(*registry, "a", sceneWith("a5")).version, 5);
 }
 
 TEST(FileSceneRegistry, IgnoresTempFilesAndCorruptVersionsAtLoad) {

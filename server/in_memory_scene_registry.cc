@@ -19,6 +19,7 @@ RegistryResult<SceneRecord> InMemorySceneRegistry::put(const std::string& id,
   stored.record.version = index_.nextVersion(id);
   SceneRecord record = stored.record;
   index_.insert(std::move(stored));
+  index_.applyRetention(id, retention());
   return record;
 }
 

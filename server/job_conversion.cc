@@ -29,6 +29,31 @@ bool stoppedByServerLimit(const JobSnapshot& s) {
   }
 }
 
+// Job.stopped_by: the limit that stopped a finished job, named where it was set.
+std::string stoppedBy(const JobSnapshot& s) {
+  using core::Termination;
+  if (!isFinal(s.state)) return "";
+  if (!s.result) return s.state == JobState::kCancelled ? "cancelled" : "";
+  switch (s.result->termination) {
+    case Termination::kTimeBudget:
+      if (s.meta.deadline_limited_time) return "deadline";
+      return s.meta.server_limited_time ? "max_job_seconds" : "time_budget";
+    case Termination::kIterationLimit:
+      return "max_iterations";
+    case Termination::kGraphLimit:
+      return s.meta.server_limited_graph ? "max_job_vertices" : "max_vertices";
+    case Termination::kMemoryLimit:
+      return s.meta.server_limited_memory ? "max_job_memory_mb" : "max_memory_mb";
+    case Termination::kCancelled:
+      return "cancelled";
+    case Termination::kFirstComplete:
+      return "stop_at_first_complete";
+    case Termination::kNotStarted:
+      return "";
+  }
+  return "";
+}
+
 }  // namespace
 
 pto::v1::JobState jobStateToProto(JobState state) {
@@ -162,6 +187,8 @@ pto::v1::Job jobToProto(const JobSnapshot& s, bool with_best) {
   job.set_finished_unix_ms(unixMillis(s.finished));
   job.set_time_budget(s.time_budget);
   job.set_tree_dropped(s.tree_dropped);
+  job.set_stopped_by(stoppedBy(s));
+  job.set_scene_digest(s.meta.scene_digest);
   *job.mutable_progress() = progressToProto(s.progress);
   if (with_best && s.best) *job.mutable_best() = improvementToProto(s);
   if (isFinal(s.state)) {

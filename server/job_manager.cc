@@ -301,6 +301,7 @@ void JobManager::timeOut(Job& job, const std::string& why) {
   job.update([&](JobSnapshot& s) {
     if (isFinal(s.state)) return;
     s.meta.server_limited_time = true;
+    s.meta.deadline_limited_time = true;
     s.result = std::move(result);
     s.state = JobState::kDone;
     s.finished = std::chrono::system_clock::now();
@@ -315,7 +316,10 @@ bool JobManager::fitToDeadline(Job& job, core::Planner& planner) {
     if (budget <= 0.0 || budget > plannable) {
       budget = plannable;
       planner.limitTimeBudget(budget);
-      job.update([](JobSnapshot& s) { s.meta.server_limited_time = true; });
+      job.update([](JobSnapshot& s) {
+        s.meta.server_limited_time = true;
+        s.meta.deadline_limited_time = true;
+      });
     }
   }
   job.update([&](JobSnapshot& s) { s.time_budget = budget; });

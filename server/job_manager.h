@@ -34,6 +34,10 @@ struct JobMetadata {
   bool server_limited_time = false;
   bool server_limited_graph = false;
   bool server_limited_memory = false;
+  /// The time budget was fitted to the Plan call's deadline (so the deadline stopped the job).
+  bool deadline_limited_time = false;
+  /// SHA-256 of the scene as stored or sent inline (Job.scene_digest).
+  std::string scene_digest;
   /// The deadline of the Plan call that owns the job, if any: the worker fits the time budget to
   /// it when the job starts, and a job still queued when it comes too close ends TIMED_OUT.
   std::optional<std::chrono::system_clock::time_point> deadline;

@@ -252,6 +252,7 @@ grpc::Status loadStoredScene(const pto::v1::SceneRef& ref, const SceneRegistry& 
   out.scene = *stored.value().scene;
   out.meta.scene_id = stored.value().record.id;
   out.meta.scene_version = stored.value().record.version;
+  out.meta.scene_digest = stored.value().record.digest;
   out.prefix = "stored scene '" + out.meta.scene_id + "' version " +
                std::to_string(out.meta.scene_version) + " no longer validates: ";
   return grpc::Status::OK;
@@ -264,6 +265,7 @@ grpc::Status loadScene(const pto::v1::PlanRequest& request, const SceneRegistry&
       return loadStoredScene(request.stored(), registry, out);
     case pto::v1::PlanRequest::kInlineScene:
       out.scene = request.inline_scene();
+      out.meta.scene_digest = sceneDigest(out.scene);
       out.prefix = "inline_scene.";
       return grpc::Status::OK;
     case pto::v1::PlanRequest::SCENE_SOURCE_NOT_SET:

@@ -395,6 +395,8 @@ TEST(PlannerService, APlanCallsDeadlineBoundsItsJobAndTheFinalArrivesInTime) {
   EXPECT_EQ(final.termination(), "time_budget");
   EXPECT_LT(final.progress().elapsed(), 3.0);
   EXPECT_EQ(final.status(), pto::v1::PLAN_STATUS_COMPLETE);  // doors is solved long before
+  EXPECT_EQ(f.waitState(log.updates.back().job_id(), pto::v1::JOB_STATE_DONE).stopped_by(),
+            "deadline");
 }
 
 TEST(PlannerService, TheQueueLimitRefusesWithResourceExhausted) {
@@ -613,6 +615,14 @@ TEST(PlannerService, ServerLimitsCapTheJobAndReportTimedOut) {
   EXPECT_EQ(done.final().termination(), "graph_limit");
   EXPECT_EQ(done.final().status(), pto::v1::PLAN_STATUS_TIMED_OUT);
   EXPECT_LE(done.progress().vertices(), 3u);
+  EXPECT_EQ(done.stopped_by(), "max_job_vertices");
+  // An inline scene's digest is that of the scene as sent.
+  EXPECT_EQ(done.scene_digest(), sceneDigest(doors()));
+  // The request's own limit is named as such.
+  Fixture unlimited;
+  ASSERT_TRUE(unlimited.submit(doorsRequest(20.0, 5), submitted).ok());
+  const pto::v1::Job own = unlimited.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(own.stopped_by(), "max_iterations");
 }
 
 struct ReflectionAnswer {

@@ -95,6 +95,7 @@ pto::v1::ServerInfo serverInfo(const ServerOptions& o, int workers) {
   l.set_max_queued(static_cast<std::uint32_t>(o.max_queued));
   l.set_workers(static_cast<std::uint32_t>(workers));
   l.set_job_history(static_cast<std::uint32_t>(o.job_history));
+  l.set_keep_versions(static_cast<std::uint32_t>(o.keep_versions));
   pto::v1::ServerFeatures& f = *info.mutable_features();
   f.set_bearer_tokens(!o.token_file.empty());
   f.set_tls(!o.tls_cert.empty());
@@ -144,6 +145,7 @@ std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
   s->openRegistry(options);
   s->loadTokens(options);
   const int workers = s->startJobs(options);
+  s->keepVersions(options);
   s->makeServices(options, workers);
   s->watchGauges();
   s->startGrpc(options);
@@ -170,6 +172,22 @@ void PtoServer::openRegistry(const ServerOptions& options) {
   registry_ = std::move(opened).value();
   core::log::info("event=scenes_loaded dir=" + options.data_dir +
                   " scenes=" + std::to_string(registry_->size()));
+}
+
+void PtoServer::keepVersions(const ServerOptions& options) {
+  VersionRetention retention;
+  retention.keep_versions = options.keep_versions;
+  // A version a queued or running job plans on stays readable (GetScene, ListJobs' scene refs).
+  const JobManager* jobs = jobs_.get();
+  retention.pinned = [jobs](const std::string& id, std::int64_t version) {
+    for (const JobSnapshot& job : jobs->list()) {
+      if (!isFinal(job.state) && job.meta.scene_id == id && job.meta.scene_version == version) {
+        return true;
+      }
+    }
+    return false;
+  };
+  registry_->setRetention(std::move(retention));
 }
 
 void PtoServer::loadTokens(const ServerOptions& options) {

@@ -61,6 +61,8 @@ class PtoServer {
   void loadTokens(const ServerOptions& options);
   /// Returns the number of workers.
   int startJobs(const ServerOptions& options);
+  /// The registry's retention (--keep-versions), pinning the versions of unfinished jobs.
+  void keepVersions(const ServerOptions& options);
   void makeServices(const ServerOptions& options, int workers);
   void watchGauges();
   void startGrpc(const ServerOptions& options);

@@ -96,4 +96,16 @@ std::size_t SceneIndex::liveIds() const {
       entries_.begin(), entries_.end(), [](const auto& e) { return !e.second.versions.empty(); }));
 }
 
+std::vector<std::int64_t> SceneIndex::applyRetention(const std::string& id,
+                                                     const VersionRetention& retention) {
+  const auto entry = entries_.find(id);
+  if (entry == entries_.end()) return {};
+  std::vector<std::int64_t> live;
+  live.reserve(entry->second.versions.size());
+  for (const auto& version : entry->second.versions) live.push_back(version.first);
+  std::vector<std::int64_t> drop = retention.toDrop(id, live);
+  for (const std::int64_t version : drop) entry->second.versions.erase(version);
+  return drop;
+}
+
 }  // namespace pto::server::internal

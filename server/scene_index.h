@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "pto/server/scene_registry.h"
 
@@ -28,6 +29,10 @@ class SceneIndex {
 
   /// The latest live version of `id`, 0 when it has none.
   [[nodiscard]] std::int64_t latestVersion(const std::string& id) const;
+
+  /// Drops the versions of `id` that `retention` no longer keeps; returns them.
+  std::vector<std::int64_t> applyRetention(const std::string& id,
+                                           const VersionRetention& retention);
 
   /// Drops every version of `id` (versions stay reserved); true if it had any.
   bool remove(const std::string& id);

@@ -57,4 +57,17 @@ std::string sceneDigest(const pto::v1::Scene& scene) {
   return sha256Hex(sceneSerialization(scene));
 }
 
+std::vector<std::int64_t> VersionRetention::toDrop(
+    const std::string& id, const std::vector<std::int64_t>& versions) const {
+  std::vector<std::int64_t> drop;
+  if (keep_versions <= 0 || static_cast<std::int64_t>(versions.size()) <= keep_versions) {
+    return drop;
+  }
+  const std::size_t old = versions.size() - static_cast<std::size_t>(keep_versions);
+  for (std::size_t i = 0; i < old; ++i) {
+    if (!pinned || !pinned(id, versions[i])) drop.push_back(versions[i]);
+  }
+  return drop;
+}
+
 }  // namespace pto::server

@@ -11,11 +11,14 @@
 //
 // Versions are per id, start at 1 and only grow, also across remove(): a removed id that is put
 // again continues after its last version, so (id, version) never names two different scenes.
-// Every version stays readable until the id is removed. Scenes are handed out as
+// Every version stays readable until the id is removed, or until it falls out of the retention
+// (VersionRetention: the latest `keep_versions` of each id are kept, and any older version that
+// is pinned, e.g. by a queued or running job; the latest is always kept). Scenes are handed out as
 // shared_ptr<const Scene>: a job holding one is never disturbed by a later put or remove.
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -104,6 +107,19 @@ inline constexpr int kMaxScenePageSize = 1000;     ///< Larger page sizes are cl
 /// Ids: 1 to 128 characters from [A-Za-z0-9_.-], and not "." or "..".
 inline constexpr std::size_t kMaxSceneIdLength = 128;
 
+/// Which versions of an id a registry keeps (set once, before the registry is shared).
+struct VersionRetention {
+  /// The latest this many versions of each id are kept; 0 keeps every version. --keep-versions.
+  std::int64_t keep_versions = 0;
+  /// Older versions for which this returns true are kept too (null: none is pinned). Called
+  /// under the registry's lock: it must not call the registry.
+  std::function<bool(const std::string& id, std::int64_t version)> pinned;
+
+  /// The versions of `versions` (ascending, live) to drop now under this retention.
+  [[nodiscard]] std::vector<std::int64_t> toDrop(const std::string& id,
+                                                 const std::vector<std::int64_t>& versions) const;
+};
+
 /// The registry interface. Implementations are thread safe: every method may be called from any
 /// thread at any time.
 class SceneRegistry {
@@ -139,6 +155,16 @@ class SceneRegistry {
 
   /// Number of scene ids that have a readable version.
   [[nodiscard]] virtual std::size_t size() const = 0;
+
+  /// Sets the retention that every later put() applies to its id (after storing the new
+  /// version). Call before the registry is shared between threads.
+  void setRetention(VersionRetention retention) { retention_ = std::move(retention); }
+
+ protected:
+  [[nodiscard]] const VersionRetention& retention() const { return retention_; }
+
+ private:
+  VersionRetention retention_;
 };
 
 /// The error for a bad id (field "scene_id"), or nothing when `id` is acceptable.

@@ -206,6 +206,8 @@ std::vector<Setting> settings() {
       choice("reflection",
              "server reflection: open, off or token (default: open; token with --token-file)",
              &O::reflection, {"open", "off", "token"}),
+      integer("keep-versions", "versions of each scene id kept (0: all)", &O::keep_versions, 0,
+              kMaxJobHistory),
       integer("job-history", "finished jobs kept", &O::job_history, 1, kMaxJobHistory),
       integer("job-history-mb", "memory of the finished jobs' trees kept, MiB (0: no bound)",
               &O::job_history_mb, 0, kMaxJobMemoryMb),

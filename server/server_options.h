@@ -55,6 +55,9 @@ struct ServerOptions {
   /// bearer token only; needs --token-file), or empty: open without --token-file, token with it.
   /// --reflection.
   std::string reflection;
+  /// Versions of each scene id the registry keeps (0: every version); older ones are dropped on
+  /// the id's next PutScene unless a queued or running job uses them. --keep-versions.
+  std::int64_t keep_versions = 100;
   /// Finished jobs kept for GetJob/WatchJob/ListJobs, by count. --job-history.
   std::size_t job_history = 1000;
   /// Memory of the best trees the job history keeps, MiB (0: no bound); past it the oldest
