@@ -282,11 +282,11 @@ std::string sceneIdFor(const pto::v1::Scene& scene, const std::string& path) {
 // Every option and argument of every command; each command reads the ones it declared.
 struct Args {
   Global global;
-  std::string file, id, out_path, picture, tree_file, time_text, sampler, state;
+  std::string file, id, out_path, picture, tree_file, time_text, sampler, state, label, scene_id;
   std::int64_t version = 0;
   std::uint64_t seed = 0;
   bool seed_given = false;
-  bool detach = false, json = false;
+  bool detach = false, json = false, no_tree = false;
   std::vector<std::string> settings;
 };
 
@@ -402,7 +402,7 @@ pto::v1::PlanRequest planRequest(const Args& a) {
     }
     (*request.mutable_parameters())[s.substr(0, eq)] = s.substr(eq + 1);
   }
-  request.set_label("pto-cli");
+  request.set_label(a.label.empty() ? "pto-cli" : a.label);
   return request;
 }
 
@@ -443,6 +443,7 @@ int runPlan(PtoClient& client, const Args& a, const CliEnvironment& environment,
 
 void addPlanCommand(CLI::App& app, Args& a, std::vector<Command>& commands) {
   CLI::App* plan = app.add_subcommand("plan", "Plan a scene file or a stored scene");
+  plan->add_option("--label", a.label, "The job's label (default pto-cli; at most 256 bytes)");
   plan->add_option("file", a.file, "Scene JSON file (or --scene)");
   plan->add_option("--scene", a.id, "A stored scene's id");
   plan->add_option("--version", a.version, "The stored scene's version (default: the latest)");
@@ -462,8 +463,12 @@ void addPlanCommand(CLI::App& app, Args& a, std::vector<Command>& commands) {
 // ----- job ls | get | watch | cancel --------------------------------------------------------------
 
 int runJobLs(PtoClient& client, const Args& a, const CliEnvironment&, std::ostream& out) {
+  pto::v1::ListJobsRequest filter;
+  filter.set_state(parseState(a.state));
+  filter.set_label(a.label);
+  filter.set_scene_id(a.scene_id);
   std::vector<pto::v1::Job> jobs;
-  check(client.listJobs(parseState(a.state), &jobs), "job ls");
+  check(client.listJobs(filter, &jobs), "job ls");
   out << std::left << std::setw(22) << "JOB" << std::setw(11) << "STATE" << std::setw(14)
       << "SCENE" << std::setw(10) << "ELAPSED" << std::setw(12) << "BEST COST" << "LABEL\n";
   for (const auto& j : jobs) {
@@ -480,7 +485,7 @@ int runJobLs(PtoClient& client, const Args& a, const CliEnvironment&, std::ostre
 
 int runJobGet(PtoClient& client, const Args& a, const CliEnvironment&, std::ostream& out) {
   pto::v1::Job j;
-  check(client.getJob(a.id, &j), "job get " + a.id);
+  check(client.getJob(a.id, &j, std::nullopt, !a.no_tree), "job get " + a.id);
   if (a.json) {
     out << toJson(j, true);
   } else {
@@ -492,6 +497,9 @@ int runJobGet(PtoClient& client, const Args& a, const CliEnvironment&, std::ostr
       out << "final  " << statusName(j.final().status()) << "  (" << j.final().termination() << ")"
           << (j.final().message().empty() ? "" : "  " + j.final().message()) << "\n";
     }
+    if (!j.stopped_by().empty()) out << "stopped by  " << j.stopped_by() << "\n";
+    out << "time budget  " << fixed(j.time_budget(), 2) << " s  scene digest  "
+        << j.scene_digest().substr(0, 16) << "\n";
     if (j.has_best()) printTreeSummary(j.best().tree(), out);
   }
   if (!a.out_path.empty() && j.has_best()) writeText(a.out_path, toJson(j.best().tree(), true));
@@ -520,10 +528,13 @@ void addJobCommands(CLI::App& app, Args& a, std::vector<Command>& commands) {
   job->require_subcommand(1);
   CLI::App* ls = job->add_subcommand("ls", "List jobs, newest first");
   ls->add_option("--state", a.state, "queued, running, done, cancelled, failed or all");
+  ls->add_option("--label", a.label, "Only jobs with exactly this label");
+  ls->add_option("--scene", a.scene_id, "Only jobs on this stored scene id");
   CLI::App* get = job->add_subcommand("get", "A job's state, statistics and best tree");
   get->add_option("id", a.id, "Job id")->required();
   get->add_option("--out", a.out_path, "Write the best tree as JSON");
   get->add_flag("--json", a.json, "Print the job as JSON");
+  get->add_flag("--no-tree", a.no_tree, "Leave out the best tree (include_tree false)");
   CLI::App* watch = job->add_subcommand("watch", "Stream a job's updates until it ends");
   watch->add_option("id", a.id, "Job id")->required();
   watch->add_flag("--json", a.json, "One JSON object per update");
@@ -536,6 +547,29 @@ void addJobCommands(CLI::App& app, Args& a, std::vector<Command>& commands) {
 }
 
 // ----- health, render ---------------------------------------------------------------------------
+
+int runServerInfo(PtoClient& client, const Args& a, const CliEnvironment&, std::ostream& out) {
+  pto::v1::ServerInfo info;
+  check(client.serverInfo(&info), "server-info");
+  if (a.json) {
+    out << toJson(info, true);
+    return kExitOk;
+  }
+  const pto::v1::ServerLimits& l = info.limits();
+  const pto::v1::ServerFeatures& f = info.features();
+  out << "pto-server " << info.version() << "  workers " << l.workers() << "  queue "
+      << l.max_queued() << "  job history " << l.job_history() << "  scene versions kept "
+      << l.keep_versions() << "\n"
+      << "job limits  " << fixed(l.max_job_seconds(), 1) << " s  " << l.max_job_vertices()
+      << " vertices  " << l.max_job_memory_mb() << " MiB  message " << (l.max_message_bytes() >> 20)
+      << " MiB\n"
+      << "scene limits  hypotheses " << l.max_hypotheses() << "  objects " << l.max_objects()
+      << "  solids " << l.max_solids() << "  goals " << l.max_goals() << "\n"
+      << "features  tokens " << f.bearer_tokens() << "  tls " << f.tls() << "  mutual tls "
+      << f.mutual_tls() << "  reflection " << f.reflection() << "  scene files "
+      << f.persistent_scenes() << "  metrics " << f.metrics() << "\n";
+  return kExitOk;
+}
 
 int runHealth(PtoClient& client, const Args&, const CliEnvironment&, std::ostream& out) {
   bool serving = false;
@@ -595,6 +629,9 @@ int runCli(int argc, const char* const* argv, std::ostream& out, std::ostream& e
   addPlanCommand(app, a, commands);
   addJobCommands(app, a, commands);
   commands.push_back({app.add_subcommand("health", "Is the server serving?"), runHealth});
+  CLI::App* info = app.add_subcommand("server-info", "The server's version, limits and features");
+  info->add_flag("--json", a.json, "Print ServerInfo as JSON");
+  commands.push_back({info, runServerInfo});
   const CLI::App* render = addRenderCommand(app, a);
   try {
     app.parse(argc, argv);

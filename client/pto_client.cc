@@ -185,9 +185,17 @@ grpc::Status PtoClient::serverInfo(pto::v1::ServerInfo* info, std::optional<mill
 
 grpc::Status PtoClient::listJobs(pto::v1::JobState state, std::vector<pto::v1::Job>* jobs,
                                  std::optional<milliseconds> timeout) {
+  pto::v1::ListJobsRequest filter;
+  filter.set_state(state);
+  return listJobs(filter, jobs, timeout);
+}
+
+grpc::Status PtoClient::listJobs(const pto::v1::ListJobsRequest& filter,
+                                 std::vector<pto::v1::Job>* jobs,
+                                 std::optional<milliseconds> timeout) {
   jobs->clear();
-  pto::v1::ListJobsRequest request;
-  request.set_state(state);
+  pto::v1::ListJobsRequest request = filter;
+  request.clear_page_token();
   request.set_page_size(1000);
   while (true) {
     pto::v1::ListJobsResponse page;

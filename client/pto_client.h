@@ -77,6 +77,10 @@ class PtoClient {
   /// Every page, newest first; JOB_STATE_UNSPECIFIED: all states.
   grpc::Status listJobs(pto::v1::JobState state, std::vector<pto::v1::Job>* jobs,
                         std::optional<std::chrono::milliseconds> timeout = std::nullopt);
+  /// Every page of the jobs `filter` selects (its state, label and scene_id; its paging fields
+  /// are the client's), newest first.
+  grpc::Status listJobs(const pto::v1::ListJobsRequest& filter, std::vector<pto::v1::Job>* jobs,
+                        std::optional<std::chrono::milliseconds> timeout = std::nullopt);
 
   /// grpc.health.v1 Check of the whole server; `serving` tells whether it is SERVING.
   grpc::Status health(bool* serving, std::optional<std::chrono::milliseconds> timeout = std::nullopt);

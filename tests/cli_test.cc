@@ -175,6 +175,34 @@ TEST_F(CliTest, DetachThenWatchAndCancel) {
   EXPECT_NE(readFile(path("best.json")).find("\"nodes\""), std::string::npos);
 }
 
+TEST_F(CliTest, ServerInfoJobFiltersAndAJobWithoutItsTree) {
+  const CommandResult info = pto({"server-info"});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("workers 2"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("scene versions kept 100"), std::string::npos) << info.out;
+  const CommandResult info_json = pto({"server-info", "--json"});
+  EXPECT_NE(info_json.out.find("\"keep_versions\": 100"), std::string::npos) << info_json.out;
+
+  ASSERT_EQ(pto({"scene", "put", kScenes + "doors.json"}).exit_code, 0);
+  const CommandResult planned =
+      pto({"plan", "--scene", "doors", "--time", "0.5s", "--label", "cli-filter", "--detach"});
+  ASSERT_EQ(planned.exit_code, 0) << planned.err;
+  const std::string id = planned.out.substr(0, planned.out.find('\n'));
+  const CommandResult mine = pto({"job", "ls", "--label", "cli-filter", "--scene", "doors"});
+  ASSERT_EQ(mine.exit_code, 0) << mine.err;
+  EXPECT_NE(mine.out.find(id), std::string::npos) << mine.out;
+  const CommandResult others = pto({"job", "ls", "--label", "someone-else"});
+  EXPECT_EQ(others.out.find(id), std::string::npos) << others.out;
+
+  ASSERT_EQ(pto({"job", "watch", id}).exit_code, 0);
+  const CommandResult bare = pto({"job", "get", id, "--no-tree", "--json"});
+  ASSERT_EQ(bare.exit_code, 0) << bare.err;
+  EXPECT_EQ(bare.out.find("\"nodes\""), std::string::npos) << bare.out;
+  EXPECT_NE(bare.out.find("\"stopped_by\": \"time_budget\""), std::string::npos) << bare.out;
+  const CommandResult full = pto({"job", "get", id, "--json"});
+  EXPECT_NE(full.out.find("\"nodes\""), std::string::npos) << full.out;
+}
+
 TEST_F(CliTest, HealthAndExitCodes) {
   EXPECT_EQ(pto({"health"}).exit_code, 0);
   // Usage errors: 2.
