@@ -33,6 +33,7 @@ find_package(spdlog REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(PostgreSQL REQUIRED)  # libpq-dev: the shared scene registry (--database-url)
 find_package(PkgConfig REQUIRED)
 # cpp-httplib (Debian: libcpp-httplib-dev) ships a compiled library with a pkg-config file and no
 # CMake config. Its Cflags carry the CPPHTTPLIB_*_SUPPORT defines the library was built with,

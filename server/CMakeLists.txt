@@ -11,6 +11,7 @@ add_library(pto_server
   plan_request.cc
   request_limits.cc
   planner_service.cc
+  postgres_scene_registry.cc
   pto_server.cc
   reflection_guard.cc
   scene_index.cc
@@ -24,7 +25,7 @@ include(web/web.cmake)  # the web view (server/web): sources, embedded page, its
 target_compile_definitions(pto_server PRIVATE PTO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(pto_server
   PUBLIC pto::core pto::io pto::proto_grpc
-  PRIVATE pto::io_files OpenSSL::Crypto gRPC::grpc++_reflection httplib::httplib pto::build_flags)
+  PRIVATE pto::io_files OpenSSL::Crypto PostgreSQL::PostgreSQL gRPC::grpc++_reflection httplib::httplib pto::build_flags)
 
 # ---- Executables ---------------------------------------------------------------------------------
 # pto-server: the planning service (flags: pto-server --help).
@@ -32,6 +33,9 @@ add_executable(pto-server pto_server_main.cc)
 target_link_libraries(pto-server PRIVATE pto::server pto::build_flags)
 
 if(PTO_BUILD_TESTS)
+  # Test support: a throwaway PostgreSQL cluster (not shipped).
+  add_library(pto_server_testing STATIC testing/postgres_cluster.cc)
+  target_link_libraries(pto_server_testing PUBLIC pto::server PRIVATE pto::build_flags)
   pto_add_test(NAME pto_server_test LABEL unit
     SOURCES
       bearer_auth_test.cc
@@ -40,10 +44,10 @@ if(PTO_BUILD_TESTS)
       metrics_test.cc
       scene_service_test.cc
       server_options_test.cc
-    LIBS pto::server httplib::httplib)
+    LIBS pto::server pto_server_testing httplib::httplib)
   # PlannerService and the whole PtoServer on loopback ports: plans, streams, TLS, tokens.
   pto_add_test(NAME pto_service_test LABEL integration TIMEOUT 300
     SOURCES
       planner_service_test.cc
-    LIBS pto::server)
+    LIBS pto::server pto_server_testing)
 endif()

@@ -15,6 +15,8 @@
 #include <gtest/gtest.h>
 
 #include "pto/server/in_memory_scene_registry.h"
+#include "pto/server/postgres_scene_registry.h"
+#include "pto/server/testing/postgres_cluster.h"
 
 namespace pto::server {
 namespace {
@@ -85,14 +87,39 @@ std::vector<std::string> allIds(const SceneRegistry& registry, int page_size) {
 
 // ---- The interface's contract, for both embedded registries ------------------------------------
 
-class SceneRegistryContract : public ::testing::TestWithParam<bool> {
+enum class Store { kInMemory, kFile, kPostgres };
+
+// One cluster for the whole test program, started on first use (stopped at exit); each test
+// gets a database of its own.
+const testing::PostgresCluster& postgresCluster() {
+  static const testing::PostgresCluster cluster;
+  return cluster;
+}
+
+class SceneRegistryContract : public ::testing::TestWithParam<Store> {
  protected:
   void SetUp() override {
-    if (GetParam()) {
-      registry_ = openOrDie(dir_.str() + "/data");
-    } else {
-      registry_ = std::make_unique<InMemorySceneRegistry>();
+    switch (GetParam()) {
+      case Store::kInMemory:
+        registry_ = std::make_unique<InMemorySceneRegistry>();
+        break;
+      case Store::kFile:
+        registry_ = openOrDie(dir_.str() + "/data");
+        break;
+      case Store::kPostgres:
+        registry_ = openPostgres();
+        break;
     }
+  }
+  static std::unique_ptr<SceneRegistry> openPostgres() {
+    const testing::PostgresCluster& cluster = postgresCluster();
+    // CI installs postgresql-15 (scripts/install-deps.sh); elsewhere the case says why it skips.
+    if (!cluster.available()) return nullptr;
+    static int databases = 0;
+    const std::string url = cluster.freshDatabase("contract_" + std::to_string(++databases));
+    auto opened = PostgresSceneRegistry::open(url);
+    EXPECT_TRUE(opened.ok()) << (opened.ok() ? "" : opened.error().toString());
+    return opened.ok() ? std::move(opened).value() : nullptr;
   }
   SceneRegistry& registry() { return *registry_; }
 
@@ -100,7 +127,11 @@ class SceneRegistryContract : public ::testing::TestWithParam<bool> {
   std::unique_ptr<SceneRegistry> registry_;
 };
 
+#define PTO_NEEDS_REGISTRY()                                                         \
+  if (registry_ == nullptr) GTEST_SKIP() << postgresCluster().error()
+
 TEST_P(SceneRegistryContract, PutGetListRemove) {
+  PTO_NEEDS_REGISTRY();
   const SceneRecord a = putOrDie(registry(), "a", sceneWith("one"));
   EXPECT_EQ(a.id, "a");
   EXPECT_EQ(a.version, 1);
@@ -131,6 +162,7 @@ TEST_P(SceneRegistryContract, PutGetListRemove) {
 }
 
 TEST_P(SceneRegistryContract, VersionsIncreaseAndOldOnesStayReadable) {
+  PTO_NEEDS_REGISTRY();
   for (int i = 1; i <= 3; ++i) {
     EXPECT_EQ(putOrDie(registry(), "a", sceneWith("v" + std::to_string(i))).version, i);
   }
@@ -155,6 +187,7 @@ TEST_P(SceneRegistryContract, VersionsIncreaseAndOldOnesStayReadable) {
 }
 
 TEST_P(SceneRegistryContract, RetentionKeepsTheLatestVersionsAndPinnedOnesAndNumbersGoOn) {
+  PTO_NEEDS_REGISTRY();
   VersionRetention retention;
   retention.keep_versions = 2;
   retention.pinned = [](const std::string& id, std::int64_t version) {
@@ -186,6 +219,7 @@ TEST_P(SceneRegistryContract, RetentionKeepsTheLatestVersionsAndPinnedOnesAndNum
 }
 
 TEST_P(SceneRegistryContract, DigestIsStableAndFollowsContent) {
+  PTO_NEEDS_REGISTRY();
   const SceneRecord one = putOrDie(registry(), "a", sceneWith("same"));
   const SceneRecord two = putOrDie(registry(), "b", sceneWith("same"));
   const SceneRecord three = putOrDie(registry(), "a", sceneWith("different"));
@@ -198,6 +232,7 @@ TEST_P(SceneRegistryContract, DigestIsStableAndFollowsContent) {
 }
 
 TEST_P(SceneRegistryContract, PagesAcrossSeveralPages) {
+  PTO_NEEDS_REGISTRY();
   std::vector<std::string> expected;
   for (int i = 0; i < 23; ++i) {
     const std::string id = "scene-" + std::string(i < 10 ? "0" : "") + std::to_string(i);
@@ -232,6 +267,7 @@ TEST_P(SceneRegistryContract, PagesAcrossSeveralPages) {
 }
 
 TEST_P(SceneRegistryContract, RejectsBadIdsNamingTheField) {
+  PTO_NEEDS_REGISTRY();
   for (const std::string& id : {std::string(), std::string(129, 'a'), std::string("a/b"),
                                 std::string("a b"), std::string(".."), std::string("."),
                                 std::string("caf\xc3\xa9"), std::string("a\0b", 3)}) {
@@ -248,6 +284,7 @@ TEST_P(SceneRegistryContract, RejectsBadIdsNamingTheField) {
 }
 
 TEST_P(SceneRegistryContract, ConcurrentPutsAllLandWithDistinctVersions) {
+  PTO_NEEDS_REGISTRY();
   constexpr int kThreads = 4;
   constexpr int kPerThread = 10;
   std::vector<std::vector<std::int64_t>> versions(kThreads);
@@ -273,9 +310,18 @@ TEST_P(SceneRegistryContract, ConcurrentPutsAllLandWithDistinctVersions) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Registry, SceneRegistryContract, ::testing::Values(false, true),
+INSTANTIATE_TEST_SUITE_P(Registry, SceneRegistryContract,
+                         ::testing::Values(Store::kInMemory, Store::kFile, Store::kPostgres),
                          [](const auto& param_info) {
-                           return param_info.param ? "File" : "InMemory";
+                           switch (param_info.param) {
+                             case Store::kInMemory:
+                               return "InMemory";
+                             case Store::kFile:
+                               return "File";
+                             case Store::kPostgres:
+                               return "Postgres";
+                           }
+                           return "Unknown";
                          });
 
 // ---- FileSceneRegistry -------------------------------------------------------------------------

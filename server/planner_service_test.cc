@@ -31,6 +31,7 @@
 #include "pto/io/scene_conversion.h"
 #include "pto/io/scene_proto_file.h"
 #include "pto/server/in_memory_scene_registry.h"
+#include "pto/server/testing/postgres_cluster.h"
 #include "pto/server/pto_server.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 #include "pto/v1/scene_service.grpc.pb.h"
@@ -605,6 +606,41 @@ TEST(PlannerService, ParametersAndOverridesReachThePlanner) {
   EXPECT_EQ(done.final().progress().iterations(), 300u);
 }
 
+// Two servers on one PostgreSQL database share their scenes (--database-url): a scene put through
+// one is planned on through the other, and version numbers continue across them.
+TEST(PlannerService, TwoServersOnOneDatabaseShareTheirScenes) {
+  const testing::PostgresCluster cluster;
+  if (!cluster.available()) GTEST_SKIP() << cluster.error();
+  ServerOptions options = localOptions();
+  options.database_url = cluster.url();
+  Fixture a(options);
+  Fixture b(options);
+  pto::v1::PutSceneRequest put;
+  put.set_scene_id("shared-doors");
+  *put.mutable_scene() = doors();
+  for (Fixture* server : {&a, &b}) {
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    pto::v1::SceneInfo info;
+    ASSERT_TRUE(server->scenes().PutScene(&context, put, &info).ok());
+  }
+  pto::v1::PlanRequest request = doorsRequest(0.5, 50);
+  request.mutable_stored()->set_scene_id("shared-doors");
+  pto::v1::Job submitted;
+  ASSERT_TRUE(a.submit(request, submitted).ok());
+  const pto::v1::Job done = a.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(done.scene().version(), 2);  // the second put went through the other server
+  EXPECT_EQ(done.scene_digest(), sceneDigest(doors()));
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  pto::v1::GetSceneRequest get;
+  get.set_scene_id("shared-doors");
+  get.set_version(1);
+  pto::v1::GetSceneResponse got;
+  ASSERT_TRUE(b.scenes().GetScene(&context, get, &got).ok());
+  EXPECT_EQ(got.info().version(), 1);
+}
+
 TEST(PlannerService, ServerLimitsCapTheJobAndReportTimedOut) {
   ServerOptions options = localOptions();
   options.max_job_vertices = 3;
@@ -869,6 +905,14 @@ TEST(PlannerService, StartErrorsNameTheFlag) {
     ADD_FAILURE() << "started with a missing token file";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("--token-file"), std::string::npos) << e.what();
+  }
+  options = localOptions();
+  options.database_url = "postgresql://nobody@127.0.0.1:1/none?connect_timeout=2";
+  try {
+    (void)PtoServer::start(options);
+    ADD_FAILURE() << "started without its database";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("--database-url: cannot connect", 0), 0u) << e.what();
   }
   options = localOptions();
   options.listen = "256.1.1.1:1";

@@ -19,6 +19,7 @@
 #include "pto/server/request_limits.h"
 #include "pto/server/file_scene_registry.h"
 #include "pto/server/in_memory_scene_registry.h"
+#include "pto/server/postgres_scene_registry.h"
 
 namespace pto::server {
 namespace {
@@ -101,7 +102,7 @@ pto::v1::ServerInfo serverInfo(const ServerOptions& o, int workers) {
   f.set_tls(!o.tls_cert.empty());
   f.set_mutual_tls(!o.tls_client_ca.empty());
   f.set_reflection(reflectionOn(o));
-  f.set_persistent_scenes(!o.data_dir.empty());
+  f.set_persistent_scenes(!o.data_dir.empty() || !o.database_url.empty());
   f.set_metrics(!o.metrics_address.empty());
   return info;
 }
@@ -159,6 +160,14 @@ std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
 }
 
 void PtoServer::openRegistry(const ServerOptions& options) {
+  if (!options.database_url.empty()) {
+    auto opened = PostgresSceneRegistry::open(options.database_url);
+    if (!opened) throw std::runtime_error("--database-url: " + opened.error().message);
+    registry_ = std::move(opened).value();
+    core::log::info("event=scenes_loaded store=postgresql scenes=" +
+                    std::to_string(registry_->size()));
+    return;
+  }
   if (options.data_dir.empty()) {
     registry_ = std::make_unique<InMemorySceneRegistry>();
     return;

@@ -44,40 +44,20 @@ bool SceneIndex::remove(const std::string& id) {
 
 RegistryResult<StoredScene> SceneIndex::get(const std::string& id,
                                             std::optional<std::int64_t> version) const {
-  if (auto bad = checkSceneId(id)) return *bad;
-  if (version && *version < 1) {
-    return RegistryError{RegistryErrorCode::kInvalidArgument, "version",
-                         "must be at least 1 (or absent for the latest), got " +
-                             std::to_string(*version)};
-  }
+  if (auto bad = checkGetArguments(id, version)) return *bad;
   const auto it = entries_.find(id);
-  if (it == entries_.end() || it->second.versions.empty()) {
-    return RegistryError{RegistryErrorCode::kNotFound, "scene_id", "no scene '" + id + "'"};
-  }
+  if (it == entries_.end() || it->second.versions.empty()) return noSuchScene(id);
   const auto& versions = it->second.versions;
   if (!version) return versions.rbegin()->second;
   const auto v = versions.find(*version);
-  if (v == versions.end()) {
-    return RegistryError{RegistryErrorCode::kNotFound, "version",
-                         "scene '" + id + "' has no version " + std::to_string(*version) +
-                             " (latest: " + std::to_string(versions.rbegin()->first) + ")"};
-  }
+  if (v == versions.end()) return noSuchVersion(id, *version, versions.rbegin()->first);
   return v->second;
 }
 
 RegistryResult<ScenePage> SceneIndex::list(int page_size, const std::string& page_token) const {
-  if (page_size < 0) {
-    return RegistryError{RegistryErrorCode::kInvalidArgument, "page_size",
-                         "must not be negative, got " + std::to_string(page_size)};
-  }
-  if (page_size == 0) page_size = kDefaultScenePageSize;
-  page_size = std::min(page_size, kMaxScenePageSize);
+  if (auto bad = checkListArguments(page_size, page_token)) return *bad;
   // The token is the last id of the previous page: ids after it follow, whatever was put or
   // removed in between.
-  if (!page_token.empty() && checkSceneId(page_token)) {
-    return RegistryError{RegistryErrorCode::kInvalidArgument, "page_token",
-                         "not a token of an earlier list call"};
-  }
   ScenePage page;
   auto it = page_token.empty() ? entries_.begin() : entries_.upper_bound(page_token);
   for (; it != entries_.end(); ++it) {

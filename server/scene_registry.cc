@@ -1,5 +1,7 @@
 #include "pto/server/scene_registry.h"
 
+#include <algorithm>
+
 #include <openssl/evp.h>
 
 #include <google/protobuf/io/coded_stream.h>
@@ -68,6 +70,41 @@ std::vector<std::int64_t> VersionRetention::toDrop(
     if (!pinned || !pinned(id, versions[i])) drop.push_back(versions[i]);
   }
   return drop;
+}
+
+std::optional<RegistryError> checkGetArguments(const std::string& id,
+                                               std::optional<std::int64_t> version) {
+  if (auto bad = checkSceneId(id)) return bad;
+  if (version && *version < 1) {
+    return RegistryError{RegistryErrorCode::kInvalidArgument, "version",
+                         "must be at least 1 (or absent for the latest), got " +
+                             std::to_string(*version)};
+  }
+  return std::nullopt;
+}
+
+std::optional<RegistryError> checkListArguments(int& page_size, const std::string& page_token) {
+  if (page_size < 0) {
+    return RegistryError{RegistryErrorCode::kInvalidArgument, "page_size",
+                         "must not be negative, got " + std::to_string(page_size)};
+  }
+  if (page_size == 0) page_size = kDefaultScenePageSize;
+  page_size = std::min(page_size, kMaxScenePageSize);
+  if (!page_token.empty() && checkSceneId(page_token)) {
+    return RegistryError{RegistryErrorCode::kInvalidArgument, "page_token",
+                         "not a token of an earlier list call"};
+  }
+  return std::nullopt;
+}
+
+RegistryError noSuchScene(const std::string& id) {
+  return RegistryError{RegistryErrorCode::kNotFound, "scene_id", "no scene '" + id + "'"};
+}
+
+RegistryError noSuchVersion(const std::string& id, std::int64_t version, std::int64_t latest) {
+  return RegistryError{RegistryErrorCode::kNotFound, "version",
+                       "scene '" + id + "' has no version " + std::to_string(version) +
+                           " (latest: " + std::to_string(latest) + ")"};
 }
 
 }  // namespace pto::server

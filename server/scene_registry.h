@@ -170,6 +170,21 @@ class SceneRegistry {
 /// The error for a bad id (field "scene_id"), or nothing when `id` is acceptable.
 [[nodiscard]] std::optional<RegistryError> checkSceneId(const std::string& id);
 
+/// get()'s argument checks: the id, and a version of at least 1 when given.
+[[nodiscard]] std::optional<RegistryError> checkGetArguments(
+    const std::string& id, std::optional<std::int64_t> version);
+
+/// list()'s argument checks; on success `page_size` is what the page may hold (0 becomes
+/// kDefaultScenePageSize, larger ones kMaxScenePageSize). The token is an id (the last of the
+/// previous page) or empty.
+[[nodiscard]] std::optional<RegistryError> checkListArguments(int& page_size,
+                                                              const std::string& page_token);
+
+/// get()'s kNotFound errors: no live id ("scene_id"), or no such version of it ("version").
+[[nodiscard]] RegistryError noSuchScene(const std::string& id);
+[[nodiscard]] RegistryError noSuchVersion(const std::string& id, std::int64_t version,
+                                          std::int64_t latest);
+
 /// The deterministic binary serialization of `scene` (map entries sorted), the bytes a digest is
 /// taken of and that FileSceneRegistry stores.
 [[nodiscard]] std::string sceneSerialization(const pto::v1::Scene& scene);

@@ -170,6 +170,9 @@ std::vector<Setting> settings() {
            &O::listen, checkListenAddress),
       text("data-dir", "DIR", "store scenes in this folder (default: in memory only)",
            &O::data_dir),
+      text("database-url", "URL",
+           "store scenes in PostgreSQL, e.g. postgresql://user@host/pto (default: off)",
+           &O::database_url),
       integer("workers", "planning threads (0: one per core)", &O::workers, 0, kMaxWorkers),
       integer("max-queued", "jobs that may wait for a worker", &O::max_queued, 0, kMaxQueued),
       seconds("max-job-time", "planning time limit of a job", &O::max_job_seconds, false,
@@ -225,6 +228,9 @@ void checkCombinations(const ServerOptions& options,
   }
   if (!options.tls_client_ca.empty() && options.tls_cert.empty()) {
     throw UsageError(name("tls-client-ca"), "requires --tls-cert and --tls-key");
+  }
+  if (!options.database_url.empty() && !options.data_dir.empty()) {
+    throw UsageError(name("database-url"), "cannot be used with --data-dir (one scene store)");
   }
   if (options.reflection == "token" && options.token_file.empty()) {
     throw UsageError(name("reflection"), "'token' requires --token-file");

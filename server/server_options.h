@@ -20,6 +20,10 @@ struct ServerOptions {
   /// gRPC address: "host:port" ("[::1]:50051" for IPv6; port 0 picks a free port, which the
   /// server prints), or a "unix:" / "unix-abstract:" socket. --listen, PTO_LISTEN.
   std::string listen = "0.0.0.0:50051";
+  /// PostgreSQL connection (libpq URI or key=value string) of a scene store that replicas share;
+  /// never logged (it may hold a password). Exclusive with data_dir. --database-url,
+  /// PTO_DATABASE_URL.
+  std::string database_url;
   /// Where scenes are stored; empty keeps them in memory only. --data-dir, PTO_DATA_DIR.
   std::string data_dir;
   /// Planning threads, 0..256; 0 is std::thread::hardware_concurrency(). --workers.

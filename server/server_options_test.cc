@@ -218,6 +218,8 @@ TEST(ServerOptionsTest, BadValuesAreUsageErrorsNamingTheFlagOrVariable) {
       {{"--tls-key", "k.pem"}, {}, "--tls-key: requires --tls-cert"},
       {{"--tls-client-ca", "ca.pem"}, {}, "--tls-client-ca: requires --tls-cert and --tls-key"},
       {{"--reflection", "token"}, {}, "--reflection: 'token' requires --token-file"},
+      {{"--database-url", "postgresql:///pto", "--data-dir", "/tmp/x"}, {},
+       "--database-url: cannot be used with --data-dir (one scene store)"},
   };
   for (const BadCase& bad : cases) {
     const ParsedOptions parsed = parse(bad.args, bad.env);
