@@ -31,6 +31,7 @@
 #include "pto/io/scene_conversion.h"
 #include "pto/io/scene_proto_file.h"
 #include "pto/server/in_memory_scene_registry.h"
+#include "pto/server/testing/postgres_cluster.h"
 #include "pto/server/pto_server.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 #include "pto/v1/scene_service.grpc.pb.h"
@@ -395,6 +396,8 @@ TEST(PlannerService, APlanCallsDeadlineBoundsItsJobAndTheFinalArrivesInTime) {
   EXPECT_EQ(final.termination(), "time_budget");
   EXPECT_LT(final.progress().elapsed(), 3.0);
   EXPECT_EQ(final.status(), pto::v1::PLAN_STATUS_COMPLETE);  // doors is solved long before
+  EXPECT_EQ(f.waitState(log.updates.back().job_id(), pto::v1::JOB_STATE_DONE).stopped_by(),
+            "deadline");
 }
 
 TEST(PlannerService, TheQueueLimitRefusesWithResourceExhausted) {
@@ -603,6 +606,41 @@ TEST(PlannerService, ParametersAndOverridesReachThePlanner) {
   EXPECT_EQ(done.final().progress().iterations(), 300u);
 }
 
+// Two servers on one PostgreSQL database share their scenes (--database-url): a scene put through
+// one is planned on through the other, and version numbers continue across them.
+TEST(PlannerService, TwoServersOnOneDatabaseShareTheirScenes) {
+  const testing::PostgresCluster cluster;
+  if (!cluster.available()) GTEST_SKIP() << cluster.error();
+  ServerOptions options = localOptions();
+  options.database_url = cluster.url();
+  Fixture a(options);
+  Fixture b(options);
+  pto::v1::PutSceneRequest put;
+  put.set_scene_id("shared-doors");
+  *put.mutable_scene() = doors();
+  for (Fixture* server : {&a, &b}) {
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    pto::v1::SceneInfo info;
+    ASSERT_TRUE(server->scenes().PutScene(&context, put, &info).ok());
+  }
+  pto::v1::PlanRequest request = doorsRequest(0.5, 50);
+  request.mutable_stored()->set_scene_id("shared-doors");
+  pto::v1::Job submitted;
+  ASSERT_TRUE(a.submit(request, submitted).ok());
+  const pto::v1::Job done = a.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(done.scene().version(), 2);  // the second put went through the other server
+  EXPECT_EQ(done.scene_digest(), sceneDigest(doors()));
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  pto::v1::GetSceneRequest get;
+  get.set_scene_id("shared-doors");
+  get.set_version(1);
+  pto::v1::GetSceneResponse got;
+  ASSERT_TRUE(b.scenes().GetScene(&context, get, &got).ok());
+  EXPECT_EQ(got.info().version(), 1);
+}
+
 TEST(PlannerService, ServerLimitsCapTheJobAndReportTimedOut) {
   ServerOptions options = localOptions();
   options.max_job_vertices = 3;
@@ -613,6 +651,14 @@ TEST(PlannerService, ServerLimitsCapTheJobAndReportTimedOut) {
   EXPECT_EQ(done.final().termination(), "graph_limit");
   EXPECT_EQ(done.final().status(), pto::v1::PLAN_STATUS_TIMED_OUT);
   EXPECT_LE(done.progress().vertices(), 3u);
+  EXPECT_EQ(done.stopped_by(), "max_job_vertices");
+  // An inline scene's digest is that of the scene as sent.
+  EXPECT_EQ(done.scene_digest(), sceneDigest(doors()));
+  // The request's own limit is named as such.
+  Fixture unlimited;
+  ASSERT_TRUE(unlimited.submit(doorsRequest(20.0, 5), submitted).ok());
+  const pto::v1::Job own = unlimited.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(own.stopped_by(), "max_iterations");
 }
 
 struct ReflectionAnswer {
@@ -622,11 +668,13 @@ struct ReflectionAnswer {
 
 // Reflection (grpc.reflection.v1alpha): list the services through a generic stream; the request
 // is ServerReflectionRequest{list_services: ""} (field 7) on the wire.
-ReflectionAnswer listServicesByReflection(const std::shared_ptr<grpc::Channel>& channel) {
+ReflectionAnswer listServicesByReflection(const std::shared_ptr<grpc::Channel>& channel,
+                                          const std::string& authorization = "") {
   grpc::GenericStub generic(channel);
   grpc::CompletionQueue cq;
   grpc::ClientContext context;
   Fixture::deadline(context);
+  if (!authorization.empty()) context.AddMetadata("authorization", authorization);
   auto call = generic.PrepareCall(
       &context, "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
   void* tag = nullptr;
@@ -674,7 +722,7 @@ TEST(PlannerService, HealthAndReflectionAreOn) {
   EXPECT_NE(answer.text.find("grpc.health.v1.Health"), std::string::npos);
 }
 
-TEST(PlannerService, ReflectionCanBeTurnedOffAndIsOffWithTokensByDefault) {
+TEST(PlannerService, ReflectionCanBeTurnedOffAndNeedsATokenWithTokensByDefault) {
   ServerOptions options = localOptions();
   options.reflection = "off";
   {
@@ -684,11 +732,28 @@ TEST(PlannerService, ReflectionCanBeTurnedOffAndIsOffWithTokensByDefault) {
   }
   const std::string dir = tempDir("reflection");
   writeFile(dir + "/tokens", "secret-1\n");
-  options.reflection.clear();
+  options.reflection.clear();  // with tokens: "token"
   options.token_file = dir + "/tokens";
   {
     Fixture f(options);
     EXPECT_EQ(listServicesByReflection(f.channel()).status.error_code(),
+              grpc::StatusCode::CANCELLED);
+    EXPECT_EQ(listServicesByReflection(f.channel(), "Bearer wrong").status.error_code(),
+              grpc::StatusCode::CANCELLED);
+    const ReflectionAnswer answer = listServicesByReflection(f.channel(), "Bearer secret-1");
+    EXPECT_TRUE(answer.status.ok()) << answer.status.error_message();
+    EXPECT_NE(answer.text.find("pto.v1.PlannerService"), std::string::npos);
+    // The guard is on reflection only: the services answer with their own token check.
+    grpc::ClientContext context;
+    Fixture::deadline(context);
+    pto::v1::ListJobsResponse jobs;
+    EXPECT_EQ(f.planner().ListJobs(&context, pto::v1::ListJobsRequest{}, &jobs).error_code(),
+              grpc::StatusCode::UNAUTHENTICATED);
+  }
+  options.reflection = "off";
+  {
+    Fixture f(options);
+    EXPECT_EQ(listServicesByReflection(f.channel(), "Bearer secret-1").status.error_code(),
               grpc::StatusCode::UNIMPLEMENTED);
   }
   options.reflection = "open";
@@ -840,6 +905,14 @@ TEST(PlannerService, StartErrorsNameTheFlag) {
     ADD_FAILURE() << "started with a missing token file";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("--token-file"), std::string::npos) << e.what();
+  }
+  options = localOptions();
+  options.database_url = "postgresql://nobody@127.0.0.1:1/none?connect_timeout=2";
+  try {
+    (void)PtoServer::start(options);
+    ADD_FAILURE() << "started without its database";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("--database-url: cannot connect", 0), 0u) << e.what();
   }
   options = localOptions();
   options.listen = "256.1.1.1:1";

@@ -15,9 +15,11 @@
 #include "pto/core/base/limits.h"
 #include "pto/core/base/log.h"
 #include "pto/io/read_file.h"
+#include "pto/server/reflection_guard.h"
 #include "pto/server/request_limits.h"
 #include "pto/server/file_scene_registry.h"
 #include "pto/server/in_memory_scene_registry.h"
+#include "pto/server/postgres_scene_registry.h"
 
 namespace pto::server {
 namespace {
@@ -61,9 +63,13 @@ class ReflectionOption final : public grpc::ServerBuilderOption {
   const bool on_;
 };
 
-bool reflectionOn(const ServerOptions& o) {
-  return o.reflection.empty() ? o.token_file.empty() : o.reflection == "open";
+// "open", "off" or "token" (the default: open without tokens, token with them).
+std::string reflectionMode(const ServerOptions& o) {
+  if (!o.reflection.empty()) return o.reflection;
+  return o.token_file.empty() ? "open" : "token";
 }
+
+bool reflectionOn(const ServerOptions& o) { return reflectionMode(o) != "off"; }
 
 pto::v1::ServerInfo serverInfo(const ServerOptions& o, int workers) {
   namespace core_limits = core::limits;
@@ -90,12 +96,13 @@ pto::v1::ServerInfo serverInfo(const ServerOptions& o, int workers) {
   l.set_max_queued(static_cast<std::uint32_t>(o.max_queued));
   l.set_workers(static_cast<std::uint32_t>(workers));
   l.set_job_history(static_cast<std::uint32_t>(o.job_history));
+  l.set_keep_versions(static_cast<std::uint32_t>(o.keep_versions));
   pto::v1::ServerFeatures& f = *info.mutable_features();
   f.set_bearer_tokens(!o.token_file.empty());
   f.set_tls(!o.tls_cert.empty());
   f.set_mutual_tls(!o.tls_client_ca.empty());
   f.set_reflection(reflectionOn(o));
-  f.set_persistent_scenes(!o.data_dir.empty());
+  f.set_persistent_scenes(!o.data_dir.empty() || !o.database_url.empty());
   f.set_metrics(!o.metrics_address.empty());
   return info;
 }
@@ -139,6 +146,7 @@ std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
   s->openRegistry(options);
   s->loadTokens(options);
   const int workers = s->startJobs(options);
+  s->keepVersions(options);
   s->makeServices(options, workers);
   s->watchGauges();
   s->startGrpc(options);
@@ -152,6 +160,14 @@ std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
 }
 
 void PtoServer::openRegistry(const ServerOptions& options) {
+  if (!options.database_url.empty()) {
+    auto opened = PostgresSceneRegistry::open(options.database_url);
+    if (!opened) throw std::runtime_error("--database-url: " + opened.error().message);
+    registry_ = std::move(opened).value();
+    core::log::info("event=scenes_loaded store=postgresql scenes=" +
+                    std::to_string(registry_->size()));
+    return;
+  }
   if (options.data_dir.empty()) {
     registry_ = std::make_unique<InMemorySceneRegistry>();
     return;
@@ -165,6 +181,22 @@ void PtoServer::openRegistry(const ServerOptions& options) {
   registry_ = std::move(opened).value();
   core::log::info("event=scenes_loaded dir=" + options.data_dir +
                   " scenes=" + std::to_string(registry_->size()));
+}
+
+void PtoServer::keepVersions(const ServerOptions& options) {
+  VersionRetention retention;
+  retention.keep_versions = options.keep_versions;
+  // A version a queued or running job plans on stays readable (GetScene, ListJobs' scene refs).
+  const JobManager* jobs = jobs_.get();
+  retention.pinned = [jobs](const std::string& id, std::int64_t version) {
+    for (const JobSnapshot& job : jobs->list()) {
+      if (!isFinal(job.state) && job.meta.scene_id == id && job.meta.scene_version == version) {
+        return true;
+      }
+    }
+    return false;
+  };
+  registry_->setRetention(std::move(retention));
 }
 
 void PtoServer::loadTokens(const ServerOptions& options) {
@@ -228,6 +260,11 @@ void PtoServer::startGrpc(const ServerOptions& options) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
   builder.SetOption(std::make_unique<ReflectionOption>(reflectionOn(options)));
+  if (reflectionMode(options) == "token") {
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> guards;
+    guards.push_back(std::make_unique<ReflectionGuardFactory>(*auth_));
+    builder.experimental().SetInterceptorCreators(std::move(guards));
+  }
   builder.AddListeningPort(options.listen, credentials(options), &port_);
   const int max_bytes = options.max_message_mb * 1024 * 1024;
   builder.SetMaxReceiveMessageSize(max_bytes);

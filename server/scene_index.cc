@@ -44,40 +44,20 @@ bool SceneIndex::remove(const std::string& id) {
 
 RegistryResult<StoredScene> SceneIndex::get(const std::string& id,
                                             std::optional<std::int64_t> version) const {
-  if (auto bad = checkSceneId(id)) return *bad;
-  if (version && *version < 1) {
-    return RegistryError{RegistryErrorCode::kInvalidArgument, "version",
-                         "must be at least 1 (or absent for the latest), got " +
-                             std::to_string(*version)};
-  }
+  if (auto bad = checkGetArguments(id, version)) return *bad;
   const auto it = entries_.find(id);
-  if (it == entries_.end() || it->second.versions.empty()) {
-    return RegistryError{RegistryErrorCode::kNotFound, "scene_id", "no scene '" + id + "'"};
-  }
+  if (it == entries_.end() || it->second.versions.empty()) return noSuchScene(id);
   const auto& versions = it->second.versions;
   if (!version) return versions.rbegin()->second;
   const auto v = versions.find(*version);
-  if (v == versions.end()) {
-    return RegistryError{RegistryErrorCode::kNotFound, "version",
-                         "scene '" + id + "' has no version " + std::to_string(*version) +
-                             " (latest: " + std::to_string(versions.rbegin()->first) + ")"};
-  }
+  if (v == versions.end()) return noSuchVersion(id, *version, versions.rbegin()->first);
   return v->second;
 }
 
 RegistryResult<ScenePage> SceneIndex::list(int page_size, const std::string& page_token) const {
-  if (page_size < 0) {
-    return RegistryError{RegistryErrorCode::kInvalidArgument, "page_size",
-                         "must not be negative, got " + std::to_string(page_size)};
-  }
-  if (page_size == 0) page_size = kDefaultScenePageSize;
-  page_size = std::min(page_size, kMaxScenePageSize);
+  if (auto bad = checkListArguments(page_size, page_token)) return *bad;
   // The token is the last id of the previous page: ids after it follow, whatever was put or
   // removed in between.
-  if (!page_token.empty() && checkSceneId(page_token)) {
-    return RegistryError{RegistryErrorCode::kInvalidArgument, "page_token",
-                         "not a token of an earlier list call"};
-  }
   ScenePage page;
   auto it = page_token.empty() ? entries_.begin() : entries_.upper_bound(page_token);
   for (; it != entries_.end(); ++it) {
@@ -94,6 +74,18 @@ RegistryResult<ScenePage> SceneIndex::list(int page_size, const std::string& pag
 std::size_t SceneIndex::liveIds() const {
   return static_cast<std::size_t>(std::count_if(
       entries_.begin(), entries_.end(), [](const auto& e) { return !e.second.versions.empty(); }));
+}
+
+std::vector<std::int64_t> SceneIndex::applyRetention(const std::string& id,
+                                                     const VersionRetention& retention) {
+  const auto entry = entries_.find(id);
+  if (entry == entries_.end()) return {};
+  std::vector<std::int64_t> live;
+  live.reserve(entry->second.versions.size());
+  for (const auto& version : entry->second.versions) live.push_back(version.first);
+  std::vector<std::int64_t> drop = retention.toDrop(id, live);
+  for (const std::int64_t version : drop) entry->second.versions.erase(version);
+  return drop;
 }
 
 }  // namespace pto::server::internal

@@ -20,6 +20,10 @@ struct ServerOptions {
   /// gRPC address: "host:port" ("[::1]:50051" for IPv6; port 0 picks a free port, which the
   /// server prints), or a "unix:" / "unix-abstract:" socket. --listen, PTO_LISTEN.
   std::string listen = "0.0.0.0:50051";
+  /// PostgreSQL connection (libpq URI or key=value string) of a scene store that replicas share;
+  /// never logged (it may hold a password). Exclusive with data_dir. --database-url,
+  /// PTO_DATABASE_URL.
+  std::string database_url;
   /// Where scenes are stored; empty keeps them in memory only. --data-dir, PTO_DATA_DIR.
   std::string data_dir;
   /// Planning threads, 0..256; 0 is std::thread::hardware_concurrency(). --workers.
@@ -51,9 +55,13 @@ struct ServerOptions {
   /// On SIGTERM/SIGINT, how long running jobs may go on before they are cancelled, seconds.
   /// --shutdown-grace.
   double shutdown_grace_seconds = 10;
-  /// Server reflection: "open" (anyone may read the schema), "off", or empty: open without
-  /// --token-file, off with it (reflection cannot take the bearer token check). --reflection.
+  /// Server reflection: "open" (anyone may read the schema), "off", "token" (callers with a
+  /// bearer token only; needs --token-file), or empty: open without --token-file, token with it.
+  /// --reflection.
   std::string reflection;
+  /// Versions of each scene id the registry keeps (0: every version); older ones are dropped on
+  /// the id's next PutScene unless a queued or running job uses them. --keep-versions.
+  std::int64_t keep_versions = 100;
   /// Finished jobs kept for GetJob/WatchJob/ListJobs, by count. --job-history.
   std::size_t job_history = 1000;
   /// Memory of the best trees the job history keeps, MiB (0: no bound); past it the oldest
