@@ -114,6 +114,37 @@ WorldRect readBounds(const v1::Bounds& b) {
   return r;
 }
 
+// A MOBILE_MANIPULATOR's mount is relative to a link of its arm, whose pose needs the URDF's
+// kinematics: its views are drawn from the reference point along the base's heading, an
+// approximation that ignores the arm (x, y, yaw are the first three coordinates; the joints
+// after them are not drawn).
+SensorView cameraView(const v1::Camera& camera, const std::string& field, bool mobile_manipulator) {
+  const PlanarFrame mount(camera.mount(), field + ".mount");
+  SensorView view;
+  view.position = mobile_manipulator ? Point{0.0, 0.0} : mount.origin();
+  view.yaw = mobile_manipulator ? 0.0 : camera.mount().yaw();
+  const double fov = optionalField(camera.has_horizontal_fov_deg(), camera.horizontal_fov_deg(),
+                                   kDefaultFovDeg, field + ".horizontal_fov_deg");
+  if (!(fov > 0.0 && fov < 180.0)) {
+    throwInvalid(field + ".horizontal_fov_deg", "must be in (0, 180) degrees");
+  }
+  view.half_fov = 0.5 * fov * M_PI / 180.0;
+  view.range = optionalField(camera.has_far(), camera.far(), kDefaultFar, field + ".far");
+  if (!(view.range > 0.0)) throwInvalid(field + ".far", "must be positive");
+  return view;
+}
+
+SensorView rangeView(const v1::RangeSensor& range, const std::string& field,
+                     bool mobile_manipulator) {
+  const PlanarFrame mount(range.mount(), field + ".mount");
+  SensorView view;
+  view.omnidirectional = true;
+  view.position = mobile_manipulator ? Point{0.0, 0.0} : mount.origin();
+  view.range = finite(range.max_range(), field + ".max_range");
+  if (!(view.range > 0.0)) throwInvalid(field + ".max_range", "must be positive");
+  return view;
+}
+
 void readRobot(const v1::Robot& robot, SceneModel& model) {
   model.bounds = readBounds(robot.bounds());
   model.disk_robot = robot.kind() == v1::Robot::DISK;
@@ -140,23 +171,18 @@ void readRobot(const v1::Robot& robot, SceneModel& model) {
     model.footprint_offset = {0.0, 0.0};
   }
 
-  const v1::Camera& camera = robot.camera();
-  const std::string camera_field = "scene.robot.camera";
-  const PlanarFrame mount(camera.mount(), camera_field + ".mount");
-  // A MOBILE_MANIPULATOR's mount is relative to a link of its arm, whose pose needs the URDF's
-  // kinematics: its views are drawn from the reference point along the base's heading, an
-  // approximation that ignores the arm (x, y, yaw are the first three coordinates; the joints
-  // after them are not drawn).
-  model.camera_position = mobile_manipulator ? Point{0.0, 0.0} : mount.origin();
-  model.camera_yaw = mobile_manipulator ? 0.0 : camera.mount().yaw();
-  const double fov = optionalField(camera.has_horizontal_fov_deg(), camera.horizontal_fov_deg(),
-                                   kDefaultFovDeg, camera_field + ".horizontal_fov_deg");
-  if (!(fov > 0.0 && fov < 180.0)) {
-    throwInvalid(camera_field + ".horizontal_fov_deg", "must be in (0, 180) degrees");
+  if (robot.sensors_size() == 0) {
+    model.sensors.push_back(cameraView(robot.camera(), "scene.robot.camera", mobile_manipulator));
   }
-  model.half_fov = 0.5 * fov * M_PI / 180.0;
-  model.far = optionalField(camera.has_far(), camera.far(), kDefaultFar, camera_field + ".far");
-  if (!(model.far > 0.0)) throwInvalid(camera_field + ".far", "must be positive");
+  for (int i = 0; i < robot.sensors_size(); ++i) {
+    const v1::Sensor& sensor = robot.sensors(i);
+    const std::string path = fieldItem("scene.robot.sensors", i);
+    if (sensor.has_camera()) {
+      model.sensors.push_back(cameraView(sensor.camera(), path + ".camera", mobile_manipulator));
+    } else if (sensor.has_range()) {
+      model.sensors.push_back(rangeView(sensor.range(), path + ".range", mobile_manipulator));
+    }
+  }
 }
 
 // The goal's name; without one, which hypotheses it serves.
@@ -274,7 +300,10 @@ std::vector<Point> boundary(const Outline& outline) {
   return points;
 }
 
-std::optional<Outline> solidOutline(const v1::Solid& solid, const std::string& field) {
+namespace {
+
+// solidOutline's shape, without the solid's other properties.
+std::optional<Outline> shapeOutline(const v1::Solid& solid, const std::string& field) {
   const PlanarFrame frame(solid.pose(), field + ".pose");
   switch (solid.shape_case()) {
     case v1::Solid::kBox: {
@@ -314,6 +343,14 @@ std::optional<Outline> solidOutline(const v1::Solid& solid, const std::string& f
       break;
   }
   return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<Outline> solidOutline(const v1::Solid& solid, const std::string& field) {
+  std::optional<Outline> outline = shapeOutline(solid, field);
+  if (outline) outline->see_through = solid.has_occludes() && !solid.occludes();
+  return outline;
 }
 
 // ---- The scene and the tree ---------------------------------------------------------------------

@@ -44,6 +44,7 @@ struct Outline {
   Point centre;
   double radius = 0.0;
   std::vector<Point> polygon;
+  bool see_through = false;  ///< the solid's occludes is false (drawn hatched)
 };
 
 [[nodiscard]] Outline circleOutline(Point centre, double radius);
@@ -89,6 +90,16 @@ struct GoalModel {
   Point high;
 };
 
+/// One of the robot's sensors seen from above, drawn at observation nodes: a camera as its
+/// field of view (a wedge to `range` = far), a range sensor as its range circle (max_range).
+struct SensorView {
+  Point position;          ///< robot frame
+  double yaw = 0.0;        ///< camera: its optical axis in the robot frame
+  double half_fov = 0.0;   ///< camera: radians
+  double range = 0.0;      ///< camera: far; range sensor: max_range; metres
+  bool omnidirectional = false;  ///< a range sensor
+};
+
 struct SceneModel {
   std::string id;
   WorldRect bounds;
@@ -98,11 +109,8 @@ struct SceneModel {
   double footprint_radius = 0.0;
   Point footprint_size;
   Point footprint_offset;
-  // Camera.
-  Point camera_position;  // robot frame
-  double camera_yaw = 0.0;
-  double half_fov = 0.0;  // radians
-  double far = 0.0;
+  // The robot's sensors (scene.robot.sensors, or the one camera scene.robot.camera).
+  std::vector<SensorView> sensors;
   std::vector<Outline> obstacles;
   std::vector<ObjectModel> objects;
   std::optional<Pose2> start;  // none when the scene has none

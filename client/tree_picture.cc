@@ -103,6 +103,15 @@ ShapeStyle probeStyle(Rgb hue) {
 ShapeStyle fovStyle(Point centre, double range) {
   return ShapeStyle().filled(kFovFill, 0.2).stroked(kFovEdge, 0.8, 0.35).fading(centre, range);
 }
+// A range sensor's range circle: the field of view's colours, dashed edge, the same fade.
+ShapeStyle rangeStyle(Point centre, double range) {
+  return fovStyle(centre, range).dashed({6, 3});
+}
+// A solid that blocks motion but not sight (occludes false): a faint fill, hatched.
+ShapeStyle seeThroughStyle(ShapeStyle style) {
+  style.fill_alpha *= 0.3;
+  return style.hatched();
+}
 ShapeStyle goalStyle() { return ShapeStyle().filled(kGoalColour, 0.15).stroked(kGoalColour, 2.0); }
 ShapeStyle boxStyle(Rgb fill, double fill_alpha, Rgb edge, double width) {
   return ShapeStyle().filled(fill, fill_alpha).stroked(edge, width);
@@ -370,14 +379,16 @@ class Painter {
     if (tree != nullptr && options_.show_fov) drawFieldsOfView(scene, *tree);
     for (const Outline& obstacle : scene.obstacles) {
       outlinePath(obstacle);
-      paintShape(obstacleStyle());
+      paintShape(obstacle.see_through ? seeThroughStyle(obstacleStyle()) : obstacleStyle());
     }
     for (std::size_t i = 0; i < scene.objects.size(); ++i) {
       const ObjectModel& object = scene.objects[i];
       for (std::size_t j = 0; j < object.states.size(); ++j) {
         for (const Outline& solid : object.states[j].solids) {
           outlinePath(solid);
-          paintShape(stateStyle(objectColour(static_cast<int>(i)), static_cast<int>(j)));
+          const ShapeStyle style =
+              stateStyle(objectColour(static_cast<int>(i)), static_cast<int>(j));
+          paintShape(solid.see_through ? seeThroughStyle(style) : style);
         }
       }
     }
@@ -434,10 +445,18 @@ class Painter {
       });
       if (twin) continue;
       drawn.push_back(node.pose);
-      const Point camera = node.pose.position + rotated(scene.camera_position, yaw);
-      const double range = scene.far * layout_.to_px.ppm;
-      fovPath(toPx(camera), yaw + scene.camera_yaw, scene.half_fov, range);
-      paintShape(fovStyle(toPx(camera), range));
+      for (const SensorView& sensor : scene.sensors) {
+        const Point at = node.pose.position + rotated(sensor.position, yaw);
+        const double range = sensor.range * layout_.to_px.ppm;
+        if (sensor.omnidirectional) {
+          cairo_new_path(cr_);
+          cairo_arc(cr_, toPx(at).x, toPx(at).y, range, 0, 2 * M_PI);
+          paintShape(rangeStyle(toPx(at), range));
+        } else {
+          fovPath(toPx(at), yaw + sensor.yaw, sensor.half_fov, range);
+          paintShape(fovStyle(toPx(at), range));
+        }
+      }
     }
   }
 

@@ -19,6 +19,8 @@
 #include <cairo.h>
 #include <gtest/gtest.h>
 
+#include "pto/client/picture_model.h"
+
 namespace pto::client {
 namespace {
 
@@ -437,6 +439,42 @@ TEST_F(TreePictureTest, NamesTheFieldOfAMalformedTree) {
   nan.mutable_nodes(1)->mutable_configuration()->set_values(0, std::nan(""));
   EXPECT_EQ(fieldError(nan).rfind("tree.nodes[1].configuration.values[0]: not a finite", 0), 0u)
       << fieldError(nan);
+}
+
+// Several sensors: each is a view drawn at the observation nodes (a camera's wedge, a range
+// sensor's circle); see-through solids are marked to be drawn hatched.
+TEST_F(TreePictureTest, ReadsSensorsAndSeeThroughSolids) {
+  v1::Scene scene = scene_;
+  v1::Robot* robot = scene.mutable_robot();
+  const v1::Camera camera = robot->camera();
+  robot->clear_camera();
+  v1::Sensor* front = robot->add_sensors();
+  front->set_name("front");
+  *front->mutable_camera() = camera;
+  v1::Sensor* lidar = robot->add_sensors();
+  lidar->set_name("lidar");
+  lidar->mutable_range()->set_max_range(2.5);
+  lidar->mutable_range()->mutable_mount()->mutable_position()->set_x(0.1);
+  scene.mutable_objects(0)->mutable_states(1)->mutable_solids(0)->set_occludes(false);
+  const internal::SceneModel model = internal::readScene(scene);
+  ASSERT_EQ(model.sensors.size(), 2u);
+  EXPECT_FALSE(model.sensors[0].omnidirectional);
+  EXPECT_TRUE(model.sensors[1].omnidirectional);
+  EXPECT_EQ(model.sensors[1].range, 2.5);
+  EXPECT_EQ(model.sensors[1].position.x, 0.1);
+  EXPECT_TRUE(model.objects[0].states[1].solids[0].see_through);
+  for (const auto& obstacle : model.obstacles) EXPECT_FALSE(obstacle.see_through);
+  // Both views and the hatching are drawn: more paths than with the one camera.
+  writeTreePicture(scene_, &tree_, file("camera.svg"));
+  writeTreePicture(scene, &tree_, file("sensors.svg"));
+  EXPECT_GT(count(readFile(file("sensors.svg")), "<path"),
+            count(readFile(file("camera.svg")), "<path"));
+
+  lidar->mutable_range()->set_max_range(-1);
+  EXPECT_EQ(messageOf<std::invalid_argument>([&] {
+              writeTreePicture(scene, nullptr, file("bad.svg"));
+            }).rfind("scene.robot.sensors[1].range.max_range", 0),
+            0u);
 }
 
 TEST_F(TreePictureTest, NamesTheFieldOfASceneItCannotDraw) {

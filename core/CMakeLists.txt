@@ -31,6 +31,7 @@ add_library(pto_core
   sensing/observation_model.cc
   sensing/observation_model_factory.cc
   sensing/ray_caster.cc
+  sensing/sensor_pose.cc
   planning/belief_bound.cc
   planning/belief_solver.cc
   planning/path_tree.cc

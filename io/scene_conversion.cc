@@ -70,6 +70,7 @@ core::Solid fromProto(const pb::Solid& s, const std::string& path) {
       throw InvalidInputError(path, "a solid needs a shape: one of box, cylinder, sphere");
   }
   solid.pose = fromProto(s.pose());
+  if (s.has_occludes()) solid.occludes = s.occludes();
   return solid;
 }
 
@@ -88,9 +89,72 @@ void toProto(const core::Solid& solid, pb::Solid* out) {
       break;
   }
   toProto(solid.pose, out->mutable_pose());
+  if (!solid.occludes) out->set_occludes(false);
 }
 
 // ----- Robot ------------------------------------------------------------------------------------
+
+core::Camera fromProto(const pb::Camera& c) {
+  core::Camera camera;
+  camera.mount = fromProto(c.mount());
+  if (c.has_horizontal_fov_deg()) camera.horizontal_fov_deg = c.horizontal_fov_deg();
+  if (c.has_near()) camera.near = c.near();
+  if (c.has_far()) camera.far = c.far();
+  if (c.has_width()) camera.width = c.width();
+  if (c.has_height()) camera.height = c.height();
+  if (c.has_min_pixels()) camera.min_pixels = c.min_pixels();
+  if (c.has_probe_resolution()) camera.probe_resolution = c.probe_resolution();
+  return camera;
+}
+
+void toProto(const core::Camera& camera, pb::Camera* c) {
+  toProto(camera.mount, c->mutable_mount());
+  c->set_horizontal_fov_deg(camera.horizontal_fov_deg);
+  c->set_near(camera.near);
+  c->set_far(camera.far);
+  c->set_width(camera.width);
+  c->set_height(camera.height);
+  c->set_min_pixels(camera.min_pixels);
+  c->set_probe_resolution(camera.probe_resolution);
+}
+
+core::Sensor fromProto(const pb::Sensor& s, const std::string& path) {
+  core::Sensor sensor;
+  sensor.name = s.name();
+  sensor.link = s.link();
+  switch (s.kind_case()) {
+    case pb::Sensor::kCamera:
+      sensor.type = core::SensorType::kCamera;
+      sensor.camera = fromProto(s.camera());
+      break;
+    case pb::Sensor::kRange: {
+      sensor.type = core::SensorType::kRange;
+      const pb::RangeSensor& r = s.range();
+      sensor.range.mount = fromProto(r.mount());
+      sensor.range.max_range = r.max_range();
+      if (r.has_min_range()) sensor.range.min_range = r.min_range();
+      if (r.has_probe_resolution()) sensor.range.probe_resolution = r.probe_resolution();
+      break;
+    }
+    case pb::Sensor::KIND_NOT_SET:
+      throw InvalidInputError(path, "a sensor needs a kind: one of camera, range");
+  }
+  return sensor;
+}
+
+void toProto(const core::Sensor& sensor, pb::Sensor* out) {
+  out->set_name(sensor.name);
+  out->set_link(sensor.link);
+  if (sensor.type == core::SensorType::kCamera) {
+    toProto(sensor.camera, out->mutable_camera());
+    return;
+  }
+  pb::RangeSensor* r = out->mutable_range();
+  toProto(sensor.range.mount, r->mutable_mount());
+  r->set_max_range(sensor.range.max_range);
+  r->set_min_range(sensor.range.min_range);
+  r->set_probe_resolution(sensor.range.probe_resolution);
+}
 
 core::RobotKind fromProto(pb::Robot::Kind kind, const std::string& field) {
   switch (kind) {
@@ -156,16 +220,15 @@ core::Robot fromProto(const pb::Robot& r) {
   if (b.has_y_min()) robot.bounds.y_min = b.y_min();
   if (b.has_y_max()) robot.bounds.y_max = b.y_max();
 
-  const pb::Camera& c = r.camera();
-  core::Camera& camera = robot.camera;
-  camera.mount = fromProto(c.mount());
-  if (c.has_horizontal_fov_deg()) camera.horizontal_fov_deg = c.horizontal_fov_deg();
-  if (c.has_near()) camera.near = c.near();
-  if (c.has_far()) camera.far = c.far();
-  if (c.has_width()) camera.width = c.width();
-  if (c.has_height()) camera.height = c.height();
-  if (c.has_min_pixels()) camera.min_pixels = c.min_pixels();
-  if (c.has_probe_resolution()) camera.probe_resolution = c.probe_resolution();
+  robot.camera = fromProto(r.camera());
+  if (r.sensors_size() > 0 && r.has_camera()) {
+    throw InvalidInputError("robot.sensors",
+                            "robot.camera and robot.sensors are both set: name a single camera "
+                            "in one of them (robot.camera is the shorthand for one camera)");
+  }
+  for (int i = 0; i < r.sensors_size(); ++i) {
+    robot.sensors.push_back(fromProto(r.sensors(i), fieldItem("robot.sensors", i)));
+  }
 
   const pb::Arm& a = r.arm();
   // Only a scene-file loader resolves a file name (loadSceneProtoFile); a scene that still names
@@ -206,16 +269,11 @@ void toProto(const core::Robot& robot, pb::Robot* out) {
   b->set_y_min(robot.bounds.y_min);
   b->set_y_max(robot.bounds.y_max);
 
-  const core::Camera& camera = robot.camera;
-  pb::Camera* c = out->mutable_camera();
-  toProto(camera.mount, c->mutable_mount());
-  c->set_horizontal_fov_deg(camera.horizontal_fov_deg);
-  c->set_near(camera.near);
-  c->set_far(camera.far);
-  c->set_width(camera.width);
-  c->set_height(camera.height);
-  c->set_min_pixels(camera.min_pixels);
-  c->set_probe_resolution(camera.probe_resolution);
+  if (robot.sensors.empty()) {
+    toProto(robot.camera, out->mutable_camera());
+  } else {
+    for (const core::Sensor& sensor : robot.sensors) toProto(sensor, out->add_sensors());
+  }
 
   pb::Arm* a = out->mutable_arm();
   a->set_urdf(robot.arm.urdf);

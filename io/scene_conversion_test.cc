@@ -17,6 +17,7 @@
 #include "pto/core/world/scene_validator.h"
 #include "pto/io/read_file.h"
 #include "pto/io/scene_file.h"
+#include "pto/io/scene_proto_file.h"
 
 namespace pto::io {
 namespace {
@@ -88,6 +89,7 @@ core::Scene fullScene() {
   scene.obstacles.push_back(box("wall", 1.0, 0.2, 1.5, pose(1, 2, 0.75, 0, 0, 0.4)));
   scene.obstacles.push_back(cylinder(0.3, 2.0, pose(-1, -1, 1, 0.1, 0.2, 0.3)));
   scene.obstacles.push_back(sphere(0.25, pose(4, -1, 0.25, 0, 0, 0)));
+  scene.obstacles.back().occludes = false;  // see-through: not the default
 
   core::UncertainObject door;
   door.id = "door";
@@ -165,6 +167,7 @@ void expectEq(const core::Solid& a, const core::Solid& b, const std::string& wha
   EXPECT_EQ(a.shape.radius, b.shape.radius) << what;
   EXPECT_EQ(a.shape.length, b.shape.length) << what;
   expectEq(a.pose, b.pose, what + ".pose");
+  EXPECT_EQ(a.occludes, b.occludes) << what;
 }
 
 void expectEq(const std::vector<core::StateAssignment>& a,
@@ -201,6 +204,23 @@ void expectEq(const core::Scene& a, const core::Scene& b) {
   EXPECT_EQ(ca.height, cb.height);
   EXPECT_EQ(ca.min_pixels, cb.min_pixels);
   EXPECT_EQ(ca.probe_resolution, cb.probe_resolution);
+  ASSERT_EQ(a.robot.sensors.size(), b.robot.sensors.size());
+  for (std::size_t i = 0; i < a.robot.sensors.size(); ++i) {
+    const core::Sensor& sa = a.robot.sensors[i];
+    const core::Sensor& sb = b.robot.sensors[i];
+    const std::string what = "sensors[" + std::to_string(i) + "]";
+    EXPECT_EQ(sa.name, sb.name) << what;
+    EXPECT_EQ(sa.type, sb.type) << what;
+    EXPECT_EQ(sa.link, sb.link) << what;
+    expectEq(sa.camera.mount, sb.camera.mount, what + ".camera.mount");
+    EXPECT_EQ(sa.camera.horizontal_fov_deg, sb.camera.horizontal_fov_deg) << what;
+    EXPECT_EQ(sa.camera.far, sb.camera.far) << what;
+    EXPECT_EQ(sa.camera.min_pixels, sb.camera.min_pixels) << what;
+    expectEq(sa.range.mount, sb.range.mount, what + ".range.mount");
+    EXPECT_EQ(sa.range.max_range, sb.range.max_range) << what;
+    EXPECT_EQ(sa.range.min_range, sb.range.min_range) << what;
+    EXPECT_EQ(sa.range.probe_resolution, sb.range.probe_resolution) << what;
+  }
   EXPECT_EQ(a.robot.arm.urdf, b.robot.arm.urdf);
   EXPECT_EQ(a.robot.arm.camera_link, b.robot.arm.camera_link);
   EXPECT_EQ(a.robot.arm.joint_weights, b.robot.arm.joint_weights);
@@ -317,6 +337,59 @@ TEST(SceneConversion, RoundTripKeepsDiskFootprintAndEveryEnumValue) {
   scene.planner.connection = core::ConnectionRule::kRadius;
   scene.planner.observation_model = core::ObservationModelKind::kRayCast;
   expectEq(scene, sceneFromProto(sceneToProto(scene)));
+}
+
+// Several sensors (a camera and a range sensor, every field off its default) both ways; the
+// shorthand camera is then not written, and reads back as the defaults.
+TEST(SceneConversion, RoundTripKeepsSensors) {
+  core::Scene scene = fullScene();
+  scene.robot.camera = core::Camera{};
+  core::Sensor front;
+  front.name = "front";
+  front.type = core::SensorType::kCamera;
+  front.camera.mount = pose(0.2, 0, 0.4, 0, 0.1, 0.5);
+  front.camera.horizontal_fov_deg = 60.0;
+  front.camera.far = 6.0;
+  front.camera.min_pixels = 9;
+  core::Sensor lidar;
+  lidar.name = "lidar";
+  lidar.type = core::SensorType::kRange;
+  lidar.range.mount = pose(0, 0, 0.4, 0, 0, 0);
+  lidar.range.max_range = 2.5;
+  lidar.range.min_range = 0.3;
+  lidar.range.probe_resolution = 2;
+  lidar.link = "base";
+  scene.robot.sensors = {front, lidar};
+  const pto::v1::Scene proto = sceneToProto(scene);
+  EXPECT_FALSE(proto.robot().has_camera());
+  EXPECT_EQ(proto.robot().sensors_size(), 2);
+  expectEq(scene, sceneFromProto(proto));
+  EXPECT_TRUE(proto.obstacles(2).has_occludes());
+  EXPECT_FALSE(proto.obstacles(0).has_occludes());  // the default is not written
+}
+
+TEST(SceneConversion, RejectsCameraAndSensorsBothSet) {
+  pto::v1::Scene proto;
+  proto.mutable_robot()->mutable_camera()->set_far(3.0);
+  proto.mutable_robot()->add_sensors()->mutable_range()->set_max_range(2.0);
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "robot.sensors");
+}
+
+TEST(SceneConversion, RejectsSensorWithoutKind) {
+  pto::v1::Scene proto;
+  proto.mutable_robot()->add_sensors()->mutable_range()->set_max_range(2.0);
+  proto.mutable_robot()->add_sensors()->set_name("nothing");
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "robot.sensors[1]");
+}
+
+TEST(SceneConversion, OccludesDefaultsToTrueFromJson) {
+  const core::Scene scene = sceneFromProto(parseSceneProtoJson(
+      R"({"obstacles": [{"box": {"size": {"x": 1, "y": 1, "z": 1}}},
+                        {"box": {"size": {"x": 1, "y": 1, "z": 1}}, "occludes": false}]})",
+      "test"));
+  ASSERT_EQ(scene.obstacles.size(), 2u);
+  EXPECT_TRUE(scene.obstacles[0].occludes);
+  EXPECT_FALSE(scene.obstacles[1].occludes);
 }
 
 // A mobile manipulator with the shipped Panda: 3 + 7 coordinates, the arm's fields both ways.
@@ -609,6 +682,60 @@ void expectPandaStart(const core::Scene& scene) {
   EXPECT_DOUBLE_EQ(scene.planner.sampler.uniform, 0.45);
   EXPECT_DOUBLE_EQ(scene.robot.camera.horizontal_fov_deg, 60.0);
   EXPECT_DOUBLE_EQ(scene.robot.camera.far, 6.0);
+}
+
+// The range-sensor corridor: the door's probe point is seen from the disk of radius max_range
+// about it; the best observation point on that circle, by a fine scan, is the description's.
+TEST(ShippedScenes, CorridorRangeMatchesItsHandCalculation) {
+  const core::Scene scene = loadSceneFile((scenesDir() / "corridor_range.json").string());
+  EXPECT_EQ(scene.robot.kind, core::RobotKind::kDisk);
+  ASSERT_EQ(scene.robot.sensors.size(), 1u);
+  const core::Sensor& lidar = scene.robot.sensors[0];
+  ASSERT_EQ(lidar.type, core::SensorType::kRange);
+  EXPECT_EQ(lidar.range.max_range, 2.0);
+  EXPECT_EQ(lidar.range.probe_resolution, 1);  // the probe's centre: D exactly
+  ASSERT_TRUE(scene.objects[0].probe.has_value());
+  const Eigen::Vector3d d = scene.objects[0].probe->pose.position;
+  EXPECT_EQ(d, Eigen::Vector3d(4.0, 0.0, 0.4));
+  EXPECT_EQ(lidar.range.mount.position.z(), d.z());  // level with D: planar distances
+  const auto at = [](double phi) {
+    return Eigen::Vector2d(4 - 2 * std::cos(phi), 2 * std::sin(phi));
+  };
+  const auto expected = [&](double phi) {
+    const Eigen::Vector2d o = at(phi);
+    return o.norm() + 0.5 * (Eigen::Vector2d(8, 0) - o).norm() +
+           0.5 * ((Eigen::Vector2d(4, 2) - o).norm() + std::sqrt(20.0));
+  };
+  double best = 0.0;
+  for (double phi = -1.5; phi <= 1.5; phi += 1e-5) {
+    if (expected(phi) < expected(best)) best = phi;
+  }
+  EXPECT_NEAR(best, 0.2600, 1e-3);
+  EXPECT_NEAR(expected(best), 8.5627, 1e-4);
+  const Eigen::Vector2d o = at(best);
+  EXPECT_NEAR(o.x(), 2.0672, 1e-3);
+  EXPECT_NEAR(o.y(), 0.5142, 1e-3);
+  // The open branch O*-G crosses the wall inside the door (|y| < 0.5 less the robot's radius).
+  const double t = (4.0 - o.x()) / (8.0 - o.x());
+  EXPECT_LT(std::fabs(o.y() * (1 - t)), 0.5 - scene.robot.footprint.radius);
+  EXPECT_NEAR(expected(0.0), 8.6503, 1e-4);
+  EXPECT_NE(scene.description.find("phi* = 0.2600"), std::string::npos);
+  EXPECT_NE(scene.description.find("E* = 8.5627"), std::string::npos);
+}
+
+// The glass office: rooms B and C have see-through fronts, room A an opaque one.
+TEST(ShippedScenes, GlassOfficeHasGlassFrontsOnRoomsBAndC) {
+  const core::Scene scene = loadSceneFile((scenesDir() / "glass_office.json").string());
+  ASSERT_EQ(scene.robot.sensors.size(), 1u);
+  EXPECT_EQ(scene.robot.sensors[0].type, core::SensorType::kRange);
+  int glass = 0;
+  for (const core::Solid& solid : scene.obstacles) {
+    const bool is_glass = solid.name.rfind("glass_", 0) == 0;
+    EXPECT_EQ(solid.occludes, !is_glass) << solid.name;
+    glass += is_glass;
+  }
+  EXPECT_EQ(glass, 2);
+  EXPECT_EQ(scene.objects.size(), 3u);
 }
 
 TEST(ShippedScenes, SearchAndRescueHasADogInOneOfFourRooms) {

@@ -1,7 +1,9 @@
 // The rendered camera (OSMesa) and the geometric ray-cast camera on the shipped doors and parking
 // scenes: on random collision-free poses they must give the same partition of the hypotheses
 // almost always (measured on 300 poses: doors 100%, parking 96.7%; on 3000: doors 99.0%, parking
-// 97.9%; set PTO_AGREEMENT_POSES to try more).
+// 97.9%; set PTO_AGREEMENT_POSES to try more). The same with see-through solids (doors with
+// glass walls and doors). Range sensors and several sensors: the rendered model rejects them
+// (one camera only), so there is nothing to compare.
 //
 // Where they differ, and why: the geometric model sees an object when one of its
 // probe_resolution^3 probe points (a 3x3x3 grid over 90% of the probe box) is in the frustum with a
@@ -41,12 +43,9 @@ Partition canonical(const std::vector<core::OutcomeClass>& classes) {
   return p;
 }
 
-class ObservationModels : public ::testing::TestWithParam<const char*> {};
-
-TEST_P(ObservationModels, RenderedAndRayCastAgree) {
-  const std::string file = GetParam();
-  const auto problem =
-      core::Problem::create(io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file));
+/// Both models on random collision-free poses of `scene` (named `file` in the output).
+void expectAgreement(const core::Scene& loaded, const std::string& file) {
+  const auto problem = core::Problem::create(loaded);
   const core::Scene& scene = problem->scene();
   const core::HypothesisSpace& hyps = problem->hypotheses();
   core::RayCastObservationModel geometric(scene, hyps);
@@ -133,6 +132,31 @@ TEST_P(ObservationModels, RenderedAndRayCastAgree) {
               1e3 * total, 200.0 / total, static_cast<unsigned long long>(w.culled),
               static_cast<unsigned long long>(w.renders),
               w.renders ? 1e3 * w.render_seconds / static_cast<double>(w.renders) : 0.0);
+}
+
+class ObservationModels : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ObservationModels, RenderedAndRayCastAgree) {
+  const std::string file = GetParam();
+  expectAgreement(io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file), file);
+}
+
+// See-through solids (occludes false) in both models: the doors scene with every other static
+// wall and every closed door made of glass.
+TEST(ObservationModels, RenderedAndRayCastAgreeThroughGlass) {
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+  int glass = 0;
+  for (std::size_t i = 0; i < scene.obstacles.size(); i += 2) {
+    scene.obstacles[i].occludes = false;
+    ++glass;
+  }
+  for (auto& object : scene.objects) {
+    for (auto& state : object.states) {
+      for (auto& solid : state.solids) solid.occludes = false;
+    }
+  }
+  ASSERT_GT(glass, 2);
+  expectAgreement(scene, "doors.json with glass");
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, ObservationModels, ::testing::Values("doors.json", "parking.json"),

@@ -10,6 +10,7 @@
 #include "pto/core/planning/problem.h"
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/robot/configuration_space.h"
+#include "pto/core/sensing/ray_cast_observation_model.h"
 #include "pto/core/testing/reference_collision.h"
 #include "pto/core/testing/tree_checker.h"
 #include "pto/io/path_tree_conversion.h"
@@ -55,6 +56,8 @@ TEST_P(ShippedScene, IsSolvedCompletelyWithAValidTree) {
 INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
                          ::testing::Values(Case{"doors.json", 600, 2}, Case{"parking.json", 1500, 2},
                                            Case{"corridor.json", 1500, 1},
+                                           Case{"corridor_range.json", 1500, 1},
+                                           Case{"glass_office.json", 1500, 1},
                                            Case{"warehouse.json", 3000, 1, true},
                                            Case{"search_and_rescue.json", 3000, 2, true}),
                          [](const auto& param_info) {
@@ -167,6 +170,65 @@ TEST(ShippedScene, WarehouseTreeLooksThroughTheWindowFirst) {
   EXPECT_LT(q[0], 5.0);
   EXPECT_LT(q[1], 3.0) << "the first look is from the robot's side of the wall";
   EXPECT_EQ(r.tree->nodes[first].parent, 0) << "nothing is observed before it";
+}
+
+/// A shipped scene set to run `iterations` samples with seed 1 and no time limit.
+core::Scene deterministic(const std::string& file, std::uint64_t iterations) {
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file);
+  scene.planner.time_budget = 0.0;
+  scene.planner.max_iterations = iterations;
+  scene.planner.seed = 1;
+  return scene;
+}
+
+// docs/scene-format.md: observing the door from the circle of radius 2 about it, at
+// O* = (2.0672, 0.5142), gives E* = 8.5627 (the robot's 0.02 m radius ignored).
+TEST(ShippedScene, CorridorRangeReachesItsHandComputedOptimumWithinOnePercent) {
+  constexpr double kOptimum = 8.5627;
+  const core::Scene scene = deterministic("corridor_range.json", 3000);
+  const auto problem = core::Problem::create(scene);
+  const core::PlanResult r = core::Planner(problem).solve();
+  ASSERT_EQ(r.status, core::PlanStatus::kComplete) << r.message;
+  EXPECT_EQ(r.tree->observationCount(), 1);
+  EXPECT_GE(r.tree->expected_cost, kOptimum - 0.03);
+  EXPECT_LE(r.tree->expected_cost, kOptimum * 1.01);
+  for (const auto& node : r.tree->nodes) {
+    if (node.kind != core::PathTreeNodeKind::kObservation) continue;
+    const Eigen::Vector2d o(node.configuration[0], node.configuration[1]);
+    EXPECT_LE((o - Eigen::Vector2d(4.0, 0.0)).norm(), 2.0 + 1e-9) << "observed out of range";
+    EXPECT_NEAR(o.x(), 2.0672, 0.25);
+    EXPECT_NEAR(o.y(), 0.5142, 0.25);
+  }
+  for (const auto& p : core::TreeChecker(problem).check(*r.tree)) ADD_FAILURE() << p;
+  std::printf("corridor_range: expected cost %.4f (optimum %.4f), %llu vertices\n",
+              r.tree->expected_cost, kOptimum, static_cast<unsigned long long>(r.stats.vertices));
+}
+
+// The glass office's best tree observes through glass: at some observation node the partition
+// splits hypotheses that it could not split were the glass opaque.
+TEST(ShippedScene, GlassOfficeTreeObservesThroughTheGlass) {
+  const core::Scene scene = deterministic("glass_office.json", 1500);
+  const auto problem = core::Problem::create(scene);
+  const core::PlanResult r = core::Planner(problem).solve();
+  ASSERT_EQ(r.status, core::PlanStatus::kComplete) << r.message;
+  core::Scene opaque = scene;
+  for (core::Solid& solid : opaque.obstacles) solid.occludes = true;
+  const auto opaque_problem = core::Problem::create(opaque);
+  core::RayCastObservationModel glass_model(scene, problem->hypotheses());
+  core::RayCastObservationModel opaque_model(opaque, opaque_problem->hypotheses());
+  int through_glass = 0;
+  for (const auto& node : r.tree->nodes) {
+    if (node.kind != core::PathTreeNodeKind::kObservation) continue;
+    const auto& q = node.configuration;
+    const auto with_glass = glass_model.visibility(q[0], q[1], 0.0);
+    const auto without = opaque_model.visibility(q[0], q[1], 0.0);
+    for (std::size_t o = 0; o < with_glass.size(); ++o) {
+      if (with_glass[o] != without[o] && without[o].isSubsetOf(with_glass[o])) ++through_glass;
+    }
+  }
+  EXPECT_GE(through_glass, 1) << "no observation node sees an object only through the glass";
+  std::printf("glass_office: expected cost %.3f, %d observations, %d objects seen through glass\n",
+              r.tree->expected_cost, r.tree->observationCount(), through_glass);
 }
 
 TEST(ShippedScene, PathTreeJsonNamesEveryHypothesis) {

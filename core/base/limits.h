@@ -32,6 +32,11 @@ inline constexpr double kMaxHorizontalFovDeg = 180.0;
 inline constexpr int kMaxImageSize = 4096;                ///< max_image_size: width and height, pixels
 inline constexpr int kMaxProbeResolution = 16;            ///< max_probe_resolution: points per axis
 
+// Sensors.
+inline constexpr std::size_t kMaxSensors = 8;             ///< max_sensors: Robot::sensors
+/// max_sensor_range: a range sensor's max_range, metres (a sanity bound on user input).
+inline constexpr double kMaxSensorRange = 1.0e4;
+
 /// How an error names the limit it hit: "(limit max_solids)".
 inline std::string named(const char* limit) { return std::string("(limit ") + limit + ")"; }
 

@@ -1,5 +1,6 @@
 #include "pto/core/planning/sampler.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "pto/core/base/check.h"
@@ -29,7 +30,14 @@ Eigen::Vector3d objectCentre(const UncertainObject& object) {
 }
 
 Sampler::Sampler(const Problem& problem, const ConfigurationSpace& space, std::uint64_t seed)
-    : problem_(problem), space_(space), mix_(problem.scene().planner.sampler), rng_(seed) {
+    : problem_(problem),
+      space_(space),
+      mix_(problem.scene().planner.sampler),
+      rng_(seed),
+      sensors_(robotSensors(problem.scene().robot)) {
+  for (const Solid& solid : problem.scene().obstacles) {
+    if (solid.occludes) sight_.add(solid);
+  }
   for (const auto& obj : problem.scene().objects) centres_.push_back(core::objectCentre(obj));
   if (centres_.empty()) {
     // Nothing to look at: camera samples become uniform ones.
@@ -43,8 +51,9 @@ Sampler::Sampler(const Problem& problem, const ConfigurationSpace& space, std::u
     CameraIkOptions options;
     options.base_bounds = robot.bounds;
     options.max_iterations = kArmIkIterations;
-    ik_ = std::make_unique<CameraIk>(*chain, chain->linkIndex(robot.arm.camera_link),
-                                     robot.camera.mount.isometry(), options);
+    // The robot's one sensor (an arm takes one), on its link.
+    ik_ = std::make_unique<CameraIk>(*chain, chain->linkIndex(sensors_.front().link),
+                                     sensors_.front().mount().isometry(), options);
   }
 }
 
@@ -106,8 +115,13 @@ std::vector<Configuration> Sampler::startViews() const {
   if (space_.kind() == RobotKind::kDisk || space_.kind() == RobotKind::kMobileManipulator) {
     return out;
   }
+  // The first camera's views (a range sensor sees all around: turning it gains nothing).
+  const auto camera = std::find_if(sensors_.begin(), sensors_.end(), [](const Sensor& sensor) {
+    return sensor.type == SensorType::kCamera;
+  });
+  if (camera == sensors_.end()) return out;
   const Configuration& start = problem_.scene().start;
-  const Camera& cam = problem_.scene().robot.camera;
+  const Camera& cam = camera->camera;
   const Eigen::Vector3d& m = cam.mount.position;
   for (const auto& target : centres_) {
     // Solve for the yaw at which the camera, mounted off the reference point, faces the target:
@@ -132,17 +146,49 @@ int Sampler::sampleCamera(ConfigurationSpace::State* out) {
     if (!armCameraPoseFor(o, out)) space_.sampleUniform(rng_, out);
     return o;
   }
-  // A few tries at a camera point whose robot pose is inside the bounds.
+  // Several sensors: one at random to aim (one sensor draws nothing, so a one-camera robot's
+  // samples are as before sensors existed).
+  std::size_t which = 0;
+  if (sensors_.size() > 1) {
+    which = std::uniform_int_distribution<std::size_t>(0, sensors_.size() - 1)(rng_);
+  }
+  const Sensor& sensor = sensors_[which];
+  // A few tries at a sensor point whose robot pose is inside the bounds (and, for a range
+  // sensor, that sees the object's centre past the occluding static solids).
   for (int attempt = 0; attempt < kCameraAttempts; ++attempt) {
-    cameraPoseFor(o, out);
-    if (space_.inBounds(out)) break;
+    if (sensor.type == SensorType::kCamera) {
+      cameraPoseFor(sensor.camera, o, out);
+      if (space_.inBounds(out)) break;
+    } else {
+      const Eigen::Vector3d eye = rangePoseFor(sensor.range, o, out);
+      if (space_.inBounds(out) && !sight_.anyBlocks(eye, centres_[o])) break;
+    }
   }
   return o;
 }
 
-void Sampler::cameraPoseFor(int o, ConfigurationSpace::State* out) {
+Eigen::Vector3d Sampler::rangePoseFor(const RangeSensor& range, int o,
+                                      ConfigurationSpace::State* out) {
   const Eigen::Vector3d& target = centres_[o];
-  const Camera& cam = problem_.scene().robot.camera;
+  const Eigen::Vector3d& m = range.mount.position;
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  // A base robot's sensor rides at its mount height. A point at a uniform bearing in the annulus
+  // whose 3-D distance to the target is in [min_range, max_range] (area-uniform in it).
+  const double dz = target.z() - m.z();
+  const double outer = std::max(0.0, range.max_range * range.max_range - dz * dz);
+  const double inner = std::min(outer, std::max(0.0, range.min_range * range.min_range - dz * dz));
+  const double horizontal = std::sqrt(inner + (outer - inner) * u01(rng_));
+  const double bearing = 2.0 * M_PI * u01(rng_);
+  const double yaw = space_.kind() == RobotKind::kDisk ? 0.0 : 2.0 * M_PI * u01(rng_) - M_PI;
+  const Eigen::Vector3d eye(target.x() - horizontal * std::cos(bearing),
+                            target.y() - horizontal * std::sin(bearing), m.z());
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  space_.setPose2(eye.x() - (c * m.x() - s * m.y()), eye.y() - (s * m.x() + c * m.y()), yaw, out);
+  return eye;
+}
+
+void Sampler::cameraPoseFor(const Camera& cam, int o, ConfigurationSpace::State* out) {
+  const Eigen::Vector3d& target = centres_[o];
   const Eigen::Vector3d& m = cam.mount.position;
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   const double depth = cam.near + (cam.far - cam.near) * u01(rng_);
@@ -166,15 +212,18 @@ void Sampler::cameraPoseFor(int o, ConfigurationSpace::State* out) {
 
 bool Sampler::armCameraPoseFor(int o, ConfigurationSpace::State* out) {
   const Eigen::Vector3d& target = centres_[o];
-  const Camera& cam = problem_.scene().robot.camera;
+  const Sensor& sensor = sensors_.front();
+  const bool camera = sensor.type == SensorType::kCamera;
+  const double near = camera ? sensor.camera.near : sensor.range.min_range;
+  const double far = camera ? sensor.camera.far : sensor.range.max_range;
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   // Paper, Algorithm 1: a random workspace point for the camera within its range of the object,
   // and the frame there that looks at the object, level.
   const double bearing = 2.0 * M_PI * u01(rng_);
   const double height = kArmCameraMinHeight + (kArmCameraMaxHeight - kArmCameraMinHeight) * u01(rng_);
   const double dz = height - target.z();
-  const double range = std::max(cam.near, std::sqrt(std::max(0.0, cam.far * cam.far - dz * dz)));
-  const double horizontal = cam.near + (range - cam.near) * u01(rng_);
+  const double range = std::max(near, std::sqrt(std::max(0.0, far * far - dz * dz)));
+  const double horizontal = near + (range - near) * u01(rng_);
   const Eigen::Vector3d point(target.x() - horizontal * std::cos(bearing),
                               target.y() - horizontal * std::sin(bearing), height);
   const CameraIkResult r = ik_->solve(point, target, rng_);

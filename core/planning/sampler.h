@@ -8,6 +8,7 @@
 
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/planning/problem.h"
+#include "pto/core/sensing/ray_caster.h"
 
 namespace pto::core {
 
@@ -16,11 +17,15 @@ class CameraIk;
 /// Draws roadmap samples from a mix of samplers (fractions from SamplerMix):
 /// - goal: uniform in a goal region chosen at random;
 /// - uniform: uniform in the configuration space bounds;
-/// - camera (paper, Algorithm 1, for mobile robots and cars): pick an uncertain object, put the
-///   camera at a random point within its range of the object, and turn the robot so that the
-///   camera faces it (a disk robot cannot turn: the point is drawn inside the camera's fixed
-///   field of view instead; a mobile manipulator reaches the camera point with its arm: CameraIk
-///   on the whole chain and base, the point drawn at a random bearing, distance and height);
+/// - camera (paper, Algorithm 1, for mobile robots and cars): pick an uncertain object (and, with
+///   several sensors, one of them at random), put the camera at a random point within its range
+///   of the object, and turn the robot so that the camera faces it (a disk robot cannot turn: the
+///   point is drawn inside the camera's fixed field of view instead; a mobile manipulator reaches
+///   the camera point with its arm: CameraIk on the whole chain and base, the point drawn at a
+///   random bearing, distance and height). A range sensor is put at a random bearing and
+///   distance in [min_range, max_range] of the object's centre, the robot at a random yaw, and
+///   the sample is redrawn (a few times) until it is in bounds with a line of sight past the
+///   occluding static solids;
 /// Deterministic for a given seed. Not thread safe (one per planner).
 class Sampler {
  public:
@@ -46,8 +51,12 @@ class Sampler {
   [[nodiscard]] const Eigen::Vector3d& objectCentre(int o) const { return centres_[o]; }
 
  private:
-  /// One camera pose aimed at object `o` (maybe out of bounds).
-  void cameraPoseFor(int o, ConfigurationSpace::State* out);
+  /// One pose of camera `cam` aimed at object `o` (maybe out of bounds).
+  void cameraPoseFor(const Camera& cam, int o, ConfigurationSpace::State* out);
+  /// One pose that puts range sensor `range` within its range of object `o`'s centre, at a
+  /// random bearing (and, robots that turn, a random yaw); returns the sensor's world position.
+  /// Maybe out of bounds or without line of sight: the caller checks.
+  Eigen::Vector3d rangePoseFor(const RangeSensor& range, int o, ConfigurationSpace::State* out);
   /// Mobile manipulator: a camera point within range of object `o` and the configuration that
   /// puts the camera there looking at it, level (CameraIk); false when the IK finds none.
   bool armCameraPoseFor(int o, ConfigurationSpace::State* out);
@@ -57,6 +66,8 @@ class Sampler {
   SamplerMix mix_;
   std::mt19937_64 rng_;
   std::vector<Eigen::Vector3d> centres_;
+  std::vector<Sensor> sensors_;   // robotSensors
+  RayCaster sight_;               // the occluding static solids: range samples' line of sight
   std::unique_ptr<CameraIk> ik_;  // mobile manipulators only
 };
 

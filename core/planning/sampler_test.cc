@@ -7,6 +7,7 @@
 
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/sensing/ray_cast_observation_model.h"
+#include "pto/core/sensing/ray_caster.h"
 #include "pto/core/testing/test_scenes.h"
 
 namespace pto::core {
@@ -125,6 +126,99 @@ TEST(Sampler, StartViewsFaceEachObjectFromTheStart) {
   const Scene corridor = testing::corridorScene();
   ConfigurationSpace disk_space(corridor.robot, corridor.planner.cost);
   EXPECT_TRUE(Sampler(*Problem::create(corridor), disk_space, 1).startViews().empty());
+}
+
+// ----- Range sensors and several sensors -------------------------------------------------------
+
+Sensor rangeSensor(const std::string& name, double max_range, double min_range) {
+  Sensor sensor;
+  sensor.name = name;
+  sensor.type = SensorType::kRange;
+  sensor.range.mount.position = Eigen::Vector3d(0.1, 0.05, 0.4);
+  sensor.range.max_range = max_range;
+  sensor.range.min_range = min_range;
+  return sensor;
+}
+
+// Range-sensor samples put the sensor within [min_range, max_range] of the object's centre (3-D
+// distance), for SE(2) robots (any yaw, the mount off-centre) and disk robots alike; nearly all
+// free ones then see it, far more than uniform samples do.
+TEST(Sampler, RangeSamplesPutTheSensorWithinRangeOfTheirTarget) {
+  for (Scene scene : {testing::twoDoorScene(), testing::corridorScene()}) {
+    scene.robot.sensors = {rangeSensor("lidar", 1.5, 0.5)};
+    const auto problem = Problem::create(scene);
+    ConfigurationSpace space(scene.robot, scene.planner.cost);
+    Sampler sampler(*problem, space, 3);
+    RayCastObservationModel model(scene, problem->hypotheses());
+    auto* s = space.allocState();
+    for (int i = 0; i < 300; ++i) {
+      const int o = sampler.sampleCamera(s);
+      double x, y, yaw;
+      space.pose2(s, x, y, yaw);
+      const Eigen::Vector3d eye = model.cameraPose(x, y, yaw).translation();
+      const double distance = (eye - sampler.objectCentre(o)).norm();
+      EXPECT_GE(distance, 0.5 - 1e-9) << scene.id;
+      EXPECT_LE(distance, 1.5 + 1e-9) << scene.id;
+    }
+    space.freeState(s);
+    const Rates rates = seenRates(scene, 2000);
+    std::printf("%s, range sensor: target seen from %.1f%% of range samples, %.1f%% of uniform\n",
+                scene.id.c_str(), 100 * rates.camera, 100 * rates.uniform);
+    EXPECT_GT(rates.camera, 0.5) << scene.id;
+    EXPECT_GT(rates.camera, 2.0 * rates.uniform) << scene.id;
+  }
+}
+
+// A range sample has a line of sight to its target past the static walls when one exists within
+// the attempts: behind a long wall, hardly any sample is blocked.
+TEST(Sampler, RangeSamplesAvoidWallsBetweenSensorAndTarget) {
+  Scene scene = testing::emptyScene(RobotKind::kDisk);
+  scene.robot.sensors = {rangeSensor("lidar", 2.0, 0.0)};
+  scene.objects.push_back(testing::item("cup", 0.0, 0.0));
+  scene.hypotheses.generation = HypothesisGeneration::kAllCombinations;
+  // A wall through the cup's neighbourhood, x = -0.5, y in [-3, 3]: half the annulus is behind it.
+  scene.obstacles.push_back(testing::box(-0.5, 0.0, 0.5, 0.05, 6.0, 1.0));
+  const auto problem = Problem::create(scene);
+  ConfigurationSpace space(scene.robot, scene.planner.cost);
+  Sampler sampler(*problem, space, 9);
+  RayCaster walls(scene.obstacles);
+  auto* s = space.allocState();
+  int blocked = 0;
+  for (int i = 0; i < 500; ++i) {
+    sampler.sampleCamera(s);
+    double x, y, yaw;
+    space.pose2(s, x, y, yaw);
+    blocked += walls.anyBlocks(Eigen::Vector3d(x + 0.1, y + 0.05, 0.4), sampler.objectCentre(0));
+  }
+  space.freeState(s);
+  // Without the check about a third would be blocked (a 1/2^8 chance that all 8 tries are).
+  EXPECT_LT(blocked, 10);
+}
+
+// Several sensors: each sample aims one of them, and each is chosen.
+TEST(Sampler, SeveralSensorsAreEachAimed) {
+  Scene scene = testing::twoDoorScene();
+  Sensor front;
+  front.name = "front";
+  front.camera = scene.robot.camera;
+  scene.robot.sensors = {front, rangeSensor("lidar", 1.0, 0.0)};
+  const auto problem = Problem::create(scene);
+  ConfigurationSpace space(scene.robot, scene.planner.cost);
+  Sampler sampler(*problem, space, 17);
+  RayCastObservationModel model(scene, problem->hypotheses());
+  auto* s = space.allocState();
+  int within_lidar = 0;
+  for (int i = 0; i < 400; ++i) {
+    const int o = sampler.sampleCamera(s);
+    double x, y, yaw;
+    space.pose2(s, x, y, yaw);
+    const Eigen::Vector3d lidar = planarPose(x, y, yaw) * Eigen::Vector3d(0.1, 0.05, 0.4);
+    within_lidar += (lidar - sampler.objectCentre(o)).norm() <= 1.0 + 1e-9;
+  }
+  space.freeState(s);
+  // About half aim the 1 m range sensor; the camera's samples are mostly farther (up to its far).
+  EXPECT_GT(within_lidar, 150);
+  EXPECT_LT(within_lidar, 350);
 }
 
 }  // namespace

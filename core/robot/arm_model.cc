@@ -5,9 +5,12 @@
 namespace pto::core {
 
 ArmModel::ArmModel(std::shared_ptr<const KinematicChain> chain, const Robot& robot)
-    : chain_(std::move(chain)), mount_(robot.camera.mount.isometry()) {
+    : chain_(std::move(chain)) {
   PTO_DEMAND(chain_ != nullptr);
-  camera_link_ = chain_->linkIndex(robot.arm.camera_link);
+  // The robot's one sensor (an arm takes one): the camera, or the sensor listed in its place.
+  const Sensor sensor = robotSensors(robot).front();
+  mount_ = sensor.mount().isometry();
+  camera_link_ = chain_->linkIndex(sensor.link);
   PTO_DEMAND(camera_link_ >= 0);  // the validator checked the name
   const int n = chain_->linkCount();
   link_poses_.assign(static_cast<std::size_t>(n), Eigen::Isometry3d::Identity());

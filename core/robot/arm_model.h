@@ -17,7 +17,8 @@ namespace pto::core {
 /// does not).
 class ArmModel {
  public:
-  /// `chain` is the scene's arm; the camera is `camera.mount` in `arm.camera_link`'s frame.
+  /// `chain` is the scene's arm; the camera is the robot's one sensor (robotSensors: `camera`
+  /// or `sensors[0]`), its mount in its link's frame (`arm.camera_link` unless it names one).
   ArmModel(std::shared_ptr<const KinematicChain> chain, const Robot& robot);
 
   /// Forward kinematics for the configuration (3 + dof values).

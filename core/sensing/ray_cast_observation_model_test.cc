@@ -409,5 +409,188 @@ TEST(RayCastObservationModel, VisibilityMatchesBruteForceOnRandomPoses) {
   EXPECT_GT(informative, 100);
 }
 
+// --- Range sensors, several sensors, see-through solids ----------------------------------------
+
+Sensor rangeSensor(const std::string& name, double max_range, double min_range = 0.0) {
+  Sensor sensor;
+  sensor.name = name;
+  sensor.type = SensorType::kRange;
+  sensor.range.mount.position = Vector3d(0, 0, 0.4);
+  sensor.range.max_range = max_range;
+  sensor.range.min_range = min_range;
+  sensor.range.probe_resolution = 1;
+  return sensor;
+}
+
+Sensor cameraSensor(const std::string& name, const Camera& camera) {
+  Sensor sensor;
+  sensor.name = name;
+  sensor.type = SensorType::kCamera;
+  sensor.camera = camera;
+  return sensor;
+}
+
+// Probe points at the objects' centres (resolution 1), 2 m range: a point is seen in every
+// direction up to 2 m (Euclidean, from the sensor at height 0.4), not beyond, not within
+// min_range.
+TEST(RayCastObservationModel, RangeSensorSeesAllAroundWithinItsRange) {
+  Scene scene = cameraScene();
+  scene.robot.sensors = {rangeSensor("lidar", 2.0, 0.5)};
+  scene.objects.push_back(pointItem("east", Vector3d(1.9, 0.0, 0.4)));
+  scene.objects.push_back(pointItem("behind", Vector3d(-1.2, -1.2, 0.4)));  // 1.70 m
+  scene.objects.push_back(pointItem("far", Vector3d(0.0, 2.1, 0.4)));
+  scene.objects.push_back(pointItem("above", Vector3d(0.0, -1.0, 2.1)));    // 1.97 m
+  scene.objects.push_back(pointItem("close", Vector3d(0.3, 0.3, 0.4)));     // 0.42 m
+  const HypothesisSpace hyps(scene);
+  RayCastObservationModel model(scene, hyps);
+  const auto vis = model.visibility(0, 0, 0.7);  // the yaw does not matter
+  EXPECT_EQ(vis[0], hyps.all());
+  EXPECT_EQ(vis[1], hyps.all());
+  EXPECT_TRUE(vis[2].empty());
+  EXPECT_EQ(vis[3], hyps.all());
+  EXPECT_TRUE(vis[4].empty());
+  EXPECT_EQ(model.visibility(0, 0, -2.0), vis);
+  // Moved 0.2 m north, the far one comes into range and the one above goes out of it.
+  const auto moved = model.visibility(0, 0.2, 0);
+  EXPECT_EQ(moved[2], hyps.all());
+  EXPECT_TRUE(moved[3].empty());
+}
+
+TEST(RayCastObservationModel, RangeSensorIsHiddenByWallsButNotByGlass) {
+  Scene scene = cameraScene();
+  scene.robot.sensors = {rangeSensor("lidar", 3.0)};
+  scene.objects.push_back(item("cup", -2.0, 0.0));
+  scene.obstacles.push_back(testing::box(-1.0, 0.0, 0.5, 0.05, 2.0, 1.0));
+  const HypothesisSpace hyps(scene);
+  EXPECT_TRUE(RayCastObservationModel(scene, hyps).visibility(0, 0, 0)[0].empty());
+  scene.obstacles[0].occludes = false;  // a glass partition
+  EXPECT_EQ(RayCastObservationModel(scene, hyps).visibility(0, 0, 0)[0], hyps.all());
+}
+
+// An object's see-through state solid (a glass door) hides nothing behind it; an occluding one
+// (a wooden door) hides exactly where it is closed.
+TEST(RayCastObservationModel, SeeThroughObjectSolidsHideNothing) {
+  Scene scene = cameraScene();
+  scene.objects.push_back(door("door", 1.0, 0.0, 1.0));
+  scene.objects.push_back(item("cup", 2.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  const HypothesisSet closed = hyps.stateMask(0, 1);
+  HypothesisSet open_only = hyps.all();
+  open_only.subtract(closed);
+  EXPECT_EQ(RayCastObservationModel(scene, hyps).visibility(0, 0, 0)[1], open_only);
+  for (Solid& solid : scene.objects[0].states[1].solids) solid.occludes = false;
+  const auto vis = RayCastObservationModel(scene, hyps).visibility(0, 0, 0);
+  EXPECT_EQ(vis[1], hyps.all());
+  EXPECT_EQ(vis[0], hyps.all());  // the glass door itself is still observed
+}
+
+// Two cameras back to back: what either sees, the robot sees; the classes are those of the union.
+TEST(RayCastObservationModel, SeveralSensorsSeeTheUnion) {
+  Scene scene = cameraScene();
+  Camera rear = scene.robot.camera;
+  rear.mount.yaw = M_PI;
+  scene.robot.sensors = {cameraSensor("front", scene.robot.camera), cameraSensor("rear", rear)};
+  scene.objects.push_back(item("ahead", 2.0, 0.0));
+  scene.objects.push_back(item("behind", -2.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  RayCastObservationModel both(scene, hyps);
+  EXPECT_EQ(both.sensorCount(), 2);
+  const auto vis = both.visibility(0, 0, 0);
+  EXPECT_EQ(vis[0], hyps.all());
+  EXPECT_EQ(vis[1], hyps.all());
+  const auto classes = both.observe(0, 0, 0);
+  EXPECT_EQ(classes.size(), 4U);  // every combination told apart
+  expectPartition(hyps, vis, classes);
+  // Each camera alone sees one object.
+  scene.robot.sensors.pop_back();
+  const auto front = RayCastObservationModel(scene, hyps).visibility(0, 0, 0);
+  EXPECT_EQ(front[0], hyps.all());
+  EXPECT_TRUE(front[1].empty());
+  EXPECT_EQ(RayCastObservationModel(scene, hyps).observe(0, 0, 0).size(), 2U);
+}
+
+/// Independent oracle for several sensors (cameras and range sensors): per hypothesis and
+/// object, any sensor with any probe point in reach and a line of sight past every occluding
+/// static solid and occluding solid of another object's state in that hypothesis.
+std::vector<HypothesisSet> bruteForceSensors(const Scene& scene, const HypothesisSpace& hyps,
+                                             const RayCastObservationModel& model, double x,
+                                             double y, double yaw) {
+  std::vector<HypothesisSet> out(hyps.objectCount(), HypothesisSet(hyps.size()));
+  for (const Sensor& sensor : scene.robot.sensors) {
+    const Eigen::Isometry3d pose = planarPose(x, y, yaw) * sensor.mount().isometry();
+    const Vector3d eye = pose.translation();
+    for (int h = 0; h < hyps.size(); ++h) {
+      for (int o = 0; o < hyps.objectCount(); ++o) {
+        RayCaster world;
+        for (const Solid& solid : scene.obstacles) {
+          if (solid.occludes) world.add(solid);
+        }
+        for (int other = 0; other < hyps.objectCount(); ++other) {
+          if (other == o) continue;
+          for (const auto& solid : scene.objects[other].states[hyps.stateOf(h, other)].solids) {
+            if (solid.occludes) world.add(solid);
+          }
+        }
+        for (const Vector3d& p : model.probePoints(o)) {
+          const Vector3d d = p - eye;
+          if (sensor.type == SensorType::kRange) {
+            if (d.norm() < sensor.range.min_range || d.norm() > sensor.range.max_range) continue;
+          } else {
+            const Camera& cam = sensor.camera;
+            const double tan_h = std::tan(0.5 * cam.horizontal_fov_deg * M_PI / 180.0);
+            const double tan_v = tan_h * cam.height / cam.width;
+            const double depth = d.dot(pose.linear().col(0));
+            if (depth < cam.near || depth > cam.far) continue;
+            if (std::fabs(d.dot(pose.linear().col(1))) > depth * tan_h) continue;
+            if (std::fabs(d.dot(pose.linear().col(2))) > depth * tan_v) continue;
+          }
+          if (world.anyBlocks(eye, p)) continue;
+          out[o].set(h);
+          break;
+        }
+      }
+    }
+  }
+  return out;
+}
+
+// The cluttered scene seen by a front camera, a range sensor off the robot's centre and a rear
+// camera, with a static pillar and the crate made of glass.
+TEST(RayCastObservationModel, SeveralSensorsMatchBruteForceOnRandomPoses) {
+  Scene scene = clutteredScene();
+  Camera rear = scene.robot.camera;
+  rear.mount.yaw = M_PI;
+  rear.mount.position = Vector3d(-0.1, 0.0, 0.5);
+  Sensor lidar = rangeSensor("lidar", 1.6, 0.2);
+  lidar.range.mount.position = Vector3d(0.1, 0.05, 0.3);
+  lidar.range.probe_resolution = 2;
+  scene.robot.sensors = {cameraSensor("front", scene.robot.camera), lidar,
+                         cameraSensor("rear", rear)};
+  scene.obstacles[2].occludes = false;
+  for (Solid& solid : scene.objects[1].states[1].solids) solid.occludes = false;
+  const HypothesisSpace hyps(scene);
+  RayCastObservationModel model(scene, hyps);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> ux(-1.5, 3.5), uy(-2.0, 2.0), uyaw(-M_PI, M_PI);
+  int partial = 0, informative = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double x = ux(rng), y = uy(rng), yaw = uyaw(rng);
+    const auto vis = model.visibility(x, y, yaw);
+    const auto expected = bruteForceSensors(scene, hyps, model, x, y, yaw);
+    for (int o = 0; o < hyps.objectCount(); ++o) {
+      EXPECT_EQ(vis[o], expected[o]) << "object " << hyps.objectId(o) << " from (" << x << ", "
+                                     << y << ", " << yaw << ")";
+      partial += !vis[o].empty() && vis[o] != hyps.all();
+    }
+    const auto classes = model.observe(x, y, yaw);
+    if (!classes.empty()) {
+      ++informative;
+      expectPartition(hyps, expected, classes);
+    }
+  }
+  EXPECT_GT(partial, 20);
+  EXPECT_GT(informative, 80);
+}
+
 }  // namespace
 }  // namespace pto::core

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "pto/core/base/check.h"
+#include "pto/core/base/errors.h"
 
 #if defined(__SANITIZE_ADDRESS__)
 // OSMesa (Mesa 22) keeps a small record (about 200 bytes) per context's framebuffer that
@@ -127,19 +128,29 @@ struct RenderedObservationModel::Counts {
   std::vector<int> probe;  ///< per object, unoccluded pixels of its probe volume
 };
 
+Camera RenderedObservationModel::renderedCamera(const Robot& robot) {
+  const std::vector<Sensor> sensors = robotSensors(robot);
+  if (sensors.size() != 1 || sensors[0].type != SensorType::kCamera) {
+    throw InvalidInputError(
+        "robot.sensors",
+        "the rendered observation model (planner.observation_model RENDERED) supports one camera "
+        "only, got " + std::to_string(sensors.size()) + " sensor(s)" +
+            (sensors[0].type == SensorType::kRange ? " with a range sensor" : "") +
+            "; use the RAY_CAST model for range sensors and several sensors");
+  }
+  return sensors[0].camera;
+}
+
 RenderedObservationModel::RenderedObservationModel(const Scene& scene,
                                                    const HypothesisSpace& hypotheses)
     : hypotheses_(hypotheses),
-      camera_(scene.robot.camera),
-      mount_(scene.robot.camera.mount.isometry()) {
+      camera_(renderedCamera(scene.robot)),
+      mount_(camera_.mount.isometry()) {
   const double half_fov = 0.5 * camera_.horizontal_fov_deg * M_PI / 180.0;
   tan_h_ = std::tan(half_fov);
   tan_v_ = tan_h_ * static_cast<double>(camera_.height) / static_cast<double>(camera_.width);
-
-
-
   for (const auto& solid : scene.obstacles) {
-    static_meshes_.push_back(addMesh(solid.shape, solid.pose.isometry()));
+    if (solid.occludes) static_meshes_.push_back(addMesh(solid.shape, solid.pose.isometry()));
   }
   for (const auto& obj : scene.objects) {
     ObjectInfo info;
@@ -148,7 +159,8 @@ RenderedObservationModel::RenderedObservationModel(const Scene& scene,
       std::vector<int> ids;
       for (const auto& solid : st.solids) {
         const Eigen::Isometry3d pose = solid.pose.isometry();
-        ids.push_back(addMesh(solid.shape, pose));
+        // A see-through solid is not drawn: the state is then observed through the probe.
+        if (solid.occludes) ids.push_back(addMesh(solid.shape, pose));
         const Eigen::Vector3d h = halfExtents(solid.shape);
         for (int c = 0; c < 8; ++c) {
           box.extend(pose * Eigen::Vector3d((c & 1) ? h.x() : -h.x(), (c & 2) ? h.y() : -h.y(),

@@ -30,10 +30,14 @@ struct IdImage {
 /// up +z; horizontal_fov_deg with the vertical field of view from the image aspect; near and far
 /// clip the depth along the optical axis.
 ///
+/// Solids with occludes = false are not drawn (they hide nothing). One camera only: a robot
+/// with a range sensor or several sensors is rejected (renderedCamera).
+///
 /// The image of hypothesis h: the static solids in a background id and each uncertain object's
 /// solids of its state in h in the object's own id, depth tested. An object whose state has no
 /// geometry (an open door, an absent item) is observed through its probe volume (the probe solid,
-/// or the bounding box of all its states' solids, as in the ray-cast model): probe volumes are
+/// or the bounding box of all its states' solids, as in the ray-cast model; a state whose solids
+/// all have occludes = false counts as one without geometry): probe volumes are
 /// drawn after every occluder, depth tested but without writing depth, so they hide nothing. An
 /// object is seen in h when at least camera.min_pixels pixels show its solid (state with geometry)
 /// or its unoccluded probe (state without geometry); the outcome is each seen object's state.
@@ -76,6 +80,10 @@ class RenderedObservationModel : public ObservationModel {
   [[nodiscard]] IdImage render(double x, double y, double yaw, int h);
   /// The camera's pose in the world for a robot pose.
   [[nodiscard]] Eigen::Isometry3d cameraPose(double x, double y, double yaw) const;
+
+  /// The one camera the model renders: the robot's only sensor. Throws InvalidInputError (field
+  /// robot.sensors) when the robot has a range sensor or several sensors (not supported here).
+  [[nodiscard]] static Camera renderedCamera(const Robot& robot);
 
   [[nodiscard]] const Stats& stats() const { return stats_; }
   [[nodiscard]] std::uint64_t renders() const override { return stats_.renders; }

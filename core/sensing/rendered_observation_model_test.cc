@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pto/core/base/errors.h"
 #include "pto/core/planning/planner.h"
 #include "pto/core/testing/png_writer.h"
 #include "pto/core/testing/test_scenes.h"
@@ -94,6 +95,54 @@ TEST(RenderedObservationModel, StaticWallHides) {
   EXPECT_TRUE(model.observe(0, 0, 0).empty());
   // Beside the wall's end it is seen.
   EXPECT_EQ(model.visibility(0, 2.5, -M_PI / 4)[0], hyps.all());
+}
+
+// Glass: a see-through static wall hides nothing; a see-through closed door hides nothing and is
+// observed through its probe volume (it draws no pixels of its own).
+TEST(RenderedObservationModel, SeeThroughSolidsHideNothing) {
+  Scene scene = cameraScene();
+  scene.obstacles.push_back(testing::box(1.0, 0.0, 0.5, 0.1, 2.0, 1.0));
+  scene.obstacles[0].occludes = false;
+  scene.objects.push_back(door("door", 1.5, 0.0, 1.0));
+  scene.objects.push_back(item("cup", 2.5, 0.0));
+  const HypothesisSpace hyps(scene);
+  HypothesisSet open_only = hyps.all();
+  open_only.subtract(hyps.stateMask(0, 1));
+  EXPECT_EQ(RenderedObservationModel(scene, hyps).visibility(0, 0, 0)[1], open_only);
+  for (Solid& solid : scene.objects[0].states[1].solids) solid.occludes = false;
+  RenderedObservationModel glass(scene, hyps);
+  const auto vis = glass.visibility(0, 0, 0);
+  EXPECT_EQ(vis[1], hyps.all());
+  EXPECT_EQ(vis[0], hyps.all());
+}
+
+TEST(RenderedObservationModel, RejectsRangeSensorsAndSeveralSensorsNamingTheField) {
+  Scene scene = cameraScene();
+  scene.objects.push_back(item("cup", 2.0, 0.0));
+  const HypothesisSpace hyps(scene);
+  Sensor lidar;
+  lidar.name = "lidar";
+  lidar.type = SensorType::kRange;
+  lidar.range.max_range = 2.0;
+  const auto field = [&]() -> std::string {
+    try {
+      RenderedObservationModel model(scene, hyps);
+    } catch (const InvalidInputError& e) {
+      return e.field();
+    }
+    return "(no error)";
+  };
+  scene.robot.sensors = {lidar};
+  EXPECT_EQ(field(), "robot.sensors");
+  Sensor front;
+  front.name = "front";
+  front.camera = scene.robot.camera;
+  Sensor rear = front;
+  rear.name = "rear";
+  scene.robot.sensors = {front, rear};
+  EXPECT_EQ(field(), "robot.sensors");
+  scene.robot.sensors = {front};  // one camera in the list: supported
+  EXPECT_EQ(field(), "(no error)");
 }
 
 TEST(RenderedObservationModel, TheRobotsOwnBodyHidesWhatIsBehindIt) {

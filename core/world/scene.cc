@@ -14,6 +14,23 @@ Eigen::Isometry3d Pose::isometry() const {
   return t;
 }
 
+std::vector<Sensor> robotSensors(const Robot& robot) {
+  std::vector<Sensor> sensors = robot.sensors;
+  if (sensors.empty()) {
+    Sensor camera;
+    camera.name = "camera";
+    camera.type = SensorType::kCamera;
+    camera.camera = robot.camera;
+    sensors.push_back(std::move(camera));
+  }
+  if (robot.kind == RobotKind::kMobileManipulator) {
+    for (Sensor& sensor : sensors) {
+      if (sensor.link.empty()) sensor.link = robot.arm.camera_link;
+    }
+  }
+  return sensors;
+}
+
 int configurationDimension(RobotKind kind) { return kind == RobotKind::kDisk ? 2 : 3; }
 
 Eigen::Isometry3d planarPose(double x, double y, double yaw) {

@@ -46,6 +46,9 @@ struct Solid {
   std::string name;  ///< optional, for pictures and messages
   Shape shape;
   Pose pose;
+  /// False: the solid blocks motion but not sight (glass, a low table); both observation models
+  /// see through it. Ignored on a probe.
+  bool occludes = true;
 };
 
 enum class RobotKind {
@@ -98,14 +101,49 @@ struct Arm {
   std::vector<double> joint_weights;
 };
 
+/// An omnidirectional range sensor: an object is observed when a point of its probe region lies
+/// within [min_range, max_range] of the sensor's origin (Euclidean, any direction) with a clear
+/// line of sight.
+struct RangeSensor {
+  Pose mount;               ///< sensor frame in the robot frame (only its position matters)
+  double max_range = 2.0;   ///< metres, > 0
+  double min_range = 0.0;   ///< metres, in [0, max_range)
+  int probe_resolution = 3; ///< ray-cast model: probe points per axis of a probe box
+};
+
+enum class SensorType { kCamera, kRange };
+
+/// One of the robot's sensors: a camera or a range sensor (the member `type` names is used).
+struct Sensor {
+  std::string name;
+  SensorType type = SensorType::kCamera;
+  Camera camera;      ///< kCamera
+  RangeSensor range;  ///< kRange
+  /// kMobileManipulator: the link the sensor is mounted on; empty: Arm::camera_link.
+  std::string link;
+
+  /// The mount (sensor frame in the robot or link frame) of whichever kind it is.
+  [[nodiscard]] const Pose& mount() const {
+    return type == SensorType::kCamera ? camera.mount : range.mount;
+  }
+};
+
 struct Robot {
   RobotKind kind = RobotKind::kSE2;
   Footprint footprint;  ///< ignored by kMobileManipulator (its links are its body)
   Arm arm;              ///< kMobileManipulator only
   double turning_radius = 1.0;  ///< cars only
   Bounds2 bounds;
+  /// The shorthand for a single camera: used when `sensors` is empty, ignored otherwise.
   Camera camera;
+  /// The robot's sensors; empty: the one camera `camera` (see robotSensors).
+  std::vector<Sensor> sensors;
 };
+
+/// The robot's sensors as the observation models and samplers use them: `robot.sensors`, or when
+/// that is empty the one camera `robot.camera`, named "camera". Links are resolved: an empty
+/// link becomes arm.camera_link for kMobileManipulator.
+[[nodiscard]] std::vector<Sensor> robotSensors(const Robot& robot);
 
 /// One state an uncertain object can be in, with its geometry (empty: nothing there).
 struct ObjectState {

@@ -100,6 +100,47 @@ void checkShape(const Shape& shape, const std::string& path) {
   fail(path, "unknown shape type");
 }
 
+// `path` is the camera's own path, e.g. "robot.camera" or "robot.sensors[1].camera".
+void checkCamera(const Camera& c, const std::string& path) {
+  checkPose(c.mount, fieldMember(path, "mount"));
+  const std::string fov = fieldMember(path, "horizontal_fov_deg");
+  requireFinite(c.horizontal_fov_deg, fov);
+  if (!(c.horizontal_fov_deg > 0.0 && c.horizontal_fov_deg < limits::kMaxHorizontalFovDeg)) {
+    fail(fov, "must be in (0, " + num(limits::kMaxHorizontalFovDeg) + ") degrees " +
+                  limits::named("max_horizontal_fov_deg") + ", got " + num(c.horizontal_fov_deg));
+  }
+  requirePositive(c.near, fieldMember(path, "near"));
+  requireFinite(c.far, fieldMember(path, "far"));
+  if (!(c.far > c.near)) {
+    fail(fieldMember(path, "far"), "must be > near (" + num(c.near) + "), got " + num(c.far));
+  }
+  requireIntInRange(c.width, 1, limits::kMaxImageSize, fieldMember(path, "width"),
+                    "max_image_size");
+  requireIntInRange(c.height, 1, limits::kMaxImageSize, fieldMember(path, "height"),
+                    "max_image_size");
+  requireIntInRange(c.min_pixels, 1, c.width * c.height, fieldMember(path, "min_pixels"));
+  requireIntInRange(c.probe_resolution, 1, limits::kMaxProbeResolution,
+                    fieldMember(path, "probe_resolution"), "max_probe_resolution");
+}
+
+// `path` is the range sensor's own path, e.g. "robot.sensors[0].range".
+void checkRangeSensor(const RangeSensor& r, const std::string& path) {
+  checkPose(r.mount, fieldMember(path, "mount"));
+  const std::string max_range = fieldMember(path, "max_range");
+  requirePositive(r.max_range, max_range);
+  if (r.max_range > limits::kMaxSensorRange) {
+    fail(max_range, "must be at most " + num(limits::kMaxSensorRange) + " metres " +
+                        limits::named("max_sensor_range") + ", got " + num(r.max_range));
+  }
+  const std::string min_range = fieldMember(path, "min_range");
+  requireNonNegative(r.min_range, min_range);
+  if (!(r.min_range < r.max_range)) {
+    fail(min_range, "must be < max_range (" + num(r.max_range) + "), got " + num(r.min_range));
+  }
+  requireIntInRange(r.probe_resolution, 1, limits::kMaxProbeResolution,
+                    fieldMember(path, "probe_resolution"), "max_probe_resolution");
+}
+
 // `path` is the solid's own path, e.g. "obstacles[3]".
 void checkSolid(const Solid& solid, const std::string& path) {
   checkShape(solid.shape, path);
@@ -176,26 +217,54 @@ class SceneChecker {
       fail("robot.bounds.y_min", "must be < y_max (" + num(b.y_max) + "), got " + num(b.y_min));
     }
 
-    const Camera& c = robot.camera;
-    checkPose(c.mount, "robot.camera.mount");
-    requireFinite(c.horizontal_fov_deg, "robot.camera.horizontal_fov_deg");
-    if (!(c.horizontal_fov_deg > 0.0 && c.horizontal_fov_deg < limits::kMaxHorizontalFovDeg)) {
-      fail("robot.camera.horizontal_fov_deg",
-           "must be in (0, " + num(limits::kMaxHorizontalFovDeg) + ") degrees " +
-               limits::named("max_horizontal_fov_deg") + ", got " + num(c.horizontal_fov_deg));
-    }
-    requirePositive(c.near, "robot.camera.near");
-    requireFinite(c.far, "robot.camera.far");
-    if (!(c.far > c.near)) {
-      fail("robot.camera.far", "must be > near (" + num(c.near) + "), got " + num(c.far));
-    }
-    requireIntInRange(c.width, 1, limits::kMaxImageSize, "robot.camera.width", "max_image_size");
-    requireIntInRange(c.height, 1, limits::kMaxImageSize, "robot.camera.height", "max_image_size");
-    requireIntInRange(c.min_pixels, 1, c.width * c.height, "robot.camera.min_pixels");
-    requireIntInRange(c.probe_resolution, 1, limits::kMaxProbeResolution,
-                      "robot.camera.probe_resolution", "max_probe_resolution");
-
+    checkCamera(robot.camera, "robot.camera");
+    checkSensors();
     if (robot.kind == RobotKind::kMobileManipulator) checkArm();
+  }
+
+  // Names unique and present, each sensor valid, links only on (and of) a mobile manipulator.
+  // Runs before checkArm: the links are checked against the chain there.
+  void checkSensors() {
+    const Robot& robot = scene_.robot;
+    if (robot.sensors.size() > limits::kMaxSensors) {
+      fail("robot.sensors",
+           overCap(limits::kMaxSensors, "sensors", "max_sensors", robot.sensors.size()));
+    }
+    const bool arm = robot.kind == RobotKind::kMobileManipulator;
+    if (arm && robot.sensors.size() > 1) {
+      fail("robot.sensors", "a MOBILE_MANIPULATOR robot takes at most one sensor (several "
+                            "sensors on an arm are not supported), got " +
+                                std::to_string(robot.sensors.size()));
+    }
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < robot.sensors.size(); ++i) {
+      const Sensor& sensor = robot.sensors[i];
+      const std::string path = fieldItem("robot.sensors", i);
+      if (sensor.name.empty()) fail(path + ".name", "is required");
+      if (!names.insert(sensor.name).second) {
+        fail(path + ".name", "duplicate sensor name " + quoted(sensor.name));
+      }
+      if (sensor.type == SensorType::kCamera) {
+        checkCamera(sensor.camera, path + ".camera");
+      } else {
+        checkRangeSensor(sensor.range, path + ".range");
+      }
+      if (!arm && !sensor.link.empty()) {
+        fail(path + ".link", "is only for kind MOBILE_MANIPULATOR (a sensor on an arm link)");
+      }
+    }
+  }
+
+  // Each sensor's link (when it names one) is a link of the parsed chain.
+  void checkSensorLinks() const {
+    for (std::size_t i = 0; i < scene_.robot.sensors.size(); ++i) {
+      const std::string& link = scene_.robot.sensors[i].link;
+      if (!link.empty() && chain_->linkIndex(link) < 0) {
+        fail(fieldItem("robot.sensors", i) + ".link",
+             "robot.arm.urdf has no link " + quoted(link) + " (its links: " +
+                 someLinkNames(*chain_, 12) + ")");
+      }
+    }
   }
 
   // Parses the URDF (once) and sets dimension_ to the base's 3 plus the movable joints.
@@ -217,6 +286,8 @@ class SceneChecker {
       fail("robot.arm.camera_link", "robot.arm.urdf has no link " + quoted(arm.camera_link) +
                                         " (its links: " + someLinkNames(*chain_, 12) + ")");
     }
+
+    checkSensorLinks();
 
     const std::string wpath = "robot.arm.joint_weights";
     if (!arm.joint_weights.empty()) {
@@ -254,6 +325,10 @@ class SceneChecker {
     name(scene_.id, "id");
     length(scene_.description, "description", limits::kMaxDescriptionLength);
     name(scene_.robot.arm.camera_link, "robot.arm.camera_link");
+    for (std::size_t k = 0; k < scene_.robot.sensors.size(); ++k) {
+      name(scene_.robot.sensors[k].name, fieldItem("robot.sensors", k) + ".name");
+      name(scene_.robot.sensors[k].link, fieldItem("robot.sensors", k) + ".link");
+    }
     solids(scene_.obstacles, "obstacles");
     for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
       const UncertainObject& object = scene_.objects[i];

@@ -1072,5 +1072,124 @@ TEST(SceneValidator, OtherKindsIgnoreTheArm) {
   EXPECT_NO_THROW(validateScene(scene));
 }
 
+// ----- Sensors ----------------------------------------------------------------------------------
+
+Sensor rangeSensor(const std::string& name, double max_range) {
+  Sensor sensor;
+  sensor.name = name;
+  sensor.type = SensorType::kRange;
+  sensor.range.mount.position = Eigen::Vector3d(0, 0, 0.4);
+  sensor.range.max_range = max_range;
+  return sensor;
+}
+
+Scene sensorScene() {
+  Scene scene = validScene();
+  Sensor front;
+  front.name = "front";
+  front.type = SensorType::kCamera;
+  scene.robot.sensors = {front, rangeSensor("lidar", 2.5)};
+  return scene;
+}
+
+TEST(SceneValidator, AcceptsCameraAndRangeSensors) {
+  EXPECT_NO_THROW(validateScene(sensorScene()));
+}
+
+TEST(SceneValidator, RejectsSensorWithoutName) {
+  Scene scene = sensorScene();
+  scene.robot.sensors[1].name.clear();
+  EXPECT_TRUE(failsAt(scene, "robot.sensors[1].name"));
+}
+
+TEST(SceneValidator, RejectsDuplicateSensorNames) {
+  Scene scene = sensorScene();
+  scene.robot.sensors[1].name = "front";
+  EXPECT_TRUE(failsAt(scene, "robot.sensors[1].name"));
+}
+
+TEST(SceneValidator, RejectsTooLongSensorName) {
+  Scene scene = sensorScene();
+  scene.robot.sensors[0].name = std::string(limits::kMaxNameLength + 1, 's');
+  EXPECT_TRUE(failsAt(scene, "robot.sensors[0].name"));
+}
+
+TEST(SceneValidator, RejectsTooManySensors) {
+  Scene scene = validScene();
+  for (std::size_t i = 0; i <= limits::kMaxSensors; ++i) {
+    scene.robot.sensors.push_back(rangeSensor("s" + std::to_string(i), 1.0));
+  }
+  EXPECT_TRUE(failsAt(scene, "robot.sensors"));
+  scene.robot.sensors.pop_back();
+  EXPECT_NO_THROW(validateScene(scene));
+}
+
+TEST(SceneValidator, RejectsBadSensorCameraByItsPath) {
+  Scene scene = sensorScene();
+  scene.robot.sensors[0].camera.horizontal_fov_deg = 180.0;
+  EXPECT_TRUE(failsAt(scene, "robot.sensors[0].camera.horizontal_fov_deg"));
+}
+
+TEST(SceneValidator, RejectsNonPositiveOrNonFiniteMaxRange) {
+  for (double bad : {0.0, -1.0, kNan, kInf, 2.0 * limits::kMaxSensorRange}) {
+    Scene scene = sensorScene();
+    scene.robot.sensors[1].range.max_range = bad;
+    EXPECT_TRUE(failsAt(scene, "robot.sensors[1].range.max_range")) << bad;
+  }
+}
+
+TEST(SceneValidator, RejectsMinRangeNegativeOrNotBelowMax) {
+  for (double bad : {-0.1, 2.5, 3.0, kNan}) {
+    Scene scene = sensorScene();
+    scene.robot.sensors[1].range.min_range = bad;
+    EXPECT_TRUE(failsAt(scene, "robot.sensors[1].range.min_range")) << bad;
+  }
+  Scene scene = sensorScene();
+  scene.robot.sensors[1].range.min_range = 2.4;
+  EXPECT_NO_THROW(validateScene(scene));
+}
+
+TEST(SceneValidator, RejectsBadRangeMountAndProbeResolution) {
+  Scene scene = sensorScene();
+  scene.robot.sensors[1].range.mount.position.z() = kNan;
+  EXPECT_TRUE(failsAt(scene, "robot.sensors[1].range.mount.position.z"));
+  scene = sensorScene();
+  scene.robot.sensors[1].range.probe_resolution = 0;
+  EXPECT_TRUE(failsAt(scene, "robot.sensors[1].range.probe_resolution"));
+}
+
+TEST(SceneValidator, RejectsSensorLinkOnABaseRobot) {
+  Scene scene = sensorScene();
+  scene.robot.sensors[1].link = "base";
+  EXPECT_TRUE(failsAt(scene, "robot.sensors[1].link"));
+}
+
+TEST(SceneValidator, ChecksSensorLinkOfAMobileManipulator) {
+  Scene scene = armScene();
+  scene.robot.sensors = {rangeSensor("lidar", 2.0)};
+  EXPECT_NO_THROW(validateScene(scene));
+  scene.robot.sensors[0].link = "turret";
+  EXPECT_NO_THROW(validateScene(scene));
+  scene.robot.sensors[0].link = "no_such_link";
+  EXPECT_TRUE(failsAt(scene, "robot.sensors[0].link"));
+  scene.robot.sensors[0].link.clear();
+  scene.robot.sensors.push_back(rangeSensor("second", 1.0));
+  EXPECT_TRUE(failsAt(scene, "robot.sensors"));
+}
+
+TEST(SceneValidator, RobotSensorsExpandsTheCameraShorthand) {
+  Scene scene = armScene();
+  const std::vector<Sensor> one = robotSensors(scene.robot);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].name, "camera");
+  EXPECT_EQ(one[0].type, SensorType::kCamera);
+  EXPECT_EQ(one[0].link, "camera_link");
+  scene.robot.sensors = {rangeSensor("lidar", 2.0)};
+  const std::vector<Sensor> listed = robotSensors(scene.robot);
+  ASSERT_EQ(listed.size(), 1u);
+  EXPECT_EQ(listed[0].name, "lidar");
+  EXPECT_EQ(listed[0].link, "camera_link");
+}
+
 }  // namespace
 }  // namespace pto::core
