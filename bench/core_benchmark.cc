@@ -392,6 +392,51 @@ BENCHMARK(BM_Observe)
     ->UseRealTime()  // llvmpipe renders on its own threads
     ->Unit(benchmark::kMicrosecond);
 
+/// The doors scene with its sensors replaced: 0 its one camera (45 degrees, 0.1-8 m), 1 one range
+/// sensor of the same reach (max_range 8, same mount), 2 three sensors (that camera, a rear camera
+/// and the range sensor). The same probe grid (3 per axis) for every sensor.
+Scene doorsWithSensors(int variant) {
+  Scene scene = sceneProblem(kDoors)->scene();
+  const Camera front = scene.robot.camera;
+  Sensor camera;
+  camera.name = "front";
+  camera.camera = front;
+  Sensor rear = camera;
+  rear.name = "rear";
+  rear.camera.mount.yaw += M_PI;
+  rear.camera.mount.position.x() = -front.mount.position.x();
+  Sensor lidar;
+  lidar.name = "lidar";
+  lidar.type = SensorType::kRange;
+  lidar.range.mount = front.mount;
+  lidar.range.max_range = front.far;
+  lidar.range.probe_resolution = front.probe_resolution;
+  if (variant == 1) scene.robot.sensors = {lidar};
+  if (variant == 2) scene.robot.sensors = {camera, rear, lidar};
+  return scene;
+}
+
+/// Ray-cast observation cost per vertex by sensor set (doorsWithSensors), on the same free poses.
+void BM_ObserveSensors(benchmark::State& state) {
+  const int variant = static_cast<int>(state.range(0));
+  const auto problem = Problem::create(doorsWithSensors(variant));
+  const auto poses = freePoses(*sceneProblem(kDoors), 256, 21);
+  RayCastObservationModel model(problem->scene(), problem->hypotheses());
+  std::size_t i = 0;
+  std::size_t informative = 0;
+  for (auto _ : state) {
+    const Configuration& q = poses[i++ % poses.size()];
+    const auto classes = model.observe(q[0], q[1], q[2]);
+    informative += !classes.empty();
+    benchmark::DoNotOptimize(classes);
+  }
+  state.counters["informative"] = benchmark::Counter(static_cast<double>(informative),
+                                                     benchmark::Counter::kAvgIterations);
+  static const char* const kLabels[] = {"one camera", "one range sensor", "three sensors"};
+  state.SetLabel(std::string("doors, ") + kLabels[variant]);
+}
+BENCHMARK(BM_ObserveSensors)->DenseRange(0, 2)->ArgName("sensors")->Unit(benchmark::kMicrosecond);
+
 // ---------------------------------------------------------------------------------------------
 // Nearest neighbours: the roadmap's structure (OMPL GNAT over the proxy distance), SE(2).
 
