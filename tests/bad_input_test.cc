@@ -174,6 +174,33 @@ TEST(BadInput, NegativeSizes) {
   EXPECT_EQ(wireRejection(scene), "robot.camera.width: must be in [1, 4096] (limit max_image_size), got -224");
 }
 
+TEST(BadInput, Sensors) {
+  v1::Scene scene = doors();
+  v1::Sensor* lidar = scene.mutable_robot()->add_sensors();
+  lidar->set_name("lidar");
+  lidar->mutable_range()->set_max_range(2.0);
+  EXPECT_EQ(wireRejection(scene),
+            "robot.sensors: robot.camera and robot.sensors are both set: name a single camera in "
+            "one of them (robot.camera is the shorthand for one camera)");
+  scene.mutable_robot()->clear_camera();
+  lidar->mutable_range()->set_max_range(std::numeric_limits<double>::infinity());
+  EXPECT_EQ(jsonRejection(toJson(scene)),
+            "robot.sensors[0].range.max_range: must be a finite number, got inf");
+  lidar->mutable_range()->set_max_range(2.0);
+  lidar->mutable_range()->set_min_range(2.0);
+  EXPECT_EQ(wireRejection(scene), "robot.sensors[0].range.min_range: must be < max_range (2), got 2");
+  lidar->mutable_range()->clear_min_range();
+  for (int i = 0; i < 100000; ++i) *scene.mutable_robot()->add_sensors() = *lidar;
+  EXPECT_EQ(wireRejection(scene), "robot.sensors: at most 8 sensors (limit max_sensors), got 100001");
+  scene.mutable_robot()->mutable_sensors()->DeleteSubrange(1, 100000);
+  scene.mutable_robot()->add_sensors()->set_name("lidar");
+  EXPECT_EQ(wireRejection(scene), "robot.sensors[1]: a sensor needs a kind: one of camera, range");
+  scene.mutable_robot()->mutable_sensors(1)->mutable_range()->set_max_range(1.0);
+  EXPECT_EQ(wireRejection(scene), "robot.sensors[1].name: duplicate sensor name 'lidar'");
+  scene.mutable_robot()->mutable_sensors(1)->set_name(std::string(200, 's'));
+  EXPECT_EQ(wireRejection(scene), "robot.sensors[1].name: must be at most 128 bytes, got 200");
+}
+
 TEST(BadInput, HugeArrays) {
   // 2 * 10^4 obstacles as text (3 MB; 10^5 take 3 s, nearly all in protobuf's JSON parser, too
   // slow for sanitizer builds), 10^5 on the wire.
