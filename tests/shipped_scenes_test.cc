@@ -8,6 +8,7 @@
 #include "pto/core/planning/belief_solver.h"
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
+#include "pto/core/collision/collision_checker.h"
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/sensing/ray_cast_observation_model.h"
@@ -179,6 +180,25 @@ core::Scene deterministic(const std::string& file, std::uint64_t iterations) {
   scene.planner.max_iterations = iterations;
   scene.planner.seed = 1;
   return scene;
+}
+
+// Glass blocks motion: a pose on a glass front is in collision with both checkers, and a pose
+// in the corridor in front of it is free.
+TEST(ShippedScene, GlassOfficeGlassBlocksTheRobot) {
+  for (const auto checker :
+       {core::CollisionCheckerKind::kSpheres, core::CollisionCheckerKind::kExact}) {
+    core::Scene scene = deterministic("glass_office.json", 1);
+    scene.planner.collision_checker = checker;
+    const auto problem = core::Problem::create(scene);
+    const auto collision = core::makeCollisionChecker(problem->scene(), problem->hypotheses());
+    core::ConfigurationSpace space(problem->scene().robot, problem->scene().planner.cost);
+    core::ConfigurationSpace::State* state = space.allocState();
+    space.fromConfiguration({5.5, 2.0}, state);  // on glass_b (y = 2, x in [4.05, 7])
+    EXPECT_TRUE(collision->stateMask(space, state).empty());
+    space.fromConfiguration({5.5, 1.5}, state);
+    EXPECT_EQ(collision->stateMask(space, state), problem->hypotheses().all());
+    space.freeState(state);
+  }
 }
 
 // docs/scene-format.md: observing the door from the circle of radius 2 about it, at
