@@ -4,7 +4,7 @@
 // child process, so its peak resident memory (ru_maxrss) is its own.
 //
 //   pto-bench [--seeds 10] [--time 5] [--iterations 0] [--connection radius|k_nearest] [--gamma 1.0]
-//             [--sampler-camera 0,0.5] [--dp bounded,exhaustive] [--csv out.csv] [--ompl-log out.log]
+//             [--sampler-camera 0,0.5] [--dp bounded,incremental,exhaustive] [--csv out.csv] [--ompl-log out.log]
 //             [--plot out/bench]
 //             scenes/doors.json scenes/parking.json
 //
@@ -255,10 +255,12 @@ void declareOptions(CLI::App& app, BenchOptions& o) {
                  "(goal keeps its share, uniform takes the rest; default: the scene's)")
       ->delimiter(',');
   app.add_option("--dp", o.solvers,
-                 "belief solvers, comma separated: auto (default: bounded above 16 hypotheses), "
-                 "bounded, exhaustive (the unpruned reference); one configuration each")
+                 "belief solvers, comma separated: auto (default: bounded above 16 hypotheses, "
+                 "incremental up to 16), bounded, incremental (the whole graph, kept between "
+                 "solves), exhaustive (the unpruned reference, rebuilt at every solve); one "
+                 "configuration each")
       ->delimiter(',')
-      ->check(CLI::IsMember({"auto", "bounded", "exhaustive"}));
+      ->check(CLI::IsMember({"auto", "bounded", "incremental", "exhaustive"}));
   app.add_option("--csv", o.csv_path, "write one row per run to this CSV file");
   app.add_option("--ompl-log", o.ompl_path,
                  "write an OMPL benchmark log (one per scene: FILE, or FILE_<scene> for several)");
@@ -301,7 +303,8 @@ std::vector<Config> makeConfigs(const BenchOptions& o, const pto::core::PlannerO
       using Strategy = pto::core::BeliefSolver::Strategy;
       const Strategy strategy = solver == "exhaustive" ? Strategy::kExhaustive
                                 : solver == "bounded"  ? Strategy::kBounded
-                                                       : Strategy::kAuto;
+                                : solver == "incremental" ? Strategy::kIncremental
+                                                          : Strategy::kAuto;
       configs.push_back({configName(c) + (solver == "auto" ? "" : "+" + solver), c, strategy});
     }
   }

@@ -8,7 +8,7 @@
 #
 #   bench/scaling.sh [SEEDS] [CAP_SECONDS] [OUT_CSV] [DP] [PLOT]
 #   defaults:         5       120          (temp)    auto    (none)
-#   DP: the belief solvers, comma separated (auto, bounded, exhaustive), as pto-bench --dp.
+#   DP: the belief solvers, comma separated (auto, bounded, incremental, exhaustive), as pto-bench --dp.
 #   PTO_SCALING_DOORS="3 6 10" picks the chains.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"

@@ -1,6 +1,7 @@
 // The shipped scenes, loaded from their files, are solved with a fixed seed: complete trees that
 // pass the independent checker.
 
+#include <algorithm>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -96,6 +97,68 @@ TEST(ShippedScene, BoundedSolveEqualsTheExhaustiveOneOnFixedRoadmaps) {
     std::printf("%s: %d vertices, value (%.3g, %.9f); beliefs expanded %zu (bounded) vs %zu\n",
                 f.file, planner.roadmap().vertexCount(), a.unsolved, a.cost,
                 bounded.expandedCount(), exhaustive.expandedCount());
+  }
+}
+
+TEST(ShippedScene, IncrementalSolveEqualsTheSolveFromScratchAsTheRoadmapGrows) {
+  // The planner's roadmap is replayed vertex by vertex (each with its edges to older vertices)
+  // into a second roadmap; at every 20% of growth the kept, incremental solve and a solve from
+  // scratch give the same value.
+  struct Fixed {
+    const char* file;
+    std::uint64_t iterations;
+  };
+  for (const Fixed f : {Fixed{"doors.json", 600}, Fixed{"doors_narrow_camera.json", 600},
+                        Fixed{"parking.json", 1000}, Fixed{"corridor.json", 1000},
+                        Fixed{"door_chain_10.json", 150}}) {
+    core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + f.file);
+    scene.planner.time_budget = 0.0;
+    scene.planner.max_iterations = f.iterations;
+    scene.planner.seed = 1;
+    scene.planner.shortcut_rounds = 0;
+    const auto problem = core::Problem::create(scene);
+    core::Planner planner(problem);
+    (void)planner.solve();
+    const core::Roadmap& full = planner.roadmap();
+    const core::ConfigurationSpace& space = full.space();
+    core::Roadmap grown(space);
+    const double obs = scene.planner.cost.observation;
+    core::BeliefSolver incremental(grown, problem->hypotheses(), obs,
+                                   core::BeliefSolver::Strategy::kIncremental);
+    int checks = 0;
+    std::size_t next_check = 20;
+    for (int v = 0; v < full.vertexCount(); ++v) {
+      auto* state = space.allocState();
+      space.copyState(state, full.vertex(v).state);
+      const auto& vertex = full.vertex(v);
+      grown.addVertex(state, vertex.valid, vertex.goal,
+                      vertex.partition >= 0 ? full.partition(vertex.partition)
+                                            : std::vector<core::OutcomeClass>{});
+      for (const auto& e : full.outEdges(v)) {
+        if (e.to < v) grown.addEdge(v, e.to, e.cost, full.mask(e.mask), false);
+      }
+      for (const auto& e : full.inEdges(v)) {
+        if (e.from < v) grown.addEdge(e.from, v, e.cost, full.mask(e.mask), false);
+      }
+      const auto n = static_cast<std::size_t>(grown.vertexCount());
+      if (n < next_check && v + 1 < full.vertexCount()) continue;
+      next_check = n + std::max<std::size_t>(20, n / 5);
+      ASSERT_TRUE(incremental.solve(0)) << f.file;
+      core::BeliefSolver scratch(grown, problem->hypotheses(), obs,
+                                 core::BeliefSolver::Strategy::kExhaustive);
+      ASSERT_TRUE(scratch.solve(0)) << f.file;
+      const core::Value a = incremental.value(core::BeliefSolver::initialBelief(), 0);
+      const core::Value b = scratch.value(core::BeliefSolver::initialBelief(), 0);
+      EXPECT_NEAR(a.unsolved, b.unsolved, 1e-9) << f.file << " at " << n << " vertices";
+      EXPECT_NEAR(a.cost, b.cost, 1e-9) << f.file << " at " << n << " vertices";
+      ++checks;
+    }
+    const core::Value last = incremental.value(core::BeliefSolver::initialBelief(), 0);
+    EXPECT_LT(last.unsolved, 1.0) << f.file << ": the roadmap should solve something";
+    EXPECT_GE(checks, 5) << f.file;
+    std::printf("%s: %d vertices, %d growth steps, value (%.3g, %.9f), %zu beliefs\n", f.file,
+                grown.vertexCount(), checks, last.unsolved, last.cost,
+                incremental.beliefs().size());
   }
 }
 

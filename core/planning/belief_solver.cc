@@ -41,10 +41,23 @@ int BeliefSolver::beliefId(const HypothesisSet& set) {
 
 bool BeliefSolver::solve(int start_vertex, std::function<bool()> interrupted) {
   interrupted_ = std::move(interrupted);
-  reset();
-  bounded_ = strategy_ == Strategy::kBounded ||
-             (strategy_ == Strategy::kAuto && hypotheses_.size() > kAutoBoundedAbove);
-  solved_ = bounded_ ? solveBounded(start_vertex) : solveExhaustive(start_vertex);
+  Strategy strategy = strategy_;
+  if (strategy == Strategy::kAuto) {
+    strategy = hypotheses_.size() > kAutoBoundedAbove ? Strategy::kBounded : Strategy::kIncremental;
+  }
+  const bool keep = strategy == Strategy::kIncremental && kept_ && kept_start_ == start_vertex;
+  if (keep) {
+    solved_ = false;
+  } else {
+    reset();
+  }
+  bounded_ = strategy == Strategy::kBounded;
+  incremental_ = strategy == Strategy::kIncremental;
+  if (bounded_) {
+    solved_ = solveBounded(start_vertex);
+  } else {
+    solved_ = incremental_ ? solveIncremental(start_vertex) : solveExhaustive(start_vertex);
+  }
   return solved_;
 }
 
@@ -59,6 +72,10 @@ void BeliefSolver::reset() {
   entry_head_.clear();
   entry_links_.clear();
   tips_.clear();
+  kept_ = false;
+  kept_start_ = -1;
+  out_seen_.clear();
+  seen_vertices_ = 0;
 }
 
 bool BeliefSolver::solveExhaustive(int start_vertex) {
@@ -96,6 +113,204 @@ bool BeliefSolver::solveExhaustive(int start_vertex) {
     if (!solveBelief(*it)) return false;
   }
   solve_bytes_ = memoryBytes();
+  return true;
+}
+
+bool BeliefSolver::solveIncremental(int start_vertex) {
+  // Until this solve completes, the graph is partial: an interrupted solve is not continued.
+  kept_ = false;
+  collectNewEdges();
+  if (beliefs_.empty()) {
+    const int b0 = beliefId(hypotheses_.all());
+    PTO_DEMAND(b0 == initialBelief());
+    entry_links_.push_back(EntryLink{start_vertex, entry_head_[b0]});
+    entry_head_[b0] = static_cast<int>(entry_links_.size()) - 1;
+  }
+  // Extend from coarsest to finest (every child is strictly smaller than its parent, so all of a
+  // belief's new entries are known when it is extended), then solve from finest to coarsest.
+  std::vector<std::vector<int>> buckets(static_cast<std::size_t>(hypotheses_.size()) + 1);
+  for (int b = 0; b < static_cast<int>(beliefs_.size()); ++b) {
+    buckets[beliefs_[b].size].push_back(b);
+  }
+  std::vector<int> order;
+  order.reserve(beliefs_.size());
+  for (int size = hypotheses_.size(); size >= 1; --size) {
+    auto& bucket = buckets[size];
+    for (std::size_t k = 0; k < bucket.size(); ++k) {
+      if (stopRequested()) return false;
+      const int b = bucket[k];
+      order.push_back(b);
+      const std::size_t before = beliefs_.size();
+      extend(b);
+      if (overMemory()) return false;
+      for (std::size_t c = before; c < beliefs_.size(); ++c) {
+        PTO_DEMAND(beliefs_[c].size < size);
+        buckets[beliefs_[c].size].push_back(static_cast<int>(c));
+      }
+    }
+    std::vector<int>().swap(bucket);
+  }
+  entry_links_.clear();
+  for (auto it = order.rbegin(); it != order.rend(); ++it) {
+    if (stopRequested()) return false;
+    if (!resolve(*it)) return false;
+  }
+  kept_ = true;
+  kept_start_ = start_vertex;
+  solve_bytes_ = memoryBytes();
+  return true;
+}
+
+void BeliefSolver::collectNewEdges() {
+  new_edges_.clear();
+  const int n = roadmap_.vertexCount();
+  out_seen_.resize(static_cast<std::size_t>(n), 0);
+  for (int u = 0; u < n; ++u) {
+    const std::size_t degree = roadmap_.outEdges(u).size();
+    // Edges out of vertices new since the last solve are seen when those vertices are reached.
+    if (u < seen_vertices_) {
+      for (std::size_t k = out_seen_[u]; k < degree; ++k) {
+        new_edges_.emplace_back(u, static_cast<int>(k));
+      }
+    }
+    out_seen_[u] = degree;
+  }
+  seen_vertices_ = n;
+}
+
+void BeliefSolver::extend(int b) {
+  const HypothesisSet set = beliefs_[b].hypotheses;
+  decideMasks(set);
+  reach_.clear();  // the vertices new to this belief's reach
+  frontier_.clear();
+  {
+    Belief& belief = beliefs_[b];
+    if (belief.reach.empty() && entry_head_[b] >= 0) ++expanded_;
+    belief.local_index.resize(static_cast<std::size_t>(roadmap_.vertexCount()), -1);
+    auto visit = [&](int v) {
+      if (belief.local_index[v] >= 0) return;
+      belief.local_index[v] = static_cast<int>(belief.reach.size());
+      belief.reach.push_back(v);
+      reach_.push_back(v);
+      frontier_.push_back(v);
+    };
+    // The new entries found by coarser beliefs (a list threaded through entry_links_).
+    scratch_.clear();
+    for (int k = entry_head_[b]; k >= 0; k = entry_links_[k].next) {
+      scratch_.push_back(entry_links_[k].vertex);
+    }
+    entry_head_[b] = -1;
+    if (!scratch_.empty()) {
+      scratch_.insert(scratch_.end(), belief.entries.begin(), belief.entries.end());
+      std::sort(scratch_.begin(), scratch_.end());
+      scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
+      belief.entries.assign(scratch_.begin(), scratch_.end());
+      for (int v : belief.entries) visit(v);
+    }
+    // New edges out of the reach (they lead to new vertices, or to ones unreachable so far).
+    if (!belief.reach.empty()) {
+      for (const auto& [u, k] : new_edges_) {
+        const auto& e = roadmap_.outEdges(u)[k];
+        if (belief.local_index[u] >= 0 && mask_ok_[e.mask]) visit(e.to);
+      }
+    }
+    while (!frontier_.empty()) {
+      const int u = frontier_.back();
+      frontier_.pop_back();
+      for (const auto& e : roadmap_.outEdges(u)) {
+        if (belief.local_index[e.to] < 0 && mask_ok_[e.mask]) visit(e.to);
+      }
+    }
+  }
+  if (reach_.empty()) return;
+  std::vector<Split> splits = std::move(beliefs_[b].splits);
+  observations_.clear();
+  addObservations(set, splits);  // may create beliefs and move beliefs_
+  Belief& belief = beliefs_[b];
+  belief.splits = std::move(splits);
+  belief.observations.insert(belief.observations.end(), observations_.begin(), observations_.end());
+}
+
+bool BeliefSolver::resolve(int b) {
+  Belief& belief = beliefs_[b];
+  const HypothesisSet& set = belief.hypotheses;
+  decideMasks(set);
+  const std::size_t old_n = belief.values.size(), n = belief.reach.size();
+  belief.values.resize(n, Value{1.0, 0.0});
+  belief.next.resize(n, static_cast<int>(Action::kGiveUp));
+  auto& values = belief.values;
+  auto later = [](const QueueItem& x, const QueueItem& y) { return y.value < x.value; };
+  heap_.clear();
+  auto offer = [&](std::size_t i, const Value& v, int next) {
+    if (!(v < values[i])) return;
+    values[i] = v;
+    belief.next[i] = next;
+    heap_.push_back(QueueItem{v, static_cast<int>(i)});
+    std::push_heap(heap_.begin(), heap_.end(), later);
+  };
+  auto moveTo = [&](std::size_t i, int to, double cost) {
+    const int j = belief.local(to);
+    if (j < 0) return;
+    const Value& vj = values[j];
+    offer(i, Value{vj.unsolved, vj.cost + cost, vj.observations}, to);
+  };
+  // Vertices new to the reach: a goal, or a move into the reach.
+  for (std::size_t i = old_n; i < n; ++i) {
+    const int v = belief.reach[i];
+    if (set.isSubsetOf(roadmap_.vertex(v).goal)) {
+      offer(i, Value{0.0, 0.0, 0.0}, static_cast<int>(Action::kGoal));
+    }
+    for (const auto& e : roadmap_.outEdges(v)) {
+      if (mask_ok_[e.mask]) moveTo(i, e.to, e.cost);
+    }
+  }
+  // New edges between vertices reached before.
+  for (const auto& [u, k] : new_edges_) {
+    const int i = belief.local(u);
+    if (i < 0 || static_cast<std::size_t>(i) >= old_n) continue;
+    const auto& e = roadmap_.outEdges(u)[k];
+    if (mask_ok_[e.mask]) moveTo(static_cast<std::size_t>(i), e.to, e.cost);
+  }
+  // New observations, and those where a child's value changed (children are solved first).
+  for (std::size_t o = 0; o < belief.observations.size(); ++o) {
+    const Observation obs = belief.observations[o];
+    if (o < belief.solved_observations) {
+      bool changed = false;
+      for (int c : belief.splits[obs.split].children) changed = changed || beliefs_[c].changed;
+      if (!changed) continue;
+    }
+    offer(static_cast<std::size_t>(belief.local(obs.vertex)), observationValue(b, obs),
+          static_cast<int>(Action::kObserve));
+  }
+  belief.solved_observations = belief.observations.size();
+  // Dijkstra from the lowered values: each vertex is final when first popped.
+  if (!heap_.empty()) settled_.assign(n, 0);
+  std::size_t pops = 0;
+  while (!heap_.empty()) {
+    std::pop_heap(heap_.begin(), heap_.end(), later);
+    const int i = heap_.back().local;
+    heap_.pop_back();
+    if (settled_[i]) continue;  // stale
+    settled_[i] = 1;
+    if (++pops % kPopsPerPoll == 0 && stopRequested()) return false;
+    const int w = belief.reach[i];
+    const Value vi = values[i];
+    for (const auto& e : roadmap_.inEdges(w)) {
+      const int j = belief.local(e.from);
+      if (j < 0 || settled_[j] || !mask_ok_[e.mask]) continue;
+      offer(static_cast<std::size_t>(j), Value{vi.unsolved, vi.cost + e.cost, vi.observations}, w);
+    }
+  }
+  belief.changed = belief.entry_value.size() != belief.entries.size();
+  belief.entry_value.resize(belief.entries.size());
+  for (std::size_t k = 0; k < belief.entries.size(); ++k) {
+    const Value& v = values[belief.local(belief.entries[k])];
+    Value& old = belief.entry_value[k];
+    if (v.unsolved != old.unsolved || v.cost != old.cost || v.observations != old.observations) {
+      belief.changed = true;
+      old = v;
+    }
+  }
   return true;
 }
 
@@ -443,16 +658,7 @@ bool BeliefSolver::solveBelief(int b) {
     }
   }
   for (const auto& obs : belief.observations) {
-    Value q{0.0, observation_cost_, 1.0};
-    const int children = static_cast<int>(belief.splits[obs.split].children.size());
-    for (int k = 0; k < children; ++k) {
-      const auto [vc, probability] = childValue(b, obs.split, k, obs.vertex);
-      const double w = probability / belief.probability;
-      q.unsolved += w * vc.unsolved;
-      q.cost += w * vc.cost;
-      q.observations += w * vc.observations;
-    }
-    seed(belief.local(obs.vertex), q, Action::kObserve);
+    seed(belief.local(obs.vertex), observationValue(b, obs), Action::kObserve);
   }
   // Only the entries' values are ever read (by coarser beliefs and the extraction, which follows
   // successors from an entry through vertices settled before it), so the search stops once
@@ -496,6 +702,20 @@ bool BeliefSolver::solveBelief(int b) {
   return true;
 }
 
+Value BeliefSolver::observationValue(int b, const Observation& obs) {
+  Value q{0.0, observation_cost_, 1.0};
+  const double pb = beliefs_[b].probability;
+  const int children = static_cast<int>(beliefs_[b].splits[obs.split].children.size());
+  for (int k = 0; k < children; ++k) {
+    const auto [vc, probability] = childValue(b, obs.split, k, obs.vertex);
+    const double w = probability / pb;
+    q.unsolved += w * vc.unsolved;
+    q.cost += w * vc.cost;
+    q.observations += w * vc.observations;
+  }
+  return q;
+}
+
 Value BeliefSolver::value(int b, int vertex) const {
   const Belief& belief = beliefs_[b];
   if (belief.entry_value.empty()) return Value{1.0, 0.0};
@@ -513,13 +733,14 @@ std::size_t BeliefSolver::memoryBytes() const {
     bytes += sizeof(Belief) + set_bytes + b.reach.capacity() * sizeof(int) +
              b.next.capacity() * sizeof(int) + b.entries.capacity() * sizeof(int) +
              b.entry_value.capacity() * sizeof(Value) + b.local_index.capacity() * sizeof(int) +
-             b.parents.capacity() * sizeof(int);
+             b.parents.capacity() * sizeof(int) + b.values.capacity() * sizeof(Value);
     bytes += b.observations.capacity() * sizeof(Observation);
     for (const auto& split : b.splits) {
       bytes += sizeof(Split) + (split.children.capacity() + split.classes.capacity()) * sizeof(int);
     }
   }
   if (bound_) bytes += bound_->memoryBytes();
+  bytes += out_seen_.capacity() * sizeof(std::size_t) + new_edges_.capacity() * sizeof(new_edges_[0]);
   return bytes;
 }
 

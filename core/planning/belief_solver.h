@@ -28,8 +28,16 @@ namespace pto::core {
 /// (everything unsolved) everywhere. The result is the exact optimum over all path trees in the
 /// belief graph.
 ///
-/// Two strategies give the same values at the start (to 1e-9; tested), chosen by Strategy:
-/// - kExhaustive builds every reachable belief and solves all of them (the reference).
+/// Three strategies give the same values at the start (to 1e-9; tested), chosen by Strategy:
+/// - kExhaustive builds every reachable belief and solves all of them, from scratch at every
+///   solve (the reference).
+/// - kIncremental builds and solves the same graph, but keeps it between solves: the roadmap only
+///   grows and its costs are non-negative, so new vertices and edges only lower values. A solve
+///   extends each belief's reach from its new entries and the new edges out of its reach (coarse
+///   to fine, creating the children of new observations), then, fine to coarse, continues each
+///   belief's Dijkstra from what changed: the vertices new to its reach, the new edges within
+///   it, the new observations and the observations whose child's entry value changed. Values are
+///   kept at every reachable vertex (not only at entries), so each continuation is exact.
 /// - kBounded is a best-first search over the belief graph (AO*): a belief that
 ///   no expanded belief's optimal policy enters yet is valued by a lower bound, the
 ///   fully observable cost-to-go (BeliefBound); beliefs are expanded only at the entry vertices
@@ -39,10 +47,10 @@ namespace pto::core {
 ///   is valued at a lower bound that it already beats.
 class BeliefSolver {
  public:
-  /// kAuto (the default): kBounded above kAutoBoundedAbove hypotheses, kExhaustive up to it,
+  /// kAuto (the default): kBounded above kAutoBoundedAbove hypotheses, kIncremental up to it,
   /// where the whole belief graph is small and the bound's searches cost more than they save
-  /// (doors, 8 hypotheses: 2.5x the DP time at equal iterations). Both give the same values.
-  enum class Strategy { kAuto, kBounded, kExhaustive };
+  /// (doors, 8 hypotheses: 2.5x the DP time at equal iterations). All give the same values.
+  enum class Strategy { kAuto, kBounded, kExhaustive, kIncremental };
   static constexpr int kAutoBoundedAbove = 16;
   /// What the optimal policy does at (vertex, belief). Values are exact at every belief's entry
   /// vertices and along the optimal motions from them; elsewhere they may be upper bounds.
@@ -76,6 +84,12 @@ class BeliefSolver {
     std::vector<Value> entry_value;
     /// Per entry of `reach`: the next vertex along the optimal motion, or an Action.
     std::vector<int> next;
+    /// kIncremental: per entry of `reach`, its exact value (the entries solved so far; the rest
+    /// of `reach` is new since the last solve).
+    std::vector<Value> values;
+    /// kIncremental: observations whose value was read by the last solve.
+    std::size_t solved_observations = 0;
+    bool changed = false;  ///< kIncremental: an entry value changed in this solve
 
     /// Index of `vertex` in `reach`, or -1.
     [[nodiscard]] int local(int vertex) const {
@@ -100,10 +114,13 @@ class BeliefSolver {
   static constexpr std::size_t kMemoryCheckBeliefs = 256;
   [[nodiscard]] Strategy strategy() const { return strategy_; }
 
-  /// Rebuilds the belief graph from the roadmap's current state and solves it. Returns false,
-  /// leaving no usable solution, when `interrupted` returns true; it is polled at least every
-  /// kInterruptPolls units of work (a belief explored or solved, 1024 heap pops, one bound
-  /// search), so a stop is seen within milliseconds.
+  /// Solves the belief graph of the roadmap's current state: rebuilt from scratch (kBounded,
+  /// kExhaustive), or continued from the last complete solve when its start was the same
+  /// (kIncremental; the roadmap may only have grown since: vertices and edges added, none
+  /// changed). Returns false, leaving no usable solution, when `interrupted` returns true (the
+  /// next solve then starts afresh); it is polled at least every kInterruptPolls units of work
+  /// (a belief explored or solved, 1024 heap pops, one bound search), so a stop is seen within
+  /// milliseconds.
   bool solve(int start_vertex, std::function<bool()> interrupted = {});
   /// True after a solve() that ran to the end.
   [[nodiscard]] bool solved() const { return solved_; }
@@ -131,6 +148,17 @@ class BeliefSolver {
   void reset();
   bool solveExhaustive(int start_vertex);
   bool solveBounded(int start_vertex);
+  bool solveIncremental(int start_vertex);
+  /// kIncremental: lists in new_edges_ the roadmap edges added since the last call that leave a
+  /// vertex that existed then.
+  void collectNewEdges();
+  /// kIncremental: extends the belief's reach from its new entries and the new edges, adding its
+  /// new observations (creating their children and giving them their entries).
+  void extend(int b);
+  /// kIncremental: continues the belief's Dijkstra from what changed since the last solve.
+  bool resolve(int b);
+  /// The value of observing at `obs`: the observation cost plus the children's values there.
+  Value observationValue(int b, const Observation& obs);
   /// kBounded: adds `vertex` to the belief's entries and extends its reach and observations.
   void addEntry(int b, int vertex);
   /// kBounded: solves the dirty beliefs from finest to coarsest, marking parents dirty where an
@@ -176,6 +204,13 @@ class BeliefSolver {
   double observation_cost_;
   Strategy strategy_;
   bool bounded_ = false;  // the strategy of the current solve
+  bool incremental_ = false;
+  // kIncremental: the belief graph holds the last complete solve from this start.
+  bool kept_ = false;
+  int kept_start_ = -1;
+  std::vector<std::size_t> out_seen_;  // by vertex: out-edges seen by the last solve
+  int seen_vertices_ = 0;
+  std::vector<std::pair<int, int>> new_edges_;  // (from, index into outEdges(from))
   std::unique_ptr<BeliefBound> bound_;  // kBounded
   std::size_t expanded_ = 0;
   std::size_t solve_bytes_ = 0;

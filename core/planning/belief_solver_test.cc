@@ -258,7 +258,8 @@ TEST(BeliefSolver, StopsWhenInterruptedOrOverItsMemoryLimit) {
     roadmap.addEdge(u, v, space.distance(roadmap.vertex(u).state, roadmap.vertex(v).state),
                     hyps.all(), true);
   }
-  for (const auto strategy : {BeliefSolver::Strategy::kExhaustive, BeliefSolver::Strategy::kBounded}) {
+  for (const auto strategy : {BeliefSolver::Strategy::kExhaustive, BeliefSolver::Strategy::kBounded,
+                              BeliefSolver::Strategy::kIncremental}) {
     BeliefSolver full(roadmap, hyps, 0.1, strategy);
     ASSERT_TRUE(full.solve(0));
     const Value v = full.value(0, 0);
@@ -282,6 +283,109 @@ TEST(BeliefSolver, StopsWhenInterruptedOrOverItsMemoryLimit) {
     std::printf("strategy %d: %zu beliefs expanded of %zu created\n", static_cast<int>(strategy),
                 full.expandedCount(), full.beliefs().size());
   }
+}
+
+}  // namespace
+}  // namespace pto::core
+
+namespace pto::core {
+namespace {
+
+/// Grows a random roadmap in steps (new vertices, edges from them to older vertices and, now and
+/// then, between older vertices) and solves after each step: the kept, incremental solve gives
+/// the same value as a solve from scratch, and its tree costs what its value says.
+bool checkIncrementalInstance(int seed) {
+  std::mt19937_64 rng(seed * 7919 + 3);
+  const int objects = 1 + seed % 3;  // 2, 4 or 8 hypotheses
+  const Scene scene = hypothesisScene(objects);
+  const HypothesisSpace hyps(scene);
+  const ConfigurationSpace space(scene.robot, scene.planner.cost);
+  Roadmap roadmap(space);
+  const double obs_cost = (seed % 2) * 0.25;
+  // Step 0: a small random roadmap; then growth steps of 1 to 4 vertices.
+  buildRandomRoadmap(rng, space, hyps.size(), 4, 6, roadmap);
+  BeliefSolver incremental(roadmap, hyps, obs_cost, BeliefSolver::Strategy::kIncremental);
+  std::bernoulli_distribution informative(0.4), goal(0.3), old_edge(0.3);
+  std::uniform_real_distribution<double> coord(-4.0, 4.0);
+  bool observed = false;
+  for (int step = 0; step < 6; ++step) {
+    if (step > 0) {
+      const int added = 1 + static_cast<int>(rng() % 4);
+      for (int a = 0; a < added; ++a) {
+        auto* s = space.allocState();
+        space.setPose2(coord(rng), coord(rng), 0.0, s);
+        HypothesisSet valid = randomSubset(rng, hyps.size(), 0.85);
+        if (valid.empty()) valid.set(0);
+        const HypothesisSet g = goal(rng) ? randomSubset(rng, hyps.size(), 0.6) & valid
+                                          : HypothesisSet(hyps.size());
+        std::vector<OutcomeClass> partition;
+        if (informative(rng)) {
+          partition.resize(2);
+          for (auto& c : partition) c.hypotheses = HypothesisSet(hyps.size());
+          for (int h = 0; h < hyps.size(); ++h) partition[rng() % 2].hypotheses.set(h);
+          if (partition[0].hypotheses.empty() || partition[1].hypotheses.empty()) partition.clear();
+        }
+        const int v = roadmap.addVertex(s, valid, g, partition);
+        for (int k = 0; k < 3; ++k) {
+          const int u = static_cast<int>(rng() % static_cast<std::uint64_t>(v));
+          const HypothesisSet mask =
+              randomSubset(rng, hyps.size(), 0.8) & roadmap.vertex(u).valid & valid;
+          if (mask.empty()) continue;
+          roadmap.addEdge(u, v, space.distance(roadmap.vertex(u).state, s), mask, true);
+        }
+      }
+      if (old_edge(rng)) {  // an edge between two vertices that were there before
+        const int n = roadmap.vertexCount();
+        const int a = static_cast<int>(rng() % n), b = static_cast<int>(rng() % n);
+        const HypothesisSet mask = roadmap.vertex(a).valid & roadmap.vertex(b).valid;
+        if (a != b && !mask.empty()) {
+          roadmap.addEdge(a, b, space.distance(roadmap.vertex(a).state, roadmap.vertex(b).state),
+                          mask, rng() % 2 == 0);
+        }
+      }
+    }
+    EXPECT_TRUE(incremental.solve(0));
+    BeliefSolver scratch(roadmap, hyps, obs_cost, BeliefSolver::Strategy::kExhaustive);
+    EXPECT_TRUE(scratch.solve(0));
+    const Value a = incremental.value(BeliefSolver::initialBelief(), 0);
+    const Value b = scratch.value(BeliefSolver::initialBelief(), 0);
+    EXPECT_NEAR(a.unsolved, b.unsolved, 1e-9) << "seed " << seed << " step " << step;
+    EXPECT_NEAR(a.cost, b.cost, 1e-9) << "seed " << seed << " step " << step;
+    EXPECT_EQ(incremental.beliefs().size(), scratch.beliefs().size()) << "seed " << seed;
+    if (a.unsolved < 1.0 - 1e-12) {
+      const PathTree tree = PathTreeExtractor(roadmap, incremental, hyps).extract(0);
+      EXPECT_NEAR(tree.expected_cost, a.cost, 1e-9) << "seed " << seed << " step " << step;
+      EXPECT_NEAR(1.0 - tree.solved_probability, a.unsolved, 1e-9) << "seed " << seed;
+      observed = observed || (step > 0 && tree.observationCount() > 0);
+    }
+  }
+  return observed;
+}
+
+TEST(BeliefSolver, IncrementalSolveEqualsTheSolveFromScratchAfterEveryGrowthStep) {
+  int interesting = 0;
+  for (int seed = 1; seed <= 300; ++seed) interesting += checkIncrementalInstance(seed) ? 1 : 0;
+  // Growth must change observing trees, not only plain shortest paths.
+  EXPECT_GE(interesting, 30);
+  std::printf("%d of 300 grown instances have an optimal tree that observes after growth\n",
+              interesting);
+}
+
+TEST(BeliefSolver, IncrementalSolveStartsAfreshAfterAnInterruptedSolve) {
+  std::mt19937_64 rng(11);
+  const Scene scene = hypothesisScene(3);
+  const HypothesisSpace hyps(scene);
+  const ConfigurationSpace space(scene.robot, scene.planner.cost);
+  Roadmap roadmap(space);
+  buildRandomRoadmap(rng, space, hyps.size(), 12, 40, roadmap);
+  BeliefSolver solver(roadmap, hyps, 0.1, BeliefSolver::Strategy::kIncremental);
+  int polls = 0;
+  EXPECT_FALSE(solver.solve(0, [&]() { return ++polls >= 2; }));
+  ASSERT_TRUE(solver.solve(0));
+  BeliefSolver scratch(roadmap, hyps, 0.1, BeliefSolver::Strategy::kExhaustive);
+  ASSERT_TRUE(scratch.solve(0));
+  EXPECT_NEAR(solver.value(0, 0).cost, scratch.value(0, 0).cost, 1e-9);
+  EXPECT_NEAR(solver.value(0, 0).unsolved, scratch.value(0, 0).unsolved, 1e-9);
 }
 
 }  // namespace

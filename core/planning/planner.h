@@ -71,7 +71,8 @@ struct PlanResult {
 /// hypothesis, annotates it with its validity, goal and observation masks, and connects it to
 /// the roadmap neighbours within r(n) = gamma (log n / n)^(1/d) (or its k(n) nearest) with edges
 /// carrying their validity masks. Every time the roadmap has grown by a fraction, the belief
-/// graph is rebuilt and solved exactly (BeliefSolver) and the optimal tree extracted; a tree
+/// graph is solved exactly (BeliefSolver: rebuilt, or continued from the last solve) and the
+/// optimal tree extracted; a tree
 /// strictly better than the best so far (lower unsolved mass, then lower expected cost, after
 /// shortcutting) is reported to the improvement callback.
 ///
@@ -106,9 +107,9 @@ class Planner {
 
   /// The roadmap after solve() (tests compare solver strategies on it).
   [[nodiscard]] const Roadmap& roadmap() const;
-  /// The belief solver's strategy (default kAuto: bounded above 16 hypotheses; kExhaustive is
-  /// the reference, kBounded forces the bounded search; for tests and benchmarks). Call before
-  /// solve().
+  /// The belief solver's strategy (default kAuto: bounded above 16 hypotheses, incremental up
+  /// to 16; kExhaustive is the reference, rebuilt from scratch at every solve, kBounded forces
+  /// the bounded search; for tests and benchmarks). Call before solve().
   void setBeliefStrategy(BeliefSolver::Strategy strategy);
 
  private:
