@@ -2,6 +2,7 @@
 // pass the independent checker.
 
 #include <algorithm>
+#include <memory>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -63,25 +64,43 @@ INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
                            return name.substr(0, name.find('.'));
                          });
 
+/// A shipped scene planned for a fixed number of iterations (deterministic: seed 1, no time
+/// budget, no shortcutting), whose roadmap the solver tests below solve again.
+struct FixedRoadmap {
+  std::shared_ptr<const core::Problem> problem;
+  std::unique_ptr<core::Planner> planner;
+  double observation_cost = 0.0;
+};
+
+FixedRoadmap planFixed(const char* file, std::uint64_t iterations) {
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file);
+  scene.planner.time_budget = 0.0;
+  scene.planner.max_iterations = iterations;
+  scene.planner.seed = 1;
+  scene.planner.shortcut_rounds = 0;
+  FixedRoadmap fixed;
+  fixed.problem = core::Problem::create(scene);
+  fixed.planner = std::make_unique<core::Planner>(fixed.problem);
+  fixed.observation_cost = scene.planner.cost.observation;
+  (void)fixed.planner->solve();
+  return fixed;
+}
+
+struct Fixed {
+  const char* file;
+  std::uint64_t iterations;
+};
+
 TEST(ShippedScene, BoundedSolveEqualsTheExhaustiveOneOnFixedRoadmaps) {
   // The planner grows a roadmap (deterministic: seed and iterations); on it, the bounded
   // best-first solve and the unpruned solve of every reachable belief give the same value.
-  struct Fixed {
-    const char* file;
-    std::uint64_t iterations;
-  };
   for (const Fixed f : {Fixed{"doors.json", 600}, Fixed{"doors_narrow_camera.json", 600},
                         Fixed{"parking.json", 1000}, Fixed{"corridor.json", 1000},
                         Fixed{"door_chain_10.json", 300}}) {
-    core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + f.file);
-    scene.planner.time_budget = 0.0;
-    scene.planner.max_iterations = f.iterations;
-    scene.planner.seed = 1;
-    scene.planner.shortcut_rounds = 0;
-    const auto problem = core::Problem::create(scene);
-    core::Planner planner(problem);
-    (void)planner.solve();
-    const double obs = scene.planner.cost.observation;
+    const FixedRoadmap fixed = planFixed(f.file, f.iterations);
+    const auto& problem = fixed.problem;
+    const core::Planner& planner = *fixed.planner;
+    const double obs = fixed.observation_cost;
     core::BeliefSolver bounded(planner.roadmap(), problem->hypotheses(), obs,
                                core::BeliefSolver::Strategy::kBounded);
     core::BeliefSolver exhaustive(planner.roadmap(), problem->hypotheses(), obs,
@@ -104,25 +123,15 @@ TEST(ShippedScene, IncrementalSolveEqualsTheSolveFromScratchAsTheRoadmapGrows) {
   // The planner's roadmap is replayed vertex by vertex (each with its edges to older vertices)
   // into a second roadmap; at every 20% of growth the kept, incremental solve and a solve from
   // scratch give the same value.
-  struct Fixed {
-    const char* file;
-    std::uint64_t iterations;
-  };
   for (const Fixed f : {Fixed{"doors.json", 600}, Fixed{"doors_narrow_camera.json", 600},
                         Fixed{"parking.json", 1000}, Fixed{"corridor.json", 1000},
                         Fixed{"door_chain_10.json", 150}}) {
-    core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + f.file);
-    scene.planner.time_budget = 0.0;
-    scene.planner.max_iterations = f.iterations;
-    scene.planner.seed = 1;
-    scene.planner.shortcut_rounds = 0;
-    const auto problem = core::Problem::create(scene);
-    core::Planner planner(problem);
-    (void)planner.solve();
-    const core::Roadmap& full = planner.roadmap();
+    const FixedRoadmap fixed = planFixed(f.file, f.iterations);
+    const auto& problem = fixed.problem;
+    const core::Roadmap& full = fixed.planner->roadmap();
     const core::ConfigurationSpace& space = full.space();
     core::Roadmap grown(space);
-    const double obs = scene.planner.cost.observation;
+    const double obs = fixed.observation_cost;
     core::BeliefSolver incremental(grown, problem->hypotheses(), obs,
                                    core::BeliefSolver::Strategy::kIncremental);
     int checks = 0;

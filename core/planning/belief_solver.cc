@@ -179,56 +179,34 @@ void BeliefSolver::collectNewEdges() {
 }
 
 void BeliefSolver::extend(int b) {
-  const HypothesisSet set = beliefs_[b].hypotheses;
-  decideMasks(set);
+  decideMasks(beliefs_[b].hypotheses);
   reach_.clear();  // the vertices new to this belief's reach
   frontier_.clear();
-  {
-    Belief& belief = beliefs_[b];
-    if (belief.reach.empty() && entry_head_[b] >= 0) ++expanded_;
-    belief.local_index.resize(static_cast<std::size_t>(roadmap_.vertexCount()), -1);
-    auto visit = [&](int v) {
-      if (belief.local_index[v] >= 0) return;
-      belief.local_index[v] = static_cast<int>(belief.reach.size());
-      belief.reach.push_back(v);
-      reach_.push_back(v);
-      frontier_.push_back(v);
-    };
-    // The new entries found by coarser beliefs (a list threaded through entry_links_).
-    scratch_.clear();
-    for (int k = entry_head_[b]; k >= 0; k = entry_links_[k].next) {
-      scratch_.push_back(entry_links_[k].vertex);
-    }
-    entry_head_[b] = -1;
-    if (!scratch_.empty()) {
-      scratch_.insert(scratch_.end(), belief.entries.begin(), belief.entries.end());
-      std::sort(scratch_.begin(), scratch_.end());
-      scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
-      belief.entries.assign(scratch_.begin(), scratch_.end());
-      for (int v : belief.entries) visit(v);
-    }
-    // New edges out of the reach (they lead to new vertices, or to ones unreachable so far).
-    if (!belief.reach.empty()) {
-      for (const auto& [u, k] : new_edges_) {
-        const auto& e = roadmap_.outEdges(u)[k];
-        if (belief.local_index[u] >= 0 && mask_ok_[e.mask]) visit(e.to);
-      }
-    }
-    while (!frontier_.empty()) {
-      const int u = frontier_.back();
-      frontier_.pop_back();
-      for (const auto& e : roadmap_.outEdges(u)) {
-        if (belief.local_index[e.to] < 0 && mask_ok_[e.mask]) visit(e.to);
-      }
+  Belief& belief = beliefs_[b];
+  if (belief.reach.empty() && entry_head_[b] >= 0) ++expanded_;
+  belief.local_index.resize(static_cast<std::size_t>(roadmap_.vertexCount()), -1);
+  // The new entries found by coarser beliefs (a list threaded through entry_links_).
+  scratch_.clear();
+  for (int k = entry_head_[b]; k >= 0; k = entry_links_[k].next) {
+    scratch_.push_back(entry_links_[k].vertex);
+  }
+  entry_head_[b] = -1;
+  if (!scratch_.empty()) {
+    scratch_.insert(scratch_.end(), belief.entries.begin(), belief.entries.end());
+    std::sort(scratch_.begin(), scratch_.end());
+    scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
+    belief.entries.assign(scratch_.begin(), scratch_.end());
+    for (int v : belief.entries) visit(belief, v);
+  }
+  // New edges out of the reach (they lead to new vertices, or to ones unreachable so far).
+  if (!belief.reach.empty()) {
+    for (const auto& [u, k] : new_edges_) {
+      const auto& e = roadmap_.outEdges(u)[k];
+      if (belief.local_index[u] >= 0 && mask_ok_[e.mask]) visit(belief, e.to);
     }
   }
-  if (reach_.empty()) return;
-  std::vector<Split> splits = std::move(beliefs_[b].splits);
-  observations_.clear();
-  addObservations(set, splits);  // may create beliefs and move beliefs_
-  Belief& belief = beliefs_[b];
-  belief.splits = std::move(splits);
-  belief.observations.insert(belief.observations.end(), observations_.begin(), observations_.end());
+  closeReach(belief);
+  observeNewReach(b);
 }
 
 bool BeliefSolver::resolve(int b) {
@@ -369,31 +347,38 @@ void BeliefSolver::addEntry(int b, int vertex) {
     }
     if (belief.local(vertex) >= 0) return;  // reachable already: nothing new to explore
   }
-  const HypothesisSet set = beliefs_[b].hypotheses;
-  decideMasks(set);
-  reach_.clear();  // the vertices new to this belief's reach
+  decideMasks(beliefs_[b].hypotheses);
+  reach_.clear();
   frontier_.clear();
-  {
-    Belief& belief = beliefs_[b];
-    auto visit = [&](int v) {
-      if (belief.local_index[v] >= 0) return;
-      belief.local_index[v] = static_cast<int>(belief.reach.size());
-      belief.reach.push_back(v);
-      reach_.push_back(v);
-      frontier_.push_back(v);
-    };
-    visit(vertex);
-    while (!frontier_.empty()) {
-      const int u = frontier_.back();
-      frontier_.pop_back();
-      for (const auto& e : roadmap_.outEdges(u)) {
-        if (belief.local_index[e.to] < 0 && mask_ok_[e.mask]) visit(e.to);
-      }
+  visit(beliefs_[b], vertex);
+  closeReach(beliefs_[b]);
+  observeNewReach(b);
+}
+
+void BeliefSolver::visit(Belief& belief, int vertex) {
+  if (belief.local_index[vertex] >= 0) return;
+  belief.local_index[vertex] = static_cast<int>(belief.reach.size());
+  belief.reach.push_back(vertex);
+  reach_.push_back(vertex);
+  frontier_.push_back(vertex);
+}
+
+void BeliefSolver::closeReach(Belief& belief) {
+  while (!frontier_.empty()) {
+    const int u = frontier_.back();
+    frontier_.pop_back();
+    for (const auto& e : roadmap_.outEdges(u)) {
+      if (belief.local_index[e.to] < 0 && mask_ok_[e.mask]) visit(belief, e.to);
     }
   }
+}
+
+void BeliefSolver::observeNewReach(int b) {
+  if (reach_.empty()) return;
+  const HypothesisSet set = beliefs_[b].hypotheses;
   std::vector<Split> splits = std::move(beliefs_[b].splits);
   observations_.clear();
-  addObservations(set, splits);
+  addObservations(set, splits);  // may create beliefs and move beliefs_
   Belief& belief = beliefs_[b];
   belief.splits = std::move(splits);
   belief.observations.insert(belief.observations.end(), observations_.begin(), observations_.end());

@@ -157,6 +157,12 @@ class BeliefSolver {
   void extend(int b);
   /// kIncremental: continues the belief's Dijkstra from what changed since the last solve.
   bool resolve(int b);
+  /// Adds `vertex` to the belief's reach (and reach_, frontier_) unless it is there.
+  void visit(Belief& belief, int vertex);
+  /// Extends the reach from frontier_ over the edges valid in the belief (decideMasks first).
+  void closeReach(Belief& belief);
+  /// Adds the observations at the vertices of reach_ (new to the belief's reach).
+  void observeNewReach(int b);
   /// The value of observing at `obs`: the observation cost plus the children's values there.
   Value observationValue(int b, const Observation& obs);
   /// kBounded: adds `vertex` to the belief's entries and extends its reach and observations.
