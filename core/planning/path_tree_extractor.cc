@@ -97,34 +97,42 @@ void PathTreeExtractor::finalize(PathTree& tree, const ConfigurationSpace& space
   space.freeState(a);
   space.freeState(b);
 
-  tree.trajectories.clear();
-  tree.expected_cost = 0.0;
-  tree.solved_probability = 0.0;
-  for (int h = 0; h < hypotheses.size(); ++h) {
-    HypothesisTrajectory t;
+  // Each hypothesis follows the one child whose belief holds it (the children of a node split
+  // its belief), so the trajectories grow together, node by node from the root: one pass over
+  // the nodes' beliefs, not one walk per hypothesis that scans every child's belief.
+  const int n_h = hypotheses.size();
+  tree.trajectories.assign(static_cast<std::size_t>(n_h), HypothesisTrajectory{});
+  auto extend = [&](HypothesisTrajectory& t, const PathTreeNode& node, int id) {
+    const std::size_t skip = t.waypoints.empty() ? 0 : 1;
+    t.waypoints.insert(t.waypoints.end(), node.path.begin() + skip, node.path.end());
+    t.cost += node.path_cost;
+    if (node.kind == PathTreeNodeKind::kObservation) t.cost += observation_cost;
+    t.leaf = id;
+  };
+  for (int h = 0; h < n_h; ++h) {
+    auto& t = tree.trajectories[h];
     t.hypothesis = h;
     t.name = hypotheses.name(h);
-    int n = 0;
-    while (true) {
-      const auto& node = tree.nodes[n];
-      const std::size_t skip = t.waypoints.empty() ? 0 : 1;
-      t.waypoints.insert(t.waypoints.end(), node.path.begin() + skip, node.path.end());
-      t.cost += node.path_cost;
-      if (node.kind == PathTreeNodeKind::kObservation) t.cost += observation_cost;
-      int next = -1;
-      for (int c : node.children) {
-        for (int member : tree.nodes[c].belief) {
-          if (member == h) next = c;
-        }
+    extend(t, tree.nodes[0], 0);
+  }
+  std::vector<int> queue{0};
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    const int n = queue[q];
+    for (int c : tree.nodes[n].children) {
+      for (int h : tree.nodes[c].belief) {
+        auto& t = tree.trajectories[h];
+        PTO_DEMAND(t.leaf == n);  // in exactly one child of each node it passes
+        extend(t, tree.nodes[c], c);
       }
-      if (next < 0) break;
-      n = next;
+      queue.push_back(c);
     }
-    t.leaf = n;
-    t.solved = tree.nodes[n].kind == PathTreeNodeKind::kGoal;
-    tree.expected_cost += hypotheses.prior(h) * t.cost;
-    if (t.solved) tree.solved_probability += hypotheses.prior(h);
-    tree.trajectories.push_back(std::move(t));
+  }
+  tree.expected_cost = 0.0;
+  tree.solved_probability = 0.0;
+  for (auto& t : tree.trajectories) {
+    t.solved = tree.nodes[t.leaf].kind == PathTreeNodeKind::kGoal;
+    tree.expected_cost += hypotheses.prior(t.hypothesis) * t.cost;
+    if (t.solved) tree.solved_probability += hypotheses.prior(t.hypothesis);
   }
 }
 
