@@ -170,7 +170,8 @@ void BeliefSolver::collectNewEdges() {
     // Edges out of vertices new since the last solve are seen when those vertices are reached.
     if (u < seen_vertices_) {
       for (std::size_t k = out_seen_[u]; k < degree; ++k) {
-        new_edges_.emplace_back(u, static_cast<int>(k));
+        const auto& e = roadmap_.outEdges(u)[k];
+        new_edges_.push_back(NewEdge{u, e.to, e.mask, e.cost});
       }
     }
     out_seen_[u] = degree;
@@ -200,9 +201,8 @@ void BeliefSolver::extend(int b) {
   }
   // New edges out of the reach (they lead to new vertices, or to ones unreachable so far).
   if (!belief.reach.empty()) {
-    for (const auto& [u, k] : new_edges_) {
-      const auto& e = roadmap_.outEdges(u)[k];
-      if (belief.local_index[u] >= 0 && mask_ok_[e.mask]) visit(belief, e.to);
+    for (const NewEdge& e : new_edges_) {
+      if (belief.local_index[e.from] >= 0 && mask_ok_[e.mask]) visit(belief, e.to);
     }
   }
   closeReach(belief);
@@ -243,11 +243,10 @@ bool BeliefSolver::resolve(int b) {
     }
   }
   // New edges between vertices reached before.
-  for (const auto& [u, k] : new_edges_) {
-    const int i = belief.local(u);
-    if (i < 0 || static_cast<std::size_t>(i) >= old_n) continue;
-    const auto& e = roadmap_.outEdges(u)[k];
-    if (mask_ok_[e.mask]) moveTo(static_cast<std::size_t>(i), e.to, e.cost);
+  for (const NewEdge& e : new_edges_) {
+    const int i = belief.local(e.from);
+    if (i < 0 || static_cast<std::size_t>(i) >= old_n || !mask_ok_[e.mask]) continue;
+    moveTo(static_cast<std::size_t>(i), e.to, e.cost);
   }
   // New observations, and those where a child's value changed (children are solved first).
   for (std::size_t o = 0; o < belief.observations.size(); ++o) {

@@ -216,7 +216,11 @@ class BeliefSolver {
   int kept_start_ = -1;
   std::vector<std::size_t> out_seen_;  // by vertex: out-edges seen by the last solve
   int seen_vertices_ = 0;
-  std::vector<std::pair<int, int>> new_edges_;  // (from, index into outEdges(from))
+  struct NewEdge {  // copied out of the roadmap: every belief reads the list in order
+    int from, to, mask;
+    double cost;
+  };
+  std::vector<NewEdge> new_edges_;
   std::unique_ptr<BeliefBound> bound_;  // kBounded
   std::size_t expanded_ = 0;
   std::size_t solve_bytes_ = 0;
