@@ -68,13 +68,12 @@ void Roadmap::addEdge(int from, int to, double cost, HypothesisSet mask, bool bo
     mask_words_.insert(mask_words_.end(), mask.words(), mask.words() + words_per_mask_);
   }
   const int m = it->second;
-  const std::uint64_t w0 = mask.firstWord();
-  out_[from].push_back(Edge{to, m, cost, w0, false});
-  in_[to].push_back(InEdge{from, m, cost, w0});
+  out_[from].push_back(Edge{to, m, cost, false});
+  in_[to].push_back(InEdge{from, m, cost});
   ++edge_count_;
   if (both_ways) {
-    out_[to].push_back(Edge{from, m, cost, w0, true});
-    in_[from].push_back(InEdge{to, m, cost, w0});
+    out_[to].push_back(Edge{from, m, cost, true});
+    in_[from].push_back(InEdge{to, m, cost});
     ++edge_count_;
   }
 }

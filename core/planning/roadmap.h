@@ -18,18 +18,18 @@ namespace pto::core {
 /// Edges are directed; in symmetric spaces both directions share one checked motion and mask.
 class Roadmap {
  public:
+  /// 24 bytes (and an InEdge 16): edges are most of a long run's memory (doors after 60 s:
+  /// 5.7 million directed edges), so the mask is an index only.
   struct Edge {
     int to = -1;
     int mask = -1;          ///< index of the validity mask (maskWords)
     double cost = 0.0;
-    std::uint64_t word0 = 0;  ///< the mask's first 64 hypotheses, inline for the hot loops
     bool reversed = false;  ///< the checked motion runs to -> from (symmetric spaces)
   };
   struct InEdge {
     int from = -1;
     int mask = -1;
     double cost = 0.0;
-    std::uint64_t word0 = 0;
   };
   struct Vertex {
     ConfigurationSpace::State* state = nullptr;
@@ -70,7 +70,7 @@ class Roadmap {
   /// Is the edge valid in every hypothesis of `belief`?
   template <typename E>
   [[nodiscard]] bool validIn(const E& e, const HypothesisSet& belief) const {
-    if (words_per_mask_ == 1) return (belief.firstWord() & ~e.word0) == 0;
+    if (words_per_mask_ == 1) return (belief.firstWord() & ~maskWords(e.mask)[0]) == 0;
     return belief.isSubsetOfWords(maskWords(e.mask));
   }
   [[nodiscard]] const std::vector<OutcomeClass>& partition(int p) const { return partitions_[p]; }
