@@ -13,6 +13,8 @@ namespace {
 
 /// Units of work between two polls of the stop condition.
 constexpr std::size_t kPopsPerPoll = 1024;
+/// kIncremental: heap pops between two checks whether every entry is settled.
+constexpr std::size_t kEntryChecks = 32;
 
 }  // namespace
 
@@ -218,7 +220,8 @@ bool BeliefSolver::resolve(int b) {
   belief.next.resize(n, static_cast<int>(Action::kGiveUp));
   auto& values = belief.values;
   auto later = [](const QueueItem& x, const QueueItem& y) { return y.value < x.value; };
-  heap_.clear();
+  heap_.swap(belief.pending);  // the queue left by the last solve, a valid heap
+  belief.pending.clear();
   auto offer = [&](std::size_t i, const Value& v, int next) {
     if (!(v < values[i])) return;
     values[i] = v;
@@ -260,24 +263,48 @@ bool BeliefSolver::resolve(int b) {
           static_cast<int>(Action::kObserve));
   }
   belief.solved_observations = belief.observations.size();
-  // Dijkstra from the lowered values: each vertex is final when first popped.
-  if (!heap_.empty()) settled_.assign(n, 0);
-  std::size_t pops = 0;
+  // Dijkstra from the lowered values (an item is current while its vertex still holds its
+  // value; values only fall). It stops once no queued value can lower an entry's (only entries
+  // are read, and the extraction follows successors from an entry through vertices popped
+  // before it); the rest of the queue is kept for the next solve.
+  auto entriesSettled = [&](const Value& top) {
+    for (int v : belief.entries) {
+      if (top < values[belief.local(v)]) return false;
+    }
+    return true;
+  };
+  std::size_t pops = 0, rounds = 0;
   while (!heap_.empty()) {
+    if (rounds++ % kEntryChecks == 0 && entriesSettled(heap_.front().value)) break;
     std::pop_heap(heap_.begin(), heap_.end(), later);
-    const int i = heap_.back().local;
+    const QueueItem top = heap_.back();
     heap_.pop_back();
-    if (settled_[i]) continue;  // stale
-    settled_[i] = 1;
+    const Value vi = values[top.local];
+    if (vi.unsolved != top.value.unsolved || vi.cost != top.value.cost ||
+        vi.observations != top.value.observations) {
+      continue;  // stale
+    }
     if (++pops % kPopsPerPoll == 0 && stopRequested()) return false;
-    const int w = belief.reach[i];
-    const Value vi = values[i];
+    const int w = belief.reach[top.local];
     for (const auto& e : roadmap_.inEdges(w)) {
       const int j = belief.local(e.from);
-      if (j < 0 || settled_[j] || !mask_ok_[e.mask]) continue;
+      if (j < 0 || !mask_ok_[e.mask]) continue;
       offer(static_cast<std::size_t>(j), Value{vi.unsolved, vi.cost + e.cost, vi.observations}, w);
     }
   }
+  // Keep the current items only once stale ones dominate.
+  if (heap_.size() > 2 * n + 64) {
+    heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
+                               [&](const QueueItem& q) {
+                                 const Value& v = values[q.local];
+                                 return v.unsolved != q.value.unsolved || v.cost != q.value.cost ||
+                                        v.observations != q.value.observations;
+                               }),
+                heap_.end());
+    std::make_heap(heap_.begin(), heap_.end(), later);
+  }
+  belief.pending.swap(heap_);
+  heap_.clear();
   belief.changed = belief.entry_value.size() != belief.entries.size();
   belief.entry_value.resize(belief.entries.size());
   for (std::size_t k = 0; k < belief.entries.size(); ++k) {
@@ -717,7 +744,8 @@ std::size_t BeliefSolver::memoryBytes() const {
     bytes += sizeof(Belief) + set_bytes + b.reach.capacity() * sizeof(int) +
              b.next.capacity() * sizeof(int) + b.entries.capacity() * sizeof(int) +
              b.entry_value.capacity() * sizeof(Value) + b.local_index.capacity() * sizeof(int) +
-             b.parents.capacity() * sizeof(int) + b.values.capacity() * sizeof(Value);
+             b.parents.capacity() * sizeof(int) + b.values.capacity() * sizeof(Value) +
+             b.pending.capacity() * sizeof(QueueItem);
     bytes += b.observations.capacity() * sizeof(Observation);
     for (const auto& split : b.splits) {
       bytes += sizeof(Split) + (split.children.capacity() + split.classes.capacity()) * sizeof(int);

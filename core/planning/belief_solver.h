@@ -69,6 +69,12 @@ class BeliefSolver {
     int split = -1;  ///< index into the belief's `splits`
   };
 
+  /// A (value, reach index) in a belief's Dijkstra queue.
+  struct QueueItem {
+    Value value;
+    int local;
+  };
+
   struct Belief {
     HypothesisSet hypotheses;
     int size = 0;               ///< hypotheses.count()
@@ -90,6 +96,9 @@ class BeliefSolver {
     /// kIncremental: observations whose value was read by the last solve.
     std::size_t solved_observations = 0;
     bool changed = false;  ///< kIncremental: an entry value changed in this solve
+    /// kIncremental: the Dijkstra queue left when the entries were settled (a binary heap; the
+    /// next solve continues it).
+    std::vector<QueueItem> pending;
 
     /// Index of `vertex` in `reach`, or -1.
     [[nodiscard]] int local(int vertex) const {
@@ -268,10 +277,6 @@ class BeliefSolver {
   std::vector<EntryLink> entry_links_;
   std::vector<int> split_of_partition_;  // by partition index, -1 when not seen in this belief
   std::vector<int> partitions_seen_;
-  struct QueueItem {
-    Value value;
-    int local;
-  };
   std::vector<QueueItem> heap_;
   std::vector<Value> values_;  // per entry of the reach of the belief being solved
   std::vector<char> settled_;
