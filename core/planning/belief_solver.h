@@ -36,8 +36,9 @@ namespace pto::core {
 ///   extends each belief's reach from its new entries and the new edges out of its reach (coarse
 ///   to fine, creating the children of new observations), then, fine to coarse, continues each
 ///   belief's Dijkstra from what changed: the vertices new to its reach, the new edges within
-///   it, the new observations and the observations whose child's entry value changed. Values are
-///   kept at every reachable vertex (not only at entries), so each continuation is exact.
+///   it, the new observations and the observations whose child's entry value changed. Each
+///   belief keeps its value at every reachable vertex and the part of its Dijkstra queue left
+///   when its entries were settled, so each continuation is exact where it is read.
 /// - kBounded is a best-first search over the belief graph (AO*): a belief that
 ///   no expanded belief's optimal policy enters yet is valued by a lower bound, the
 ///   fully observable cost-to-go (BeliefBound); beliefs are expanded only at the entry vertices
@@ -90,8 +91,9 @@ class BeliefSolver {
     std::vector<Value> entry_value;
     /// Per entry of `reach`: the next vertex along the optimal motion, or an Action.
     std::vector<int> next;
-    /// kIncremental: per entry of `reach`, its exact value (the entries solved so far; the rest
-    /// of `reach` is new since the last solve).
+    /// kIncremental: per entry of `reach` solved so far (the rest is new since the last solve),
+    /// its value: exact at the entries and along the optimal motions from them, elsewhere the
+    /// value of some policy, lowered further by `pending` when that matters.
     std::vector<Value> values;
     /// kIncremental: observations whose value was read by the last solve.
     std::size_t solved_observations = 0;
