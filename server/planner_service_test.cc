@@ -1123,8 +1123,10 @@ struct TimedPlan {
 
 TEST(PlannerService, QueuedPlanCallsGetTheirJobIdAtOnceAndEveryFinalBeforeTheirDeadline) {
   // One worker, four 1 s jobs, 2.5 s deadlines (the 2 s / 5 s, halved): the third job
-  // starts with less than its budget left and is fitted to its deadline; the fourth is still
-  // queued when its deadline comes close and ends TIMED_OUT. Every call gets its final in time.
+  // starts with less than its budget left and is fitted to its deadline; the fourth, whose
+  // deadline is 1.5 s, is still queued (behind the second and third) when its deadline comes
+  // close and ends TIMED_OUT. Every call gets its final in time. (With 2.5 s for the fourth too,
+  // it reached the worker within milliseconds of its queue expiry: a race under load.)
   ServerOptions options = localOptions();
   options.workers = 1;
   Fixture f(options);
@@ -1136,7 +1138,7 @@ TEST(PlannerService, QueuedPlanCallsGetTheirJobIdAtOnceAndEveryFinalBeforeTheirD
     threads.emplace_back([&, i] {
       TimedPlan& call = calls[i];
       grpc::ClientContext context;
-      call.deadline = std::chrono::system_clock::now() + milliseconds(2500);
+      call.deadline = std::chrono::system_clock::now() + milliseconds(i == 3 ? 1500 : 2500);
       context.set_deadline(call.deadline);
       auto reader = f.planner().Plan(&context, doorsRequest(1.0, 0));
       pto::v1::PlanUpdate update;
