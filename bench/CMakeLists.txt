@@ -33,3 +33,8 @@ target_link_libraries(pto-service-bench PRIVATE pto::server pto::build_flags)
 add_executable(pto-soak-bench soak_bench.cc)
 target_compile_definitions(pto-soak-bench PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(pto-soak-bench PRIVATE pto::server pto::io_wire pto::build_flags)
+
+# pto-warm-bench: the roadmap cache and re-planning through an in-process server (issue 15).
+add_executable(pto-warm-bench warm_replan_bench.cc)
+target_compile_definitions(pto-warm-bench PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(pto-warm-bench PRIVATE pto::server pto::build_flags)

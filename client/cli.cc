@@ -288,6 +288,10 @@ struct Args {
   bool seed_given = false;
   bool detach = false, json = false;
   std::vector<std::string> settings;
+  // Re-planning (pto plan --from / --known / --hypotheses / --prior, --from-job / --node).
+  std::string from, from_job;
+  std::vector<std::string> known, hypotheses, priors;
+  int node = -1;
 };
 
 // The commands, each with the function that runs it once the options are parsed.
@@ -375,18 +379,88 @@ void addSceneCommands(CLI::App& app, Args& a, std::vector<Command>& commands) {
 
 // ----- plan -----------------------------------------------------------------------------------
 
-// The request for `pto plan`: the scene file inline or the stored scene, and the overrides.
+// "key=value" split at the first '='; a usage error naming `option` otherwise.
+std::pair<std::string, std::string> keyValue(const std::string& text, const std::string& option) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw CliError(kExitUsage, option + ": expected key=value, got '" + text + "'");
+  }
+  return {text.substr(0, eq), text.substr(eq + 1)};
+}
+
+std::vector<std::string> commaSeparated(const std::string& text) {
+  std::vector<std::string> parts;
+  std::string::size_type begin = 0;
+  while (true) {
+    const auto end = text.find(',', begin);
+    parts.push_back(text.substr(begin, end - begin));
+    if (end == std::string::npos) return parts;
+    begin = end + 1;
+  }
+}
+
+// --from x,y[,yaw,...], --known object=state, --hypotheses NAME (repeatable; a name holds commas,
+// so one per option), --prior NAME=P and --from-job JOB --node N: the re-planning overrides.
+void addReplanning(const Args& a, pto::v1::PlanRequest& request) {
+  pto::v1::PlanOverrides& o = *request.mutable_overrides();
+  if (!a.from.empty()) {
+    for (const std::string& v : commaSeparated(a.from)) {
+      std::size_t used = 0;
+      double value = 0.0;
+      try {
+        value = std::stod(v, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != v.size()) {
+        throw CliError(kExitUsage, "--from: expected numbers x,y[,yaw,...], got '" + a.from + "'");
+      }
+      o.mutable_start()->add_values(value);
+    }
+  }
+  for (const std::string& k : a.known) {
+    const auto [object, state] = keyValue(k, "--known");
+    pto::v1::ObservedState* known = o.add_known_states();
+    known->set_object(object);
+    known->set_state(state);
+  }
+  for (const std::string& h : a.hypotheses) o.add_possible_hypotheses(h);
+  for (const std::string& p : a.priors) {
+    const auto eq = p.rfind('=');  // hypothesis names hold '=' (door_a=open,...): split at the last
+    char* end = nullptr;
+    const double prior = eq == std::string::npos ? 0.0 : std::strtod(p.c_str() + eq + 1, &end);
+    if (eq == std::string::npos || eq == 0 || end == p.c_str() + eq + 1 || *end != '\0') {
+      throw CliError(kExitUsage, "--prior: expected NAME=PRIOR, got '" + p + "'");
+    }
+    (*o.mutable_priors())[p.substr(0, eq)] = prior;
+  }
+  if (a.from_job.empty() != (a.node < 0)) {
+    throw CliError(kExitUsage, "--from-job and --node go together");
+  }
+  if (!a.from_job.empty()) {
+    request.mutable_from_job()->set_job_id(a.from_job);
+    request.mutable_from_job()->set_node(a.node);
+  }
+}
+
+// The request for `pto plan`: the scene file inline or the stored scene (or, with --from-job,
+// that job's), and the overrides.
 pto::v1::PlanRequest planRequest(const Args& a) {
-  if (a.file.empty() == a.id.empty()) {
+  const bool job_scene = !a.from_job.empty() && a.file.empty() && a.id.empty();
+  if (a.file.empty() == a.id.empty() && !job_scene) {
     throw CliError(kExitUsage, "plan: give a scene file or --scene ID (one of them)");
+  }
+  if (job_scene && !a.picture.empty()) {
+    throw CliError(kExitUsage, "--picture with --from-job: give the scene too (--scene ID)");
   }
   pto::v1::PlanRequest request;
   if (!a.file.empty()) {
     *request.mutable_inline_scene() = io::loadSceneProtoFile(a.file);
-  } else {
+  } else if (!a.id.empty()) {
     request.mutable_stored()->set_scene_id(a.id);
     request.mutable_stored()->set_version(a.version);
   }
+  addReplanning(a, request);
   if (!a.time_text.empty()) request.mutable_overrides()->set_time_budget(parseDuration(a.time_text));
   if (a.seed_given) request.mutable_overrides()->set_seed(a.seed);
   if (!a.sampler.empty()) {
@@ -396,11 +470,8 @@ pto::v1::PlanRequest planRequest(const Args& a) {
     mix->set_camera(a.sampler == "camera" ? 0.5 : 0.0);
   }
   for (const std::string& s : a.settings) {
-    const auto eq = s.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      throw CliError(kExitUsage, "--set: expected key=value, got '" + s + "'");
-    }
-    (*request.mutable_parameters())[s.substr(0, eq)] = s.substr(eq + 1);
+    const auto [key, value] = keyValue(s, "--set");
+    (*request.mutable_parameters())[key] = value;
   }
   request.set_label("pto-cli");
   return request;
@@ -456,6 +527,17 @@ void addPlanCommand(CLI::App& app, Args& a, std::vector<Command>& commands) {
   plan->add_option("--picture", a.picture, "Draw the final tree: .svg or .png");
   plan->add_flag("--detach", a.detach, "Submit and print the job id; do not wait");
   plan->add_flag("--json", a.json, "One JSON object per update on standard output");
+  plan->add_option("--from", a.from, "Re-plan from this configuration: x,y[,yaw,joints...]");
+  plan->add_option("--known", a.known,
+                   "Re-plan knowing an object's state: object=state (repeatable)");
+  plan->add_option("--hypotheses", a.hypotheses,
+                   "Re-plan with only these hypotheses possible: one name per option (repeatable)");
+  plan->add_option("--prior", a.priors, "A new prior: hypothesis=p (repeatable)");
+  plan->add_option("--from-job", a.from_job,
+                   "Re-plan from a node of this finished job's tree (with --node; its scene "
+                   "unless a file or --scene is given)");
+  plan->add_option("--node", a.node, "The node of --from-job's tree (PathTree.nodes index)")
+      ->check(CLI::NonNegativeNumber);
   commands.push_back({plan, runPlan});
 }
 

@@ -15,6 +15,7 @@ add_library(pto_core
   world/hypothesis_space.cc
   world/scene.cc
   world/scene_validator.cc
+  world/start_knowledge.cc
   robot/arm_model.cc
   robot/camera_ik.cc
   robot/configuration_space.cc
@@ -38,6 +39,7 @@ add_library(pto_core
   planning/planner.cc
   planning/problem.cc
   planning/roadmap.cc
+  planning/roadmap_snapshot.cc
   planning/sampler.cc
   planning/shortcutter.cc
   planning/stop_rule.cc
@@ -107,6 +109,8 @@ if(PTO_BUILD_TESTS)
       planning/arm_planning_test.cc
       planning/belief_solver_test.cc
       planning/planner_test.cc
+      planning/replan_test.cc
+      planning/roadmap_snapshot_test.cc
       planning/sampler_test.cc
       planning/stop_rule_test.cc
       testing/tree_checker_test.cc

@@ -28,6 +28,7 @@ add_library(pto_io
   path_tree_conversion.cc
   scene_conversion.cc
   scene_file.cc
+  start_knowledge_conversion.cc
 )
 add_library(pto::io ALIAS pto_io)
 target_link_libraries(pto_io
@@ -46,5 +47,6 @@ if(PTO_BUILD_TESTS)
       read_file_test.cc
       scene_conversion_test.cc
       scene_file_test.cc
+      start_knowledge_conversion_test.cc
     LIBS pto::io pto::io_files)
 endif()

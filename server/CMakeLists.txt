@@ -10,6 +10,7 @@ add_library(pto_server
   metrics.cc
   plan_request.cc
   request_limits.cc
+  roadmap_cache.cc
   planner_service.cc
   pto_server.cc
   scene_index.cc
@@ -37,6 +38,7 @@ if(PTO_BUILD_TESTS)
       file_scene_registry_test.cc
       job_manager_test.cc
       metrics_test.cc
+      roadmap_cache_test.cc
       scene_service_test.cc
       server_options_test.cc
     LIBS pto::server httplib::httplib)
@@ -44,5 +46,5 @@ if(PTO_BUILD_TESTS)
   pto_add_test(NAME pto_service_test LABEL integration TIMEOUT 300
     SOURCES
       planner_service_test.cc
-    LIBS pto::server)
+    LIBS pto::server pto::core_testing)
 endif()

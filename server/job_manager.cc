@@ -69,7 +69,10 @@ std::string number(double v) {
 }  // namespace
 
 Job::Job(std::string id, JobMetadata meta, std::shared_ptr<const core::Problem> problem)
-    : id_(std::move(id)), problem_(std::move(problem)), deadline_(meta.deadline) {
+    : id_(std::move(id)),
+      problem_(std::move(problem)),
+      deadline_(meta.deadline),
+      roadmap_key_(meta.roadmap_key) {
   snapshot_.id = id_;
   snapshot_.meta = std::move(meta);
   snapshot_.submitted = std::chrono::system_clock::now();
@@ -461,10 +464,13 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
       last_progress = now;
       job->update([&](JobSnapshot& s) { s.progress = stats; });
     });
+    startFromCache(*job, planner);
     core::PlanResult result =
         planner.solve(ompl::base::PlannerTerminationCondition([&] { return job->cancelRequested(); }));
     const bool cancelled = result.termination == core::Termination::kCancelled;
     result.tree.reset();  // the snapshot keeps it as `best`
+    // Before the final: a client that sees the job end and plans again finds its roadmap.
+    offerToCache(*job, planner);
     job->update([&](JobSnapshot& s) {
       s.progress = result.stats;
       s.state = cancelled ? JobState::kCancelled : JobState::kDone;
@@ -478,6 +484,24 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
       s.finished = std::chrono::system_clock::now();
     });
   }
+}
+
+void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
+  const std::string& key = job.roadmap_key_;
+  if (options_.roadmap_cache == nullptr || key.empty()) return;
+  const auto snapshot = options_.roadmap_cache->find(key);
+  if (snapshot == nullptr) return;
+  planner.startFrom(*snapshot);
+  core::log::info("event=roadmap_cache_hit job=" + job.id() +
+                  " vertices=" + std::to_string(snapshot->vertices.size()));
+}
+
+void JobManager::offerToCache(const Job& job, const core::Planner& planner) const {
+  const std::string& key = job.roadmap_key_;
+  if (options_.roadmap_cache == nullptr || key.empty()) return;
+  const auto vertices = static_cast<std::size_t>(planner.roadmap().vertexCount());
+  if (!options_.roadmap_cache->wants(key, vertices)) return;
+  options_.roadmap_cache->offer(key, planner.roadmapSnapshot());
 }
 
 }  // namespace pto::server

@@ -17,6 +17,7 @@
 #include "pto/core/planning/path_tree.h"
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
+#include "pto/server/roadmap_cache.h"
 
 namespace pto::server {
 
@@ -37,6 +38,9 @@ struct JobMetadata {
   /// The deadline of the Plan call that owns the job, if any: the worker fits the time budget to
   /// it when the job starts, and a job still queued when it comes too close ends TIMED_OUT.
   std::optional<std::chrono::system_clock::time_point> deadline;
+  /// The job's key in the roadmap cache (RoadmapCache): empty for a cold job (an inline scene,
+  /// or planner option roadmap_cache OFF).
+  std::string roadmap_key;
 };
 
 /// How long the final message may take to reach the client, at most: a job running to a call's
@@ -123,6 +127,7 @@ class Job {
   const std::string id_;
   const std::shared_ptr<const core::Problem> problem_;
   const std::optional<std::chrono::system_clock::time_point> deadline_;
+  const std::string roadmap_key_;  ///< JobMetadata::roadmap_key
   std::atomic<bool> cancel_{false};
   mutable std::mutex mutex_;
   mutable std::condition_variable changed_;
@@ -149,6 +154,9 @@ class JobManager {
     /// Called once per job as it reaches a final state, on the thread that finished it (a worker,
     /// or the canceller of a queued job). Must not block; for metrics.
     std::function<void(const JobSnapshot&)> on_finished;
+    /// Jobs with a roadmap_key start from the roadmap cached under it and offer theirs back when
+    /// they end; null: every job is cold.
+    std::shared_ptr<RoadmapCache> roadmap_cache;
   };
 
   explicit JobManager(Options options);
@@ -195,6 +203,10 @@ class JobManager {
   static void timeOut(Job& job, const std::string& why);
   /// The planner's time budget for a job starting now; false when its deadline leaves too little.
   static bool fitToDeadline(Job& job, core::Planner& planner);
+  /// The roadmap cache's entry for the job, if it has one: the planner starts from it.
+  void startFromCache(const Job& job, core::Planner& planner) const;
+  /// Offers the planner's roadmap to the cache when it is larger than the entry there.
+  void offerToCache(const Job& job, const core::Planner& planner) const;
 
   const Options options_;
   mutable std::mutex mutex_;

@@ -122,6 +122,31 @@ std::map<std::string, std::uint64_t> withZeros(std::map<std::string, std::uint64
   return counts;
 }
 
+void addRoadmapCache(Exposition& out, const RoadmapCache::Stats& s) {
+  struct Family {
+    const char* name;
+    const char* type;
+    const char* help;
+    std::uint64_t value;
+  };
+  const Family families[] = {
+      {"pto_roadmap_cache_hits_total", "counter",
+       "Jobs that started from a cached roadmap of their scene version.", s.hits},
+      {"pto_roadmap_cache_misses_total", "counter",
+       "Jobs with a cache key that found no cached roadmap.", s.misses},
+      {"pto_roadmap_cache_vertices_reused_total", "counter",
+       "Roadmap vertices jobs started from instead of sampling and checking them.",
+       s.vertices_reused},
+      {"pto_roadmap_cache_evictions_total", "counter",
+       "Cached roadmaps dropped for --roadmap-cache-mb.", s.evictions},
+      {"pto_roadmap_cache_bytes", "gauge", "Approximate memory of the cached roadmaps.",
+       static_cast<std::uint64_t>(s.bytes)},
+      {"pto_roadmap_cache_entries", "gauge", "Cached roadmaps (scene versions).",
+       static_cast<std::uint64_t>(s.entries)},
+  };
+  for (const Family& f : families) out.family(f.name, f.type, f.help).sample(f.value);
+}
+
 // Like httplib's default, but without SO_REUSEPORT: with it, a second server could bind a port
 // that one already listens on, and the two would silently share the scrapes.
 void exclusiveSocketOptions(int socket) {
@@ -211,6 +236,7 @@ std::string Metrics::renderPrometheus() const {
       .sample(web_refused_.load(std::memory_order_relaxed));
   out.family("pto_scenes_stored", "gauge", "Scenes in the scene registry.")
       .sample(gauges.scenes_stored);
+  addRoadmapCache(out, gauges.roadmap_cache);
   out.family("pto_rpcs_total", "counter", "Finished RPCs, by method and status code.");
   for (const auto& [key, count] : rpcs) {
     out.sample(Labels{{"method", key.first}, {"code", statusCodeName(key.second)}}, count);

@@ -17,6 +17,8 @@
 #include <string>
 #include <utility>
 
+#include "pto/server/roadmap_cache.h"
+
 namespace pto::server {
 
 /// The gauges, sampled at scrape time.
@@ -26,6 +28,7 @@ struct MetricsGauges {
   std::map<std::string, std::uint64_t> jobs_by_state;
   std::uint64_t scenes_stored = 0;
   double samples_per_second = 0.0;  ///< summed over the running jobs
+  RoadmapCache::Stats roadmap_cache;  ///< all zero without a cache
 };
 
 /// The service's counters. Thread safe: the unlabelled counters are atomics, the labelled ones

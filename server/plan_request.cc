@@ -12,7 +12,10 @@
 #include <google/protobuf/message.h>
 
 #include "pto/core/base/errors.h"
+#include "pto/core/base/field_path.h"
+#include "pto/core/base/limits.h"
 #include "pto/io/scene_conversion.h"
+#include "pto/io/start_knowledge_conversion.h"
 #include "pto/core/world/scene_validator.h"
 #include "pto/server/request_limits.h"
 #include "pto/server/status_mapping.h"
@@ -211,6 +214,35 @@ bool capAt(std::uint64_t limit, std::uint64_t& value) {
   return true;
 }
 
+void checkCount(const std::string& field, std::size_t count, std::size_t max, const char* limit) {
+  if (count <= max) return;
+  throw core::InvalidInputError(field, "at most " + std::to_string(max) + " entries " +
+                                           core::limits::named(limit) + ", got " +
+                                           std::to_string(count));
+}
+
+// The re-planning overrides' sizes: as many names as a scene can have hypotheses, as many known
+// states as it can have objects, every string a name.
+void checkKnowledgeSizes(const pto::v1::PlanOverrides& o) {
+  using core::limits::kMaxNameLength;
+  const std::size_t max_hypotheses = core::limits::kMaxGeneratedHypotheses;
+  checkCount("overrides.possible_hypotheses", static_cast<std::size_t>(o.possible_hypotheses_size()),
+             max_hypotheses, "max_generated_hypotheses");
+  for (int i = 0; i < o.possible_hypotheses_size(); ++i) {
+    checkLength(core::fieldItem("overrides.possible_hypotheses", static_cast<std::size_t>(i)),
+                o.possible_hypotheses(i), kMaxNameLength);
+  }
+  checkCount("overrides.priors", o.priors().size(), max_hypotheses, "max_generated_hypotheses");
+  for (const auto& [name, prior] : o.priors()) checkLength("overrides.priors", name, kMaxNameLength);
+  checkCount("overrides.known_states", static_cast<std::size_t>(o.known_states_size()),
+             core::limits::kMaxObjects, "max_objects");
+  for (int i = 0; i < o.known_states_size(); ++i) {
+    const std::string item = core::fieldItem("overrides.known_states", static_cast<std::size_t>(i));
+    checkLength(item + ".object", o.known_states(i).object(), kMaxNameLength);
+    checkLength(item + ".state", o.known_states(i).state(), kMaxNameLength);
+  }
+}
+
 // The request's own strings: label and parameters, within their limits.
 void checkRequestStrings(const pto::v1::PlanRequest& request) {
   checkLength("label", request.label(), limits::kMaxLabelLength);
@@ -223,6 +255,8 @@ void checkRequestStrings(const pto::v1::PlanRequest& request) {
     checkLength("parameters", key, limits::kMaxParameterKeyLength);
     checkLength("parameters." + key, value, limits::kMaxParameterValueLength);
   }
+  checkLength("from_job.job_id", request.from_job().job_id(), limits::kMaxJobIdLength);
+  checkKnowledgeSizes(request.overrides());
 }
 
 // The scene the request names, with what the job records of it; `prefix` goes before the
@@ -257,8 +291,79 @@ grpc::Status loadStoredScene(const pto::v1::SceneRef& ref, const SceneRegistry& 
   return grpc::Status::OK;
 }
 
+// What from_job contributes: the job's stored scene (empty id for an inline one), the node's
+// configuration and belief, and the job's priors of that belief's hypotheses.
+struct JobNodeSource {
+  pto::v1::SceneRef scene;
+  core::Configuration configuration;
+  std::vector<std::string> belief;
+  std::vector<std::pair<std::string, double>> priors;
+};
+
+grpc::Status loadJobNode(const pto::v1::JobNode& ref, const JobManager* jobs, JobNodeSource& out) {
+  using grpc::StatusCode;
+  if (jobs == nullptr) return {StatusCode::INVALID_ARGUMENT, "from_job: not served here"};
+  if (ref.job_id().empty()) return {StatusCode::INVALID_ARGUMENT, "from_job.job_id: is required"};
+  const std::shared_ptr<Job> job = jobs->find(ref.job_id());
+  const std::string name = "job '" + clipped(ref.job_id()) + "'";
+  if (job == nullptr) {
+    return {StatusCode::NOT_FOUND,
+            "from_job.job_id: no " + name + " (finished jobs are kept for a while)"};
+  }
+  const JobSnapshot snapshot = job->snapshot();
+  if (!isFinal(snapshot.state)) {
+    return {StatusCode::FAILED_PRECONDITION, "from_job.job_id: " + name + " has not finished (" +
+                                                 toString(snapshot.state) + ")"};
+  }
+  if (snapshot.best == nullptr) {
+    return {StatusCode::FAILED_PRECONDITION,
+            "from_job.job_id: " + name +
+                (snapshot.tree_dropped ? "'s tree was dropped from the job history (--job-history-mb)"
+                                       : " has no tree")};
+  }
+  const core::PathTree& tree = *snapshot.best;
+  const int nodes = static_cast<int>(tree.nodes.size());
+  if (ref.node() < 0 || ref.node() >= nodes) {
+    return {StatusCode::INVALID_ARGUMENT, "from_job.node: must be in [0, " + std::to_string(nodes) +
+                                              ") for " + name + "'s tree, got " +
+                                              std::to_string(ref.node())};
+  }
+  const core::PathTreeNode& node = tree.nodes[static_cast<std::size_t>(ref.node())];
+  out.scene.set_scene_id(snapshot.meta.scene_id);
+  out.scene.set_version(snapshot.meta.scene_version);
+  out.configuration = node.configuration;
+  for (int h : node.belief) {
+    out.belief.push_back(tree.hypothesis_names[static_cast<std::size_t>(h)]);
+    out.priors.emplace_back(out.belief.back(), tree.priors[static_cast<std::size_t>(h)]);
+  }
+  std::sort(out.priors.begin(), out.priors.end());
+  return grpc::Status::OK;
+}
+
+// The problem's knowledge: the overrides', with from_job's node where they leave it unset.
+core::StartKnowledge knowledgeOf(const pto::v1::PlanRequest& request, const JobNodeSource* node) {
+  core::StartKnowledge k = io::startKnowledgeFromProto(request.overrides());
+  if (k.start) k.start_field = "overrides.start";
+  if (node == nullptr) return k;
+  if (!k.start) {
+    k.start = node->configuration;
+    k.start_field = "from_job.node's configuration";
+  }
+  if (k.possible_hypotheses.empty()) k.possible_hypotheses = node->belief;
+  if (k.priors.empty()) k.priors = node->priors;
+  return k;
+}
+
 grpc::Status loadScene(const pto::v1::PlanRequest& request, const SceneRegistry& registry,
-                       SourceScene& out) {
+                       const JobNodeSource* node, SourceScene& out) {
+  if (node != nullptr && request.scene_source_case() == pto::v1::PlanRequest::SCENE_SOURCE_NOT_SET) {
+    if (node->scene.scene_id().empty()) {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              "scene_source: the job of from_job planned an inline scene; send it again "
+              "(inline_scene) to re-plan from its tree"};
+    }
+    return loadStoredScene(node->scene, registry, out);
+  }
   switch (request.scene_source_case()) {
     case pto::v1::PlanRequest::kStored:
       return loadStoredScene(request.stored(), registry, out);
@@ -274,6 +379,34 @@ grpc::Status loadScene(const pto::v1::PlanRequest& request, const SceneRegistry&
           "is required"};
 }
 
+bool startsWith(const std::string& text, std::string_view prefix) {
+  return text.compare(0, prefix.size(), prefix) == 0;
+}
+
+// A re-planning field of core's (StartKnowledge: "start...", "possible_hypotheses...",
+// "priors[...]", "known_states...") as the request names it: where the request set it
+// (overrides.<field>), else from_job.node, which supplied it. None for the scene's own start.
+std::optional<std::string> knowledgeField(const std::string& field,
+                                          const pto::v1::PlanRequest& request) {
+  const pto::v1::PlanOverrides& o = request.overrides();
+  const bool start = field == "start" || startsWith(field, "start[");
+  bool overridden = false;
+  if (start) {
+    overridden = o.has_start();
+  } else if (startsWith(field, "possible_hypotheses")) {
+    overridden = o.possible_hypotheses_size() > 0;
+  } else if (startsWith(field, "priors[")) {
+    overridden = o.priors_size() > 0;
+  } else if (startsWith(field, "known_states")) {
+    overridden = true;
+  } else {
+    return std::nullopt;
+  }
+  if (overridden) return "overrides." + field;
+  if (request.has_from_job()) return "from_job.node (its " + field + ")";
+  return std::nullopt;
+}
+
 // A scene validation error as the request's field: a planner option the request set is named
 // where the request set it (overrides.<option>, else parameters.<option>), anything else in the
 // scene. A stored scene that no longer validates is FAILED_PRECONDITION.
@@ -282,6 +415,9 @@ grpc::Status sceneErrorStatus(const core::InvalidInputError& e, const pto::v1::P
   using grpc::StatusCode;
   const std::string& field = e.field();
   const std::string message = std::string(e.what()).substr(field.size());  // ": ..."
+  if (const auto named = knowledgeField(field, request)) {
+    return {StatusCode::INVALID_ARGUMENT, *named + message};
+  }
   if (field.rfind(kPlannerPrefix, 0) == 0) {
     const std::string option = field.substr(kPlannerPrefix.size());
     const std::string name = head(option);
@@ -296,6 +432,28 @@ grpc::Status sceneErrorStatus(const core::InvalidInputError& e, const pto::v1::P
   if (request.has_stored()) return {StatusCode::FAILED_PRECONDITION, prefix + e.what()};
   return {StatusCode::INVALID_ARGUMENT,
           field.empty() ? "inline_scene" + message : prefix + e.what()};
+}
+
+// The roadmap cache key of a job on a stored scene (RoadmapCache): the scene id and version and
+// every planner option the roadmap's vertices, edges, masks and partitions depend on (connection
+// rule, gamma, radius cap, collision resolution and checker, safety margin, cost weights,
+// observation model); not those that only say how long to plan or where to sample. Empty (a cold
+// job) for an inline scene or roadmap_cache OFF.
+std::string roadmapKey(const SourceScene& source) {
+  if (source.meta.scene_id.empty()) return {};
+  pto::v1::PlannerOptions o = source.scene.planner();
+  if (o.roadmap_cache() == pto::v1::PlannerOptions::OFF) return {};
+  o.clear_time_budget();
+  o.clear_max_iterations();
+  o.clear_seed();
+  o.clear_sampler();
+  o.clear_max_vertices();
+  o.clear_max_memory_mb();
+  o.clear_shortcut_rounds();
+  o.clear_stop_at_first_complete();
+  o.clear_roadmap_cache();
+  return source.meta.scene_id + '\n' + std::to_string(source.meta.scene_version) + '\n' +
+         o.SerializeAsString();
 }
 
 // The server's per-job limits lower what the (validated) options ask; a deadline is fitted
@@ -342,17 +500,26 @@ void applyPlannerParameter(const std::string& key, const std::string& value,
 grpc::Status resolvePlanRequest(const pto::v1::PlanRequest& request,
                                 const SceneRegistry& registry, const JobLimits& limits,
                                 std::optional<std::chrono::system_clock::time_point> deadline,
-                                ResolvedPlan& out) {
+                                ResolvedPlan& out, const JobManager* jobs) {
   if (deadline && plannableSeconds(*deadline) <= 0.0) {
     return {grpc::StatusCode::DEADLINE_EXCEEDED, "the call's deadline leaves no time to plan"};
   }
+  grpc::Status status = grpc::Status::OK;
+  try {
+    checkRequestStrings(request);
+  } catch (const core::InvalidInputError& e) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
+  }
+  JobNodeSource node;
+  const JobNodeSource* from_job = request.has_from_job() ? &node : nullptr;
+  if (from_job != nullptr) status = loadJobNode(request.from_job(), jobs, node);
+  if (!status.ok()) return status;
   SourceScene source;
-  grpc::Status status = loadScene(request, registry, source);
+  status = loadScene(request, registry, from_job, source);
   if (!status.ok()) return status;
   source.meta.label = request.label();
   source.meta.deadline = deadline;
   try {
-    checkRequestStrings(request);
     // Sorted keys: with several bad parameters, the error names the same one every time.
     std::vector<std::pair<std::string, std::string>> parameters(request.parameters().begin(),
                                                                 request.parameters().end());
@@ -369,10 +536,11 @@ grpc::Status resolvePlanRequest(const pto::v1::PlanRequest& request,
     core::Scene scene = io::sceneFromProto(source.scene);
     core::validateScene(scene);
     applyServerLimits(limits, scene.planner, source.meta);
-    out.problem = core::Problem::create(std::move(scene));
+    out.problem = core::Problem::create(std::move(scene), knowledgeOf(request, from_job));
   } catch (const core::InvalidInputError& e) {
     return sceneErrorStatus(e, request, source.prefix);
   }
+  source.meta.roadmap_key = roadmapKey(source);
   out.meta = std::move(source.meta);
   return grpc::Status::OK;
 }

@@ -20,6 +20,12 @@
 //
 // Every error names the request field at fault: "stored.scene_id", "inline_scene.robot.bounds.x_min",
 // "overrides.time_budget", "parameters.gamma_factor", "parameters.foo" (unknown option).
+//
+// Re-planning (docs/service.md, "Re-planning"): overrides.start / possible_hypotheses / priors /
+// known_states become the problem's core::StartKnowledge (io/start_knowledge_conversion.h);
+// from_job fills the first three from a node of a finished job's tree where the request leaves
+// them unset (errors then name "from_job.node"), and supplies the job's stored scene and version
+// when the request has no scene_source.
 
 #include <chrono>
 #include <cstdint>
@@ -50,9 +56,11 @@ struct ResolvedPlan {
 
 /// OK and `out` filled, or INVALID_ARGUMENT / NOT_FOUND naming the field. Never throws for bad
 /// input. `deadline` is the call's deadline, if it has one.
+/// `jobs` answers from_job (null: from_job is INVALID_ARGUMENT, not served here).
 [[nodiscard]] grpc::Status resolvePlanRequest(
     const pto::v1::PlanRequest& request, const SceneRegistry& registry, const JobLimits& limits,
-    std::optional<std::chrono::system_clock::time_point> deadline, ResolvedPlan& out);
+    std::optional<std::chrono::system_clock::time_point> deadline, ResolvedPlan& out,
+    const JobManager* jobs = nullptr);
 
 /// Sets one planner option of `options` from text, by its field path (see above). Throws
 /// core::InvalidInputError with the field "parameters.<key>".

@@ -78,8 +78,9 @@ grpc::Status PlannerServiceImpl::submit(
     const pto::v1::PlanRequest& request,
     std::optional<std::chrono::system_clock::time_point> deadline, std::shared_ptr<Job>& job) {
   ResolvedPlan plan;
-  grpc::Status status = guarded(
-      [&] { return resolvePlanRequest(request, registry_, options_.limits, deadline, plan); });
+  grpc::Status status = guarded([&] {
+    return resolvePlanRequest(request, registry_, options_.limits, deadline, plan, &jobs_);
+  });
   if (!status.ok()) return status;
   job = jobs_.submit(plan.problem, std::move(plan.meta));
   if (job == nullptr) {

@@ -13,6 +13,7 @@
 #include <functional>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <set>
 #include <memory>
 #include <sstream>
@@ -28,6 +29,8 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "pto/core/base/check.h"
 #include "pto/core/planning/planner.h"
+#include "pto/core/testing/tree_checker.h"
+#include "pto/io/path_tree_conversion.h"
 #include "pto/io/scene_conversion.h"
 #include "pto/io/scene_proto_file.h"
 #include "pto/server/in_memory_scene_registry.h"
@@ -1352,6 +1355,245 @@ TEST(PlannerService, SubmitPlanWithARequestIdIsIdempotent) {
   const grpc::Status status = f.submit(request, other);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(status.error_message(), "request_id: must be at most 64 bytes, got 65");
+}
+
+// ----- Re-planning (overrides.start / possible_hypotheses / priors / known_states, from_job) -----
+
+// Stores `scene` under "doors"; the new version.
+std::int64_t putDoors(Fixture& f, const pto::v1::Scene& scene) {
+  grpc::ClientContext context;
+  Fixture::deadline(context);
+  pto::v1::PutSceneRequest put;
+  put.set_scene_id("doors");
+  *put.mutable_scene() = scene;
+  pto::v1::SceneInfo info;
+  PTO_DEMAND(f.scenes().PutScene(&context, put, &info).ok());
+  return info.version();
+}
+
+// Stores doors as "doors" and runs a 1500-iteration job on it to the end; the finished job.
+pto::v1::Job finishedDoorsJob(Fixture& f) {
+  (void)putDoors(f, doors());
+  pto::v1::PlanRequest request;
+  request.mutable_stored()->set_scene_id("doors");
+  request.mutable_overrides()->set_max_iterations(1500);
+  pto::v1::Job submitted;
+  PTO_DEMAND(f.submit(request, submitted).ok());
+  return f.waitState(submitted.job_id(), pto::v1::JOB_STATE_DONE);
+}
+
+// Submits `request` and waits for the job to finish (done or failed).
+pto::v1::Job runToEnd(Fixture& f, const pto::v1::PlanRequest& request) {
+  pto::v1::Job submitted;
+  const grpc::Status status = f.submit(request, submitted);
+  PTO_DEMAND(status.ok());
+  pto::v1::Job job = f.get(submitted.job_id());
+  for (int i = 0; i < 2000 && job.state() != pto::v1::JOB_STATE_DONE &&
+                  job.state() != pto::v1::JOB_STATE_FAILED; ++i) {
+    std::this_thread::sleep_for(milliseconds(10));
+    job = f.get(submitted.job_id());
+  }
+  return job;
+}
+
+TEST(PlannerService, ReplansFromAJobsObservationWithTheOutcomeItSaw) {
+  Fixture f;
+  const pto::v1::Job first = finishedDoorsJob(f);
+  ASSERT_EQ(first.final().status(), pto::v1::PLAN_STATUS_COMPLETE);
+  const pto::v1::PathTree& tree = first.final().tree();
+  // The task layer "executes" to the first observation and sees its first child's outcome.
+  int look = -1;
+  for (int n = 0; n < tree.nodes_size() && look < 0; ++n) {
+    if (tree.nodes(n).kind() == pto::v1::PathTreeNode::OBSERVATION) look = n;
+  }
+  ASSERT_GE(look, 0);
+  const pto::v1::PathTreeNode& seen = tree.nodes(tree.nodes(look).children(0));
+  pto::v1::PlanRequest request;
+  request.mutable_from_job()->set_job_id(first.job_id());
+  request.mutable_from_job()->set_node(look);
+  request.mutable_overrides()->set_max_iterations(1500);
+  for (const auto& o : seen.outcome()) *request.mutable_overrides()->add_known_states() = o;
+  const pto::v1::Job again = runToEnd(f, request);
+  ASSERT_EQ(again.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << again.final().message();
+  EXPECT_EQ(again.scene().scene_id(), "doors");  // the job's own stored scene and version
+  EXPECT_EQ(again.scene().version(), first.scene().version());
+  const pto::v1::PathTree& replanned = again.final().tree();
+  const pto::v1::PathTreeNode& root = replanned.nodes(0);
+  for (int k = 0; k < root.configuration().values_size(); ++k) {
+    EXPECT_EQ(root.configuration().values(k), tree.nodes(look).configuration().values(k));
+  }
+  ASSERT_EQ(root.belief_size(), seen.belief_size());
+  for (int k = 0; k < root.belief_size(); ++k) EXPECT_EQ(root.belief(k), seen.belief(k));
+  EXPECT_EQ(replanned.trajectories_size(), seen.belief_size());
+  EXPECT_EQ(replanned.priors_size(), 8);  // every hypothesis, 0 for the ruled-out ones
+  double possible_mass = 0.0;
+  for (int h : root.belief()) possible_mass += replanned.priors(h);
+  EXPECT_NEAR(possible_mass, 1.0, 1e-9);
+  EXPECT_EQ(again.best().hypothesis_costs_size(), seen.belief_size());
+}
+
+TEST(PlannerService, ReplanOverridesPlanFromTheGivenStartAndHypotheses) {
+  Fixture f;
+  pto::v1::PlanRequest request = doorsRequest(60.0, 1000);
+  pto::v1::PlanOverrides& o = *request.mutable_overrides();
+  o.mutable_start()->add_values(3.32);
+  o.mutable_start()->add_values(3.0);
+  o.mutable_start()->add_values(0.0);
+  o.add_possible_hypotheses("door_a=open,door_b=open,door_c=open");
+  o.add_possible_hypotheses("door_a=closed,door_b=open,door_c=open");
+  (*o.mutable_priors())["door_a=closed,door_b=open,door_c=open"] = 3.0;
+  const pto::v1::Job job = runToEnd(f, request);
+  ASSERT_EQ(job.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << job.final().message();
+  const pto::v1::PathTree& tree = job.final().tree();
+  EXPECT_EQ(tree.nodes(0).configuration().values(1), 3.0);
+  EXPECT_EQ(tree.trajectories_size(), 2);
+  int closed = -1;
+  for (int h = 0; h < tree.hypothesis_names_size(); ++h) {
+    if (tree.hypothesis_names(h) == "door_a=closed,door_b=open,door_c=open") closed = h;
+  }
+  ASSERT_GE(closed, 0);
+  EXPECT_NEAR(tree.priors(closed), 3.0 / 3.125, 1e-12);  // 3 against the scene's 1/8, renormalised
+}
+
+TEST(PlannerService, ReplanErrorsNameTheField) {
+  Fixture f;
+  const pto::v1::Job first = finishedDoorsJob(f);
+  auto error = [&](const pto::v1::PlanRequest& request) {
+    pto::v1::Job job;
+    const grpc::Status status = f.submit(request, job);
+    return std::to_string(status.error_code()) + " " + status.error_message();
+  };
+  pto::v1::PlanRequest from;
+  from.mutable_from_job()->set_job_id(first.job_id());
+  from.mutable_from_job()->set_node(first.final().tree().nodes_size());
+  EXPECT_EQ(error(from), "3 from_job.node: must be in [0, " +
+                             std::to_string(first.final().tree().nodes_size()) + ") for job '" +
+                             first.job_id() + "''s tree, got " +
+                             std::to_string(first.final().tree().nodes_size()));
+  from.mutable_from_job()->set_job_id("no-such-job");
+  EXPECT_EQ(error(from).rfind("5 from_job.job_id: no job 'no-such-job'", 0), 0u) << error(from);
+  from.mutable_from_job()->set_job_id(std::string(65, 'j'));
+  EXPECT_EQ(error(from), "3 from_job.job_id: must be at most 64 bytes, got 65");
+
+  pto::v1::PlanRequest r = doorsRequest(1.0, 10);
+  r.mutable_overrides()->add_possible_hypotheses("door_a=ajar,door_b=open,door_c=open");
+  EXPECT_EQ(error(r), "3 overrides.possible_hypotheses[0]: unknown hypothesis "
+                      "'door_a=ajar,door_b=open,door_c=open'");
+  r = doorsRequest(1.0, 10);
+  r.mutable_overrides()->add_possible_hypotheses(std::string(129, 'h'));
+  EXPECT_EQ(error(r), "3 overrides.possible_hypotheses[0]: must be at most 128 bytes, got 129");
+  r = doorsRequest(1.0, 10);
+  for (int i = 0; i < 65; ++i) {
+    auto* k = r.mutable_overrides()->add_known_states();
+    k->set_object("door_a");
+    k->set_state("open");
+  }
+  EXPECT_EQ(error(r), "3 overrides.known_states: at most 64 entries (limit max_objects), got 65");
+  r = doorsRequest(1.0, 10);
+  auto* k = r.mutable_overrides()->add_known_states();
+  k->set_object("door_z");
+  k->set_state("open");
+  EXPECT_EQ(error(r), "3 overrides.known_states[0].object: unknown object 'door_z'");
+  r = doorsRequest(1.0, 10);
+  (*r.mutable_overrides()->mutable_priors())[std::string(200, 'p')] = 1.0;
+  EXPECT_EQ(error(r), "3 overrides.priors: must be at most 128 bytes, got 200");
+  r = doorsRequest(1.0, 10);
+  (*r.mutable_overrides()->mutable_priors())["door_a=open,door_b=open,door_c=open"] = 0.0;
+  EXPECT_EQ(error(r).rfind("3 overrides.priors[door_a=open,door_b=open,door_c=open]: must be a "
+                           "finite number > 0", 0), 0u) << error(r);
+  r = doorsRequest(1.0, 10);
+  for (double v : {9.0, 0.0, 0.0}) r.mutable_overrides()->mutable_start()->add_values(v);
+  EXPECT_EQ(error(r), "3 overrides.start[0]: x 9 is outside robot.bounds [-4, 4]");
+}
+
+TEST(PlannerService, AReplanStartInCollisionFailsTheJobNamingTheField) {
+  Fixture f;
+  pto::v1::PlanRequest r = doorsRequest(5.0, 100);
+  // On the room's north wall: in collision in every hypothesis of doors.
+  for (double v : {2.1, 1.5, 0.0}) r.mutable_overrides()->mutable_start()->add_values(v);
+  const pto::v1::Job job = runToEnd(f, r);
+  EXPECT_EQ(job.final().status(), pto::v1::PLAN_STATUS_FAILED);
+  EXPECT_EQ(job.final().message().rfind("overrides.start is in collision in 8 of the 8 possible "
+                                        "hypotheses", 0), 0u) << job.final().message();
+}
+
+// ----- The roadmap cache ----------------------------------------------------------------------------
+
+// A job on stored doors of `iterations` samples, with `parameters`; the finished job.
+pto::v1::Job storedDoorsJob(Fixture& f, std::int64_t version, std::uint64_t iterations,
+                            const std::map<std::string, std::string>& parameters = {}) {
+  pto::v1::PlanRequest request;
+  request.mutable_stored()->set_scene_id("doors");
+  request.mutable_stored()->set_version(version);
+  request.mutable_overrides()->set_max_iterations(iterations);
+  for (const auto& [key, value] : parameters) (*request.mutable_parameters())[key] = value;
+  return runToEnd(f, request);
+}
+
+void expectTreeValid(const pto::v1::PathTree& tree) {
+  const auto problem = core::Problem::create(io::sceneFromProto(doors()));
+  for (const auto& p : core::TreeChecker(problem).check(io::pathTreeFromProto(tree))) {
+    ADD_FAILURE() << p;
+  }
+}
+
+TEST(PlannerService, JobsOnAStoredSceneVersionStartFromItsCachedRoadmap) {
+  Fixture f;
+  const pto::v1::Job first = finishedDoorsJob(f);  // version 1, 1500 samples
+  const std::uint64_t built = first.final().progress().vertices();
+  ASSERT_GT(built, 100u);
+  // A 10-sample job has the first one's roadmap and at most 10 samples, the start and its views
+  // more.
+  const pto::v1::Job warm = storedDoorsJob(f, 1, 10);
+  EXPECT_GE(warm.final().progress().vertices(), built + 1);
+  EXPECT_LE(warm.final().progress().vertices(), built + 14);
+  EXPECT_EQ(warm.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << warm.final().message();
+  expectTreeValid(warm.final().tree());
+  // roadmap_cache off: cold, reproducible.
+  const pto::v1::Job cold = storedDoorsJob(f, 1, 10, {{"roadmap_cache", "off"}});
+  EXPECT_LE(cold.final().progress().vertices(), 14u);
+  // Other roadmap options (a different collision resolution): another key, cold.
+  const pto::v1::Job other = storedDoorsJob(f, 1, 10, {{"collision_resolution", "0.02"}});
+  EXPECT_LE(other.final().progress().vertices(), 14u);
+}
+
+TEST(PlannerService, ANewSceneVersionNeverStartsFromTheOldVersionsRoadmap) {
+  Fixture f;
+  const pto::v1::Job first = finishedDoorsJob(f);  // version 1
+  pto::v1::Scene moved = doors();
+  moved.mutable_obstacles(0)->mutable_pose()->mutable_position()->set_x(2.0);
+  ASSERT_EQ(putDoors(f, moved), 2);
+  const pto::v1::Job on_v2 = storedDoorsJob(f, 0, 10);  // the latest: version 2
+  EXPECT_EQ(on_v2.scene().version(), 2);
+  EXPECT_LE(on_v2.final().progress().vertices(), 14u);
+  // Version 1's entry is still there for version 1.
+  const pto::v1::Job on_v1 = storedDoorsJob(f, 1, 10);
+  EXPECT_GT(on_v1.final().progress().vertices(), first.final().progress().vertices());
+}
+
+TEST(PlannerService, TwoConcurrentJobsOnOneSceneBothExtendItsRoadmap) {
+  Fixture f;
+  const pto::v1::Job first = finishedDoorsJob(f);
+  const std::uint64_t built = first.final().progress().vertices();
+  pto::v1::PlanRequest request;
+  request.mutable_stored()->set_scene_id("doors");
+  request.mutable_overrides()->set_max_iterations(300);
+  pto::v1::Job a, b;
+  ASSERT_TRUE(f.submit(request, a).ok());
+  request.mutable_overrides()->set_seed(11);
+  ASSERT_TRUE(f.submit(request, b).ok());
+  a = f.waitState(a.job_id(), pto::v1::JOB_STATE_DONE);
+  b = f.waitState(b.job_id(), pto::v1::JOB_STATE_DONE);
+  for (const pto::v1::Job* job : {&a, &b}) {
+    ASSERT_EQ(job->final().status(), pto::v1::PLAN_STATUS_COMPLETE) << job->final().message();
+    EXPECT_GT(job->final().progress().vertices(), built);
+    expectTreeValid(job->final().tree());
+  }
+  // The larger of the two roadmaps stays: a next job starts from at least that.
+  const std::uint64_t larger =
+      std::max(a.final().progress().vertices(), b.final().progress().vertices());
+  const pto::v1::Job next = storedDoorsJob(f, 1, 10);
+  EXPECT_GT(next.final().progress().vertices(), larger);
 }
 
 }  // namespace

@@ -184,6 +184,10 @@ int PtoServer::startJobs(const ServerOptions& options) {
   jobs.max_queued = options.max_queued;
   jobs.max_finished = options.job_history;
   jobs.max_finished_tree_bytes = options.job_history_mb << 20;
+  if (options.roadmap_cache_mb > 0) {
+    roadmap_cache_ = std::make_shared<RoadmapCache>(options.roadmap_cache_mb << 20);
+    jobs.roadmap_cache = roadmap_cache_;
+  }
   Metrics* metrics = &metrics_;
   jobs.on_finished = [metrics](const JobSnapshot& snapshot) {
     metrics->jobFinished(toString(snapshot.state), snapshot.runSeconds(),
@@ -207,7 +211,8 @@ void PtoServer::makeServices(const ServerOptions& options, int workers) {
 void PtoServer::watchGauges() {
   JobManager* job_manager = jobs_.get();
   SceneRegistry* registry = registry_.get();
-  metrics_.setGaugeSource([job_manager, registry] {
+  std::shared_ptr<RoadmapCache> cache = roadmap_cache_;
+  metrics_.setGaugeSource([job_manager, registry, cache] {
     MetricsGauges g;
     for (const char* state : {"queued", "running", "done", "cancelled", "failed"}) {
       g.jobs_by_state[state] = 0;
@@ -220,6 +225,7 @@ void PtoServer::watchGauges() {
       }
     }
     g.scenes_stored = registry->size();
+    if (cache != nullptr) g.roadmap_cache = cache->stats();
     return g;
   });
 }

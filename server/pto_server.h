@@ -70,6 +70,7 @@ class PtoServer {
   std::unique_ptr<SceneRegistry> registry_;
   std::unique_ptr<BearerTokenAuthenticator> auth_;
   Metrics metrics_;
+  std::shared_ptr<RoadmapCache> roadmap_cache_;  ///< null with --roadmap-cache-mb 0
   std::unique_ptr<JobManager> jobs_;
   std::unique_ptr<SceneServiceImpl> scene_service_;
   std::unique_ptr<PlannerServiceImpl> planner_service_;

@@ -208,6 +208,10 @@ std::vector<Setting> settings() {
       integer("job-history", "finished jobs kept", &O::job_history, 1, kMaxJobHistory),
       integer("job-history-mb", "memory of the finished jobs' trees kept, MiB (0: no bound)",
               &O::job_history_mb, 0, kMaxJobMemoryMb),
+      integer("roadmap-cache-mb",
+              "memory of the roadmaps kept for later jobs on the same stored scene version, MiB "
+              "(0: no roadmap cache)",
+              &O::roadmap_cache_mb, 0, kMaxJobMemoryMb),
   };
 }
 

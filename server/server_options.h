@@ -59,6 +59,9 @@ struct ServerOptions {
   /// Memory of the best trees the job history keeps, MiB (0: no bound); past it the oldest
   /// finished jobs' trees are dropped first. --job-history-mb.
   std::size_t job_history_mb = 256;
+  /// Memory of the roadmaps kept for later jobs on the same stored scene version, MiB (0: no
+  /// roadmap cache). --roadmap-cache-mb.
+  std::size_t roadmap_cache_mb = 512;
 };
 
 /// What parseServerOptions found. exit_code >= 0 means: print `output` and exit with that code

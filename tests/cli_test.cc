@@ -175,6 +175,35 @@ TEST_F(CliTest, DetachThenWatchAndCancel) {
   EXPECT_NE(readFile(path("best.json")).find("\"nodes\""), std::string::npos);
 }
 
+TEST_F(CliTest, ReplanFromAConfigurationAndFromAJobsNode) {
+  ASSERT_EQ(pto({"scene", "put", kScenes + "doors.json", "--id", "replan"}).exit_code, 0);
+  const CommandResult first = pto({"plan", "--scene", "replan", "--time", "20s", "--set",
+                                   "max_iterations=1000", "--out", path("replan.json")});
+  ASSERT_EQ(first.exit_code, 0) << first.out << first.err;
+  const CommandResult jobs = pto({"job", "ls", "--state", "done"});
+  const auto at = jobs.out.find("job-");
+  ASSERT_NE(at, std::string::npos) << jobs.out;
+  const std::string id = jobs.out.substr(at, jobs.out.find_first_of(" \t", at) - at);
+  // From the root of that job's tree, knowing door_a is open.
+  const CommandResult from_job = pto({"plan", "--from-job", id, "--node", "0", "--known",
+                                      "door_a=open", "--set", "max_iterations=800", "--out",
+                                      path("replanned.json")});
+  ASSERT_EQ(from_job.exit_code, 0) << from_job.out << from_job.err;
+  EXPECT_NE(readFile(path("replanned.json")).find("\"trajectories\""), std::string::npos);
+  // From a configuration, with one hypothesis and a prior.
+  const CommandResult from_here = pto(
+      {"plan", "--scene", "replan", "--from", "3.32,3.0,0", "--hypotheses",
+       "door_a=open,door_b=open,door_c=open", "--prior",
+       "door_a=open,door_b=open,door_c=open=2", "--set", "max_iterations=500"});
+  EXPECT_EQ(from_here.exit_code, 0) << from_here.out << from_here.err;
+  // Errors: a bad --from is a usage error (2), an unknown hypothesis invalid input (4).
+  EXPECT_EQ(pto({"plan", "--scene", "replan", "--from", "1,x"}).exit_code, 2);
+  EXPECT_EQ(pto({"plan", "--from-job", id}).exit_code, 2);  // without --node
+  const CommandResult unknown = pto({"plan", "--scene", "replan", "--known", "door_q=open"});
+  EXPECT_EQ(unknown.exit_code, 4);
+  EXPECT_NE(unknown.err.find("overrides.known_states[0].object"), std::string::npos) << unknown.err;
+}
+
 TEST_F(CliTest, HealthAndExitCodes) {
   EXPECT_EQ(pto({"health"}).exit_code, 0);
   // Usage errors: 2.

@@ -62,7 +62,7 @@ void BeliefSolver::reset() {
 }
 
 bool BeliefSolver::solveExhaustive(int start_vertex) {
-  const int b0 = beliefId(hypotheses_.all());
+  const int b0 = beliefId(hypotheses_.possible());
   PTO_DEMAND(b0 == initialBelief());
   beliefs_[b0].entries.push_back(start_vertex);
 
@@ -104,7 +104,7 @@ bool BeliefSolver::solveBounded(int start_vertex) {
   ChildBounds().swap(bound_cache_);
   dirty_.clear();
   if (!bound_->compute(interrupted_)) return false;
-  const int b0 = beliefId(hypotheses_.all());
+  const int b0 = beliefId(hypotheses_.possible());
   PTO_DEMAND(b0 == initialBelief());
   tips_.push_back(Tip{-1, -1, -1, start_vertex});
   // AO*: expand where the optimal policy enters beliefs at new vertices, solve again what that

@@ -16,7 +16,7 @@ PathTree PathTreeExtractor::extract(int start_vertex) const {
   PathTreeNode root;
   root.kind = PathTreeNodeKind::kStart;
   root.configuration = space.toConfiguration(roadmap_.vertex(start_vertex).state);
-  root.belief = hypotheses_.all().indices();
+  root.belief = hypotheses_.possible().indices();
   root.probability = 1.0;
   root.path = {root.configuration};
   tree.nodes.push_back(std::move(root));
@@ -100,7 +100,8 @@ void PathTreeExtractor::finalize(PathTree& tree, const ConfigurationSpace& space
   tree.trajectories.clear();
   tree.expected_cost = 0.0;
   tree.solved_probability = 0.0;
-  for (int h = 0; h < hypotheses.size(); ++h) {
+  // One trajectory per possible hypothesis (the root's belief); ruled-out ones have none.
+  for (int h : tree.nodes[0].belief) {
     HypothesisTrajectory t;
     t.hypothesis = h;
     t.name = hypotheses.name(h);

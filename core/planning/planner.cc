@@ -244,6 +244,7 @@ class Planner::Run {
         extractor_(m_.roadmap, m_.solver, hyps_) {}
 
   PlanResult run() {
+    stats().warm_vertices = planner_.warm_vertices_;
     scratch_ = m_.space.allocState();
     if (startIsFree()) {
       addStartVertices();
@@ -268,26 +269,32 @@ class Planner::Run {
     return options;
   }
 
-  /// The start must be free in every hypothesis, or the problem is ill-posed.
+  /// The start must be free in every possible hypothesis, or the problem is ill-posed.
   bool startIsFree() {
     m_.space.fromConfiguration(planner_.problem_->scene().start, scratch_);
-    const HypothesisSet free = m_.collision->stateMask(m_.space, scratch_);
-    if (free.count() == hyps_.size()) return true;
+    const HypothesisSet& possible = hyps_.possible();
+    HypothesisSet blocked = possible;
+    blocked.subtract(m_.collision->stateMask(m_.space, scratch_));
+    if (blocked.empty()) return true;
     std::string names;
     int listed = 0;
-    for (int h = 0; h < hyps_.size() && listed < 5; ++h) {
-      if (!free.test(h)) names += (listed++ ? "; " : "") + hyps_.name(h);
-    }
+    blocked.forEach([&](int h) {
+      if (listed < 5) names += (listed++ ? "; " : "") + hyps_.name(h);
+    });
+    const std::string& field = planner_.problem_->knowledge().start_field;
     result_.status = PlanStatus::kInvalidStart;
     result_.termination = Termination::kNotStarted;
-    result_.message = "the start is in collision in " + std::to_string(hyps_.size() - free.count()) +
-                      " hypotheses (" + names + ")";
+    result_.message = (field.empty() ? std::string("the start") : field) + " is in collision in " +
+                      std::to_string(blocked.count()) + " of the " +
+                      std::to_string(possible.count()) + " possible hypotheses (" + names + ")";
     return false;
   }
 
   void addStartVertices() {
+    // The start is free in every possible hypothesis (startIsFree), so it becomes a vertex; on a
+    // roadmap started from a snapshot it is just the newest one.
     start_ = m_.addVertex(scratch_, stats());
-    PTO_DEMAND(start_ == 0);
+    PTO_DEMAND(start_ >= 0);
     if (!opt_.sampler.start_views) return;
     for (const auto& q : m_.sampler.startViews()) {
       m_.space.fromConfiguration(q, scratch_);
@@ -398,7 +405,7 @@ class Planner::Run {
     if (!result_.tree) {
       result_.status = PlanStatus::kNoSolution;
       result_.message = "no hypothesis reaches a goal yet";
-      for (int h = 0; h < hyps_.size(); ++h) result_.unsolved.push_back(hyps_.name(h));
+      hyps_.possible().forEach([&](int h) { result_.unsolved.push_back(hyps_.name(h)); });
     } else if (result_.tree->complete()) {
       result_.status = PlanStatus::kComplete;
     } else {
@@ -430,6 +437,20 @@ class Planner::Run {
 
 PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
   return Run(*this, stop).run();
+}
+
+void Planner::startFrom(const RoadmapSnapshot& snapshot) {
+  PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
+  PTO_DEMAND(snapshot.hypothesis_count == 0 || snapshot.hypothesis_count == problem_->hypotheses().size());
+  snapshot.restore(impl_->roadmap, impl_->clearances);
+  warm_vertices_ = snapshot.vertices.size();
+  // A different sample stream from the one that built the snapshot (same seed, same samples).
+  impl_->sampler.rng().seed(impl_->options.seed + 0x9e3779b97f4a7c15ULL * (warm_vertices_ + 1));
+}
+
+std::shared_ptr<const RoadmapSnapshot> Planner::roadmapSnapshot() const {
+  return std::make_shared<const RoadmapSnapshot>(
+      RoadmapSnapshot::of(impl_->roadmap, impl_->clearances));
 }
 
 const Roadmap& Planner::roadmap() const { return impl_->roadmap; }

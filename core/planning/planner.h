@@ -12,6 +12,7 @@
 #include "pto/core/planning/path_tree.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/planning/roadmap.h"
+#include "pto/core/planning/roadmap_snapshot.h"
 #include "pto/core/planning/stop_rule.h"
 
 namespace pto::core {
@@ -32,6 +33,7 @@ struct PlannerStats {
   std::uint64_t distance_queries = 0;
   std::uint64_t motions_skipped = 0;  ///< motion checks decided by end-state clearances alone
   std::uint64_t dp_runs = 0;
+  std::uint64_t warm_vertices = 0;  ///< vertices the roadmap started with (Planner::startFrom)
   double connection_radius = 0.0;  ///< r(n) (radius rule) at the last connection
   std::uint64_t connection_k = 0;  ///< k(n) (k-nearest rule) at the last connection
   double elapsed = 0.0;
@@ -104,6 +106,14 @@ class Planner {
   [[nodiscard]] double connectionRadius(std::size_t n) const;
   [[nodiscard]] std::size_t connectionK(std::size_t n) const;
 
+  /// Starts from `snapshot`'s roadmap (made on a problem of the same scene and roadmap options:
+  /// see RoadmapSnapshot) instead of an empty one; the start and start views are added to it as
+  /// new vertices, and sampling continues with the seed mixed with the snapshot's size (so it
+  /// does not redraw the samples that built it). Call before solve(), at most once.
+  void startFrom(const RoadmapSnapshot& snapshot);
+  /// The roadmap as it is now (after solve(): everything it built), for later planners.
+  [[nodiscard]] std::shared_ptr<const RoadmapSnapshot> roadmapSnapshot() const;
+
   /// The roadmap after solve() (tests compare solver strategies on it).
   [[nodiscard]] const Roadmap& roadmap() const;
   /// The belief solver's strategy (default kAuto: bounded above 16 hypotheses; kExhaustive is
@@ -119,6 +129,7 @@ class Planner {
   ImprovementCallback on_improvement_;
   ProgressCallback on_progress_;
   double time_limit_ = 0.0;  ///< 0: the scene's time budget stands
+  std::uint64_t warm_vertices_ = 0;  ///< from startFrom
 };
 
 [[nodiscard]] const char* toString(PlanStatus status);

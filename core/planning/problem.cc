@@ -7,7 +7,8 @@
 namespace pto::core {
 namespace {
 
-const Scene& validated(const Scene& scene) {
+const Scene& validated(Scene& scene, const StartKnowledge& knowledge) {
+  if (knowledge.start) scene.start = *knowledge.start;
   validateScene(scene);
   return scene;
 }
@@ -22,7 +23,10 @@ bool yawInInterval(double yaw, double lo, double hi) {
 
 }  // namespace
 
-Problem::Problem(Scene scene) : scene_(std::move(scene)), hypotheses_(validated(scene_)) {
+Problem::Problem(Scene scene, StartKnowledge knowledge)
+    : scene_(std::move(scene)),
+      knowledge_(std::move(knowledge)),
+      hypotheses_(applyKnowledge(HypothesisSpace(validated(scene_, knowledge_)), knowledge_)) {
   for (int g = 0; g < static_cast<int>(scene_.goals.size()); ++g) {
     goal_masks_.push_back(hypotheses_.goalMask(scene_, g));
   }
@@ -32,8 +36,8 @@ Problem::Problem(Scene scene) : scene_(std::move(scene)), hypotheses_(validated(
   }
 }
 
-std::shared_ptr<const Problem> Problem::create(Scene scene) {
-  return std::make_shared<const Problem>(std::move(scene));
+std::shared_ptr<const Problem> Problem::create(Scene scene, StartKnowledge knowledge) {
+  return std::make_shared<const Problem>(std::move(scene), std::move(knowledge));
 }
 
 bool Problem::inGoal(int g, double x, double y, double yaw) const {

@@ -139,10 +139,14 @@ TreeChecker::TreeChecker(std::shared_ptr<const Problem> problem) : problem_(std:
 
 std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
   if (tree.nodes.empty()) return {"the tree has no nodes"};
-  const int n_h = problem_->hypotheses().size();
+  // One trajectory per possible hypothesis (all of them unless a re-plan ruled some out).
+  const int n_h = problem_->hypotheses().possible().count();
   if (static_cast<int>(tree.trajectories.size()) != n_h) {
     return {"trajectory count " + std::to_string(tree.trajectories.size()) +
-            " != hypothesis count " + std::to_string(n_h)};
+            " != possible hypothesis count " + std::to_string(n_h)};
+  }
+  if (tree.nodes[0].belief != problem_->hypotheses().possible().indices()) {
+    return {"the root's belief is not the possible hypotheses"};
   }
   std::vector<std::string> problems;
   checkStructure(tree, problems);
@@ -234,16 +238,17 @@ void TreeChecker::checkTrajectories(const PathTree& tree,
 void TreeChecker::checkSharedPrefixes(const PathTree& tree,
                                       std::vector<std::string>& problems) const {
   const HypothesisSpace& hyps = problem_->hypotheses();
-  const int n_h = hyps.size();
+  const int n_t = static_cast<int>(tree.trajectories.size());
   auto depthPath = [&](int leaf) {
     std::vector<int> path;
     for (int n = leaf; n >= 0; n = tree.nodes[n].parent) path.insert(path.begin(), n);
     return path;
   };
-  for (int h = 0; h < n_h; ++h) {
-    for (int g = h + 1; g < n_h; ++g) {
-      const auto ph = depthPath(tree.trajectories[h].leaf);
-      const auto pg = depthPath(tree.trajectories[g].leaf);
+  for (int ti = 0; ti < n_t; ++ti) {
+    for (int tj = ti + 1; tj < n_t; ++tj) {
+      const int h = tree.trajectories[ti].hypothesis, g = tree.trajectories[tj].hypothesis;
+      const auto ph = depthPath(tree.trajectories[ti].leaf);
+      const auto pg = depthPath(tree.trajectories[tj].leaf);
       std::size_t k = 0;
       while (k < ph.size() && k < pg.size() && ph[k] == pg[k]) ++k;
       const int split = ph[k - 1];  // deepest common node
@@ -256,8 +261,8 @@ void TreeChecker::checkSharedPrefixes(const PathTree& tree,
       for (std::size_t i = 0; i < k; ++i) {
         shared += tree.nodes[ph[i]].path.size() - (i == 0 ? 0 : 1);
       }
-      const auto& wh = tree.trajectories[h].waypoints;
-      const auto& wg = tree.trajectories[g].waypoints;
+      const auto& wh = tree.trajectories[ti].waypoints;
+      const auto& wg = tree.trajectories[tj].waypoints;
       for (std::size_t i = 0; i < shared && i < wh.size() && i < wg.size(); ++i) {
         if (wh[i] != wg[i]) {
           problems.push_back(hyps.name(h) + " and " + hyps.name(g) +

@@ -6,6 +6,7 @@
 #include <set>
 #include <unordered_set>
 
+#include "pto/core/base/check.h"
 #include "pto/core/base/errors.h"
 #include "pto/core/base/field_path.h"
 #include "pto/core/base/limits.h"
@@ -51,6 +52,42 @@ HypothesisSpace::HypothesisSpace(const Scene& scene) {
     state_masks_[o].assign(stateCount(o), HypothesisSet(size()));
     for (int h = 0; h < size(); ++h) state_masks_[o][states_[h][o]].set(h);
   }
+  possible_ = all();
+}
+
+HypothesisSpace HypothesisSpace::narrowed(HypothesisSet possible, std::vector<double> priors) const {
+  PTO_DEMAND(possible.size() == size() && !possible.empty());
+  PTO_DEMAND(static_cast<int>(priors.size()) == size());
+  double sum = 0.0;
+  for (int h = 0; h < size(); ++h) {
+    if (!possible.test(h)) priors[h] = 0.0;
+    sum += priors[h];
+  }
+  PTO_DEMAND(sum > 0.0);
+  for (double& p : priors) p /= sum;
+  HypothesisSpace copy = *this;
+  copy.possible_ = std::move(possible);
+  copy.priors_ = std::move(priors);
+  return copy;
+}
+
+HypothesisSet HypothesisSpace::withStates(const std::vector<StateAssignment>& states,
+                                          const std::string& field) const {
+  HypothesisSet mask = all();
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    const std::string item = fieldItem(field, i);
+    const int o = objectIndex(states[i].object);
+    if (o < 0) {
+      throw InvalidInputError(item + ".object", "unknown object '" + states[i].object + "'");
+    }
+    const int s = stateIndex(o, states[i].state);
+    if (s < 0) {
+      throw InvalidInputError(item + ".state", "object '" + states[i].object +
+                                                   "' has no state '" + states[i].state + "'");
+    }
+    mask &= stateMask(o, s);
+  }
+  return mask;
 }
 
 std::vector<int> HypothesisSpace::assignmentToStates(const std::vector<StateAssignment>& assignment,
@@ -182,20 +219,7 @@ HypothesisSet HypothesisSpace::goalMask(const Scene& scene, int goal_index) cons
       mask.set(h);
     }
   } else {
-    mask = all();
-    for (std::size_t i = 0; i < goal.when.size(); ++i) {
-      const std::string cond = field + ".when[" + std::to_string(i) + "]";
-      const int o = objectIndex(goal.when[i].object);
-      if (o < 0) {
-        throw InvalidInputError(cond + ".object", "unknown object '" + goal.when[i].object + "'");
-      }
-      const int s = stateIndex(o, goal.when[i].state);
-      if (s < 0) {
-        throw InvalidInputError(cond + ".state", "object '" + goal.when[i].object +
-                                                     "' has no state '" + goal.when[i].state + "'");
-      }
-      mask &= stateMask(o, s);
-    }
+    mask = withStates(goal.when, field + ".when");
   }
   if (mask.empty()) {
     throw InvalidInputError(field, "the goal's tag selects no hypothesis");

@@ -31,7 +31,22 @@ class HypothesisSpace {
   /// Hypotheses in which object `o` is in state `s`.
   [[nodiscard]] const HypothesisSet& stateMask(int o, int s) const { return state_masks_[o][s]; }
   [[nodiscard]] HypothesisSet all() const { return HypothesisSet(size(), true); }
+  /// The hypotheses still possible when a plan starts (the initial belief): all of them, unless
+  /// this space was narrowed(). The priors sum to 1 over them; the others' priors are 0.
+  [[nodiscard]] const HypothesisSet& possible() const { return possible_; }
   [[nodiscard]] double probability(const HypothesisSet& set) const;
+
+  /// A copy in which only `possible` (non-empty) is still possible, with the priors `priors` (one
+  /// per hypothesis, >= 0, > 0 somewhere in `possible`) renormalised over `possible`; the others'
+  /// priors become 0. Hypothesis indices, names and masks stay as they are, so roadmap masks built
+  /// for this space hold for the copy too.
+  [[nodiscard]] HypothesisSpace narrowed(HypothesisSet possible, std::vector<double> priors) const;
+
+  /// The hypotheses in which every object of `states` is in the given state (all of them when
+  /// `states` is empty). Throws InvalidInputError naming "<field>[i].object" or "<field>[i].state"
+  /// for an unknown object or state.
+  [[nodiscard]] HypothesisSet withStates(const std::vector<StateAssignment>& states,
+                                         const std::string& field) const;
 
   /// The hypotheses in which goal `goal_index` of the scene is a goal. Throws InvalidInputError
   /// ("goals[i]...") when the tag names unknown hypotheses or selects none.
@@ -58,6 +73,7 @@ class HypothesisSpace {
   std::vector<double> priors_;
   std::vector<std::vector<int>> states_;
   std::vector<std::vector<HypothesisSet>> state_masks_;
+  HypothesisSet possible_;
 };
 
 }  // namespace pto::core

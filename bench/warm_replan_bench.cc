@@ -1,0 +1,208 @@
+// pto-warm-bench: the roadmap cache and re-planning through the service (issue 15). The real
+// PtoServer runs in this process on a loopback port; every figure is the server side's planner
+// time at the first complete tree (PlanImprovement.elapsed), and cold and warm runs alternate in
+// the same process, repetition by repetition:
+//
+//   1. warehouse: a stored scene, a first plan (cold: the cache has nothing for it) and a second
+//      plan on the same version (warm: it starts from the first plan's roadmap), each stopping
+//      at its first complete tree; each repetition stores the scene under a new id;
+//   2. doors re-plan: a job on stored doors, then re-plans from its first observation node with
+//      2 of the 8 hypotheses ruled out (possible_hypotheses = 6 names), cold (roadmap_cache off)
+//      and warm (from the job's cached roadmap), each stopping at its first complete tree.
+//
+//   pto-warm-bench [--scenes DIR] [--reps 10] [--time 30]
+//
+// A benchmark, not a test: it reports and asserts nothing about the figures.
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <grpcpp/grpcpp.h>
+
+#include "quantile.h"
+#include "pto/core/base/log.h"
+#include "pto/io/scene_proto_file.h"
+#include "pto/server/pto_server.h"
+#include "pto/v1/planner_service.grpc.pb.h"
+#include "pto/v1/scene_service.grpc.pb.h"
+
+namespace {
+
+namespace v1 = pto::v1;
+
+struct Stubs {
+  std::unique_ptr<pto::server::PtoServer> server;
+  std::unique_ptr<v1::PlannerService::Stub> planner;
+  std::unique_ptr<v1::SceneService::Stub> scenes;
+};
+
+Stubs startServer() {
+  pto::server::ServerOptions options;
+  options.listen = "127.0.0.1:0";
+  options.workers = 1;
+  options.log_level = "warn";
+  Stubs s;
+  s.server = pto::server::PtoServer::start(options);
+  auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(s.server->port()),
+                                     grpc::InsecureChannelCredentials());
+  s.planner = v1::PlannerService::NewStub(channel);
+  s.scenes = v1::SceneService::NewStub(channel);
+  return s;
+}
+
+void putScene(Stubs& s, const std::string& id, const v1::Scene& scene) {
+  grpc::ClientContext context;
+  v1::PutSceneRequest put;
+  put.set_scene_id(id);
+  *put.mutable_scene() = scene;
+  v1::SceneInfo info;
+  const grpc::Status status = s.scenes->PutScene(&context, put, &info);
+  if (!status.ok()) throw std::runtime_error("PutScene: " + status.error_message());
+}
+
+struct Run {
+  double first_complete = -1.0;  ///< planner seconds (server side) at the first complete tree
+  std::string job_id;
+  v1::PathTree tree;  ///< the final tree
+  std::uint64_t vertices = 0;
+};
+
+Run plan(Stubs& s, const v1::PlanRequest& request) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::minutes(5));
+  auto reader = s.planner->Plan(&context, request);
+  Run run;
+  v1::PlanUpdate update;
+  while (reader->Read(&update)) {
+    run.job_id = update.job_id();
+    if (update.has_improvement() && run.first_complete < 0.0 &&
+        update.improvement().tree().solved_probability() >= 1.0 - 1e-9) {
+      run.first_complete = update.improvement().elapsed();
+    }
+    if (update.has_final()) {
+      run.tree = update.final().tree();
+      run.vertices = update.final().progress().vertices();
+    }
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) throw std::runtime_error("Plan: " + status.error_message());
+  return run;
+}
+
+v1::PlanRequest storedRequest(const std::string& id, std::uint64_t seed, double budget) {
+  v1::PlanRequest r;
+  r.mutable_stored()->set_scene_id(id);
+  r.mutable_overrides()->set_seed(seed);
+  r.mutable_overrides()->set_time_budget(budget);
+  r.mutable_overrides()->set_stop_at_first_complete(true);
+  return r;
+}
+
+void report(const char* what, std::vector<double> cold, std::vector<double> warm) {
+  std::vector<double> ratios;
+  for (std::size_t i = 0; i < cold.size() && i < warm.size(); ++i) {
+    if (cold[i] > 0.0 && warm[i] > 0.0) ratios.push_back(cold[i] / warm[i]);
+  }
+  std::printf("%s: cold median %.1f ms (worst %.1f), warm median %.2f ms (worst %.2f), "
+              "cold/warm median %.1fx (smallest %.1fx), %zu of %zu pairs complete\n",
+              what, 1e3 * pto::bench::quantile(cold, 0.5), 1e3 * *std::max_element(cold.begin(), cold.end()),
+              1e3 * pto::bench::quantile(warm, 0.5), 1e3 * *std::max_element(warm.begin(), warm.end()),
+              ratios.empty() ? 0.0 : pto::bench::quantile(ratios, 0.5),
+              ratios.empty() ? 0.0 : *std::min_element(ratios.begin(), ratios.end()),
+              ratios.size(), cold.size());
+}
+
+void warehouse(Stubs& s, const v1::Scene& scene, int reps, double budget) {
+  std::vector<double> cold, warm;
+  for (int r = 1; r <= reps; ++r) {
+    const std::string id = "warehouse-" + std::to_string(r);
+    putScene(s, id, scene);
+    const Run first = plan(s, storedRequest(id, static_cast<std::uint64_t>(r), budget));
+    const Run second = plan(s, storedRequest(id, static_cast<std::uint64_t>(r) + 1000, budget));
+    std::printf("warehouse rep %d: first %.3f s (%llu vertices), second %.4f s (%llu vertices)\n",
+                r, first.first_complete, static_cast<unsigned long long>(first.vertices),
+                second.first_complete, static_cast<unsigned long long>(second.vertices));
+    cold.push_back(first.first_complete);
+    warm.push_back(second.first_complete);
+  }
+  report("warehouse, first plan (cold) / second plan (warm)", cold, warm);
+}
+
+int firstObservation(const v1::PathTree& tree) {
+  for (int n = 0; n < tree.nodes_size(); ++n) {
+    if (tree.nodes(n).kind() == v1::PathTreeNode::OBSERVATION) return n;
+  }
+  return 0;
+}
+
+void doorsReplan(Stubs& s, const v1::Scene& scene, int reps, double budget) {
+  std::vector<double> cold, warm;
+  for (int r = 1; r <= reps; ++r) {
+    const std::string id = "doors-" + std::to_string(r);
+    putScene(s, id, scene);
+    v1::PlanRequest first = storedRequest(id, static_cast<std::uint64_t>(r), budget);
+    first.mutable_overrides()->set_stop_at_first_complete(false);
+    first.mutable_overrides()->set_max_iterations(1500);
+    const Run job = plan(s, first);
+    const int node = firstObservation(job.tree);
+    const v1::PathTreeNode& at = job.tree.nodes(node);
+    v1::PlanRequest again;
+    again.mutable_from_job()->set_job_id(job.job_id);
+    again.mutable_from_job()->set_node(node);
+    again.mutable_overrides()->set_seed(static_cast<std::uint64_t>(r) + 1000);
+    again.mutable_overrides()->set_time_budget(budget);
+    again.mutable_overrides()->set_stop_at_first_complete(true);
+    // The node's belief less its first two hypotheses: 6 of 8 still possible.
+    for (int k = 2; k < at.belief_size(); ++k) {
+      again.mutable_overrides()->add_possible_hypotheses(job.tree.hypothesis_names(at.belief(k)));
+    }
+    v1::PlanRequest cold_request = again;
+    (*cold_request.mutable_parameters())["roadmap_cache"] = "off";
+    // Alternate the order: odd repetitions cold first, even ones warm first.
+    Run c, w;
+    if (r % 2 == 1) {
+      c = plan(s, cold_request);
+      w = plan(s, again);
+    } else {
+      w = plan(s, again);
+      c = plan(s, cold_request);
+    }
+    std::printf("doors rep %d: node %d (%d possible), cold %.4f s (%llu vertices), warm %.4f s "
+                "(%llu vertices)\n",
+                r, node, again.overrides().possible_hypotheses_size(), c.first_complete,
+                static_cast<unsigned long long>(c.vertices), w.first_complete,
+                static_cast<unsigned long long>(w.vertices));
+    cold.push_back(c.first_complete);
+    warm.push_back(w.first_complete);
+  }
+  report("doors re-plan from the first observation, 6 of 8 possible, cold / warm", cold, warm);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pto-warm-bench: the roadmap cache and re-planning through the service"};
+  std::string scenes_dir = std::string(PTO_SOURCE_DIR) + "/scenes";
+  int reps = 10;
+  double budget = 30.0;
+  std::vector<std::string> only;
+  app.add_option("--scenes", scenes_dir, "the scenes folder");
+  app.add_option("--reps", reps, "repetitions")->check(CLI::PositiveNumber);
+  app.add_option("--time", budget, "time budget of each plan, seconds");
+  app.add_option("--only", only, "warehouse, doors (default: both)");
+  CLI11_PARSE(app, argc, argv);
+  pto::core::log::setLevel(pto::core::log::Level::kWarn);
+  Stubs s = startServer();
+  auto runs = [&](const std::string& m) {
+    return only.empty() || std::find(only.begin(), only.end(), m) != only.end();
+  };
+  if (runs("warehouse")) warehouse(s, pto::io::loadSceneProtoFile(scenes_dir + "/warehouse.json"), reps, budget);
+  if (runs("doors")) doorsReplan(s, pto::io::loadSceneProtoFile(scenes_dir + "/doors.json"), reps, budget);
+  return 0;
+}

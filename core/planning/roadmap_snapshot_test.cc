@@ -1,0 +1,122 @@
+// Planners started from an earlier planner's roadmap (RoadmapSnapshot, Planner::startFrom): the
+// snapshot restores the same graph, a warm solve is accepted by the exact tree checker, and it
+// is never worse than the roadmap it started from.
+
+#include "pto/core/planning/roadmap_snapshot.h"
+
+#include <gtest/gtest.h>
+
+#include "pto/core/planning/planner.h"
+#include "pto/core/testing/test_scenes.h"
+#include "pto/core/testing/tree_checker.h"
+
+namespace pto::core {
+namespace {
+
+void expectValid(const std::shared_ptr<const Problem>& problem, const PathTree& tree) {
+  for (const auto& p : TreeChecker(problem).check(tree)) ADD_FAILURE() << p;
+}
+
+Scene doors(std::uint64_t iterations) {
+  Scene scene = testing::twoDoorScene();
+  scene.planner.max_iterations = iterations;
+  scene.planner.shortcut_rounds = 0;  // compare DP values with the trees' costs
+  return scene;
+}
+
+TEST(RoadmapSnapshot, RestoresTheSameGraph) {
+  const auto problem = Problem::create(doors(300));
+  Planner cold(problem);
+  (void)cold.solve();
+  const auto snapshot = cold.roadmapSnapshot();
+  ASSERT_EQ(snapshot->vertices.size(), static_cast<std::size_t>(cold.roadmap().vertexCount()));
+  Planner warm(problem);
+  warm.startFrom(*snapshot);
+  const Roadmap& a = cold.roadmap();
+  const Roadmap& b = warm.roadmap();
+  ASSERT_EQ(a.vertexCount(), b.vertexCount());
+  EXPECT_EQ(a.edgeCount(), b.edgeCount());
+  EXPECT_EQ(a.partitionCount(), b.partitionCount());
+  for (int v = 0; v < a.vertexCount(); ++v) {
+    EXPECT_EQ(a.vertex(v).valid, b.vertex(v).valid) << v;
+    EXPECT_EQ(a.vertex(v).goal, b.vertex(v).goal) << v;
+    EXPECT_EQ(a.space().toConfiguration(a.vertex(v).state),
+              b.space().toConfiguration(b.vertex(v).state)) << v;
+    ASSERT_EQ(a.outEdges(v).size(), b.outEdges(v).size()) << v;
+    for (std::size_t k = 0; k < a.outEdges(v).size(); ++k) {
+      const auto& ea = a.outEdges(v)[k];
+      const auto& eb = b.outEdges(v)[k];
+      EXPECT_EQ(ea.to, eb.to);
+      EXPECT_EQ(ea.cost, eb.cost);
+      EXPECT_EQ(a.mask(ea.mask), b.mask(eb.mask));
+    }
+  }
+  // And a snapshot of the restored roadmap is the same snapshot.
+  const auto again = warm.roadmapSnapshot();
+  EXPECT_EQ(again->edges.size(), snapshot->edges.size());
+  EXPECT_EQ(again->bytes(), snapshot->bytes());
+}
+
+TEST(RoadmapSnapshot, AWarmSolveIsNeverWorseThanTheRoadmapItStartsFrom) {
+  const auto problem = Problem::create(doors(400));
+  Planner cold(problem);
+  const PlanResult first = cold.solve();
+  ASSERT_TRUE(first.tree);
+  // One more sample: the warm roadmap holds the cold one, plus the start again (joined to the old
+  // start vertex at cost 0), so its optimal value cannot be higher.
+  Scene one = doors(1);
+  const auto problem_one = Problem::create(one);
+  Planner warm(problem_one);
+  warm.startFrom(*cold.roadmapSnapshot());
+  const PlanResult second = warm.solve();
+  ASSERT_TRUE(second.tree);
+  EXPECT_EQ(second.stats.warm_vertices, first.stats.vertices);
+  EXPECT_GT(second.stats.vertices, first.stats.vertices);
+  EXPECT_LE(second.dp_cost, first.dp_cost + 1e-9);
+  EXPECT_NEAR(second.tree->expected_cost, second.dp_cost, 1e-9);
+  EXPECT_GE(second.tree->solved_probability, first.tree->solved_probability - 1e-12);
+  expectValid(problem_one, *second.tree);
+}
+
+TEST(RoadmapSnapshot, AWarmReplanFromAnotherStartWithFewerHypothesesIsValid) {
+  const auto problem = Problem::create(doors(600));
+  Planner cold(problem);
+  (void)cold.solve();
+  StartKnowledge k;
+  k.start = Configuration{1.0, -1.0, 0.0};
+  k.known_states = {{"east", "closed"}};
+  const auto replan = Problem::create(doors(200), k);
+  Planner warm(replan);
+  warm.startFrom(*cold.roadmapSnapshot());
+  const PlanResult r = warm.solve();
+  ASSERT_EQ(r.status, PlanStatus::kComplete) << r.message;
+  EXPECT_EQ(r.tree->nodes[0].configuration, *k.start);
+  EXPECT_EQ(r.tree->trajectories.size(), 2U);
+  expectValid(replan, *r.tree);
+  // The old start stays an ordinary vertex; the new one is the newest start vertex.
+  EXPECT_GT(warm.roadmap().vertexCount(), cold.roadmap().vertexCount());
+}
+
+TEST(RoadmapSnapshot, AWarmRunDrawsOtherSamplesThanTheColdOne) {
+  const auto problem = Problem::create(doors(50));
+  Planner cold(problem);
+  (void)cold.solve();
+  const auto snapshot = cold.roadmapSnapshot();
+  Planner warm(problem);
+  warm.startFrom(*snapshot);
+  (void)warm.solve();
+  const auto grown = warm.roadmapSnapshot();
+  const std::size_t n = snapshot->vertices.size();
+  ASSERT_GT(grown->vertices.size(), n + 1);
+  int repeats = 0;
+  for (std::size_t v = n; v < grown->vertices.size(); ++v) {
+    for (std::size_t u = 0; u < n; ++u) {
+      repeats += grown->vertices[v].configuration == snapshot->vertices[u].configuration;
+    }
+  }
+  // Only the start and its start views (one per object at most) repeat the cold run's.
+  EXPECT_LE(repeats, 1 + static_cast<int>(problem->scene().objects.size()));
+}
+
+}  // namespace
+}  // namespace pto::core

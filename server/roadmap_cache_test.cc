@@ -1,0 +1,87 @@
+// RoadmapCache on its own: hits and misses, replace-if-larger, the LRU bound, concurrent use.
+
+#include "pto/server/roadmap_cache.h"
+
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace pto::server {
+namespace {
+
+// A snapshot of `n` vertices with nothing else in them (the cache only counts and sizes them).
+std::shared_ptr<const core::RoadmapSnapshot> snapshotOf(std::size_t n) {
+  auto s = std::make_shared<core::RoadmapSnapshot>();
+  s->hypothesis_count = 1;
+  s->dimension = 2;
+  for (std::size_t i = 0; i < n; ++i) {
+    core::RoadmapSnapshot::Vertex v;
+    v.configuration = {static_cast<double>(i), 0.0};
+    s->vertices.push_back(v);
+  }
+  return s;
+}
+
+TEST(RoadmapCache, HitsMissesAndReplaceIfLarger) {
+  RoadmapCache cache(std::size_t{64} << 20);
+  EXPECT_EQ(cache.find("a"), nullptr);
+  cache.offer("a", snapshotOf(10));
+  ASSERT_NE(cache.find("a"), nullptr);
+  EXPECT_EQ(cache.find("a")->vertices.size(), 10u);
+  EXPECT_FALSE(cache.wants("a", 10));
+  EXPECT_TRUE(cache.wants("a", 11));
+  EXPECT_TRUE(cache.wants("b", 1));
+  cache.offer("a", snapshotOf(5));  // smaller: kept the larger one
+  EXPECT_EQ(cache.find("a")->vertices.size(), 10u);
+  cache.offer("a", snapshotOf(20));
+  EXPECT_EQ(cache.find("a")->vertices.size(), 20u);
+  EXPECT_EQ(cache.find("b"), nullptr);  // another key never sees a's roadmap
+  const RoadmapCache::Stats s = cache.stats();
+  EXPECT_EQ(s.hits, 4u);
+  EXPECT_EQ(s.misses, 2u);
+  EXPECT_EQ(s.vertices_reused, 10u + 10u + 10u + 20u);
+  EXPECT_EQ(s.stores, 2u);
+  EXPECT_EQ(s.entries, 1u);
+  EXPECT_EQ(s.bytes, snapshotOf(20)->bytes());
+}
+
+TEST(RoadmapCache, EvictsTheLeastRecentlyUsedPastItsBound) {
+  const std::size_t one = snapshotOf(100)->bytes();
+  RoadmapCache cache(one * 2 + one / 2);  // room for two
+  cache.offer("a", snapshotOf(100));
+  cache.offer("b", snapshotOf(100));
+  (void)cache.find("a");  // b is now the least recently used
+  cache.offer("c", snapshotOf(100));
+  EXPECT_NE(cache.find("a"), nullptr);
+  EXPECT_EQ(cache.find("b"), nullptr);
+  EXPECT_NE(cache.find("c"), nullptr);
+  EXPECT_EQ(cache.stats().evictions, 1u);
+  EXPECT_LE(cache.stats().bytes, cache.maxBytes());
+  // A snapshot larger than the whole bound is not kept at all.
+  cache.offer("huge", snapshotOf(1000));
+  EXPECT_EQ(cache.find("huge"), nullptr);
+  EXPECT_EQ(cache.stats().entries, 2u);
+}
+
+TEST(RoadmapCache, ConcurrentFindsAndOffersKeepTheLargest) {
+  RoadmapCache cache(std::size_t{64} << 20);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&cache, t] {
+      for (std::size_t i = 1; i <= 50; ++i) {
+        const auto found = cache.find("scene");
+        if (found != nullptr) {
+          EXPECT_GE(found->vertices.size(), 1u);
+        }
+        cache.offer("scene", snapshotOf(i * 4 + static_cast<std::size_t>(t)));
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(cache.find("scene")->vertices.size(), 50u * 4u + 3u);
+  EXPECT_EQ(cache.stats().entries, 1u);
+}
+
+}  // namespace
+}  // namespace pto::server
