@@ -384,7 +384,7 @@ bool startsWith(const std::string& text, std::string_view prefix) {
 }
 
 // A re-planning field of core's (StartKnowledge: "start...", "possible_hypotheses...",
-// "priors[...]", "known_states...") as the request names it: where the request set it
+// "priors...", "known_states...") as the request names it: where the request set it
 // (overrides.<field>), else from_job.node, which supplied it. None for the scene's own start.
 std::optional<std::string> knowledgeField(const std::string& field,
                                           const pto::v1::PlanRequest& request) {
@@ -395,7 +395,7 @@ std::optional<std::string> knowledgeField(const std::string& field,
     overridden = o.has_start();
   } else if (startsWith(field, "possible_hypotheses")) {
     overridden = o.possible_hypotheses_size() > 0;
-  } else if (startsWith(field, "priors[")) {
+  } else if (startsWith(field, "priors")) {
     overridden = o.priors_size() > 0;
   } else if (startsWith(field, "known_states")) {
     overridden = true;

@@ -143,6 +143,8 @@ TEST(Replan, ErrorsNameTheField) {
   EXPECT_EQ(field(k).rfind("priors[west=open,east=open] | ", 0), 0U) << field(k);
   k.priors = {{"west=open,east=open", std::nan("")}};
   EXPECT_EQ(field(k).rfind("priors[west=open,east=open] | ", 0), 0U) << field(k);
+  k.priors = {{"west=open,east=open", 1e308}, {"west=open,east=closed", 1e308}};
+  EXPECT_EQ(field(k).rfind("priors | ", 0), 0U) << field(k);
   k = {};
   k.start = Configuration{9.0, 0.0, 0.0};
   EXPECT_EQ(field(k).rfind("start[0] | ", 0), 0U) << field(k);

@@ -87,6 +87,12 @@ HypothesisSpace applyKnowledge(const HypothesisSpace& hypotheses, const StartKno
   }
   possible &= known;
   std::vector<double> priors = newPriors(knowledge, hypotheses, index);
+  double sum = 0.0;
+  possible.forEach([&](int h) { sum += priors[static_cast<std::size_t>(h)]; });
+  if (!std::isfinite(sum)) {
+    throw InvalidInputError("priors", "the priors of the possible hypotheses sum to more than a "
+                                      "double holds; scale them down");
+  }
   return hypotheses.narrowed(std::move(possible), std::move(priors));
 }
 
