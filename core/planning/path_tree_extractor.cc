@@ -16,7 +16,7 @@ PathTree PathTreeExtractor::extract(int start_vertex) const {
   PathTreeNode root;
   root.kind = PathTreeNodeKind::kStart;
   root.configuration = space.toConfiguration(roadmap_.vertex(start_vertex).state);
-  root.belief = hypotheses_.all().indices();
+  root.belief = hypotheses_.possible().indices();
   root.probability = 1.0;
   root.path = {root.configuration};
   tree.nodes.push_back(std::move(root));
@@ -97,11 +97,12 @@ void PathTreeExtractor::finalize(PathTree& tree, const ConfigurationSpace& space
   space.freeState(a);
   space.freeState(b);
 
-  // Each hypothesis follows the one child whose belief holds it (the children of a node split
-  // its belief), so the trajectories grow together, node by node from the root: one pass over
-  // the nodes' beliefs, not one walk per hypothesis that scans every child's belief.
-  const int n_h = hypotheses.size();
-  tree.trajectories.assign(static_cast<std::size_t>(n_h), HypothesisTrajectory{});
+  // One trajectory per possible hypothesis (the root's belief); ruled-out ones have none. Each
+  // hypothesis follows the one child whose belief holds it (the children of a node split its
+  // belief), so the trajectories grow together, node by node from the root: one pass over the
+  // nodes' beliefs, not one walk per hypothesis that scans every child's belief.
+  std::vector<int> slot(static_cast<std::size_t>(hypotheses.size()), -1);
+  tree.trajectories.clear();
   auto extend = [&](HypothesisTrajectory& t, const PathTreeNode& node, int id) {
     const std::size_t skip = t.waypoints.empty() ? 0 : 1;
     t.waypoints.insert(t.waypoints.end(), node.path.begin() + skip, node.path.end());
@@ -109,18 +110,21 @@ void PathTreeExtractor::finalize(PathTree& tree, const ConfigurationSpace& space
     if (node.kind == PathTreeNodeKind::kObservation) t.cost += observation_cost;
     t.leaf = id;
   };
-  for (int h = 0; h < n_h; ++h) {
-    auto& t = tree.trajectories[h];
+  for (int h : tree.nodes[0].belief) {
+    slot[h] = static_cast<int>(tree.trajectories.size());
+    HypothesisTrajectory t;
     t.hypothesis = h;
     t.name = hypotheses.name(h);
     extend(t, tree.nodes[0], 0);
+    tree.trajectories.push_back(std::move(t));
   }
   std::vector<int> queue{0};
   for (std::size_t q = 0; q < queue.size(); ++q) {
     const int n = queue[q];
     for (int c : tree.nodes[n].children) {
       for (int h : tree.nodes[c].belief) {
-        auto& t = tree.trajectories[h];
+        PTO_DEMAND(slot[h] >= 0);  // a child's belief is part of the root's
+        auto& t = tree.trajectories[slot[h]];
         PTO_DEMAND(t.leaf == n);  // in exactly one child of each node it passes
         extend(t, tree.nodes[c], c);
       }
