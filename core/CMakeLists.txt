@@ -17,8 +17,13 @@ add_library(pto_core
   world/scene_validator.cc
   robot/arm_model.cc
   robot/camera_ik.cc
+  robot/car_model.cc
   robot/configuration_space.cc
   robot/kinematic_chain.cc
+  robot/mobile_manipulator_model.cc
+  robot/planar_body_model.cc
+  robot/robot_model.cc
+  robot/robot_model_factory.cc
   robot/self_collision.cc
   collision/collision_checker.cc
   collision/collision_world.cc
@@ -98,6 +103,7 @@ if(PTO_BUILD_TESTS)
       robot/camera_ik_test.cc
       robot/configuration_space_test.cc
       robot/kinematic_chain_test.cc
+      robot/robot_model_test.cc
       robot/self_collision_test.cc
       collision/collision_world_test.cc
       collision/sphere_checker_test.cc

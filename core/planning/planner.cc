@@ -43,43 +43,6 @@ class ScopedTimer {
 constexpr double kDpGrowth = 0.2;
 constexpr std::size_t kMinDpGrowth = 20;
 
-/// Volume of the unit ball of the configuration metric.
-double unitBallVolume(const ConfigurationSpace& space, const CostWeights& weights) {
-  const auto& w = weights.dimension_weights;
-  const double wx = w.size() > 0 ? w[0] : 1.0, wy = w.size() > 1 ? w[1] : 1.0;
-  const double wyaw = w.size() > 2 ? w[2] : 0.5;
-  switch (space.kind()) {
-    case RobotKind::kDisk:
-      return M_PI / std::sqrt(wx * wy);
-    case RobotKind::kSE2: {
-      // {sqrt(wx dx^2 + wy dy^2) + wyaw |dyaw| <= 1}, yaw range capped at pi.
-      const double a = std::min(1.0 / wyaw, M_PI);
-      const double v = 2.0 * M_PI * (1.0 - std::pow(1.0 - wyaw * a, 3)) / (3.0 * wyaw);
-      return v / std::sqrt(wx * wy);
-    }
-    case RobotKind::kReedsShepp:
-    case RobotKind::kDubins:
-      return M_PI * M_PI / 2.0;  // unit 4-ball (see connectionDimension)
-    case RobotKind::kMobileManipulator: {
-      // {||p||_w + wyaw |dyaw| + sum_j w_j |dq_j| <= 1}: for a sum of norms over components of
-      // dimensions d_i with unit balls of volume V_i, the volume is prod(V_i d_i!) / D!.
-      const int dof = space.dimension() - 3;
-      double v = (M_PI / std::sqrt(wx * wy)) * 2.0;  // plane: V = pi / sqrt(wx wy), 2! = 2
-      v *= std::min(2.0 / wyaw, 2.0 * M_PI);         // yaw: a segment, capped at the full turn
-      for (int j = 0; j < dof; ++j) v *= 2.0 / space.jointWeight(j);
-      return v / std::tgamma(static_cast<double>(space.dimension()) + 1.0);
-    }
-  }
-  return 1.0;
-}
-
-/// The exponent's dimension: the space's dimension, or 4 for cars, whose small-time reachable
-/// sets scale like a ball-box of dimension 4 in SE(2) (one lateral direction is second order).
-double connectionDimension(const ConfigurationSpace& space) {
-  if (space.kind() == RobotKind::kReedsShepp || space.kind() == RobotKind::kDubins) return 4.0;
-  return space.dimension();
-}
-
 }  // namespace
 
 struct Planner::Impl {
@@ -99,9 +62,10 @@ struct Planner::Impl {
       arm = std::make_unique<ArmModel>(p.chain(), p.scene().robot);
       arm_values.resize(static_cast<std::size_t>(space.dimension()));
     }
-    const double d = connectionDimension(space);
+    // The rewiring constant of the space's measure and the metric's unit ball (RobotModel).
+    const double d = space.model().connectionDimension();
     gamma = options.gamma_factor * 2.0 * std::pow(1.0 + 1.0 / d, 1.0 / d) *
-            std::pow(space.measure() / unitBallVolume(space, options.cost), 1.0 / d);
+            std::pow(space.measure() / space.model().unitBallVolume(), 1.0 / d);
     dimension = d;
   }
 

@@ -36,10 +36,9 @@ Sampler::Sampler(const Problem& problem, const ConfigurationSpace& space, std::u
     mix_.uniform += mix_.camera;
     mix_.camera = 0.0;
   }
-  if (space.kind() == RobotKind::kMobileManipulator) {
+  if (const auto& chain = space.model().arm()) {
+    // The camera rides on the arm: camera samples solve its inverse kinematics.
     const Robot& robot = problem.scene().robot;
-    const auto& chain = space.chain();
-    PTO_DEMAND(chain != nullptr);
     CameraIkOptions options;
     options.base_bounds = robot.bounds;
     options.max_iterations = kArmIkIterations;
@@ -72,8 +71,8 @@ void Sampler::sampleGoal(ConfigurationSpace::State* out) {
   std::uniform_int_distribution<std::size_t> pick(0, goals.size() - 1);
   const Goal& g = goals[pick(rng_)];
   std::uniform_real_distribution<double> u01(0.0, 1.0);
-  const bool has_yaw = space_.dimension() > 2;
-  if (space_.kind() == RobotKind::kMobileManipulator) {
+  const bool has_yaw = space_.model().hasYaw();
+  if (space_.model().arm()) {
     // The arm: the start's posture (a safe travelling pose) or uniform within the limits.
     if (u01(rng_) < 0.5) {
       space_.fromConfiguration(problem_.scene().start, out);
@@ -103,9 +102,7 @@ void Sampler::sampleGoal(ConfigurationSpace::State* out) {
 std::vector<Configuration> Sampler::startViews() const {
   std::vector<Configuration> out;
   // A disk cannot turn; an arm's views come from the camera sampler's IK instead.
-  if (space_.kind() == RobotKind::kDisk || space_.kind() == RobotKind::kMobileManipulator) {
-    return out;
-  }
+  if (!space_.model().hasYaw() || space_.model().arm()) return out;
   const Configuration& start = problem_.scene().start;
   const Camera& cam = problem_.scene().robot.camera;
   const Eigen::Vector3d& m = cam.mount.position;
@@ -146,7 +143,7 @@ void Sampler::cameraPoseFor(int o, ConfigurationSpace::State* out) {
   const Eigen::Vector3d& m = cam.mount.position;
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   const double depth = cam.near + (cam.far - cam.near) * u01(rng_);
-  if (space_.kind() == RobotKind::kDisk) {
+  if (!space_.model().hasYaw()) {
     // The camera keeps its mount yaw: put the target inside the fixed field of view.
     const double half = 0.5 * cam.horizontal_fov_deg * M_PI / 180.0;
     const double bearing = cam.mount.yaw + half * (2.0 * u01(rng_) - 1.0);
