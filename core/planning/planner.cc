@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 
-#include "pto/core/robot/arm_model.h"
 #include "pto/core/planning/belief_solver.h"
 #include "pto/core/base/check.h"
 #include "pto/core/collision/collision_checker.h"
@@ -58,10 +57,8 @@ struct Planner::Impl {
     // share is checked between samples).
     solver.setMemoryLimit(static_cast<std::size_t>(options.max_memory_mb) * 1024 * 1024);
     observation = makeObservationModel(p.scene(), p.hypotheses());
-    if (p.chain()) {
-      arm = std::make_unique<ArmModel>(p.chain(), p.scene().robot);
-      arm_values.resize(static_cast<std::size_t>(space.dimension()));
-    }
+    body_values.resize(static_cast<std::size_t>(space.dimension()));
+    link_poses.resize(static_cast<std::size_t>(space.model().linkCount()));
     // The rewiring constant of the space's measure and the metric's unit ball (RobotModel).
     const double d = space.model().connectionDimension();
     gamma = options.gamma_factor * 2.0 * std::pow(1.0 + 1.0 / d, 1.0 / d) *
@@ -99,14 +96,12 @@ struct Planner::Impl {
     std::vector<OutcomeClass> partition;
     {
       ScopedTimer t(stats.time_observation);
-      if (arm) {
-        // The camera rides on the arm, and the arm's own links can hide the view.
-        space.values(state, arm_values.data());
-        arm->place(arm_values.data());
-        partition = observation->observeFrom(arm->cameraPose(), arm->bodySolids(true));
-      } else {
-        partition = observation->observe(x, y, yaw);
-      }
+      // The camera rides on its link, and the robot's other links can hide the view.
+      const RobotModel& model = space.model();
+      space.values(state, body_values.data());
+      model.linkPoses(body_values.data(), link_poses.data());
+      partition = observation->observeFrom(model.cameraPose(link_poses.data()),
+                                           model.bodySolids(link_poses.data(), true));
       ++stats.observation_queries;
     }
     if (!partition.empty()) ++stats.informative_vertices;
@@ -178,8 +173,8 @@ struct Planner::Impl {
   Sampler sampler;
   std::unique_ptr<ObservationModel> observation;
   std::vector<CollisionChecker::Clearance> clearances;  ///< per roadmap vertex
-  std::unique_ptr<ArmModel> arm;                      ///< mobile manipulators: camera and body
-  std::vector<double> arm_values;                     ///< scratch configuration
+  std::vector<double> body_values;                    ///< scratch: one configuration
+  std::vector<Eigen::Isometry3d> link_poses;          ///< scratch: the robot's link poses
   double gamma = 1.0;
   double dimension = 2.0;
 };

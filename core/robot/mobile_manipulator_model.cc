@@ -75,9 +75,7 @@ MobileManipulatorModel::MobileManipulatorModel(const Robot& robot, const CostWei
   PTO_DEMAND(static_cast<int>(joint_weights_.size()) == dof);
   for (int j = 0; j < dof; ++j) joint_reach_.push_back(chain_->reachBeyond(j));
   setReach(chain_->maxRadius(), chain_->maxRadius());
-  const int camera_link = chain_->linkIndex(robot.arm.camera_link);
-  PTO_DEMAND(camera_link >= 0);  // the validator checked the name
-  setCameraLink(camera_link);
+  setCameraBody(chain_->linkIndex(robot.arm.camera_link));
   ob::RealVectorBounds b(static_cast<unsigned int>(dimension()));
   b.setLow(0, bounds().x_min);
   b.setHigh(0, bounds().x_max);
@@ -92,6 +90,24 @@ MobileManipulatorModel::MobileManipulatorModel(const Robot& robot, const CostWei
   auto s = std::make_shared<MobileArmSpace>(wx_, wy_, wyaw_, joint_weights_);
   s->setBounds(b);
   setSpace(s);
+}
+
+void MobileManipulatorModel::setCameraBody(int camera_link) {
+  PTO_DEMAND(camera_link >= 0);  // the validator checked the name
+  // The camera's rigid body: up from the camera link while the joint above is fixed, then every
+  // link hanging below that root through fixed joints only (parents precede children).
+  const KinematicChain& c = *chain_;
+  int root = camera_link;
+  while (c.parentLink(root) >= 0 && c.jointTypeOfLink(root) == KinematicChain::JointType::kFixed) {
+    root = c.parentLink(root);
+  }
+  std::vector<char> body(static_cast<std::size_t>(c.linkCount()), 0);
+  body[root] = 1;
+  for (int l = 0; l < c.linkCount(); ++l) {
+    const int p = c.parentLink(l);
+    if (p >= 0 && body[p] && c.jointTypeOfLink(l) == KinematicChain::JointType::kFixed) body[l] = 1;
+  }
+  setCameraLink(camera_link, std::move(body));
 }
 
 void MobileManipulatorModel::values(const State* s, double* out) const {

@@ -39,12 +39,21 @@ class MobileManipulatorModel final : public RobotModel {
   }
   [[nodiscard]] double jointWeight(int joint) const override { return joint_weights_[joint]; }
   [[nodiscard]] int linkCount() const override { return chain_->linkCount(); }
+  [[nodiscard]] const std::vector<KinematicChain::CollisionShape>& linkShapes(
+      int link) const override {
+    return chain_->collisionShapes(link);
+  }
+  [[nodiscard]] const std::string& linkName(int link) const override {
+    return chain_->linkName(link);
+  }
   void linkPoses(const double* q, Eigen::Isometry3d* out) const override;
 
  protected:
   void sampleJoints(std::mt19937_64& rng, State* out) const override;
 
  private:
+  void setCameraBody(int camera_link);
+
   std::shared_ptr<const KinematicChain> chain_;
   double wx_, wy_, wyaw_;
   std::vector<double> joint_weights_;

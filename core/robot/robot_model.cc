@@ -23,6 +23,21 @@ class SpaceMotion final : public RobotModel::MotionPath {
   const RobotModel::State* to_;
 };
 
+/// A footprint's prism (z from 0 to its height) in the robot frame.
+KinematicChain::CollisionShape footprintShape(const Footprint& f) {
+  KinematicChain::CollisionShape cs;
+  if (f.type == FootprintType::kDisk) {
+    cs.shape.type = ShapeType::kCylinder;
+    cs.shape.radius = f.radius;
+    cs.shape.length = f.height;
+  } else {
+    cs.shape.type = ShapeType::kBox;
+    cs.shape.size = Eigen::Vector3d(f.size.x(), f.size.y(), f.height);
+  }
+  cs.origin.translation() = Eigen::Vector3d(f.offset.x(), f.offset.y(), 0.5 * f.height);
+  return cs;
+}
+
 }  // namespace
 
 double wrapYaw(double yaw) {
@@ -37,7 +52,8 @@ RobotModel::RobotModel(const Robot& robot, int dimension, bool has_yaw)
       bounds_(robot.bounds),
       footprint_radius_(0.0),
       rotation_radius_(0.0),
-      camera_mount_(robot.camera.mount.isometry()) {}
+      camera_mount_(robot.camera.mount.isometry()),
+      footprint_shapes_({footprintShape(robot.footprint)}) {}
 
 void RobotModel::setSpace(ompl::base::StateSpacePtr space) {
   space_ = std::move(space);
@@ -98,6 +114,37 @@ double RobotModel::jointWeight(int /*joint*/) const {
 
 void RobotModel::linkPoses(const double* q, Eigen::Isometry3d* out) const {
   out[0] = planarPose(q[0], q[1], has_yaw_ ? q[2] : 0.0);
+}
+
+const std::vector<KinematicChain::CollisionShape>& RobotModel::linkShapes(int /*link*/) const {
+  return footprint_shapes_;
+}
+
+const std::string& RobotModel::linkName(int /*link*/) const {
+  static const std::string kBase = "base";
+  return kBase;
+}
+
+std::vector<Solid> RobotModel::bodySolids(const Eigen::Isometry3d* link_poses,
+                                          bool without_camera_body) const {
+  std::vector<Solid> solids;
+  for (int l = 0; l < linkCount(); ++l) {
+    if (without_camera_body && inCameraBody(l)) continue;
+    for (const auto& cs : linkShapes(l)) {
+      Solid s;
+      s.name = linkName(l);
+      s.shape = cs.shape;
+      const Eigen::Isometry3d pose = link_poses[l] * cs.origin;
+      s.pose.position = pose.translation();
+      // Pose stores R = Rz(yaw) Ry(pitch) Rx(roll).
+      const Eigen::Vector3d ypr = pose.rotation().eulerAngles(2, 1, 0);
+      s.pose.yaw = ypr[0];
+      s.pose.pitch = ypr[1];
+      s.pose.roll = ypr[2];
+      solids.push_back(std::move(s));
+    }
+  }
+  return solids;
 }
 
 }  // namespace pto::core

@@ -125,9 +125,24 @@ class RobotModel {
   /// configuration `q` (dimension() values). `out` has linkCount() entries; does not allocate.
   [[nodiscard]] virtual int linkCount() const { return 1; }
   virtual void linkPoses(const double* q, Eigen::Isometry3d* out) const;
+  /// The collision primitives of a link, in its frame (a planar body's: its footprint prism,
+  /// z from 0 to Footprint::height; an arm's: its URDF collision shapes), and its name.
+  [[nodiscard]] virtual const std::vector<KinematicChain::CollisionShape>& linkShapes(
+      int link) const;
+  [[nodiscard]] virtual const std::string& linkName(int link) const;
+  /// The body as world solids at the link poses. With `without_camera_body`, the links rigidly
+  /// attached to the camera's link are left out (the camera looks out of them, so they cannot
+  /// hide anything from it; a planar body is all camera body, so nothing is left).
+  [[nodiscard]] std::vector<Solid> bodySolids(const Eigen::Isometry3d* link_poses,
+                                              bool without_camera_body) const;
+  /// True when `link` is rigidly attached (through fixed joints only) to the camera's link.
+  [[nodiscard]] bool inCameraBody(int link) const { return camera_body_[link] != 0; }
+
   /// The link the camera rides on (0: the base), and the camera's world pose (optical axis +x,
-  /// image up +z) given the link poses: that link's pose times Camera::mount.
+  /// image up +z) given the link poses: that link's pose times Camera::mount. The one place a
+  /// camera pose is made from a configuration.
   [[nodiscard]] int cameraLink() const { return camera_link_; }
+  [[nodiscard]] const Eigen::Isometry3d& cameraMount() const { return camera_mount_; }
   [[nodiscard]] Eigen::Isometry3d cameraPose(const Eigen::Isometry3d* link_poses) const {
     return link_poses[camera_link_] * camera_mount_;
   }
@@ -145,7 +160,11 @@ class RobotModel {
   /// centred on the reference point does not move when turning in place), or given.
   void setReach(const Footprint& footprint);
   void setReach(double footprint_radius, double rotation_radius);
-  void setCameraLink(int link) { camera_link_ = link; }
+  /// The camera's link, and per link whether it is in the camera's rigid body (1 link: yes).
+  void setCameraLink(int link, std::vector<char> camera_body) {
+    camera_link_ = link;
+    camera_body_ = std::move(camera_body);
+  }
   /// sampleUniform's draws after x, y and yaw: the coordinates beyond the pose (none here).
   virtual void sampleJoints(std::mt19937_64& rng, State* out) const;
 
@@ -157,7 +176,9 @@ class RobotModel {
   double footprint_radius_;
   double rotation_radius_;
   int camera_link_ = 0;
+  std::vector<char> camera_body_ = {1};
   Eigen::Isometry3d camera_mount_;
+  std::vector<KinematicChain::CollisionShape> footprint_shapes_;  // planar bodies: the prism
   ompl::base::StateSpacePtr space_;
 };
 

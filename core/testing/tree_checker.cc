@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "pto/core/robot/arm_model.h"
+#include "pto/core/robot/robot_model_factory.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/sensing/observation_model_factory.h"
 #include "pto/core/robot/self_collision.h"
@@ -73,20 +73,23 @@ void checkChildren(const PathTree& tree, int n, const HypothesisSpace& hyps,
   }
 }
 
-/// The scene's own camera, asked again at observation node n, must separate its children's
-/// hypotheses (`arm`: the mobile manipulator's model, null for other kinds).
+/// The scene's own camera, asked again at observation node n (placed by the robot's model),
+/// must separate its children's hypotheses.
 void checkObservation(const PathTree& tree, int n, const HypothesisSpace& hyps,
-                      ObservationModel& camera, ArmModel* arm,
+                      ObservationModel& camera, const RobotModel& robot,
                       std::vector<std::string>& problems) {
   const auto& node = tree.nodes[n];
   const Configuration& q = node.configuration;
-  std::vector<OutcomeClass> classes;
-  if (arm != nullptr) {
-    arm->place(q.data());
-    classes = camera.observeFrom(arm->cameraPose(), arm->bodySolids(true));
-  } else {
-    classes = camera.observe(q[0], q[1], q.size() > 2 ? q[2] : 0.0);
+  if (static_cast<int>(q.size()) != robot.dimension()) {
+    problems.push_back("observation node " + std::to_string(n) + " has " +
+                       std::to_string(q.size()) + " coordinates, not " +
+                       std::to_string(robot.dimension()));
+    return;
   }
+  std::vector<Eigen::Isometry3d> poses(static_cast<std::size_t>(robot.linkCount()));
+  robot.linkPoses(q.data(), poses.data());
+  const std::vector<OutcomeClass> classes =
+      camera.observeFrom(robot.cameraPose(poses.data()), robot.bodySolids(poses.data(), true));
   std::vector<int> outcome(hyps.size(), -1);  // class of each hypothesis (-1: nothing seen)
   for (int k = 0; k < static_cast<int>(classes.size()); ++k) {
     classes[k].hypotheses.forEach([&](int h) { outcome[h] = k; });
@@ -154,13 +157,12 @@ std::vector<std::string> TreeChecker::check(const PathTree& tree) const {
 void TreeChecker::checkStructure(const PathTree& tree, std::vector<std::string>& problems) const {
   const Scene& scene = problem_->scene();
   const HypothesisSpace& hyps = problem_->hypotheses();
-  std::unique_ptr<ArmModel> arm;
-  if (problem_->chain()) arm = std::make_unique<ArmModel>(problem_->chain(), scene.robot);
+  const auto robot = makeRobotModel(scene.robot, scene.planner.cost, problem_->chain());
   const auto camera = makeObservationModel(scene, hyps);
   for (int n = 0; n < static_cast<int>(tree.nodes.size()); ++n) {
     checkChildren(tree, n, hyps, problems);
     if (tree.nodes[n].kind == PathTreeNodeKind::kObservation) {
-      checkObservation(tree, n, hyps, *camera, arm.get(), problems);
+      checkObservation(tree, n, hyps, *camera, *robot, problems);
     }
   }
 }
