@@ -97,5 +97,21 @@ TEST(TreeChecker, ReportsMotionsInsideTheSafetyMargin) {
       << joined(checker.check(cornerTree(scene, 0.23)));
 }
 
+TEST(TreeChecker, ReportsAnObservationNodeOfTheWrongDimension) {
+  // The camera is placed by the robot model's forward kinematics, which takes exactly its
+  // dimension's coordinates: a disk's observation node at (x, y, yaw) is a problem, not a read
+  // past the end.
+  const Scene scene = wallScene(0.0);
+  const TreeChecker checker(Problem::create(scene));
+  PathTree tree = straightTree(scene, {0.0, 2.0}, {1.0, 2.0});
+  ASSERT_TRUE(checker.check(tree).empty()) << joined(checker.check(tree));
+  tree.nodes[1].kind = PathTreeNodeKind::kObservation;
+  EXPECT_TRUE(checker.check(tree).empty()) << joined(checker.check(tree));
+  tree.nodes[1].configuration = {1.0, 2.0, 0.0};
+  EXPECT_NE(joined(checker.check(tree)).find("observation node 1 has 3 coordinates, not 2"),
+            std::string::npos)
+      << joined(checker.check(tree));
+}
+
 }  // namespace
 }  // namespace pto::core
