@@ -36,7 +36,7 @@ Sampler::Sampler(const Problem& problem, const ConfigurationSpace& space, std::u
     mix_.uniform += mix_.camera;
     mix_.camera = 0.0;
   }
-  if (const auto& chain = space.model().arm()) {
+  if (const auto& chain = space.model().chain()) {
     // The camera rides on the arm: camera samples solve its inverse kinematics.
     const Robot& robot = problem.scene().robot;
     CameraIkOptions options;
@@ -72,7 +72,7 @@ void Sampler::sampleGoal(ConfigurationSpace::State* out) {
   const Goal& g = goals[pick(rng_)];
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   const bool has_yaw = space_.model().hasYaw();
-  if (space_.model().arm()) {
+  if (space_.model().chain()) {
     // The arm: the start's posture (a safe travelling pose) or uniform within the limits.
     if (u01(rng_) < 0.5) {
       space_.fromConfiguration(problem_.scene().start, out);
@@ -102,7 +102,7 @@ void Sampler::sampleGoal(ConfigurationSpace::State* out) {
 std::vector<Configuration> Sampler::startViews() const {
   std::vector<Configuration> out;
   // A disk cannot turn; an arm's views come from the camera sampler's IK instead.
-  if (!space_.model().hasYaw() || space_.model().arm()) return out;
+  if (!space_.model().hasYaw() || space_.model().chain()) return out;
   const Configuration& start = problem_.scene().start;
   const Camera& cam = problem_.scene().robot.camera;
   const Eigen::Vector3d& m = cam.mount.position;

@@ -24,9 +24,9 @@ class ArmModel {
   /// Forward kinematics for the configuration (3 + dof values).
   void place(const double* configuration);
 
-  [[nodiscard]] const KinematicChain& chain() const { return *model_.arm(); }
+  [[nodiscard]] const KinematicChain& chain() const { return *model_.chain(); }
   [[nodiscard]] const std::shared_ptr<const KinematicChain>& sharedChain() const {
-    return model_.arm();
+    return model_.chain();
   }
   [[nodiscard]] const MobileManipulatorModel& model() const { return model_; }
   [[nodiscard]] const Eigen::Isometry3d& linkPose(int link) const { return link_poses_[link]; }

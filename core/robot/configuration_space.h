@@ -92,7 +92,7 @@ class ConfigurationSpace {
 
   /// Mobile manipulator: the arm (null for other kinds), and the metric weight of joint j.
   [[nodiscard]] const std::shared_ptr<const KinematicChain>& chain() const {
-    return model_->arm();
+    return model_->chain();
   }
   [[nodiscard]] double jointWeight(int j) const { return model_->jointWeight(j); }
   /// The configuration's coordinates (dimension() values) of a state, without allocating.

@@ -34,7 +34,7 @@ class MobileManipulatorModel final : public RobotModel {
   [[nodiscard]] bool inBounds(const State* s) const override;
   [[nodiscard]] double measure() const override;
   [[nodiscard]] double unitBallVolume() const override;
-  [[nodiscard]] const std::shared_ptr<const KinematicChain>& arm() const override {
+  [[nodiscard]] const std::shared_ptr<const KinematicChain>& chain() const override {
     return chain_;
   }
   [[nodiscard]] double jointWeight(int joint) const override { return joint_weights_[joint]; }

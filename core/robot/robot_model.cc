@@ -102,13 +102,13 @@ double RobotModel::measure() const {
   return has_yaw_ ? area * 2.0 * M_PI : area;
 }
 
-const std::shared_ptr<const KinematicChain>& RobotModel::arm() const {
+const std::shared_ptr<const KinematicChain>& RobotModel::chain() const {
   static const std::shared_ptr<const KinematicChain> kNone;
   return kNone;
 }
 
 double RobotModel::jointWeight(int /*joint*/) const {
-  PTO_DEMAND(arm() != nullptr);  // only arms have joints
+  PTO_DEMAND(chain() != nullptr);  // only arms have joints
   return 0.0;
 }
 

@@ -116,7 +116,7 @@ class RobotModel {
   [[nodiscard]] double footprintRadius() const { return footprint_radius_; }
 
   /// The arm of a mobile manipulator, null for bodies without joints.
-  [[nodiscard]] virtual const std::shared_ptr<const KinematicChain>& arm() const;
+  [[nodiscard]] virtual const std::shared_ptr<const KinematicChain>& chain() const;
   /// Metric weight of joint j (arms only).
   [[nodiscard]] virtual double jointWeight(int joint) const;
 
