@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 
-#include "pto/core/robot/arm_model.h"
 #include "pto/core/planning/belief_solver.h"
 #include "pto/core/base/check.h"
 #include "pto/core/collision/collision_checker.h"
@@ -43,43 +42,6 @@ class ScopedTimer {
 constexpr double kDpGrowth = 0.2;
 constexpr std::size_t kMinDpGrowth = 20;
 
-/// Volume of the unit ball of the configuration metric.
-double unitBallVolume(const ConfigurationSpace& space, const CostWeights& weights) {
-  const auto& w = weights.dimension_weights;
-  const double wx = w.size() > 0 ? w[0] : 1.0, wy = w.size() > 1 ? w[1] : 1.0;
-  const double wyaw = w.size() > 2 ? w[2] : 0.5;
-  switch (space.kind()) {
-    case RobotKind::kDisk:
-      return M_PI / std::sqrt(wx * wy);
-    case RobotKind::kSE2: {
-      // {sqrt(wx dx^2 + wy dy^2) + wyaw |dyaw| <= 1}, yaw range capped at pi.
-      const double a = std::min(1.0 / wyaw, M_PI);
-      const double v = 2.0 * M_PI * (1.0 - std::pow(1.0 - wyaw * a, 3)) / (3.0 * wyaw);
-      return v / std::sqrt(wx * wy);
-    }
-    case RobotKind::kReedsShepp:
-    case RobotKind::kDubins:
-      return M_PI * M_PI / 2.0;  // unit 4-ball (see connectionDimension)
-    case RobotKind::kMobileManipulator: {
-      // {||p||_w + wyaw |dyaw| + sum_j w_j |dq_j| <= 1}: for a sum of norms over components of
-      // dimensions d_i with unit balls of volume V_i, the volume is prod(V_i d_i!) / D!.
-      const int dof = space.dimension() - 3;
-      double v = (M_PI / std::sqrt(wx * wy)) * 2.0;  // plane: V = pi / sqrt(wx wy), 2! = 2
-      v *= std::min(2.0 / wyaw, 2.0 * M_PI);         // yaw: a segment, capped at the full turn
-      for (int j = 0; j < dof; ++j) v *= 2.0 / space.jointWeight(j);
-      return v / std::tgamma(static_cast<double>(space.dimension()) + 1.0);
-    }
-  }
-  return 1.0;
-}
-
-/// The exponent's dimension: the space's dimension, or 4 for cars, whose small-time reachable
-/// sets scale like a ball-box of dimension 4 in SE(2) (one lateral direction is second order).
-double connectionDimension(const ConfigurationSpace& space) {
-  if (space.kind() == RobotKind::kReedsShepp || space.kind() == RobotKind::kDubins) return 4.0;
-  return space.dimension();
-}
-
 }  // namespace
 
 struct Planner::Impl {
@@ -95,13 +57,12 @@ struct Planner::Impl {
     // share is checked between samples).
     solver.setMemoryLimit(static_cast<std::size_t>(options.max_memory_mb) * 1024 * 1024);
     observation = makeObservationModel(p.scene(), p.hypotheses());
-    if (p.chain()) {
-      arm = std::make_unique<ArmModel>(p.chain(), p.scene().robot);
-      arm_values.resize(static_cast<std::size_t>(space.dimension()));
-    }
-    const double d = connectionDimension(space);
+    body_values.resize(static_cast<std::size_t>(space.dimension()));
+    link_poses.resize(static_cast<std::size_t>(space.model().linkCount()));
+    // The rewiring constant of the space's measure and the metric's unit ball (RobotModel).
+    const double d = space.model().connectionDimension();
     gamma = options.gamma_factor * 2.0 * std::pow(1.0 + 1.0 / d, 1.0 / d) *
-            std::pow(space.measure() / unitBallVolume(space, options.cost), 1.0 / d);
+            std::pow(space.measure() / space.model().unitBallVolume(), 1.0 / d);
     dimension = d;
   }
 
@@ -135,12 +96,15 @@ struct Planner::Impl {
     std::vector<OutcomeClass> partition;
     {
       ScopedTimer t(stats.time_observation);
-      if (arm) {
-        // The camera rides on the arm, and the arm's own links can hide the view.
-        space.values(state, arm_values.data());
-        arm->place(arm_values.data());
-        partition = observation->observeFrom(arm->cameraPose(), arm->bodySolids(true));
+      const RobotModel& model = space.model();
+      if (model.chain()) {
+        // The camera rides on its link, and the robot's other links can hide the view.
+        space.values(state, body_values.data());
+        model.linkPoses(body_values.data(), link_poses.data());
+        partition = observation->observeFrom(model.cameraPose(link_poses.data()),
+                                             model.bodySolids(link_poses.data(), true));
       } else {
+        // A base robot: every sensor of the robot, each at its mount (sensor_pose.h).
         partition = observation->observe(x, y, yaw);
       }
       ++stats.observation_queries;
@@ -214,8 +178,8 @@ struct Planner::Impl {
   Sampler sampler;
   std::unique_ptr<ObservationModel> observation;
   std::vector<CollisionChecker::Clearance> clearances;  ///< per roadmap vertex
-  std::unique_ptr<ArmModel> arm;                      ///< mobile manipulators: camera and body
-  std::vector<double> arm_values;                     ///< scratch configuration
+  std::vector<double> body_values;                    ///< scratch: one configuration
+  std::vector<Eigen::Isometry3d> link_poses;          ///< scratch: the robot's link poses
   double gamma = 1.0;
   double dimension = 2.0;
 };
