@@ -4,6 +4,8 @@
 //   ./build/release/bench/pto-core-benchmark --benchmark_filter=Checker
 //     --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
+#include <time.h>
+
 #include <algorithm>
 #include <map>
 #include <memory>
@@ -18,15 +20,24 @@
 #include "pto/core/planning/sampler.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/io/scene_file.h"
+#include "quantile.h"
 
 namespace pto::core {
 namespace {
 
 const char* const kScenes[] = {"warehouse", "search_and_rescue", "doors", "parking"};
+const char* const kCheckers[] = {" EXACT", " SPHERES", " SPHERES whole-robot stepping"};
 constexpr int kConfigurations = 1000;
 constexpr int kVertices = 1000;    // free vertices drawn by the scene's sampler
 constexpr int kEdgeSources = 200;  // each joined to its kNeighbours nearest vertices
 constexpr int kNeighbours = 5;
+
+/// This thread's CPU time (the machine is shared: wall time counts other processes too).
+double threadSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 struct Edge {
   int a, b;
@@ -41,6 +52,9 @@ struct CheckerFixture {
     space = std::make_unique<ConfigurationSpace>(scene.robot, scene.planner.cost, problem->chain());
     checkers[0] = std::make_unique<CollisionWorld>(scene, problem->hypotheses(), problem->chain());
     checkers[1] = std::make_unique<SphereChecker>(scene, problem->hypotheses(), problem->chain());
+    auto whole = std::make_unique<SphereChecker>(scene, problem->hypotheses(), problem->chain());
+    whole->setMotionStepping(SphereChecker::MotionStepping::kWholeRobot);
+    checkers[2] = std::move(whole);
     std::mt19937_64 rng(1);
     for (int i = 0; i < kConfigurations; ++i) {
       configs.push_back(space->allocState());
@@ -73,7 +87,8 @@ struct CheckerFixture {
 
   std::shared_ptr<const Problem> problem;
   std::unique_ptr<ConfigurationSpace> space;
-  std::unique_ptr<CollisionChecker> checkers[2];
+  /// EXACT, SPHERES (per-link motion stepping, the default), SPHERES stepping the whole robot.
+  std::unique_ptr<CollisionChecker> checkers[3];
   std::vector<ConfigurationSpace::State*> configs;
   std::vector<ConfigurationSpace::State*> vertices;
   std::vector<HypothesisSet> masks[2];
@@ -98,39 +113,47 @@ void BM_CheckerConfigurationMask(benchmark::State& state) {
     benchmark::DoNotOptimize(checker.stateMask(*f.space, f.configs[i]));
     i = (i + 1) % f.configs.size();
   }
-  state.SetLabel(std::string(kScenes[state.range(0)]) + (state.range(1) ? " SPHERES" : " EXACT"));
+  state.SetLabel(std::string(kScenes[state.range(0)]) + kCheckers[state.range(1)]);
 }
 BENCHMARK(BM_CheckerConfigurationMask)
     ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
 
 /// The motion mask of a roadmap edge (nearest neighbours among free sampled vertices), with the
-/// end states' masks and clearances as the planner passes them.
+/// end states' masks and clearances as the planner passes them. Args: scene, checker (0 EXACT,
+/// 1 SPHERES, 2 SPHERES stepping the whole robot at one sweep bound, the path before per-link
+/// stepping).
 void BM_CheckerEdgeMotionMask(benchmark::State& state) {
   auto& f = fixture(static_cast<int>(state.range(0)));
   const int c = static_cast<int>(state.range(1));
   auto& checker = *f.checkers[c];
   const double resolution = f.problem->scene().planner.collision_resolution;
   std::size_t i = 0;
+  std::vector<double> micros;  // CPU time per edge, for the median and the 90th percentile
   for (auto _ : state) {
+    const double start = threadSeconds();
     const Edge& e = f.edges[i];
     const auto* a = f.vertices[e.a];
     const auto* b = f.vertices[e.b];
     ConfigurationSpace::Motion motion(*f.space, a, b);
-    const HypothesisSet ends = f.masks[c][e.a] & f.masks[c][e.b];
+    const int m = std::min(c, 1);  // both sphere checkers have the same state masks
+    const HypothesisSet ends = f.masks[m][e.a] & f.masks[m][e.b];
     benchmark::DoNotOptimize(checker.motionMask(*f.space, motion,
                                                 f.space->sweepBound(a, b, motion.length()), ends,
-                                                resolution, &f.clearances[c][e.a],
-                                                &f.clearances[c][e.b]));
+                                                resolution, &f.clearances[m][e.a],
+                                                &f.clearances[m][e.b]));
+    micros.push_back(1e6 * (threadSeconds() - start));
     i = (i + 1) % f.edges.size();
   }
+  state.counters["edge_median_us"] = bench::quantile(micros, 0.5);
+  state.counters["edge_p90_us"] = bench::quantile(micros, 0.9);
   const auto& st = checker.stats();
   state.counters["states_per_motion"] =
       static_cast<double>(st.motion_states) / static_cast<double>(std::max<std::uint64_t>(1, st.motion_checks));
-  state.SetLabel(std::string(kScenes[state.range(0)]) + (c ? " SPHERES" : " EXACT"));
+  state.SetLabel(std::string(kScenes[state.range(0)]) + kCheckers[c]);
 }
 BENCHMARK(BM_CheckerEdgeMotionMask)
-    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1, 2}})
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -20,6 +20,10 @@ namespace pto::core {
 struct CollisionClearance {
   float static_distance = 0.0F;
   std::vector<float> solids;
+  /// Optional, for checkers that step the robot's parts separately (SPHERES on an arm): per
+  /// part its own lower bound (SphereChecker: per link its distance to the static world, then
+  /// per checked link pair the pair's gap). Empty when not measured.
+  std::vector<float> parts;
 };
 
 /// Counters for benchmarks and tests.

@@ -7,11 +7,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <random>
 
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/planning/problem.h"
+#include "pto/core/robot/arm_model.h"
 #include "pto/core/testing/checker_agreement.h"
 #include "pto/core/testing/test_scenes.h"
 
@@ -55,9 +57,12 @@ Scene boxRobotScene(RobotKind kind) {
 }
 
 testing::CheckerAgreement measure(const Scene& scene, int configurations, int motions,
-                                   double max_coordinate_step, double oracle_step) {
+                                   double max_coordinate_step, double oracle_step,
+                                   SphereChecker::MotionStepping stepping =
+                                       SphereChecker::MotionStepping::kPerLink) {
   const auto problem = Problem::create(scene);
   SphereChecker spheres(problem->scene(), problem->hypotheses(), problem->chain());
+  spheres.setMotionStepping(stepping);
   const auto a = testing::compareWithExact(*problem, spheres, configurations, motions,
                                            max_coordinate_step, oracle_step, 11);
   std::printf("%s: %s\n", scene.id.c_str(), a.summary().c_str());
@@ -75,6 +80,102 @@ TEST(SphereChecker, ArmAmongClutterIsNeverFreeWhereFclCollides) {
   Scene scene = clutteredArmScene();
   scene.id = "arm clutter";
   expectAgreement(measure(scene, 3000, 150, 0.25, 0.005));
+}
+
+TEST(SphereChecker, LongArmMotionsAreNeverFreeWhereFclCollidesWithEitherStepping) {
+  // Roadmap-length motions (every coordinate up to 1.0 away; FCL every 1 cm of sweep), where the links' own displacement
+  // bounds differ most from the whole robot's.
+  Scene scene = clutteredArmScene();
+  scene.id = "arm clutter, long motions, per link";
+  const auto per_link = measure(scene, 0, 60, 1.0, 0.01);
+  EXPECT_EQ(per_link.motion_violations, 0);
+  EXPECT_GT(per_link.motions_free, 0);
+  scene.id = "arm clutter, long motions, whole robot";
+  const auto whole = measure(scene, 0, 60, 1.0, 0.01,
+                             SphereChecker::MotionStepping::kWholeRobot);
+  EXPECT_EQ(whole.motion_violations, 0);
+  EXPECT_GT(whole.motions_free, 0);
+}
+
+TEST(SphereChecker, LinkAndPairRatesBoundHowFarSphereCentresMove) {
+  // Each link's rate against the centres' real displacement between states 1/400 apart, each
+  // checked pair's rate against the change of the distances between its links' centres.
+  const auto problem = Problem::create(clutteredArmScene());
+  const Scene& scene = problem->scene();
+  const ConfigurationSpace space(scene.robot, scene.planner.cost, problem->chain());
+  SphereChecker spheres(scene, problem->hypotheses(), problem->chain());
+  ArmModel arm(problem->chain(), scene.robot);
+  const SphereModel& model = spheres.model();
+  std::mt19937_64 rng(5);
+  auto* a = space.allocState();
+  auto* b = space.allocState();
+  auto* u = space.allocState();
+  std::vector<double> rates, v(static_cast<std::size_t>(space.dimension()));
+  std::vector<std::vector<Eigen::Vector3d>> before(model.linkCount());
+  int tighter = 0;  // links whose rate is under half the whole robot's sweep
+  int links = 0;
+  constexpr int kSteps = 400;
+  for (int m = 0; m < 40; ++m) {
+    space.sampleUniform(rng, a);
+    space.sampleUniform(rng, b);
+    ConfigurationSpace::Motion motion(space, a, b);
+    const double sweep = space.sweepBound(a, b, motion.length());
+    spheres.linkRates(space, motion, sweep, rates);
+    ASSERT_EQ(static_cast<int>(rates.size()), model.linkCount());
+    for (int k = 0; k <= kSteps; ++k) {
+      motion.at(static_cast<double>(k) / kSteps, u);
+      space.values(u, v.data());
+      arm.place(v.data());
+      for (int l = 0; l < model.linkCount(); ++l) {
+        const auto centres = model.linkSpheres(l);
+        before[l].resize(centres.size());
+        for (std::size_t i = 0; i < centres.size(); ++i) {
+          const Eigen::Vector3d c = arm.linkPose(l) * centres[i].centre;
+          if (k > 0) {
+            EXPECT_LE((c - before[l][i]).norm(), rates[l] / kSteps + 1e-12)
+                << "link " << l << ", motion " << m;
+          }
+          before[l][i] = c;
+        }
+      }
+    }
+    // Pair rates against the change of every centre-to-centre distance of the pair's links.
+    const auto& pairs = spheres.selfPairs();
+    ASSERT_EQ(spheres.pairRates().size(), pairs.size());
+    std::vector<std::vector<double>> distances(pairs.size());
+    for (int k = 0; m < 6 && k <= kSteps; k += 8) {  // six motions: many centre pairs
+      motion.at(static_cast<double>(k) / kSteps, u);
+      space.values(u, v.data());
+      arm.place(v.data());
+      for (std::size_t p = 0; p < pairs.size(); ++p) {
+        std::size_t i = 0;
+        for (const Sphere& x : model.linkSpheres(pairs[p].first)) {
+          for (const Sphere& y : model.linkSpheres(pairs[p].second)) {
+            const double d = (arm.linkPose(pairs[p].first) * x.centre -
+                              arm.linkPose(pairs[p].second) * y.centre)
+                                 .norm();
+            if (k > 0) {
+              EXPECT_LE(std::fabs(d - distances[p][i]), spheres.pairRates()[p] * 8 / kSteps + 1e-12)
+                  << "pair " << p << ", motion " << m;
+            }
+            if (distances[p].size() <= i) distances[p].resize(i + 1);
+            distances[p][i++] = d;
+          }
+        }
+      }
+    }
+    for (int l = 0; l < model.linkCount(); ++l) {
+      EXPECT_LE(rates[l], sweep);
+      if (model.link(l).block_count == 0) continue;
+      ++links;
+      tighter += rates[l] < 0.5 * sweep;
+    }
+  }
+  std::printf("link rates under half the sweep: %d of %d\n", tighter, links);
+  EXPECT_GT(tighter, 0);
+  space.freeState(a);
+  space.freeState(b);
+  space.freeState(u);
 }
 
 TEST(SphereChecker, PlanarRobotsAreNeverFreeWhereFclCollides) {

@@ -280,6 +280,18 @@ void KinematicChain::computeBounds() {
   max_radius_ = n > 0 ? reach[0] : 0.0;
 }
 
+double KinematicChain::originDistanceBound(int ancestor, int link) const {
+  double d = 0.0;
+  for (int k = link; k != ancestor; k = links_[k].parent) {
+    PTO_DEMAND(k > 0);  // `ancestor` is on the path to the root
+    d += links_[k].origin.translation().norm();
+    if (links_[k].type == JointType::kPrismatic) {
+      d += std::max(std::abs(links_[k].lower), std::abs(links_[k].upper));
+    }
+  }
+  return d;
+}
+
 std::vector<std::string> KinematicChain::linkNames() const {
   std::vector<std::string> names;
   names.reserve(links_.size());

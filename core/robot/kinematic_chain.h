@@ -105,6 +105,14 @@ class KinematicChain {
   [[nodiscard]] double reachBeyond(int joint) const { return reach_beyond_[joint]; }
   [[nodiscard]] double maxRadius() const { return max_radius_; }
 
+  /// Per-link motion bound: an upper bound, over all configurations within the limits, on the
+  /// distance between the origins of `ancestor` and `link` (`ancestor` is `link` or one of its
+  /// ancestors): the link-origin offsets along the path, prismatic travel included. A point of
+  /// `link` within radius r of its origin is within originDistanceBound(c, link) + r of the axis
+  /// of the revolute joint whose child is c, and within originDistanceBound(0, link) + r of the
+  /// base origin. `ancestor` must be on the path (checked).
+  [[nodiscard]] double originDistanceBound(int ancestor, int link) const;
+
  private:
   struct Link {
     std::string name;

@@ -194,6 +194,24 @@ TEST(KinematicChain, MotionBoundsHold) {
   EXPECT_GT(chain.reachBeyond(0), chain.reachBeyond(6));
 }
 
+TEST(KinematicChain, OriginDistanceBoundsHold) {
+  const KinematicChain chain = panda();
+  std::mt19937_64 rng(9);
+  std::vector<Eigen::Isometry3d> poses(chain.linkCount());
+  for (int trial = 0; trial < 200; ++trial) {
+    const std::vector<double> q = randomJoints(chain, rng);
+    chain.forward(Eigen::Isometry3d::Identity(), q.data(), poses.data());
+    for (int l = 0; l < chain.linkCount(); ++l) {
+      EXPECT_EQ(chain.originDistanceBound(l, l), 0.0);
+      for (int a = chain.parentLink(l); a >= 0; a = chain.parentLink(a)) {
+        EXPECT_LE((poses[l].translation() - poses[a].translation()).norm(),
+                  chain.originDistanceBound(a, l) + 1e-9);
+        EXPECT_LE(chain.originDistanceBound(a, l), chain.originDistanceBound(0, l));
+      }
+    }
+  }
+}
+
 TEST(KinematicChain, SupportsPrismaticContinuousAndFixedJoints) {
   const auto prismatic = KinematicChain::fromUrdf(
       twoLinks("prismatic", R"(<limit lower="-0.5" upper="0.5" effort="1" velocity="1"/>)"), "u");
@@ -203,6 +221,8 @@ TEST(KinematicChain, SupportsPrismaticContinuousAndFixedJoints) {
   const double q = 0.3;
   prismatic.forward(Eigen::Isometry3d::Identity(), &q, poses.data());
   EXPECT_TRUE(poses[1].translation().isApprox(Eigen::Vector3d(1, 0, 0.3)));
+  // The origin offset (1 m) plus the prismatic travel (0.5 m).
+  EXPECT_DOUBLE_EQ(prismatic.originDistanceBound(0, 1), 1.5);
 
   const auto continuous = KinematicChain::fromUrdf(twoLinks("continuous", ""), "u");
   ASSERT_EQ(continuous.dof(), 1);
