@@ -1,6 +1,8 @@
 // The shipped scenes, loaded from their files, are solved with a fixed seed: complete trees that
 // pass the independent checker.
 
+#include <chrono>
+#include <cstdio>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -61,6 +63,42 @@ INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
                            std::string name = param_info.param.file;
                            return name.substr(0, name.find('.'));
                          });
+
+// Issue 13: with the sphere checker, the arm scenes' first complete trees pass the exact tree
+// checker (FCL on the URDF primitives) for 10 seeds each. Iterations are capped; a seed whose
+// roadmap has no complete tree by then still has its best tree checked.
+TEST(ShippedScene, ArmScenesWithSpheresGiveTreesTheExactCheckerAcceptsForTenSeeds) {
+  for (const char* file : {"warehouse.json", "search_and_rescue.json"}) {
+    int complete = 0;
+    for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+      core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file);
+      scene.planner.collision_checker = core::CollisionCheckerKind::kSpheres;
+      scene.planner.time_budget = 0.0;
+      scene.planner.max_iterations = 1500;
+      scene.planner.seed = seed;
+      scene.planner.stop_at_first_complete = true;
+      const auto problem = core::Problem::create(scene);
+      const core::PlanResult r = core::Planner(problem).solve();
+      ASSERT_TRUE(r.tree) << file << " seed " << seed << ": " << r.message;
+      complete += r.status == core::PlanStatus::kComplete;
+      const auto start = std::chrono::steady_clock::now();
+      for (const auto& p : core::TreeChecker(problem).check(*r.tree)) {
+        ADD_FAILURE() << file << " seed " << seed << ": " << p;
+      }
+      std::printf("%s seed %d: %llu iterations, %d vertices, plan %.2f s (collision %.2f, "
+                  "observation %.2f, dp %.2f, sampling %.2f, extraction %.2f), tree check %.2f s\n",
+                  file, static_cast<int>(seed),
+                  static_cast<unsigned long long>(r.stats.iterations),
+                  static_cast<int>(r.stats.vertices), r.stats.elapsed, r.stats.time_collision,
+                  r.stats.time_observation, r.stats.time_dp, r.stats.time_sampling,
+                  r.stats.time_extraction,
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    std::printf("%s with SPHERES: %d of 10 seeds complete within 1500 iterations\n", file,
+                complete);
+    EXPECT_GE(complete, 8) << file;
+  }
+}
 
 TEST(ShippedScene, BoundedSolveEqualsTheExhaustiveOneOnFixedRoadmaps) {
   // The planner grows a roadmap (deterministic: seed and iterations); on it, the bounded
