@@ -74,11 +74,18 @@ SphereChecker::SphereChecker(const Scene& scene, const HypothesisSpace& hypothes
   y_.assign(slots, kFarAway);
   z_.assign(slots, kFarAway);
   r_.assign(slots, 0.0F);
+  local_x_.assign(slots, 0.0F);
+  local_y_.assign(slots, 0.0F);
+  local_z_.assign(slots, 0.0F);
   for (int b = 0; b < model_.blockCount(); ++b) {
     const auto& blk = model_.block(b);
     for (int i = 0; i < blk.count; ++i) {
-      r_[static_cast<std::size_t>(b) * kBlock + i] =
-          static_cast<float>(model_.spheres()[blk.first + i].radius);
+      const Sphere& sphere = model_.spheres()[blk.first + i];
+      const std::size_t o = static_cast<std::size_t>(b) * kBlock + i;
+      r_[o] = static_cast<float>(sphere.radius);
+      local_x_[o] = static_cast<float>(sphere.centre.x());
+      local_y_[o] = static_cast<float>(sphere.centre.y());
+      local_z_[o] = static_cast<float>(sphere.centre.z());
     }
     block_radius_.push_back(static_cast<float>(blk.bound.radius));
   }
@@ -179,18 +186,23 @@ void SphereChecker::placeLink(int l) {
   link_placed_[l] = frames_epoch_;
   const SphereModel::Link& link = model_.link(l);
   if (link.block_count == 0) return;
-  const auto& spheres = model_.spheres();
   const Eigen::Isometry3d& pose = arm_ != nullptr ? arm_->linkPose(l) : planar_;
   link_centre_[l] = (pose * link.bound.centre).cast<float>();
+  // Centres in floats, a whole block at a time (the padding slots too: they stay far away).
+  // The rounding (the local centre, the rotation, three products and three sums) adds under
+  // 8 M 2^-24 to the kernels' 20 M 2^-24, inside SphereWorld::margin()'s M 2^-19 bound.
+  const Eigen::Matrix3f r = pose.linear().cast<float>();
+  const Eigen::Vector3f t = pose.translation().cast<float>();
   for (int b = link.first_block; b < link.first_block + link.block_count; ++b) {
-    const SphereModel::Block& blk = model_.block(b);
-    block_centre_[b] = (pose * blk.bound.centre).cast<float>();
+    block_centre_[b] = (pose * model_.block(b).bound.centre).cast<float>();
     const std::size_t o = static_cast<std::size_t>(b) * kBlock;
-    for (int i = 0; i < blk.count; ++i) {
-      const Eigen::Vector3d c = pose * spheres[blk.first + i].centre;
-      x_[o + i] = static_cast<float>(c.x());
-      y_[o + i] = static_cast<float>(c.y());
-      z_[o + i] = static_cast<float>(c.z());
+    const float* lx = local_x_.data() + o;
+    const float* ly = local_y_.data() + o;
+    const float* lz = local_z_.data() + o;
+    for (int i = 0; i < model_.block(b).count; ++i) {
+      x_[o + i] = r(0, 0) * lx[i] + r(0, 1) * ly[i] + r(0, 2) * lz[i] + t.x();
+      y_[o + i] = r(1, 0) * lx[i] + r(1, 1) * ly[i] + r(1, 2) * lz[i] + t.y();
+      z_[o + i] = r(2, 0) * lx[i] + r(2, 1) * ly[i] + r(2, 2) * lz[i] + t.z();
     }
   }
 }

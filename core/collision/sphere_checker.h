@@ -157,6 +157,7 @@ class SphereChecker final : public CollisionChecker {
 
   // The placed robot: sphere blocks in SoA form (kBlock floats per block), block and link bounds.
   std::vector<float> x_, y_, z_, r_;
+  std::vector<float> local_x_, local_y_, local_z_;  // the centres in their link's frame
   std::vector<Eigen::Vector3f> block_centre_, link_centre_;
   std::vector<float> block_radius_, link_radius_;
   Eigen::Vector2f lo_, hi_;  // the robot's bounding box in the floor plan
