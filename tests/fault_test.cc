@@ -294,7 +294,8 @@ TEST_F(FaultTest, AFullDiskGivesAClearErrorAndLosesNothing) {
   std::int64_t acknowledged = 0;
   grpc::Status failure;
   {
-    auto s = start();
+    // Every version kept (--keep-versions 0), so that the versions fill the disk.
+    auto s = start({"--keep-versions", "0"});
     ASSERT_GT(port_, 0);
     for (int i = 0; i < 200; ++i) {
       grpc::ClientContext context;
@@ -322,7 +323,7 @@ TEST_F(FaultTest, AFullDiskGivesAClearErrorAndLosesNothing) {
     EXPECT_EQ(s->stop(SIGTERM, milliseconds(10000)), 0);
   }
   // After a restart on the full disk: every acknowledged version is there.
-  auto again = start();
+  auto again = start({"--keep-versions", "0"});
   ASSERT_GT(port_, 0);
   pto::v1::GetSceneResponse latest;
   ASSERT_TRUE(getScene("chain", 0, latest).ok());

@@ -123,7 +123,7 @@ bool BeliefSolver::solveIncremental(int start_vertex) {
   kept_ = false;
   collectNewEdges();
   if (beliefs_.empty()) {
-    const int b0 = beliefId(hypotheses_.all());
+    const int b0 = beliefId(hypotheses_.possible());
     PTO_DEMAND(b0 == initialBelief());
     entry_links_.push_back(EntryLink{start_vertex, entry_head_[b0]});
     entry_head_[b0] = static_cast<int>(entry_links_.size()) - 1;

@@ -123,7 +123,7 @@ void PathTreeExtractor::finalize(PathTree& tree, const ConfigurationSpace& space
     const int n = queue[q];
     for (int c : tree.nodes[n].children) {
       for (int h : tree.nodes[c].belief) {
-        PTO_DEMAND(slot[h] >= 0);  // a child's belief is part of the root's
+        PTO_DEMAND(slot[h] >= 0);  // the children split their parent's belief
         auto& t = tree.trajectories[slot[h]];
         PTO_DEMAND(t.leaf == n);  // in exactly one child of each node it passes
         extend(t, tree.nodes[c], c);
