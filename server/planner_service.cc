@@ -41,14 +41,6 @@ PlannerServiceImpl::PlannerServiceImpl(JobManager& jobs, const SceneRegistry& re
                                        Options options)
     : jobs_(jobs), registry_(registry), options_(options) {}
 
-template <typename Request>
-grpc::Status PlannerServiceImpl::authorizedRequest(const grpc::CallbackServerContext& context,
-                                                   const grpc::ByteBuffer& bytes,
-                                                   Request& out) const {
-  grpc::Status status = authorizeCall(options_.auth, context);
-  return status.ok() ? parseWire(bytes, out) : status;
-}
-
 template <typename Request, typename Response, typename Handler>
 grpc::ServerUnaryReactor* PlannerServiceImpl::unary(grpc::CallbackServerContext* context,
                                                     const char* method,
@@ -101,7 +93,7 @@ grpc::Status PlannerServiceImpl::submit(
 grpc::ServerWriteReactor<grpc::ByteBuffer>* PlannerServiceImpl::Plan(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* bytes) {
   pto::v1::PlanRequest request;
-  grpc::Status status = authorizedRequest(*context, *bytes, request);
+  grpc::Status status = authorizedRequest(options_.auth, *context, *bytes, request);
   std::shared_ptr<Job> job;
   if (status.ok()) {
     // The job lives while the call does: its time budget ends before the call's deadline.
@@ -170,7 +162,7 @@ grpc::Status PlannerServiceImpl::findJob(const pto::v1::JobRequest& request,
 grpc::ServerWriteReactor<grpc::ByteBuffer>* PlannerServiceImpl::WatchJob(
     grpc::CallbackServerContext* context, const grpc::ByteBuffer* bytes) {
   pto::v1::JobRequest request;
-  grpc::Status status = authorizedRequest(*context, *bytes, request);
+  grpc::Status status = authorizedRequest(options_.auth, *context, *bytes, request);
   std::shared_ptr<Job> job;
   if (status.ok()) status = guarded([&] { return findJob(request, job); });
   if (!status.ok()) return failedStream("WatchJob", status);

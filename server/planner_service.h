@@ -86,10 +86,6 @@ class PlannerServiceImpl final : public RawPlannerService {
   grpc::ServerUnaryReactor* unary(grpc::CallbackServerContext* context, const char* method,
                                   const grpc::ByteBuffer* request, grpc::ByteBuffer* response,
                                   Handler&& handler);
-  /// The token checked, then the request parsed into `out`.
-  template <typename Request>
-  grpc::Status authorizedRequest(const grpc::CallbackServerContext& context,
-                                 const grpc::ByteBuffer& bytes, Request& out) const;
   grpc::ServerWriteReactor<grpc::ByteBuffer>* startStream(grpc::CallbackServerContext* context,
                                                           std::shared_ptr<Job> job, bool owns_job,
                                                           const char* method);

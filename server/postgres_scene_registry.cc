@@ -32,6 +32,15 @@ RegistryError storageError(const std::string& message) {
   return RegistryError{RegistryErrorCode::kStorage, "database_url", message};
 }
 
+// The connection's last error message, without libpq's trailing newline.
+std::string serverMessage(const pg_conn* connection) {
+  std::string message = PQerrorMessage(connection);
+  while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) {
+    message.pop_back();
+  }
+  return message;
+}
+
 std::int64_t int64At(const PGresult* result, int row, int column) {
   return std::strtoll(PQgetvalue(result, row, column), nullptr, 10);
 }
@@ -84,10 +93,7 @@ class PostgresSceneRegistry::Session {
     std::shared_ptr<PGresult> result(raw, &PQclear);
     const ExecStatusType status = raw == nullptr ? PGRES_FATAL_ERROR : PQresultStatus(raw);
     if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
-      std::string message = PQerrorMessage(connection_);
-      while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) {
-        message.pop_back();
-      }
+      const std::string message = serverMessage(connection_);
       return storageError(message.empty() ? "the database call failed" : message);
     }
     return result;
@@ -97,7 +103,7 @@ class PostgresSceneRegistry::Session {
   std::optional<RegistryError> script(const char* sql) {
     std::unique_ptr<PGresult, decltype(&PQclear)> result(PQexec(connection_, sql), &PQclear);
     if (result != nullptr && PQresultStatus(result.get()) == PGRES_COMMAND_OK) return std::nullopt;
-    return storageError(PQerrorMessage(connection_));
+    return storageError(serverMessage(connection_));
   }
 
   /// run() inside BEGIN ... COMMIT: `body` returns an error to roll back.
@@ -121,9 +127,8 @@ RegistryResult<std::unique_ptr<PostgresSceneRegistry>> PostgresSceneRegistry::op
     const std::string& url) {
   pg_conn* connection = PQconnectdb(url.c_str());
   if (PQstatus(connection) != CONNECTION_OK) {
-    std::string message = PQerrorMessage(connection);
+    const std::string message = serverMessage(connection);
     PQfinish(connection);
-    while (!message.empty() && message.back() == '\n') message.pop_back();
     return storageError("cannot connect: " + message);
   }
   std::unique_ptr<PostgresSceneRegistry> registry(new PostgresSceneRegistry(connection));

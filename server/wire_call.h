@@ -48,6 +48,15 @@ template <typename Message>
   return grpc::Status::OK;
 }
 
+/// The token checked first (authorizeCall), then the request parsed into `out` (parseWire).
+template <typename Message>
+[[nodiscard]] grpc::Status authorizedRequest(const BearerTokenAuthenticator* auth,
+                                             const grpc::CallbackServerContext& context,
+                                             const grpc::ByteBuffer& bytes, Message& out) {
+  grpc::Status status = authorizeCall(auth, context);
+  return status.ok() ? parseWire(bytes, out) : status;
+}
+
 /// Serializes a message into `out` (replacing what it held).
 template <typename Message>
 void toWire(const Message& message, grpc::ByteBuffer& out) {
@@ -69,8 +78,7 @@ grpc::ServerUnaryReactor* answerUnary(grpc::CallbackServerContext* context,
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   Request request;
   Response response;
-  grpc::Status status = authorizeCall(auth, *context);
-  if (status.ok()) status = parseWire(request_bytes, request);
+  grpc::Status status = authorizedRequest(auth, *context, request_bytes, request);
   if (status.ok()) status = guarded([&] { return handler(request, response); });
   if (status.ok()) toWire(response, response_bytes);
   if (metrics != nullptr) metrics->rpcFinished(method, status.error_code());

@@ -61,7 +61,7 @@ PostgresCluster::PostgresCluster() : bin_(kPostgresBin) {
     error_ = "the cluster did not start; see " + dir_;
     return;
   }
-  url_ = "postgresql://postgres@127.0.0.1:" + port + "/pto";
+  url_ = databaseUrl("pto");
 }
 
 PostgresCluster::~PostgresCluster() {
@@ -76,7 +76,11 @@ PostgresCluster::~PostgresCluster() {
 std::string PostgresCluster::freshDatabase(const std::string& name) const {
   const std::string port = std::to_string(port_);
   if (!run(bin_ + "/createdb -h 127.0.0.1 -p " + port + " -U postgres " + name)) return "";
-  return "postgresql://postgres@127.0.0.1:" + port + "/" + name;
+  return databaseUrl(name);
+}
+
+std::string PostgresCluster::databaseUrl(const std::string& name) const {
+  return "postgresql://postgres@127.0.0.1:" + std::to_string(port_) + "/" + name;
 }
 
 bool PostgresCluster::run(const std::string& command) const {

@@ -26,6 +26,8 @@ class PostgresCluster {
   [[nodiscard]] std::string freshDatabase(const std::string& name) const;
 
  private:
+  /// postgresql://postgres@127.0.0.1:PORT/NAME on this cluster.
+  [[nodiscard]] std::string databaseUrl(const std::string& name) const;
   /// Runs a cluster command (as `postgres` when root); true on exit status 0.
   bool run(const std::string& command) const;
 
