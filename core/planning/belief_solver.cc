@@ -16,6 +16,38 @@ constexpr std::size_t kPopsPerPoll = 1024;
 /// kIncremental: heap pops between two checks whether every entry is settled.
 constexpr std::size_t kEntryChecks = 32;
 
+/// The order of the solver's binary min-heaps on value.
+bool later(const BeliefSolver::QueueItem& x, const BeliefSolver::QueueItem& y) {
+  return y.value < x.value;
+}
+
+/// Drops the queued items whose vertex no longer holds their value, once they dominate the
+/// queue (more than twice the belief's vertices), and rebuilds the heap.
+void dropStaleItems(std::vector<BeliefSolver::QueueItem>& heap, const std::vector<Value>& values) {
+  if (heap.size() <= 2 * values.size() + 64) return;
+  heap.erase(std::remove_if(heap.begin(), heap.end(),
+                            [&](const BeliefSolver::QueueItem& q) {
+                              return !values[q.local].identical(q.value);
+                            }),
+             heap.end());
+  std::make_heap(heap.begin(), heap.end(), later);
+}
+
+/// Records the belief's entry values; true when one changed (or the entries did).
+bool noteEntryValues(BeliefSolver::Belief& belief) {
+  bool changed = belief.entry_value.size() != belief.entries.size();
+  belief.entry_value.resize(belief.entries.size());
+  for (std::size_t k = 0; k < belief.entries.size(); ++k) {
+    const Value& v = belief.values[belief.local(belief.entries[k])];
+    Value& old = belief.entry_value[k];
+    if (!v.identical(old)) {
+      changed = true;
+      old = v;
+    }
+  }
+  return changed;
+}
+
 }  // namespace
 
 BeliefSolver::BeliefSolver(const Roadmap& roadmap, const HypothesisSpace& hypotheses,
@@ -219,7 +251,6 @@ bool BeliefSolver::resolve(int b) {
   belief.values.resize(n, Value{1.0, 0.0});
   belief.next.resize(n, static_cast<int>(Action::kGiveUp));
   auto& values = belief.values;
-  auto later = [](const QueueItem& x, const QueueItem& y) { return y.value < x.value; };
   heap_.swap(belief.pending);  // the queue left by the last solve, a valid heap
   belief.pending.clear();
   auto offer = [&](std::size_t i, const Value& v, int next) {
@@ -280,10 +311,7 @@ bool BeliefSolver::resolve(int b) {
     const QueueItem top = heap_.back();
     heap_.pop_back();
     const Value vi = values[top.local];
-    if (vi.unsolved != top.value.unsolved || vi.cost != top.value.cost ||
-        vi.observations != top.value.observations) {
-      continue;  // stale
-    }
+    if (!vi.identical(top.value)) continue;  // stale
     if (++pops % kPopsPerPoll == 0 && stopRequested()) return false;
     const int w = belief.reach[top.local];
     for (const auto& e : roadmap_.inEdges(w)) {
@@ -292,29 +320,10 @@ bool BeliefSolver::resolve(int b) {
       offer(static_cast<std::size_t>(j), Value{vi.unsolved, vi.cost + e.cost, vi.observations}, w);
     }
   }
-  // Keep the current items only once stale ones dominate.
-  if (heap_.size() > 2 * n + 64) {
-    heap_.erase(std::remove_if(heap_.begin(), heap_.end(),
-                               [&](const QueueItem& q) {
-                                 const Value& v = values[q.local];
-                                 return v.unsolved != q.value.unsolved || v.cost != q.value.cost ||
-                                        v.observations != q.value.observations;
-                               }),
-                heap_.end());
-    std::make_heap(heap_.begin(), heap_.end(), later);
-  }
+  dropStaleItems(heap_, values);  // values.size() == n
   belief.pending.swap(heap_);
   heap_.clear();
-  belief.changed = belief.entry_value.size() != belief.entries.size();
-  belief.entry_value.resize(belief.entries.size());
-  for (std::size_t k = 0; k < belief.entries.size(); ++k) {
-    const Value& v = values[belief.local(belief.entries[k])];
-    Value& old = belief.entry_value[k];
-    if (v.unsolved != old.unsolved || v.cost != old.cost || v.observations != old.observations) {
-      belief.changed = true;
-      old = v;
-    }
-  }
+  belief.changed = noteEntryValues(belief);
   return true;
 }
 
@@ -649,7 +658,6 @@ bool BeliefSolver::solveBelief(int b) {
   belief.next.assign(n, static_cast<int>(Action::kGiveUp));
 
   // A binary min-heap on value (stale entries are skipped when popped).
-  auto later = [](const QueueItem& x, const QueueItem& y) { return y.value < x.value; };
   heap_.clear();
   auto push = [&](const Value& v, int i) {
     heap_.push_back(QueueItem{v, i});

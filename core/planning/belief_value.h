@@ -21,6 +21,10 @@ struct Value {
     if (cost > o.cost + kCostTolerance) return false;
     return observations < o.observations;
   }
+  /// Exactly the same numbers (no tolerance): how a queued copy of a value is told current.
+  [[nodiscard]] bool identical(const Value& o) const {
+    return unsolved == o.unsolved && cost == o.cost && observations == o.observations;
+  }
 };
 
 }  // namespace pto::core
