@@ -47,4 +47,8 @@ if(PTO_BUILD_TESTS)
   pto_add_test(NAME pto_picture_test LABEL unit
     SOURCES tree_picture_test.cc
     LIBS pto::picture PkgConfig::CAIRO)
+  # The client library against real PtoServers on loopback ports.
+  pto_add_test(NAME pto_client_test LABEL integration TIMEOUT 120
+    SOURCES pto_client_test.cc
+    LIBS pto::client pto::server pto::io_files)
 endif()

@@ -253,6 +253,7 @@ struct Global {
   std::string token_file;
   bool tls = false;
   std::string ca, cert, key;
+  std::string load_balancing;
   double timeout = 30.0;
 };
 
@@ -270,6 +271,8 @@ ConnectionOptions connection(const Global& g, const CliEnvironment& env) {
   o.ca_file = g.ca;
   o.cert_file = g.cert;
   o.key_file = g.key;
+  o.load_balancing = !g.load_balancing.empty() ? g.load_balancing
+                                               : env.getenv("PTO_LOAD_BALANCING").value_or("");
   o.default_timeout = milliseconds(static_cast<long long>(g.timeout * 1000.0));
   return o;
 }
@@ -309,6 +312,10 @@ void addGlobalOptions(CLI::App& app, Global& g) {
   app.add_option("--ca", g.ca, "PEM of the CA that signed the server's certificate (implies --tls)");
   app.add_option("--cert", g.cert, "Client certificate PEM (mutual TLS)");
   app.add_option("--key", g.key, "Client key PEM (mutual TLS)");
+  app.add_option("--load-balancing", g.load_balancing,
+                 "pick_first (default) or round_robin over the addresses --server resolves to, "
+                 "e.g. dns:///pto-server-replicas:50051 (env PTO_LOAD_BALANCING)")
+      ->check(CLI::IsMember({"pick_first", "round_robin"}));
   app.add_option("--timeout", g.timeout, "Deadline of each call, seconds (default 30)")
       ->check(CLI::PositiveNumber);
 }

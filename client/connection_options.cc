@@ -15,6 +15,13 @@ std::string readPem(const std::string& path, const char* what) {
   return std::move(*text);
 }
 
+/// The load-balancing policy's name, checked: gRPC would ignore an unknown one silently.
+std::string loadBalancingPolicy(const std::string& name) {
+  if (name.empty() || name == "pick_first" || name == "round_robin") return name;
+  throw std::runtime_error("load balancing: '" + name.substr(0, 64) +
+                           "' is not a policy (pick_first or round_robin)");
+}
+
 }  // namespace
 
 std::shared_ptr<grpc::Channel> makeChannel(const ConnectionOptions& options) {
@@ -36,6 +43,8 @@ std::shared_ptr<grpc::Channel> makeChannel(const ConnectionOptions& options) {
   grpc::ChannelArguments arguments;
   arguments.SetMaxReceiveMessageSize(options.max_message_mb * 1024 * 1024);
   arguments.SetMaxSendMessageSize(options.max_message_mb * 1024 * 1024);
+  const std::string policy = loadBalancingPolicy(options.load_balancing);
+  if (!policy.empty()) arguments.SetLoadBalancingPolicyName(policy);
   return grpc::CreateCustomChannel(options.target, credentials, arguments);
 }
 

@@ -40,6 +40,7 @@ add_library(pto_core
   sensing/sensor_pose.cc
   planning/belief_bound.cc
   planning/belief_solver.cc
+  planning/goal_blockage.cc
   planning/path_tree.cc
   planning/path_tree_extractor.cc
   planning/planner.cc
@@ -115,6 +116,7 @@ if(PTO_BUILD_TESTS)
       sensing/ray_caster_test.cc
       planning/arm_planning_test.cc
       planning/belief_solver_test.cc
+      planning/goal_blockage_test.cc
       planning/planner_test.cc
       planning/replan_test.cc
       planning/roadmap_snapshot_test.cc

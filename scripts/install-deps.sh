@@ -12,6 +12,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev libcpp-httplib-dev libcairo2-dev libssl-dev liburdfdom-dev
   chromium chromium-driver python3-selenium  # the web view's real-browser test
   libpq-dev postgresql-15  # the shared scene registry (--database-url) and its tests
+  python3-yaml  # the deploy manifests' consistency test
 )
 
 missing=()

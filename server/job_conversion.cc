@@ -145,7 +145,8 @@ pto::v1::PlanFinal finalToProto(const JobSnapshot& s) {
       if (!r.message.empty()) f.set_message(r.message);
       if (r.status == core::PlanStatus::kComplete) {
         f.set_status(pto::v1::PLAN_STATUS_COMPLETE);
-      } else if (r.status == core::PlanStatus::kInvalidStart) {
+      } else if (r.status == core::PlanStatus::kInvalidStart ||
+                 r.status == core::PlanStatus::kInvalidGoal) {
         f.set_status(pto::v1::PLAN_STATUS_FAILED);
       } else if (stoppedByServerLimit(s)) {
         f.set_status(pto::v1::PLAN_STATUS_TIMED_OUT);

@@ -40,6 +40,13 @@ add_test(NAME Container.ImageServesTheCli
 set_tests_properties(Container.ImageServesTheCli PROPERTIES
   LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77)
 
+# deploy/'s Kubernetes manifests and compose files checked against each other and pto-server's
+# flags (no cluster runs here; python3-yaml).
+add_test(NAME Deploy.ManifestsAreConsistent
+  COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/deploy_manifests_test.py"
+          "${CMAKE_SOURCE_DIR}" "$<TARGET_FILE:pto-server>")
+set_tests_properties(Deploy.ManifestsAreConsistent PROPERTIES LABELS integration TIMEOUT 60)
+
 # Faults around a pto-server process: killed clients, SIGKILL during scene writes, many streams.
 pto_add_test(NAME pto_fault_test LABEL integration TIMEOUT 300
   SOURCES fault_test.cc server_process.cc

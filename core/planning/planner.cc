@@ -9,6 +9,7 @@
 #include "pto/core/collision/collision_checker.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/base/errors.h"
+#include "pto/core/planning/goal_blockage.h"
 #include "pto/core/sensing/observation_model_factory.h"
 #include "pto/core/planning/path_tree_extractor.h"
 #include "pto/core/planning/roadmap.h"
@@ -210,7 +211,7 @@ class Planner::Run {
   PlanResult run() {
     stats().warm_vertices = planner_.warm_vertices_;
     scratch_ = m_.space.allocState();
-    if (startIsFree()) {
+    if (startIsFree() && goalsAreReachable()) {
       addStartVertices();
       sample();
       // The samples since the last solve count too, unless the budget is spent or the caller
@@ -251,6 +252,17 @@ class Planner::Run {
     result_.message = (field.empty() ? std::string("the start") : field) + " is in collision in " +
                       std::to_string(blocked.count()) + " of the " +
                       std::to_string(possible.count()) + " possible hypotheses (" + names + ")";
+    return false;
+  }
+
+  /// No goal may be in collision in all its hypotheses (GoalBlockage), or the budget is spent
+  /// on a goal no path can reach.
+  bool goalsAreReachable() {
+    std::optional<std::string> blocked = GoalBlockage(*planner_.problem_).firstBlockedGoal();
+    if (!blocked) return true;
+    result_.status = PlanStatus::kInvalidGoal;
+    result_.termination = Termination::kNotStarted;
+    result_.message = std::move(*blocked);
     return false;
   }
 
@@ -433,6 +445,8 @@ const char* toString(PlanStatus status) {
       return "no_solution";
     case PlanStatus::kInvalidStart:
       return "invalid_start";
+    case PlanStatus::kInvalidGoal:
+      return "invalid_goal";
   }
   return "unknown";
 }

@@ -54,6 +54,7 @@ enum class PlanStatus {
   kIncomplete,    ///< a tree exists but some hypotheses are unsolved (named in the result)
   kNoSolution,    ///< no hypothesis reaches a goal yet
   kInvalidStart,  ///< the start is in collision in some hypothesis
+  kInvalidGoal,   ///< a goal region is in collision in every hypothesis it is a goal of
 };
 
 

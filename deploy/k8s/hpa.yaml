@@ -1,7 +1,7 @@
 # More replicas when planning keeps the CPUs busy (a job holds one worker for its whole time
 # budget). Scaling down stops a replica: its running jobs get --shutdown-grace (10 s) and are then
-# cancelled, so it waits for a quiet spell longer than a typical job. Scenes stay on each replica's
-# claim; see deploy/README.md, "Scaling out", for what clients must do with more than one.
+# cancelled, so it waits for a quiet spell longer than a typical job. The replicas share the
+# database of database.yaml (deployment.yaml), so any number of them serve the same scenes and jobs.
 apiVersion: autoscaling/v2
 kind: HorizontalPodAutoscaler
 metadata:
@@ -10,9 +10,9 @@ metadata:
 spec:
   scaleTargetRef:
     apiVersion: apps/v1
-    kind: StatefulSet
+    kind: Deployment
     name: pto-server
-  minReplicas: 1
+  minReplicas: 2
   maxReplicas: 4
   metrics:
     - type: Resource
