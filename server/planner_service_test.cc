@@ -1592,6 +1592,22 @@ TEST(PlannerService, AReplanStartInCollisionFailsTheJobNamingTheField) {
                                         "hypotheses", 0), 0u) << job.final().message();
 }
 
+TEST(PlannerService, AGoalInCollisionInAllItsHypothesesFailsTheJobNamingIt) {
+  Fixture f;
+  pto::v1::PlanRequest r = doorsRequest(30.0, 100000);
+  // The goal's centre on the room's north wall, its tolerance under the footprint's radius.
+  auto* pose = r.mutable_inline_scene()->mutable_goals(0)->mutable_pose();
+  pose->set_configuration(0, 2.1);
+  pose->set_configuration(1, 1.5);
+  pose->set_position_tolerance(0.05);
+  const pto::v1::Job job = runToEnd(f, r);
+  EXPECT_EQ(job.final().status(), pto::v1::PLAN_STATUS_FAILED);
+  EXPECT_EQ(job.final().message().rfind("goals[0] (\"goal\") is in collision in each of its 8 "
+                                        "possible hypotheses", 0), 0u) << job.final().message();
+  EXPECT_EQ(job.final().termination(), "not_started");
+  EXPECT_EQ(job.final().progress().iterations(), 0u) << "rejected before sampling";
+}
+
 // ----- The roadmap cache ----------------------------------------------------------------------------
 
 // A job on stored doors of `iterations` samples, with `parameters`; the finished job.
