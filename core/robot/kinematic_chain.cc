@@ -147,9 +147,8 @@ KinematicChain::CollisionShape toShape(const urdf::Collision& collision, const s
   return out;
 }
 
-}  // namespace
-
-KinematicChain KinematicChain::fromUrdf(const std::string& xml, const std::string& field) {
+/// The URDF parsed by urdfdom, after precheck; an error naming `field` when it does not parse.
+urdf::ModelInterfaceSharedPtr parseUrdf(const std::string& xml, const std::string& field) {
   precheck(xml, field);
   urdf::ModelInterfaceSharedPtr model;
   try {
@@ -162,7 +161,86 @@ KinematicChain KinematicChain::fromUrdf(const std::string& xml, const std::strin
                             "invalid URDF (urdfdom rejected it: a missing or duplicate name, an "
                             "unknown link, or a malformed attribute; its log has the details)");
   }
+  return model;
+}
 
+/// What a link takes from the joint to its parent.
+struct JointSpec {
+  KinematicChain::JointType type = KinematicChain::JointType::kFixed;
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit for movable joints
+  double lower = 0.0;
+  double upper = 0.0;
+};
+
+KinematicChain::JointType jointType(const urdf::Joint& joint, const std::string& field) {
+  switch (joint.type) {
+    case urdf::Joint::FIXED:
+      return KinematicChain::JointType::kFixed;
+    case urdf::Joint::REVOLUTE:
+    case urdf::Joint::CONTINUOUS:
+      return KinematicChain::JointType::kRevolute;
+    case urdf::Joint::PRISMATIC:
+      return KinematicChain::JointType::kPrismatic;
+    default:
+      throw InvalidInputError(field, "joint '" + joint.name +
+                                         "': only revolute, continuous, prismatic and fixed "
+                                         "joints are supported");
+  }
+}
+
+/// The joint's type, frame, axis and limits, checked (a movable joint needs a non-zero axis and,
+/// unless continuous, finite limits with lower <= upper).
+JointSpec readJoint(const urdf::Joint& uj, const std::string& field) {
+  JointSpec joint;
+  joint.type = jointType(uj, field);
+  joint.origin = toIsometry(uj.parent_to_joint_origin_transform);
+  joint.axis = Eigen::Vector3d(uj.axis.x, uj.axis.y, uj.axis.z);
+  if (joint.type == KinematicChain::JointType::kFixed) return joint;
+  if (!(joint.axis.norm() > 1e-9)) {
+    throw InvalidInputError(field, "joint '" + uj.name + "': the axis must be non-zero");
+  }
+  joint.axis.normalize();
+  if (uj.type == urdf::Joint::CONTINUOUS) {
+    joint.lower = -kPi;
+    joint.upper = kPi;
+    return joint;
+  }
+  if (!uj.limits) throw InvalidInputError(field, "joint '" + uj.name + "': missing <limit>");
+  joint.lower = uj.limits->lower;
+  joint.upper = uj.limits->upper;
+  if (!(std::isfinite(joint.lower) && std::isfinite(joint.upper) && joint.lower <= joint.upper)) {
+    throw InvalidInputError(field,
+                            "joint '" + uj.name + "': the limits must be finite with lower <= upper");
+  }
+  return joint;
+}
+
+/// The link's collision primitives (urdfdom keeps a single one outside collision_array).
+std::vector<KinematicChain::CollisionShape> linkShapes(const urdf::Link& ul,
+                                                       const std::string& field) {
+  std::vector<KinematicChain::CollisionShape> shapes;
+  for (const auto& c : ul.collision_array) {
+    if (c) shapes.push_back(toShape(*c, ul.name, field));
+  }
+  if (ul.collision_array.empty() && ul.collision) {
+    shapes.push_back(toShape(*ul.collision, ul.name, field));
+  }
+  return shapes;
+}
+
+std::vector<urdf::LinkConstSharedPtr> childrenByJointName(const urdf::Link& ul) {
+  std::vector<urdf::LinkConstSharedPtr> children(ul.child_links.begin(), ul.child_links.end());
+  std::sort(children.begin(), children.end(), [](const auto& a, const auto& b) {
+    return a->parent_joint->name < b->parent_joint->name;
+  });
+  return children;
+}
+
+}  // namespace
+
+KinematicChain KinematicChain::fromUrdf(const std::string& xml, const std::string& field) {
+  const urdf::ModelInterfaceSharedPtr model = parseUrdf(xml, field);
   KinematicChain chain;
   // Depth-first from the root; siblings in the order of their joints' names.
   struct Pending {
@@ -178,65 +256,22 @@ KinematicChain KinematicChain::fromUrdf(const std::string& xml, const std::strin
     link.name = ul.name;
     link.parent = item.parent;
     if (item.parent >= 0) {
-      const urdf::Joint& uj = *ul.parent_joint;
-      link.joint_name = uj.name;
-      link.origin = toIsometry(uj.parent_to_joint_origin_transform);
-      link.axis = Eigen::Vector3d(uj.axis.x, uj.axis.y, uj.axis.z);
-      switch (uj.type) {
-        case urdf::Joint::FIXED:
-          link.type = JointType::kFixed;
-          break;
-        case urdf::Joint::REVOLUTE:
-        case urdf::Joint::CONTINUOUS:
-          link.type = JointType::kRevolute;
-          break;
-        case urdf::Joint::PRISMATIC:
-          link.type = JointType::kPrismatic;
-          break;
-        default:
-          throw InvalidInputError(field, "joint '" + uj.name +
-                                             "': only revolute, continuous, prismatic and fixed "
-                                             "joints are supported");
-      }
-      if (link.type != JointType::kFixed) {
-        if (!(link.axis.norm() > 1e-9)) {
-          throw InvalidInputError(field, "joint '" + uj.name + "': the axis must be non-zero");
-        }
-        link.axis.normalize();
-        if (uj.type == urdf::Joint::CONTINUOUS) {
-          link.lower = -kPi;
-          link.upper = kPi;
-        } else {
-          if (!uj.limits) {
-            throw InvalidInputError(field, "joint '" + uj.name + "': missing <limit>");
-          }
-          link.lower = uj.limits->lower;
-          link.upper = uj.limits->upper;
-          if (!(std::isfinite(link.lower) && std::isfinite(link.upper) &&
-                link.lower <= link.upper)) {
-            throw InvalidInputError(
-                field, "joint '" + uj.name + "': the limits must be finite with lower <= upper");
-          }
-        }
-      }
+      const JointSpec joint = readJoint(*ul.parent_joint, field);
+      link.joint_name = ul.parent_joint->name;
+      link.type = joint.type;
+      link.origin = joint.origin;
+      link.axis = joint.axis;
+      link.lower = joint.lower;
+      link.upper = joint.upper;
     }
-    for (const auto& c : ul.collision_array) {
-      if (c) link.shapes.push_back(toShape(*c, ul.name, field));
-    }
-    if (ul.collision_array.empty() && ul.collision) {
-      link.shapes.push_back(toShape(*ul.collision, ul.name, field));
-    }
+    link.shapes = linkShapes(ul, field);
     const int index = static_cast<int>(chain.links_.size());
     if (link.type != JointType::kFixed) {
       link.joint = static_cast<int>(chain.joint_links_.size());
       chain.joint_links_.push_back(index);
     }
     chain.links_.push_back(std::move(link));
-
-    std::vector<urdf::LinkConstSharedPtr> children(ul.child_links.begin(), ul.child_links.end());
-    std::sort(children.begin(), children.end(), [](const auto& a, const auto& b) {
-      return a->parent_joint->name < b->parent_joint->name;
-    });
+    const auto children = childrenByJointName(ul);
     // Pushed in reverse so that the first name is visited first.
     for (auto it = children.rbegin(); it != children.rend(); ++it) stack.push_back({*it, index});
   }
