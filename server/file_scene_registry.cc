@@ -251,10 +251,6 @@ std::optional<RegistryError> FileSceneRegistry::load() {
   const std::string scenes = data_dir_ + "/" + kScenesDir;
   if (auto error = makeDirectory(scenes, data_dir_)) return error;
 
-  const auto skip = [&](const std::string& path, const std::string& reason) {
-    core::log::warn("scene registry: skipping " + path + ": " + reason);
-    load_report_.skipped.push_back(path + ": " + reason);
-  };
   fs::directory_iterator ids(scenes, ec);
   if (ec) return storageError("cannot read directory", scenes, ec.value());
   for (; ids != fs::directory_iterator(); ids.increment(ec)) {
@@ -266,60 +262,7 @@ std::optional<RegistryError> FileSceneRegistry::load() {
       skip(dir, "not a scene directory");
       continue;
     }
-    std::int64_t removed_through = 0;
-    std::vector<std::pair<std::int64_t, std::string>> versions;
-    std::error_code dir_ec;
-    fs::directory_iterator files(dir, dir_ec);
-    for (; !dir_ec && files != fs::directory_iterator(); files.increment(dir_ec)) {
-      const fs::directory_entry& file = *files;
-      const std::string name = file.path().filename().string();
-      const std::string path = file.path().string();
-      if (name == kTombstone) {
-        const auto text = readFile(path);
-        char* end = nullptr;
-        const long long v = text ? std::strtoll(text->c_str(), &end, 10) : 0;
-        if (!text || end == text->c_str() || v < 1) {
-          skip(path, "unreadable tombstone");
-        } else {
-          removed_through = std::max<std::int64_t>(removed_through, v);
-        }
-      } else if (const auto version = versionOfFileName(name)) {
-        versions.emplace_back(*version, path);
-      } else if (name[0] == '.' && name.find(kTempMarker) != std::string::npos) {
-        std::error_code remove_ec;
-        fs::remove(file.path(), remove_ec);
-        skip(path, remove_ec ? "stray temporary file (could not delete it)"
-                             : "stray temporary file (deleted)");
-      } else {
-        skip(path, "unknown file");
-      }
-    }
-    if (dir_ec) skip(dir, std::string("cannot read all of it: ") + dir_ec.message());
-    index_.noteRemovedThrough(id, removed_through);
-    std::sort(versions.begin(), versions.end());
-    for (const auto& [version, path] : versions) {
-      if (version <= removed_through) {  // left by an interrupted remove()
-        std::error_code remove_ec;
-        fs::remove(path, remove_ec);
-        core::log::debug("scene registry: deleted removed version " + path);
-        continue;
-      }
-      const auto bytes = readFile(path);
-      if (!bytes) {
-        skip(path, "cannot read");
-      } else {
-        auto decoded = decodeEnvelope(*bytes, id, version);
-        if (auto* reason = std::get_if<std::string>(&decoded)) {
-          skip(path, *reason);
-        } else {
-          index_.insert(std::get<StoredScene>(std::move(decoded)));
-          ++load_report_.versions_loaded;
-          continue;
-        }
-      }
-      index_.reserveThrough(id, version);  // never reuse the number of a skipped file
-    }
-    if (index_.latestVersion(id) > 0) ++load_report_.ids_loaded;
+    loadSceneDirectory(id, dir);
   }
   if (ec) return storageError("cannot read directory", scenes, ec.value());
   core::log::info("scene registry: loaded " + std::to_string(load_report_.versions_loaded) +
@@ -329,6 +272,74 @@ std::optional<RegistryError> FileSceneRegistry::load() {
                                    : ", skipped " + std::to_string(load_report_.skipped.size()) +
                                          " files"));
   return std::nullopt;
+}
+
+void FileSceneRegistry::skip(const std::string& path, const std::string& reason) {
+  core::log::warn("scene registry: skipping " + path + ": " + reason);
+  load_report_.skipped.push_back(path + ": " + reason);
+}
+
+void FileSceneRegistry::loadSceneDirectory(const std::string& id, const std::string& dir) {
+  std::int64_t removed_through = 0;
+  std::vector<std::pair<std::int64_t, std::string>> versions;
+  std::error_code dir_ec;
+  fs::directory_iterator files(dir, dir_ec);
+  for (; !dir_ec && files != fs::directory_iterator(); files.increment(dir_ec)) {
+    const fs::directory_entry& file = *files;
+    const std::string name = file.path().filename().string();
+    const std::string path = file.path().string();
+    if (name == kTombstone) {
+      const auto text = readFile(path);
+      char* end = nullptr;
+      const long long v = text ? std::strtoll(text->c_str(), &end, 10) : 0;
+      if (!text || end == text->c_str() || v < 1) {
+        skip(path, "unreadable tombstone");
+      } else {
+        removed_through = std::max<std::int64_t>(removed_through, v);
+      }
+    } else if (const auto version = versionOfFileName(name)) {
+      versions.emplace_back(*version, path);
+    } else if (name[0] == '.' && name.find(kTempMarker) != std::string::npos) {
+      std::error_code remove_ec;
+      fs::remove(file.path(), remove_ec);
+      skip(path, remove_ec ? "stray temporary file (could not delete it)"
+                           : "stray temporary file (deleted)");
+    } else {
+      skip(path, "unknown file");
+    }
+  }
+  if (dir_ec) skip(dir, std::string("cannot read all of it: ") + dir_ec.message());
+  index_.noteRemovedThrough(id, removed_through);
+  loadVersions(id, std::move(versions), removed_through);
+  if (index_.latestVersion(id) > 0) ++load_report_.ids_loaded;
+}
+
+void FileSceneRegistry::loadVersions(const std::string& id,
+                                     std::vector<std::pair<std::int64_t, std::string>> versions,
+                                     std::int64_t removed_through) {
+  std::sort(versions.begin(), versions.end());
+  for (const auto& [version, path] : versions) {
+    if (version <= removed_through) {  // left by an interrupted remove()
+      std::error_code remove_ec;
+      fs::remove(path, remove_ec);
+      core::log::debug("scene registry: deleted removed version " + path);
+      continue;
+    }
+    const auto bytes = readFile(path);
+    if (!bytes) {
+      skip(path, "cannot read");
+    } else {
+      auto decoded = decodeEnvelope(*bytes, id, version);
+      if (auto* reason = std::get_if<std::string>(&decoded)) {
+        skip(path, *reason);
+      } else {
+        index_.insert(std::get<StoredScene>(std::move(decoded)));
+        ++load_report_.versions_loaded;
+        continue;
+      }
+    }
+    index_.reserveThrough(id, version);  // never reuse the number of a skipped file
+  }
 }
 
 RegistryResult<SceneRecord> FileSceneRegistry::put(const std::string& id,

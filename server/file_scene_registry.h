@@ -31,9 +31,11 @@
 // Mutations are serialized (one at a time, disk I/O included); reads never wait for disk I/O.
 // A failed write returns kStorage naming the path and leaves the registry as it was.
 
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pto/server/scene_index.h"
@@ -74,6 +76,12 @@ class FileSceneRegistry final : public SceneRegistry {
  private:
   explicit FileSceneRegistry(std::string data_dir);
   [[nodiscard]] std::optional<RegistryError> load();
+  /// One scene's directory: its tombstone, its versions (in order), stray and unknown files.
+  void loadSceneDirectory(const std::string& id, const std::string& dir);
+  void loadVersions(const std::string& id, std::vector<std::pair<std::int64_t, std::string>> versions,
+                    std::int64_t removed_through);
+  /// Notes a file that loading skips, and why, in the log and loadReport().
+  void skip(const std::string& path, const std::string& reason);
   [[nodiscard]] std::string sceneDir(const std::string& id) const;
 
   const std::string data_dir_;
