@@ -40,6 +40,7 @@ add_library(pto_core
   sensing/sensor_pose.cc
   planning/belief_bound.cc
   planning/belief_solver.cc
+  planning/change_region.cc
   planning/path_tree.cc
   planning/path_tree_extractor.cc
   planning/planner.cc

@@ -84,3 +84,8 @@ add_test(NAME WebView.InARealBrowser
           "${CMAKE_CURRENT_BINARY_DIR}/web-view-artefacts")
 set_tests_properties(WebView.InARealBrowser PROPERTIES
   LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# Planner::rebaseFrom on random edits of doors and warehouse against a cold build (issue 15).
+pto_add_test(NAME pto_rebase_test LABEL integration TIMEOUT 300
+  SOURCES roadmap_rebase_test.cc
+  LIBS pto::io pto::core_testing)

@@ -69,6 +69,17 @@ class CollisionChecker {
                                                  const Clearance* from = nullptr,
                                                  const Clearance* to = nullptr) = 0;
   [[nodiscard]] virtual const Stats& stats() const = 0;
+  /// How far (metres, horizontally) from a state's reference point (its x, y) geometry can be
+  /// and still change an answer of this checker: stateMask and stateClearance at the state
+  /// (`sweep` 0), or motionMask over a motion of sweep `sweep` (its bound on any robot point's
+  /// displacement) that starts or ends there, whose robot is within `sweep` of those ends. The
+  /// checker's model of the body, the clearance cap and how far the motion's steps look, all
+  /// included. Planner::rebaseFrom checks again only what geometry that changed could reach.
+  [[nodiscard]] virtual double reach(const ConfigurationSpace& space, double sweep) const = 0;
+  /// The error allowance every answer takes off (metres; 0 for a checker that needs none). It
+  /// may depend on the whole world (SphereChecker: on its extent), so answers made with another
+  /// precision are not reused (Planner::rebaseFrom checks everything again).
+  [[nodiscard]] virtual double precision() const = 0;
 };
 
 /// The checker the scene's planner options select (PlannerOptions::collision_checker).

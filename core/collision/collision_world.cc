@@ -339,6 +339,15 @@ HypothesisSet CollisionWorld::stateMask(const ConfigurationSpace& space,
   return maskHere();
 }
 
+double CollisionWorld::reach(const ConfigurationSpace& space, double sweep) const {
+  // States look at geometry within kClearanceCap (and the margin), a motion's steps within
+  // staticStep's cap: the rest of the sweep, the margin and the step allowances.
+  const double margin = impl_->margin;
+  return space.footprintRadius() +
+         std::max(kClearanceCap, sweep + margin + kStepAllowance + kMinStep) + 2.0 * margin +
+         kStepAllowance;
+}
+
 CollisionWorld::Clearance CollisionWorld::stateClearance(const ConfigurationSpace& space,
                                                          const ConfigurationSpace::State* s) {
   impl_->placeState(space, s);

@@ -75,6 +75,8 @@ class CollisionWorld final : public CollisionChecker {
 
   using Stats = CollisionStats;
   [[nodiscard]] const Stats& stats() const override { return stats_; }
+  [[nodiscard]] double reach(const ConfigurationSpace& space, double sweep) const override;
+  [[nodiscard]] double precision() const override { return 0.0; }
 
  private:
   HypothesisSet maskHere();      // the mask where the robot was last placed

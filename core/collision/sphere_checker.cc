@@ -57,9 +57,9 @@ SphereChecker::SphereChecker(const Scene& scene, const HypothesisSpace& hypothes
     : model_(model != nullptr ? *model
              : chain != nullptr ? SphereModel::fromChain(*chain)
                                 : SphereModel::fromFootprint(scene.robot.footprint)),
-      world_(scene, hypotheses,
-             chain != nullptr ? chain->maxRadius() + SphereModel::kDefaultTolerance
-                              : reachOf(model_)),
+      body_reach_(chain != nullptr ? chain->maxRadius() + SphereModel::kDefaultTolerance
+                                   : reachOf(model_)),
+      world_(scene, hypotheses, body_reach_),
       hypothesis_count_(hypotheses.size()) {
   if (scene.robot.kind == RobotKind::kMobileManipulator) {
     PTO_DEMAND(chain != nullptr);
@@ -317,6 +317,13 @@ HypothesisSet SphereChecker::maskHere() {
     if (state_gaps_[k] <= 0.0F) mask.subtract(world_.stateMask(k));
   }
   return mask;
+}
+
+double SphereChecker::reach(const ConfigurationSpace& /*space*/, double sweep) const {
+  // States look at geometry within kClearanceCap of a sphere, motions' steps within
+  // kMotionGapCap (capFor) of the spheres where each step is taken (the end states' clearances
+  // are the motion's inputs).
+  return body_reach_ + (sweep > 0.0 ? kMotionGapCap : kClearanceCap) + world_.margin();
 }
 
 HypothesisSet SphereChecker::stateMask(const ConfigurationSpace& space,

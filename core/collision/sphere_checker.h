@@ -78,6 +78,8 @@ class SphereChecker final : public CollisionChecker {
                                          const Clearance* from = nullptr,
                                          const Clearance* to = nullptr) override;
   [[nodiscard]] const Stats& stats() const override { return stats_; }
+  [[nodiscard]] double reach(const ConfigurationSpace& space, double sweep) const override;
+  [[nodiscard]] double precision() const override { return world_.margin(); }
 
   void setMotionStepping(MotionStepping stepping) { stepping_ = stepping; }
   [[nodiscard]] MotionStepping motionStepping() const { return stepping_; }
@@ -149,6 +151,7 @@ class SphereChecker final : public CollisionChecker {
   [[nodiscard]] HypothesisSet maskHere();
 
   SphereModel model_;
+  double body_reach_ = 0.0;  // how far the spheres reach from the reference point (base origin)
   SphereWorld world_;
   int hypothesis_count_ = 0;
   std::unique_ptr<ArmModel> arm_;                  // mobile manipulators only

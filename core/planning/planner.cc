@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <unordered_map>
 
 #include "pto/core/planning/belief_solver.h"
+#include "pto/core/planning/change_region.h"
 #include "pto/core/base/check.h"
 #include "pto/core/collision/collision_checker.h"
 #include "pto/core/robot/configuration_space.h"
@@ -81,34 +83,60 @@ struct Planner::Impl {
     return static_cast<std::size_t>(std::ceil(kk));
   }
 
+  /// The hypotheses in which `state` is free.
+  HypothesisSet validAt(const ConfigurationSpace::State* state, PlannerStats& stats) {
+    ScopedTimer t(stats.time_collision);
+    return collision->stateMask(space, state);
+  }
+
+  /// The observation partition at `state`.
+  std::vector<OutcomeClass> partitionAt(const ConfigurationSpace::State* state,
+                                        PlannerStats& stats) {
+    ScopedTimer t(stats.time_observation);
+    ++stats.observation_queries;
+    const RobotModel& model = space.model();
+    if (model.chain()) {
+      // The camera rides on its link, and the robot's other links can hide the view.
+      space.values(state, body_values.data());
+      model.linkPoses(body_values.data(), link_poses.data());
+      return observation->observeFrom(model.cameraPose(link_poses.data()),
+                                      model.bodySolids(link_poses.data(), true));
+    }
+    // A base robot: every sensor of the robot, each at its mount (sensor_pose.h).
+    double x, y, yaw;
+    space.pose2(state, x, y, yaw);
+    return observation->observe(x, y, yaw);
+  }
+
+  HypothesisSet goalAt(const ConfigurationSpace::State* state, const HypothesisSet& valid) const {
+    double x, y, yaw;
+    space.pose2(state, x, y, yaw);
+    return problem.goalMaskAt(x, y, yaw) & valid;
+  }
+
   /// Adds a vertex for `state` (owned by the caller until then). Returns -1 when it is free in no
   /// hypothesis.
   int addVertex(ConfigurationSpace::State* state, PlannerStats& stats) {
-    double x, y, yaw;
-    space.pose2(state, x, y, yaw);
-    HypothesisSet valid;
+    HypothesisSet valid = validAt(state, stats);
+    if (valid.empty()) return -1;
+    HypothesisSet goal = goalAt(state, valid);
+    std::vector<OutcomeClass> partition = partitionAt(state, stats);
+    CollisionClearance clearance;
     {
       ScopedTimer t(stats.time_collision);
-      valid = collision->stateMask(space, state);
+      clearance = collision->stateClearance(space, state);
     }
-    if (valid.empty()) return -1;
-    HypothesisSet goal = problem.goalMaskAt(x, y, yaw) & valid;
-    std::vector<OutcomeClass> partition;
-    {
-      ScopedTimer t(stats.time_observation);
-      const RobotModel& model = space.model();
-      if (model.chain()) {
-        // The camera rides on its link, and the robot's other links can hide the view.
-        space.values(state, body_values.data());
-        model.linkPoses(body_values.data(), link_poses.data());
-        partition = observation->observeFrom(model.cameraPose(link_poses.data()),
-                                             model.bodySolids(link_poses.data(), true));
-      } else {
-        // A base robot: every sensor of the robot, each at its mount (sensor_pose.h).
-        partition = observation->observe(x, y, yaw);
-      }
-      ++stats.observation_queries;
-    }
+    return insert(state, std::move(valid), std::move(goal), std::move(partition),
+                  std::move(clearance), stats, [this](int u, int v) { connect(u, v); });
+  }
+
+  /// Adds the vertex (a copy of `state`, with its annotations) and connects it to the
+  /// neighbours the connection rule gives it among the vertices before it, through
+  /// `connect(u, v)` for each neighbour u (increasing index).
+  template <typename Connect>
+  int insert(const ConfigurationSpace::State* state, HypothesisSet valid, HypothesisSet goal,
+             std::vector<OutcomeClass> partition, CollisionClearance clearance,
+             PlannerStats& stats, Connect&& connect_to) {
     if (!partition.empty()) ++stats.informative_vertices;
     ConfigurationSpace::State* owned = space.allocState();
     space.copyState(owned, state);
@@ -124,11 +152,11 @@ struct Planner::Impl {
         neighbours = roadmap.nearest(owned, stats.connection_k);
       }
     }
-    const int id = roadmap.addVertex(owned, valid, std::move(goal), std::move(partition));
+    const int id = roadmap.addVertex(owned, std::move(valid), std::move(goal), std::move(partition));
     PTO_ASSERT(id == v);
+    clearances.push_back(std::move(clearance));
     ScopedTimer t(stats.time_collision);
-    clearances.push_back(collision->stateClearance(space, owned));
-    for (int u : neighbours) connect(u, id);
+    for (int u : neighbours) connect_to(u, id);
     return id;
   }
 
@@ -407,14 +435,135 @@ void Planner::startFrom(const RoadmapSnapshot& snapshot) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
   PTO_DEMAND(snapshot.hypothesis_count == 0 || snapshot.hypothesis_count == problem_->hypotheses().size());
   snapshot.restore(impl_->roadmap, impl_->clearances);
-  warm_vertices_ = snapshot.vertices.size();
+  continueSampling(snapshot.vertices.size());
+}
+
+void Planner::continueSampling(std::size_t warm_vertices) {
+  warm_vertices_ = warm_vertices;
   // A different sample stream from the one that built the snapshot (same seed, same samples).
   impl_->sampler.rng().seed(impl_->options.seed + 0x9e3779b97f4a7c15ULL * (warm_vertices_ + 1));
 }
 
+/// Planner::rebaseFrom: the snapshot's vertices inserted in order through the cold insertion
+/// (Impl::insert: the same neighbours), each annotation and motion reused unless a changed
+/// solid can reach it.
+class Planner::Rebase {
+ public:
+  Rebase(Impl& m, const RoadmapSnapshot& old, const ChangeRegion& region, bool everything)
+      : m_(m), old_(old), region_(region), everything_(everything) {}
+
+  RebaseStats run() {
+    const auto start = Clock::now();
+    for (const RoadmapSnapshot::Edge& e : old_.edges) edges_.emplace(key(e.from, e.to), &e);
+    scratch_ = m_.space.allocState();
+    for (const RoadmapSnapshot::Vertex& v : old_.vertices) add(v);
+    m_.space.freeState(scratch_);
+    stats_.vertices = old_.vertices.size();
+    stats_.seconds = seconds(start);
+    return stats_;
+  }
+
+ private:
+  static std::uint64_t key(int from, int to) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(from)) << 32) |
+           static_cast<std::uint32_t>(to);
+  }
+  static bool sameClearance(const CollisionClearance& a, const CollisionClearance& b) {
+    return a.static_distance == b.static_distance && a.solids == b.solids && a.parts == b.parts;
+  }
+
+  void add(const RoadmapSnapshot::Vertex& v) {
+    m_.space.fromConfiguration(v.configuration, scratch_);
+    double x, y, yaw;
+    m_.space.pose2(scratch_, x, y, yaw);
+    const double d = everything_ ? 0.0 : region_.distance(x, y);
+    HypothesisSet valid = v.valid;
+    CollisionClearance clearance = v.clearance;
+    bool changed = everything_;
+    if (everything_ || d <= m_.collision->reach(m_.space, 0.0)) {
+      ++stats_.vertices_rechecked;
+      valid = m_.validAt(scratch_, planner_stats_);
+      clearance = m_.collision->stateClearance(m_.space, scratch_);
+      changed = changed || !(valid == v.valid) || !sameClearance(clearance, v.clearance);
+    }
+    std::vector<OutcomeClass> partition;
+    if (everything_ || region_.mayEnterView(x, y, yaw)) {
+      ++stats_.partitions_recomputed;
+      partition = m_.partitionAt(scratch_, planner_stats_);
+    } else if (v.partition >= 0) {
+      partition = old_.partitions[static_cast<std::size_t>(v.partition)];
+    }
+    distance_.push_back(d);
+    changed_.push_back(changed ? 1 : 0);
+    HypothesisSet goal = m_.goalAt(scratch_, valid);
+    m_.insert(scratch_, std::move(valid), std::move(goal), std::move(partition),
+              std::move(clearance), planner_stats_, [this](int u, int w) { connect(u, w); });
+  }
+
+  /// The pair (u, v), v the new vertex: checked again when an end changed or a changed solid
+  /// is within the checker's reach of the motion; otherwise the snapshot's edges (none where the
+  /// snapshot has none: the same inputs gave no edge).
+  void connect(int u, int v) {
+    ++stats_.motions;
+    if (affected(u, v)) {
+      ++stats_.motions_rechecked;
+      m_.connect(u, v);
+      return;
+    }
+    reuse(u, v);
+    if (!m_.space.symmetric()) reuse(v, u);
+  }
+
+  bool affected(int u, int v) const {
+    if (changed_[u] != 0 || changed_[v] != 0) return true;
+    const auto* su = m_.roadmap.vertex(u).state;
+    const auto* sv = m_.roadmap.vertex(v).state;
+    double sweep = m_.space.sweepBound(su, sv);
+    if (!m_.space.symmetric()) sweep = std::max(sweep, m_.space.sweepBound(sv, su));
+    // Every robot point along the motion is within `sweep` of where it is at an end, so the
+    // robot stays (d_u + d_v - sweep) / 2 from the change (d: from the reference points).
+    return distance_[u] + distance_[v] <= sweep + 2.0 * m_.collision->reach(m_.space, sweep);
+  }
+
+  void reuse(int from, int to) {
+    const auto it = edges_.find(key(from, to));
+    if (it == edges_.end()) return;
+    const RoadmapSnapshot::Edge& e = *it->second;
+    m_.roadmap.addEdge(from, to, e.cost, old_.masks[static_cast<std::size_t>(e.mask)],
+                       m_.space.symmetric());
+  }
+
+  Impl& m_;
+  const RoadmapSnapshot& old_;
+  const ChangeRegion& region_;
+  const bool everything_;
+  std::unordered_map<std::uint64_t, const RoadmapSnapshot::Edge*> edges_;
+  std::vector<double> distance_;  ///< per vertex: lower bound on the distance to the change
+  std::vector<char> changed_;     ///< per vertex: its mask or clearance differs from the snapshot's
+  ConfigurationSpace::State* scratch_ = nullptr;
+  PlannerStats planner_stats_;    ///< the insertion's counters (not reported)
+  RebaseStats stats_;
+};
+
+RebaseStats Planner::rebaseFrom(const RoadmapSnapshot& snapshot, const std::vector<Solid>& changed,
+                                bool everything) {
+  PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
+  PTO_DEMAND(snapshot.hypothesis_count == 0 ||
+             snapshot.hypothesis_count == problem_->hypotheses().size());
+  PTO_DEMAND(snapshot.dimension == impl_->space.dimension() &&
+             snapshot.symmetric == impl_->space.symmetric());
+  const ChangeRegion region(changed, problem_->scene().robot, impl_->space.footprintRadius());
+  // Answers made with another error allowance are not reused.
+  everything = everything || snapshot.collision_precision != impl_->collision->precision();
+  const RebaseStats stats = Rebase(*impl_, snapshot, region, everything).run();
+  continueSampling(snapshot.vertices.size());
+  return stats;
+}
+
 std::shared_ptr<const RoadmapSnapshot> Planner::roadmapSnapshot() const {
-  return std::make_shared<const RoadmapSnapshot>(
-      RoadmapSnapshot::of(impl_->roadmap, impl_->clearances));
+  RoadmapSnapshot snapshot = RoadmapSnapshot::of(impl_->roadmap, impl_->clearances);
+  snapshot.collision_precision = impl_->collision->precision();
+  return std::make_shared<const RoadmapSnapshot>(std::move(snapshot));
 }
 
 const Roadmap& Planner::roadmap() const { return impl_->roadmap; }

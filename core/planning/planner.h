@@ -49,6 +49,16 @@ struct PlannerStats {
   std::size_t peak_memory_bytes = 0;  ///< the largest memory_bytes seen after a solve
 };
 
+/// What Planner::rebaseFrom did: how much of the earlier roadmap it checked again.
+struct RebaseStats {
+  std::uint64_t vertices = 0;
+  std::uint64_t vertices_rechecked = 0;     ///< state masks and clearances computed again
+  std::uint64_t partitions_recomputed = 0;  ///< observation partitions computed again
+  std::uint64_t motions = 0;                ///< neighbour pairs the connection rule gives
+  std::uint64_t motions_rechecked = 0;      ///< of those, the pairs whose motions were checked again
+  double seconds = 0.0;                     ///< wall time of the rebase
+};
+
 enum class PlanStatus {
   kComplete,      ///< the tree reaches a goal in every hypothesis
   kIncomplete,    ///< a tree exists but some hypotheses are unsolved (named in the result)
@@ -112,6 +122,19 @@ class Planner {
   /// new vertices, and sampling continues with the seed mixed with the snapshot's size (so it
   /// does not redraw the samples that built it). Call before solve(), at most once.
   void startFrom(const RoadmapSnapshot& snapshot);
+  /// Starts from `snapshot`, the roadmap of an earlier version of this scene that differs from
+  /// it only in the solids `changed` (obstacles, objects' state solids or probes; each moved
+  /// one where it was and where it is): same robot, hypotheses, objects and states, and roadmap
+  /// options. The roadmap gets the snapshot's vertices in the snapshot's order, connected by
+  /// the connection rule as a cold build of them would be; a vertex's state mask, clearance and
+  /// observation partition, and a neighbour pair's motion, are computed again only where a
+  /// changed solid can reach them (CollisionChecker::reach, ChangeRegion), the rest is the
+  /// snapshot's. With `everything`, all of it is computed again: a cold build of the same
+  /// vertices on this scene (the tests' oracle; the rebase equals it). A vertex the change
+  /// blocks in every hypothesis stays, with no edges, so indices and connection radii stay the
+  /// snapshot's. Call before solve(), at most once, instead of startFrom.
+  RebaseStats rebaseFrom(const RoadmapSnapshot& snapshot, const std::vector<Solid>& changed,
+                         bool everything = false);
   /// The roadmap as it is now (after solve(): everything it built), for later planners.
   [[nodiscard]] std::shared_ptr<const RoadmapSnapshot> roadmapSnapshot() const;
 
@@ -125,6 +148,8 @@ class Planner {
  private:
   struct Impl;
   class Run;
+  class Rebase;
+  void continueSampling(std::size_t warm_vertices);
   std::shared_ptr<const Problem> problem_;
   std::unique_ptr<Impl> impl_;
   ImprovementCallback on_improvement_;

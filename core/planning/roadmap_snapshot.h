@@ -36,6 +36,7 @@ struct RoadmapSnapshot {
   int hypothesis_count = 0;
   int dimension = 0;
   bool symmetric = true;  ///< each edge stands for both directions
+  double collision_precision = 0.0;  ///< CollisionChecker::precision() of the checker that built it
   std::vector<Vertex> vertices;
   std::vector<Edge> edges;
   std::vector<HypothesisSet> masks;

@@ -1,0 +1,160 @@
+// Planner::rebaseFrom on random edits of the shipped doors and warehouse scenes (issue 15, scene
+// diffs): a roadmap built on one version, rebased onto an edited version (an obstacle moved,
+// added or removed, an object's state solid moved), equals the cold build of the same vertices
+// on the edited version (rebaseFrom with `everything`), mask for mask; and that cold build of an
+// unchanged scene is the roadmap the planner built (so the oracle is the planner's own build).
+
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "pto/core/planning/planner.h"
+#include "pto/core/planning/problem.h"
+#include "pto/core/planning/roadmap_snapshot.h"
+#include "pto/io/scene_file.h"
+
+namespace pto {
+namespace {
+
+using core::RoadmapSnapshot;
+using core::Solid;
+
+core::Scene shipped(const std::string& file, std::uint64_t iterations) {
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file);
+  scene.planner.max_iterations = iterations;
+  scene.planner.time_budget = 0.0;
+  scene.planner.seed = 7;
+  return scene;
+}
+
+std::shared_ptr<const RoadmapSnapshot> build(const core::Scene& scene) {
+  core::Planner planner(core::Problem::create(scene));
+  (void)planner.solve();
+  return planner.roadmapSnapshot();
+}
+
+/// Every vertex's annotations and every edge, in order, equal.
+void expectSame(const RoadmapSnapshot& a, const RoadmapSnapshot& b, const std::string& what) {
+  ASSERT_EQ(a.vertices.size(), b.vertices.size()) << what;
+  for (std::size_t v = 0; v < a.vertices.size(); ++v) {
+    const auto& va = a.vertices[v];
+    const auto& vb = b.vertices[v];
+    ASSERT_EQ(va.configuration, vb.configuration) << what << " vertex " << v;
+    EXPECT_EQ(va.valid, vb.valid) << what << " vertex " << v;
+    EXPECT_EQ(va.goal, vb.goal) << what << " vertex " << v;
+    EXPECT_EQ(va.clearance.static_distance, vb.clearance.static_distance) << what << " vertex " << v;
+    EXPECT_EQ(va.clearance.solids, vb.clearance.solids) << what << " vertex " << v;
+    EXPECT_EQ(va.clearance.parts, vb.clearance.parts) << what << " vertex " << v;
+    ASSERT_EQ(va.partition < 0, vb.partition < 0) << what << " vertex " << v;
+    if (va.partition < 0) continue;
+    const auto& pa = a.partitions[static_cast<std::size_t>(va.partition)];
+    const auto& pb = b.partitions[static_cast<std::size_t>(vb.partition)];
+    ASSERT_EQ(pa.size(), pb.size()) << what << " vertex " << v;
+    for (std::size_t k = 0; k < pa.size(); ++k) {
+      EXPECT_EQ(pa[k].hypotheses, pb[k].hypotheses) << what << " vertex " << v;
+      EXPECT_EQ(pa[k].seen, pb[k].seen) << what << " vertex " << v;
+    }
+  }
+  ASSERT_EQ(a.edges.size(), b.edges.size()) << what;
+  for (std::size_t e = 0; e < a.edges.size(); ++e) {
+    const auto& ea = a.edges[e];
+    const auto& eb = b.edges[e];
+    ASSERT_EQ(ea.from, eb.from) << what << " edge " << e;
+    ASSERT_EQ(ea.to, eb.to) << what << " edge " << e;
+    EXPECT_EQ(ea.cost, eb.cost) << what << " edge " << e;
+    EXPECT_EQ(a.masks[static_cast<std::size_t>(ea.mask)], b.masks[static_cast<std::size_t>(eb.mask)])
+        << what << " edge " << e;
+  }
+}
+
+/// A random edit of `scene`'s solids; returns the changed solids (old and new places).
+/// `kind`: 0 move an obstacle, 1 remove one, 2 add one, 3 move an object's state solid.
+std::vector<Solid> edit(core::Scene& scene, int kind, std::mt19937_64& rng, std::string& what) {
+  std::uniform_real_distribution<double> shift(-0.6, 0.6);
+  auto pick = [&](std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng); };
+  std::vector<Solid> changed;
+  if (kind == 3 && !scene.objects.empty()) {
+    core::UncertainObject& o = scene.objects[pick(scene.objects.size())];
+    core::ObjectState& s = o.states[pick(o.states.size())];
+    if (!s.solids.empty()) {
+      Solid& solid = s.solids[pick(s.solids.size())];
+      changed.push_back(solid);
+      solid.pose.position.x() += shift(rng);
+      solid.pose.position.y() += shift(rng);
+      changed.push_back(solid);
+      what = "move " + o.id + "/" + s.name;
+      return changed;
+    }
+  }
+  const std::size_t i = pick(scene.obstacles.size());
+  Solid solid = scene.obstacles[i];
+  if (kind == 1) {
+    changed.push_back(solid);
+    scene.obstacles.erase(scene.obstacles.begin() + static_cast<std::ptrdiff_t>(i));
+    what = "remove " + solid.name;
+    return changed;
+  }
+  if (kind == 2) {
+    solid.name += "_copy";
+    solid.pose.position.x() += 3.0 * shift(rng);
+    solid.pose.position.y() += 3.0 * shift(rng);
+    scene.obstacles.push_back(solid);
+    changed.push_back(solid);
+    what = "add " + solid.name;
+    return changed;
+  }
+  changed.push_back(solid);
+  scene.obstacles[i].pose.position.x() += shift(rng);
+  scene.obstacles[i].pose.position.y() += shift(rng);
+  changed.push_back(scene.obstacles[i]);
+  what = "move " + solid.name;
+  return changed;
+}
+
+void rebaseRandomEdits(const std::string& file, std::uint64_t iterations, int edits) {
+  const core::Scene scene = shipped(file, iterations);
+  const auto snapshot = build(scene);
+  {
+    // The oracle reproduces the planner's own cold build on an unchanged scene.
+    core::Planner again(core::Problem::create(scene));
+    (void)again.rebaseFrom(*snapshot, {}, true);
+    expectSame(*snapshot, *again.roadmapSnapshot(), file + " unchanged");
+  }
+  std::mt19937_64 rng(11);
+  std::uint64_t motions = 0, rechecked = 0;
+  for (int k = 0; k < edits; ++k) {
+    core::Scene edited = scene;
+    std::string what;
+    const std::vector<Solid> changed = edit(edited, k % 4, rng, what);
+    const auto problem = core::Problem::create(edited);
+    core::Planner local(problem);
+    const core::RebaseStats stats = local.rebaseFrom(*snapshot, changed);
+    core::Planner cold(problem);
+    (void)cold.rebaseFrom(*snapshot, {}, true);
+    expectSame(*cold.roadmapSnapshot(), *local.roadmapSnapshot(), file + ": " + what);
+    std::printf("%s %s: %llu of %llu vertices, %llu partitions, %llu of %llu motions rechecked\n",
+                file.c_str(), what.c_str(),
+                static_cast<unsigned long long>(stats.vertices_rechecked),
+                static_cast<unsigned long long>(stats.vertices),
+                static_cast<unsigned long long>(stats.partitions_recomputed),
+                static_cast<unsigned long long>(stats.motions_rechecked),
+                static_cast<unsigned long long>(stats.motions));
+    motions += stats.motions;
+    rechecked += stats.motions_rechecked;
+  }
+  // The point of it: most motions are reused.
+  EXPECT_LT(rechecked, motions);
+}
+
+TEST(RoadmapRebase, EqualsAColdBuildOnRandomEditsOfDoors) { rebaseRandomEdits("doors.json", 400, 12); }
+
+TEST(RoadmapRebase, EqualsAColdBuildOnRandomEditsOfWarehouse) {
+  rebaseRandomEdits("warehouse.json", 40, 4);
+}
+
+}  // namespace
+}  // namespace pto
