@@ -268,15 +268,17 @@ WebReply WebApi::submit(const std::string& body) {
     throw badRequest("body: not a pto.v1.PlanRequest in JSON: " +
                      std::string(parsed.message()).substr(0, 200));
   }
-  if (!request.has_stored()) {
-    throw badRequest("scene_source: the web view plans stored scenes only (give stored.scene_id)");
+  // No inline scenes: a stored one, or (from_job) the scene of a finished job's tree.
+  if (request.has_inline_scene() || (!request.has_stored() && !request.has_from_job())) {
+    throw badRequest(
+        "scene_source: the web view plans stored scenes only (give stored.scene_id or from_job)");
   }
   if (request.label().size() > kMaxWebLabelLength) {
     throw badRequest("label: longer than " + std::to_string(kMaxWebLabelLength) + " bytes");
   }
   ResolvedPlan plan;
   const grpc::Status status =
-      resolvePlanRequest(request, registry_, options_.limits, std::nullopt, plan);
+      resolvePlanRequest(request, registry_, options_.limits, std::nullopt, plan, &jobs_);
   if (!status.ok()) throw fromStatus(status);
   auto job = jobs_.submit(plan.problem, std::move(plan.meta));
   if (!job) {

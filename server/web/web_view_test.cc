@@ -241,6 +241,28 @@ TEST(WebView, RefusesBadSubmissionsNamingTheField) {
   EXPECT_TRUE(f.server->jobs().list().empty());
 }
 
+TEST(WebView, RePlansFromAFinishedJobsNode) {
+  Fixture f;
+  const std::string id = submit(f.web, "1");
+  for (int i = 0; i < 400 && f.server->jobs().find(id)->snapshot().state != JobState::kDone; ++i) {
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  ASSERT_EQ(f.server->jobs().find(id)->snapshot().state, JobState::kDone);
+  auto again = f.web.Post(
+      "/api/jobs", R"({"from_job": {"job_id": ")" + id + R"(", "node": 0}, "overrides": {"time_budget": 0.3}})",
+      "application/json");
+  ASSERT_TRUE(again);
+  ASSERT_EQ(again->status, 201) << again->body;
+  const auto job = parse<pto::v1::Job>(again->body);
+  EXPECT_EQ(job.scene().scene_id(), "doors");
+  EXPECT_NE(job.job_id(), id);
+  EXPECT_NE(errorOf(f.web.Post("/api/jobs", R"({"from_job": {"job_id": "job-0-none"}})",
+                               "application/json"),
+                    404)
+                .find("from_job.job_id: no job 'job-0-none'"),
+            std::string::npos);
+}
+
 TEST(WebView, TokensGuardEveryEndpointButTheStaticPage) {
   const std::string dir = tempDir("tokens");
   std::ofstream(dir + "/tokens") << "s3cret-token\n";
