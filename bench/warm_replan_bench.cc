@@ -8,7 +8,13 @@
 //      at its first complete tree; each repetition stores the scene under a new id;
 //   2. doors re-plan: a job on stored doors, then re-plans from its first observation node with
 //      2 of the 8 hypotheses ruled out (possible_hypotheses = 6 names), cold (roadmap_cache off)
-//      and warm (from the job's cached roadmap), each stopping at its first complete tree.
+//      and warm (from the job's cached roadmap), each stopping at its first complete tree;
+//   3. doors diff: a 1500-sample job on stored doors, then a new version with one obstacle moved
+//      (by 0.2 m in x; obstacle r mod n in repetition r) and a job on it, cold (roadmap_cache off)
+//      and warm (from version 1's roadmap rebased onto version 2: Planner::rebaseFrom), each
+//      stopping at its first complete tree. Reported too: the client's wall time to the first
+//      complete tree (the warm one includes the rebase, done before the planner's clock starts)
+//      and the fraction of motions the rebase checked again (the server's metrics).
 //
 //   pto-warm-bench [--scenes DIR] [--reps 10] [--time 30]
 //
@@ -20,6 +26,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -68,6 +75,7 @@ void putScene(Stubs& s, const std::string& id, const v1::Scene& scene) {
 
 struct Run {
   double first_complete = -1.0;  ///< planner seconds (server side) at the first complete tree
+  double wall_first_complete = -1.0;  ///< client seconds from the call to that tree
   std::string job_id;
   v1::PathTree tree;  ///< the final tree
   std::uint64_t vertices = 0;
@@ -76,6 +84,7 @@ struct Run {
 Run plan(Stubs& s, const v1::PlanRequest& request) {
   grpc::ClientContext context;
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::minutes(5));
+  const auto called = std::chrono::steady_clock::now();
   auto reader = s.planner->Plan(&context, request);
   Run run;
   v1::PlanUpdate update;
@@ -84,6 +93,8 @@ Run plan(Stubs& s, const v1::PlanRequest& request) {
     if (update.has_improvement() && run.first_complete < 0.0 &&
         update.improvement().tree().solved_probability() >= 1.0 - 1e-9) {
       run.first_complete = update.improvement().elapsed();
+      run.wall_first_complete =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - called).count();
     }
     if (update.has_final()) {
       run.tree = update.final().tree();
@@ -134,6 +145,22 @@ void warehouse(Stubs& s, const v1::Scene& scene, int reps, double budget) {
   report("warehouse, first plan (cold) / second plan (warm)", cold, warm);
 }
 
+/// `request` cold (roadmap_cache off) and as it is (warm), in repetition r's order: odd
+/// repetitions cold first, even ones warm first.
+std::pair<Run, Run> coldAndWarm(Stubs& s, const v1::PlanRequest& request, int r) {
+  v1::PlanRequest cold_request = request;
+  (*cold_request.mutable_parameters())["roadmap_cache"] = "off";
+  Run c, w;
+  if (r % 2 == 1) {
+    c = plan(s, cold_request);
+    w = plan(s, request);
+  } else {
+    w = plan(s, request);
+    c = plan(s, cold_request);
+  }
+  return {c, w};
+}
+
 int firstObservation(const v1::PathTree& tree) {
   for (int n = 0; n < tree.nodes_size(); ++n) {
     if (tree.nodes(n).kind() == v1::PathTreeNode::OBSERVATION) return n;
@@ -162,17 +189,7 @@ void doorsReplan(Stubs& s, const v1::Scene& scene, int reps, double budget) {
     for (int k = 2; k < at.belief_size(); ++k) {
       again.mutable_overrides()->add_possible_hypotheses(job.tree.hypothesis_names(at.belief(k)));
     }
-    v1::PlanRequest cold_request = again;
-    (*cold_request.mutable_parameters())["roadmap_cache"] = "off";
-    // Alternate the order: odd repetitions cold first, even ones warm first.
-    Run c, w;
-    if (r % 2 == 1) {
-      c = plan(s, cold_request);
-      w = plan(s, again);
-    } else {
-      w = plan(s, again);
-      c = plan(s, cold_request);
-    }
+    const auto [c, w] = coldAndWarm(s, again, r);
     std::printf("doors rep %d: node %d (%d possible), cold %.4f s (%llu vertices), warm %.4f s "
                 "(%llu vertices)\n",
                 r, node, again.overrides().possible_hypotheses_size(), c.first_complete,
@@ -182,6 +199,53 @@ void doorsReplan(Stubs& s, const v1::Scene& scene, int reps, double budget) {
     warm.push_back(w.first_complete);
   }
   report("doors re-plan from the first observation, 6 of 8 possible, cold / warm", cold, warm);
+}
+
+/// A counter of the server's metrics (0 when absent).
+double metric(Stubs& s, const std::string& name) {
+  const std::string text = s.server->metrics().renderPrometheus();
+  const std::size_t at = text.find("\n" + name + " ");
+  return at == std::string::npos ? 0.0 : std::stod(text.substr(at + name.size() + 2));
+}
+
+void doorsDiff(Stubs& s, const v1::Scene& scene, int reps, double budget) {
+  std::vector<double> cold, warm, cold_wall, warm_wall;
+  double rechecked = 0.0, reused = 0.0;
+  for (int r = 1; r <= reps; ++r) {
+    const std::string id = "doors-diff-" + std::to_string(r);
+    putScene(s, id, scene);
+    v1::PlanRequest first = storedRequest(id, static_cast<std::uint64_t>(r), budget);
+    first.mutable_overrides()->set_stop_at_first_complete(false);
+    first.mutable_overrides()->set_max_iterations(1500);
+    (void)plan(s, first);
+    v1::Scene moved = scene;
+    const int k = r % moved.obstacles_size();
+    auto* position = moved.mutable_obstacles(k)->mutable_pose()->mutable_position();
+    position->set_x(position->x() + 0.2);
+    putScene(s, id, moved);
+    const v1::PlanRequest again = storedRequest(id, static_cast<std::uint64_t>(r) + 1000, budget);
+    const double rechecked_before = metric(s, "pto_roadmap_cache_motions_rechecked_total");
+    const double reused_before = metric(s, "pto_roadmap_cache_motions_reused_total");
+    const auto [c, w] = coldAndWarm(s, again, r);
+    const double dr = metric(s, "pto_roadmap_cache_motions_rechecked_total") - rechecked_before;
+    const double du = metric(s, "pto_roadmap_cache_motions_reused_total") - reused_before;
+    rechecked += dr;
+    reused += du;
+    std::printf("doors diff rep %d: moved %s, cold %.4f s (wall %.4f s), warm %.4f s (wall %.4f s, "
+                "%llu vertices), motions rechecked %.0f of %.0f\n",
+                r, moved.obstacles(k).name().c_str(), c.first_complete, c.wall_first_complete,
+                w.first_complete, w.wall_first_complete,
+                static_cast<unsigned long long>(w.vertices), dr, dr + du);
+    cold.push_back(c.first_complete);
+    warm.push_back(w.first_complete);
+    cold_wall.push_back(c.wall_first_complete);
+    warm_wall.push_back(w.wall_first_complete);
+  }
+  report("doors diff, one obstacle moved, cold / warm (rebased), planner time", cold, warm);
+  report("doors diff, one obstacle moved, cold / warm (rebased), client wall time", cold_wall,
+         warm_wall);
+  std::printf("doors diff: the rebases checked %.0f of %.0f motions again (%.1f %%)\n", rechecked,
+              rechecked + reused, 100.0 * rechecked / std::max(1.0, rechecked + reused));
 }
 
 }  // namespace
@@ -195,7 +259,7 @@ int main(int argc, char** argv) {
   app.add_option("--scenes", scenes_dir, "the scenes folder");
   app.add_option("--reps", reps, "repetitions")->check(CLI::PositiveNumber);
   app.add_option("--time", budget, "time budget of each plan, seconds");
-  app.add_option("--only", only, "warehouse, doors (default: both)");
+  app.add_option("--only", only, "warehouse, doors, doors-diff (default: all)");
   CLI11_PARSE(app, argc, argv);
   pto::core::log::setLevel(pto::core::log::Level::kWarn);
   Stubs s = startServer();
@@ -204,5 +268,8 @@ int main(int argc, char** argv) {
   };
   if (runs("warehouse")) warehouse(s, pto::io::loadSceneProtoFile(scenes_dir + "/warehouse.json"), reps, budget);
   if (runs("doors")) doorsReplan(s, pto::io::loadSceneProtoFile(scenes_dir + "/doors.json"), reps, budget);
+  if (runs("doors-diff")) {
+    doorsDiff(s, pto::io::loadSceneProtoFile(scenes_dir + "/doors.json"), reps, budget);
+  }
   return 0;
 }

@@ -15,6 +15,7 @@ add_library(pto_server
   postgres_scene_registry.cc
   pto_server.cc
   reflection_guard.cc
+  scene_diff.cc
   scene_index.cc
   scene_registry.cc
   scene_service.cc

@@ -493,11 +493,23 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
 void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
   const std::string& key = job.roadmap_key_;
   if (options_.roadmap_cache == nullptr || key.empty()) return;
-  const auto snapshot = options_.roadmap_cache->find(key);
-  if (snapshot == nullptr) return;
-  planner.startFrom(*snapshot);
-  core::log::info("event=roadmap_cache_hit job=" + job.id() +
-                  " vertices=" + std::to_string(snapshot->vertices.size()));
+  const RoadmapCache::Start start = options_.roadmap_cache->start(key);
+  if (start.snapshot == nullptr) return;
+  if (!start.changed) {
+    planner.startFrom(*start.snapshot);
+    core::log::info("event=roadmap_cache_hit job=" + job.id() +
+                    " vertices=" + std::to_string(start.snapshot->vertices.size()));
+    return;
+  }
+  // An earlier version's roadmap: what the changed solids can reach is checked again.
+  const core::RebaseStats r = planner.rebaseFrom(*start.snapshot, *start.changed);
+  options_.roadmap_cache->noteRebase(r.motions_rechecked, r.motions);
+  core::log::info("event=roadmap_cache_rebase job=" + job.id() +
+                  " vertices=" + std::to_string(r.vertices) +
+                  " vertices_rechecked=" + std::to_string(r.vertices_rechecked) +
+                  " motions=" + std::to_string(r.motions) +
+                  " motions_rechecked=" + std::to_string(r.motions_rechecked) +
+                  " seconds=" + std::to_string(r.seconds));
 }
 
 void JobManager::offerToCache(const Job& job, const core::Planner& planner) const {

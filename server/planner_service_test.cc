@@ -1605,8 +1605,8 @@ pto::v1::Job storedDoorsJob(Fixture& f, std::int64_t version, std::uint64_t iter
   return runToEnd(f, request);
 }
 
-void expectTreeValid(const pto::v1::PathTree& tree) {
-  const auto problem = core::Problem::create(io::sceneFromProto(doors()));
+void expectTreeValid(const pto::v1::PathTree& tree, const pto::v1::Scene& scene = doors()) {
+  const auto problem = core::Problem::create(io::sceneFromProto(scene));
   for (const auto& p : core::TreeChecker(problem).check(io::pathTreeFromProto(tree))) {
     ADD_FAILURE() << p;
   }
@@ -1632,15 +1632,27 @@ TEST(PlannerService, JobsOnAStoredSceneVersionStartFromItsCachedRoadmap) {
   EXPECT_LE(other.final().progress().vertices(), 14u);
 }
 
-TEST(PlannerService, ANewSceneVersionNeverStartsFromTheOldVersionsRoadmap) {
+TEST(PlannerService, ANewSceneVersionStartsFromTheOldVersionsRoadmapOnlyRebased) {
   Fixture f;
   const pto::v1::Job first = finishedDoorsJob(f);  // version 1
+  const std::uint64_t built = first.final().progress().vertices();
+  // An obstacle moved: version 2 starts from version 1's roadmap rebased onto it (the same
+  // vertices, what the moved wall can reach checked again), and its tree is valid in version 2.
   pto::v1::Scene moved = doors();
   moved.mutable_obstacles(0)->mutable_pose()->mutable_position()->set_x(2.0);
   ASSERT_EQ(putDoors(f, moved), 2);
   const pto::v1::Job on_v2 = storedDoorsJob(f, 0, 10);  // the latest: version 2
   EXPECT_EQ(on_v2.scene().version(), 2);
-  EXPECT_LE(on_v2.final().progress().vertices(), 14u);
+  EXPECT_GE(on_v2.final().progress().vertices(), built + 1);
+  ASSERT_EQ(on_v2.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << on_v2.final().message();
+  expectTreeValid(on_v2.final().tree(), moved);
+  // Another robot: no roadmap of an earlier version is any base; version 3 starts cold.
+  pto::v1::Scene wider = moved;
+  wider.mutable_robot()->mutable_footprint()->mutable_disk()->set_radius(0.21);
+  ASSERT_EQ(putDoors(f, wider), 3);
+  const pto::v1::Job on_v3 = storedDoorsJob(f, 0, 10);
+  EXPECT_EQ(on_v3.scene().version(), 3);
+  EXPECT_LE(on_v3.final().progress().vertices(), 14u);
   // Version 1's entry is still there for version 1.
   const pto::v1::Job on_v1 = storedDoorsJob(f, 1, 10);
   EXPECT_GT(on_v1.final().progress().vertices(), first.final().progress().vertices());

@@ -236,7 +236,8 @@ void PtoServer::makeServices(const ServerOptions& options, int workers) {
   planner.metrics = &metrics_;
   planner.max_page_bytes = static_cast<std::size_t>(options.max_message_mb) << 19;  // half
   planner.info = serverInfo(options, workers);
-  scene_service_ = std::make_unique<SceneServiceImpl>(*registry_, auth_.get(), &metrics_);
+  scene_service_ = std::make_unique<SceneServiceImpl>(*registry_, auth_.get(), &metrics_,
+                                                       roadmap_cache_.get());
   planner_service_ = std::make_unique<PlannerServiceImpl>(*jobs_, *registry_, planner);
 }
 

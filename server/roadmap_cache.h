@@ -2,11 +2,18 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <list>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "pto/core/world/scene.h"
 
 #include "pto/core/planning/roadmap_snapshot.h"
 
@@ -27,6 +34,12 @@ namespace pto::server {
 /// (roadmapKey in plan_request.cc); a job never sees another version's or option set's roadmap.
 /// Bounded: past `max_bytes` (RoadmapSnapshot::bytes) the least recently used entries go; a
 /// snapshot larger than the bound is not kept. Thread safe.
+///
+/// Scene diffs: PutScene notes how each new version differs from the one before (derive, with
+/// scene_diff's changed solids). A job on a version with no entry of its own starts from the
+/// entry of the nearest earlier version it derives from through rebasable diffs (up to
+/// kMaxDerivationChain back, same options), rebased onto its version (Planner::rebaseFrom with
+/// the union of the changed solids); its roadmap then becomes its version's entry.
 class RoadmapCache {
  public:
   struct Stats {
@@ -35,8 +48,22 @@ class RoadmapCache {
     std::uint64_t vertices_reused = 0;  ///< the vertices of every snapshot handed out
     std::uint64_t stores = 0;           ///< offers that replaced or added an entry
     std::uint64_t evictions = 0;
+    std::uint64_t rebases = 0;            ///< jobs started from an earlier version's roadmap
+    std::uint64_t motions_rechecked = 0;  ///< by those rebases (RebaseStats)
+    std::uint64_t motions_reused = 0;
     std::size_t bytes = 0;
     std::size_t entries = 0;
+  };
+
+  /// How many versions back a job looks for a roadmap to rebase, and how many diffs are kept.
+  static constexpr int kMaxDerivationChain = 16;
+  static constexpr std::size_t kMaxDerivations = 4096;
+
+  /// Where a job starts: nothing (cold), the entry of its own key, or (`changed` set) an
+  /// earlier version's entry to rebase with those changed solids.
+  struct Start {
+    std::shared_ptr<const core::RoadmapSnapshot> snapshot;
+    std::optional<std::vector<core::Solid>> changed;
   };
 
   explicit RoadmapCache(std::size_t max_bytes) : max_bytes_(max_bytes) {}
@@ -45,6 +72,15 @@ class RoadmapCache {
 
   /// The roadmap stored under `key`, or null; counts a hit or a miss.
   [[nodiscard]] std::shared_ptr<const core::RoadmapSnapshot> find(const std::string& key);
+  /// Where a job on `key` (roadmapKey: scene id, version, options) starts; counts a hit, a
+  /// rebase or a miss.
+  [[nodiscard]] Start start(const std::string& key);
+  /// Notes that version `to` of scene `scene_id` differs from version `from` in `changed`
+  /// (changedSolids), or not rebasably (nullopt). The oldest notes go past kMaxDerivations.
+  void derive(const std::string& scene_id, std::int64_t from, std::int64_t to,
+              std::optional<std::vector<core::Solid>> changed);
+  /// Counts a rebase's rechecked and reused motions (for the metrics).
+  void noteRebase(std::uint64_t motions_rechecked, std::uint64_t motions);
   /// Would a roadmap of `vertices` vertices replace what `key` holds (more vertices than it)?
   [[nodiscard]] bool wants(const std::string& key, std::size_t vertices) const;
   /// Keeps `snapshot` under `key` when it has more vertices than the entry there, then evicts
@@ -59,12 +95,21 @@ class RoadmapCache {
     std::size_t bytes = 0;
     std::list<std::string>::iterator lru;  ///< position in lru_ (front: most recent)
   };
+  struct Derivation {
+    std::int64_t from = 0;
+    std::optional<std::vector<core::Solid>> changed;
+  };
+  using Version = std::pair<std::string, std::int64_t>;  // scene id, version
   void evict();  // mutex_ held
+  std::shared_ptr<const core::RoadmapSnapshot> hit(Entry& entry);  // mutex_ held; counts it
+  Start rebaseStart(const std::string& key);  // mutex_ held; a miss leaves it empty
 
   const std::size_t max_bytes_;
   mutable std::mutex mutex_;
   std::unordered_map<std::string, Entry> entries_;
   std::list<std::string> lru_;
+  std::map<Version, Derivation> derivations_;
+  std::deque<Version> derivation_order_;  // oldest first
   Stats stats_;
 };
 

@@ -46,6 +46,58 @@ TEST(RoadmapCache, HitsMissesAndReplaceIfLarger) {
   EXPECT_EQ(s.bytes, snapshotOf(20)->bytes());
 }
 
+core::Solid solidNamed(const std::string& name) {
+  core::Solid s;
+  s.name = name;
+  return s;
+}
+
+TEST(RoadmapCache, AVersionWithoutARoadmapStartsFromAnEarlierOneThroughRebasableDiffs) {
+  RoadmapCache cache(std::size_t{64} << 20);
+  const std::string options = "\nopts";
+  cache.offer("s\n1" + options, snapshotOf(10));
+  cache.derive("s", 1, 2, std::vector<core::Solid>{solidNamed("a")});
+  cache.derive("s", 2, 3, std::vector<core::Solid>{solidNamed("b"), solidNamed("c")});
+  // Version 3 has no entry: version 1's, with every solid changed since (3 <- 2 <- 1).
+  const RoadmapCache::Start three = cache.start("s\n3" + options);
+  ASSERT_NE(three.snapshot, nullptr);
+  EXPECT_EQ(three.snapshot->vertices.size(), 10u);
+  ASSERT_TRUE(three.changed);
+  ASSERT_EQ(three.changed->size(), 3u);
+  EXPECT_EQ((*three.changed)[0].name, "b");
+  EXPECT_EQ((*three.changed)[2].name, "a");
+  // Its own entry, once there, is a plain hit.
+  cache.offer("s\n3" + options, snapshotOf(12));
+  const RoadmapCache::Start own = cache.start("s\n3" + options);
+  ASSERT_NE(own.snapshot, nullptr);
+  EXPECT_FALSE(own.changed);
+  EXPECT_EQ(own.snapshot->vertices.size(), 12u);
+  // Other options: no base. A diff that is not rebasable stops the chain.
+  EXPECT_EQ(cache.start("s\n2\nother").snapshot, nullptr);
+  cache.derive("s", 3, 4, std::nullopt);
+  EXPECT_EQ(cache.start("s\n4" + options).snapshot, nullptr);
+  cache.derive("s", 4, 5, std::vector<core::Solid>{});
+  EXPECT_EQ(cache.start("s\n5" + options).snapshot, nullptr);
+  // Another scene id never sees it.
+  cache.derive("t", 1, 2, std::vector<core::Solid>{});
+  EXPECT_EQ(cache.start("t\n2" + options).snapshot, nullptr);
+  const RoadmapCache::Stats s = cache.stats();
+  EXPECT_EQ(s.rebases, 1u);
+  EXPECT_EQ(s.hits, 1u);
+  EXPECT_EQ(s.misses, 4u);
+}
+
+TEST(RoadmapCache, KeepsABoundedNumberOfDiffs) {
+  RoadmapCache cache(std::size_t{64} << 20);
+  cache.offer("s\n1\no", snapshotOf(3));
+  cache.derive("s", 1, 2, std::vector<core::Solid>{});
+  ASSERT_NE(cache.start("s\n2\no").snapshot, nullptr);
+  for (std::size_t k = 0; k < RoadmapCache::kMaxDerivations; ++k) {
+    cache.derive("other", static_cast<std::int64_t>(k), static_cast<std::int64_t>(k) + 1, std::nullopt);
+  }
+  EXPECT_EQ(cache.start("s\n2\no").snapshot, nullptr);  // the oldest diff went
+}
+
 TEST(RoadmapCache, EvictsTheLeastRecentlyUsedPastItsBound) {
   const std::size_t one = snapshotOf(100)->bytes();
   RoadmapCache cache(one * 2 + one / 2);  // room for two

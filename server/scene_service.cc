@@ -9,6 +9,8 @@
 #include "pto/io/scene_conversion.h"
 #include "pto/server/bearer_auth.h"
 #include "pto/server/metrics.h"
+#include "pto/server/roadmap_cache.h"
+#include "pto/server/scene_diff.h"
 #include "pto/server/status_mapping.h"
 #include "pto/server/wire_call.h"
 
@@ -91,8 +93,22 @@ grpc::Status SceneServiceImpl::put(const pto::v1::PutSceneRequest& request,
     const std::lock_guard<std::mutex> lock(counts_mutex_);
     hypothesis_counts_[{record.id, record.version}] = count;
   }
+  noteDiff(record, request.scene());
   fillInfo(record, count, response);
   return grpc::Status::OK;
+}
+
+void SceneServiceImpl::noteDiff(const SceneRecord& record, const pto::v1::Scene& scene) {
+  if (roadmap_cache_ == nullptr || record.version <= 1) return;
+  auto before = registry_.get(record.id, record.version - 1);
+  if (!before) return;  // not kept: jobs on this version start cold
+  std::optional<std::vector<core::Solid>> changed;
+  try {
+    changed = changedSolids(*before.value().scene, scene);
+  } catch (const core::InvalidInputError&) {
+    // Both versions were validated when stored; a version that no longer converts is no base.
+  }
+  roadmap_cache_->derive(record.id, record.version - 1, record.version, std::move(changed));
 }
 
 grpc::Status SceneServiceImpl::get(const pto::v1::GetSceneRequest& request,

@@ -29,6 +29,7 @@ namespace pto::server {
 
 class BearerTokenAuthenticator;
 class Metrics;
+class RoadmapCache;
 
 /// Every method raw (wire_call.h): the token is checked before the request is parsed.
 using RawSceneService = pto::v1::SceneService::WithRawCallbackMethod_PutScene<
@@ -41,9 +42,11 @@ class SceneServiceImpl final : public RawSceneService {
  public:
   /// `registry` (and `auth`, `metrics` when given) must outlive the service and its server. With
   /// `auth`, every call needs a bearer token it accepts.
+  /// `roadmap_cache`: told how each new version differs from the one before (RoadmapCache::
+  /// derive), so jobs on it can start from the old version's roadmap; null: not told.
   explicit SceneServiceImpl(SceneRegistry& registry, const BearerTokenAuthenticator* auth = nullptr,
-                            Metrics* metrics = nullptr)
-      : registry_(registry), auth_(auth), metrics_(metrics) {}
+                            Metrics* metrics = nullptr, RoadmapCache* roadmap_cache = nullptr)
+      : registry_(registry), auth_(auth), metrics_(metrics), roadmap_cache_(roadmap_cache) {}
 
   grpc::ServerUnaryReactor* PutScene(grpc::CallbackServerContext* context,
                                      const grpc::ByteBuffer* request,
@@ -71,6 +74,8 @@ class SceneServiceImpl final : public RawSceneService {
   /// As above, reading the scene from the registry on a miss (0 if it is gone).
   int hypothesisCount(const SceneRecord& record);
   void fillInfo(const SceneRecord& record, int hypothesis_count, pto::v1::SceneInfo& info) const;
+  /// Tells the roadmap cache how `record`'s version differs from the one before it.
+  void noteDiff(const SceneRecord& record, const pto::v1::Scene& scene);
 
   template <typename Request, typename Response, typename Handler>
   grpc::ServerUnaryReactor* finishWith(grpc::CallbackServerContext* context, const char* method,
@@ -80,6 +85,7 @@ class SceneServiceImpl final : public RawSceneService {
   SceneRegistry& registry_;
   const BearerTokenAuthenticator* const auth_;
   Metrics* const metrics_;
+  RoadmapCache* const roadmap_cache_;
   std::mutex counts_mutex_;
   std::map<std::pair<std::string, std::int64_t>, int> hypothesis_counts_;  // guarded
 };
