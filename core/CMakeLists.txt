@@ -41,6 +41,7 @@ add_library(pto_core
   planning/belief_bound.cc
   planning/belief_solver.cc
   planning/goal_blockage.cc
+  planning/change_region.cc
   planning/path_tree.cc
   planning/path_tree_extractor.cc
   planning/planner.cc
