@@ -5,6 +5,7 @@
 // pipe), with the best complete tree's expected cost sampled on a time grid.
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -47,6 +48,8 @@ struct Config {
   double camera = 0.0;  ///< fraction of camera samples; goal keeps its share, uniform the rest
   /// The belief solver (kExhaustive: the unpruned reference solve).
   core::BeliefSolver::Strategy strategy = core::BeliefSolver::Strategy::kAuto;
+  /// Edge evaluation (planner option edge_evaluation); absent: the scene's.
+  std::optional<core::EdgeEvaluation> edges;
 };
 
 /// The scene with the configuration's sampler mix.

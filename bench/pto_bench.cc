@@ -78,7 +78,9 @@ std::vector<std::string> settings(const pto::core::Scene& s) {
                                                                                   : "ray_cast"),
           std::string("collision_checker = ") +
               (p.collision_checker == pto::core::CollisionCheckerKind::kExact ? "exact"
-                                                                               : "spheres")};
+                                                                               : "spheres"),
+          std::string("edge_evaluation = ") +
+              (p.edge_evaluation == pto::core::EdgeEvaluation::kLazy ? "lazy" : "eager")};
 }
 
 /// Per-run costs at grid time k, +inf for runs without a complete tree by then.
@@ -231,6 +233,7 @@ struct BenchOptions {
   bool start_views = false;
   bool stop_at_first = false;
   std::vector<std::string> solvers;
+  std::vector<std::string> edges;
 };
 
 void declareOptions(CLI::App& app, BenchOptions& o) {
@@ -261,6 +264,11 @@ void declareOptions(CLI::App& app, BenchOptions& o) {
                  "configuration each")
       ->delimiter(',')
       ->check(CLI::IsMember({"auto", "bounded", "incremental", "exhaustive"}));
+  app.add_option("--edges", o.edges,
+                 "edge_evaluation, comma separated: eager, lazy; one configuration each "
+                 "(default: the scene's)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"eager", "lazy"}));
   app.add_option("--csv", o.csv_path, "write one row per run to this CSV file");
   app.add_option("--ompl-log", o.ompl_path,
                  "write an OMPL benchmark log (one per scene: FILE, or FILE_<scene> for several)");
@@ -298,6 +306,8 @@ std::vector<Config> makeConfigs(const BenchOptions& o, const pto::core::PlannerO
   if (mixes.empty()) mixes.push_back(planner.sampler.camera);
   std::vector<std::string> solvers = o.solvers;
   if (solvers.empty()) solvers.push_back("auto");
+  std::vector<std::string> edges = o.edges;
+  if (edges.empty()) edges.push_back("");
   for (double c : mixes) {
     for (const auto& solver : solvers) {
       using Strategy = pto::core::BeliefSolver::Strategy;
@@ -305,7 +315,14 @@ std::vector<Config> makeConfigs(const BenchOptions& o, const pto::core::PlannerO
                                 : solver == "bounded"  ? Strategy::kBounded
                                 : solver == "incremental" ? Strategy::kIncremental
                                                           : Strategy::kAuto;
-      configs.push_back({configName(c) + (solver == "auto" ? "" : "+" + solver), c, strategy});
+      for (const auto& e : edges) {
+        std::optional<pto::core::EdgeEvaluation> evaluation;
+        if (e == "eager") evaluation = pto::core::EdgeEvaluation::kEager;
+        if (e == "lazy") evaluation = pto::core::EdgeEvaluation::kLazy;
+        configs.push_back({configName(c) + (solver == "auto" ? "" : "+" + solver) +
+                               (e.empty() ? "" : "+" + e),
+                           c, strategy, evaluation});
+      }
     }
   }
   return configs;

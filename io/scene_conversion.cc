@@ -511,6 +511,30 @@ pb::PlannerOptions::CollisionChecker toProto(core::CollisionCheckerKind checker)
   return pb::PlannerOptions::COLLISION_CHECKER_UNSPECIFIED;
 }
 
+core::EdgeEvaluation fromProto(pb::PlannerOptions::EdgeEvaluation evaluation,
+                               const std::string& field) {
+  switch (evaluation) {
+    case pb::PlannerOptions::EDGE_EVALUATION_UNSPECIFIED:
+      return core::PlannerOptions{}.edge_evaluation;
+    case pb::PlannerOptions::EAGER:
+      return core::EdgeEvaluation::kEager;
+    case pb::PlannerOptions::LAZY:
+      return core::EdgeEvaluation::kLazy;
+    default:
+      unknownEnum(field, evaluation);
+  }
+}
+
+pb::PlannerOptions::EdgeEvaluation toProto(core::EdgeEvaluation evaluation) {
+  switch (evaluation) {
+    case core::EdgeEvaluation::kEager:
+      return pb::PlannerOptions::EAGER;
+    case core::EdgeEvaluation::kLazy:
+      return pb::PlannerOptions::LAZY;
+  }
+  return pb::PlannerOptions::EDGE_EVALUATION_UNSPECIFIED;
+}
+
 core::PlannerOptions fromProto(const pb::PlannerOptions& p) {
   core::PlannerOptions o;
   if (p.has_time_budget()) o.time_budget = p.time_budget();
@@ -533,6 +557,7 @@ core::PlannerOptions fromProto(const pb::PlannerOptions& p) {
   o.stop_at_first_complete = p.stop_at_first_complete();
   o.observation_model = fromProto(p.observation_model(), "planner.observation_model");
   o.collision_checker = fromProto(p.collision_checker(), "planner.collision_checker");
+  o.edge_evaluation = fromProto(p.edge_evaluation(), "planner.edge_evaluation");
   return o;
 }
 
@@ -557,6 +582,7 @@ void toProto(const core::PlannerOptions& o, pb::PlannerOptions* out) {
   out->set_stop_at_first_complete(o.stop_at_first_complete);
   out->set_observation_model(toProto(o.observation_model));
   out->set_collision_checker(toProto(o.collision_checker));
+  out->set_edge_evaluation(toProto(o.edge_evaluation));
 }
 
 }  // namespace

@@ -148,6 +148,7 @@ core::Scene fullScene() {
   o.stop_at_first_complete = true;
   o.observation_model = core::ObservationModelKind::kRendered;
   o.collision_checker = core::CollisionCheckerKind::kExact;  // not the default
+  o.edge_evaluation = core::EdgeEvaluation::kLazy;            // not the default
   return scene;
 }
 
@@ -300,6 +301,7 @@ void expectEq(const core::Scene& a, const core::Scene& b) {
   EXPECT_EQ(oa.stop_at_first_complete, ob.stop_at_first_complete);
   EXPECT_EQ(oa.observation_model, ob.observation_model);
   EXPECT_EQ(oa.collision_checker, ob.collision_checker);
+  EXPECT_EQ(oa.edge_evaluation, ob.edge_evaluation);
 }
 
 std::string failedField(const std::function<void()>& f) {
@@ -501,12 +503,15 @@ TEST(SceneConversion, UnspecifiedEnumsMeanCoreDefaults) {
       pto::v1::PlannerOptions::OBSERVATION_MODEL_UNSPECIFIED);
   proto.mutable_planner()->set_collision_checker(
       pto::v1::PlannerOptions::COLLISION_CHECKER_UNSPECIFIED);
+  proto.mutable_planner()->set_edge_evaluation(
+      pto::v1::PlannerOptions::EDGE_EVALUATION_UNSPECIFIED);
   const core::Scene scene = sceneFromProto(proto);
   EXPECT_EQ(scene.robot.kind, core::Robot{}.kind);
   EXPECT_EQ(scene.hypotheses.generation, core::Hypotheses{}.generation);
   EXPECT_EQ(scene.planner.connection, core::PlannerOptions{}.connection);
   EXPECT_EQ(scene.planner.observation_model, core::PlannerOptions{}.observation_model);
   EXPECT_EQ(scene.planner.collision_checker, core::CollisionCheckerKind::kSpheres);
+  EXPECT_EQ(scene.planner.edge_evaluation, core::EdgeEvaluation::kEager);
 }
 
 // ----- Structurally invalid protos --------------------------------------------------------------
@@ -542,6 +547,13 @@ TEST(SceneConversion, RejectsUnknownCollisionChecker) {
   proto.mutable_planner()->set_collision_checker(
       static_cast<pto::v1::PlannerOptions::CollisionChecker>(5));
   EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "planner.collision_checker");
+}
+
+TEST(SceneConversion, RejectsUnknownEdgeEvaluation) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_planner()->set_edge_evaluation(
+      static_cast<pto::v1::PlannerOptions::EdgeEvaluation>(4));
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "planner.edge_evaluation");
 }
 
 TEST(SceneConversion, RejectsSolidWithoutShape) {

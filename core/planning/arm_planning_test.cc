@@ -14,6 +14,7 @@
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/sensing/ray_cast_observation_model.h"
+#include "pto/core/planning/belief_solver.h"
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/robot/self_collision.h"
@@ -251,17 +252,56 @@ TEST(ArmPlanning, LooksBeforeItDrivesAndEveryTrajectoryIsFree) {
   scene.planner.connection = ConnectionRule::kKNearest;
   scene.planner.sampler = SamplerMix{0.05, 0.45, 0.5, false};
   scene.planner.stop_at_first_complete = true;
-  const auto problem = Problem::create(scene);
-  Planner planner(problem);
-  const PlanResult result = planner.solve();
-  std::printf("arm plan: %s after %llu iterations, %d vertices, %.2f s\n",
-              result.message.c_str(), static_cast<unsigned long long>(result.stats.iterations),
-              static_cast<int>(result.stats.vertices), result.stats.elapsed);
-  ASSERT_TRUE(result.tree.has_value()) << result.message;
-  EXPECT_EQ(result.status, PlanStatus::kComplete) << result.message;
-  const TreeChecker checker(problem);
-  const auto problems = checker.check(*result.tree);
-  EXPECT_TRUE(problems.empty()) << problems.front();
+  // Both edge evaluations: LAZY checks only the edges the optimal policy takes.
+  for (const EdgeEvaluation evaluation : {EdgeEvaluation::kEager, EdgeEvaluation::kLazy}) {
+    scene.planner.edge_evaluation = evaluation;
+    const auto problem = Problem::create(scene);
+    Planner planner(problem);
+    const PlanResult result = planner.solve();
+    std::printf("arm plan (%s): %s after %llu iterations, %d vertices, %llu motion checks, %.2f s\n",
+                evaluation == EdgeEvaluation::kLazy ? "lazy" : "eager", result.message.c_str(),
+                static_cast<unsigned long long>(result.stats.iterations),
+                static_cast<int>(result.stats.vertices),
+                static_cast<unsigned long long>(result.stats.motion_checks), result.stats.elapsed);
+    ASSERT_TRUE(result.tree.has_value()) << result.message;
+    EXPECT_EQ(result.status, PlanStatus::kComplete) << result.message;
+    const TreeChecker checker(problem);
+    const auto problems = checker.check(*result.tree);
+    EXPECT_TRUE(problems.empty()) << problems.front();
+  }
+}
+
+TEST(ArmPlanning, LazyEdgesGiveTheEagerValueOnTheSameRoadmap) {
+  Scene scene = armScene();
+  scene.obstacles.push_back(testing::box(0.0, 0.0, 0.75, 0.2, 6.0, 1.5));  // wall to go round
+  scene.planner.time_budget = 0.0;
+  scene.planner.max_iterations = 150;
+  scene.planner.connection = ConnectionRule::kKNearest;
+  scene.planner.shortcut_rounds = 0;
+  Value values[2];
+  std::uint64_t checks[2];
+  for (int lazy = 0; lazy < 2; ++lazy) {
+    scene.planner.edge_evaluation = lazy ? EdgeEvaluation::kLazy : EdgeEvaluation::kEager;
+    const auto problem = Problem::create(scene);
+    Planner planner(problem);
+    const PlanResult result = planner.solve();
+    checks[lazy] = result.stats.motion_checks;
+    BeliefSolver reference(planner.roadmap(), problem->hypotheses(), 0.0,
+                           BeliefSolver::Strategy::kExhaustive);
+    ASSERT_TRUE(reference.solve(0));
+    values[lazy] = reference.value(BeliefSolver::initialBelief(), 0);
+    if (result.tree) {
+      EXPECT_NEAR(result.tree->expected_cost, values[lazy].cost, 1e-9);
+      const auto problems = TreeChecker(problem).check(*result.tree);
+      EXPECT_TRUE(problems.empty()) << problems.front();
+    }
+  }
+  EXPECT_NEAR(values[1].unsolved, values[0].unsolved, 1e-9);
+  EXPECT_NEAR(values[1].cost, values[0].cost, 1e-9);
+  EXPECT_LT(checks[1], checks[0]);
+  std::printf("arm: value %.6f (unsolved %.3f), motion checks eager %llu lazy %llu\n",
+              values[0].cost, values[0].unsolved, static_cast<unsigned long long>(checks[0]),
+              static_cast<unsigned long long>(checks[1]));
 }
 
 }  // namespace

@@ -133,6 +133,10 @@ class BeliefSolver {
   /// (a belief explored or solved, 1024 heap pops, one bound search), so a stop is seen within
   /// milliseconds.
   bool solve(int start_vertex, std::function<bool()> interrupted = {});
+  /// Tells the solver that edge masks of the roadmap shrank (lazy edge evaluation replaced an
+  /// optimistic mask by a checked one): the next solve starts afresh, as kIncremental's kept
+  /// graph assumes that the roadmap only grew.
+  void invalidate() { kept_ = false; }
   /// True after a solve() that ran to the end.
   [[nodiscard]] bool solved() const { return solved_; }
 

@@ -8,7 +8,7 @@ PathTreeExtractor::PathTreeExtractor(const Roadmap& roadmap, const BeliefSolver&
                                      const HypothesisSpace& hypotheses)
     : roadmap_(roadmap), solver_(solver), hypotheses_(hypotheses) {}
 
-PathTree PathTreeExtractor::extract(int start_vertex) const {
+PathTree PathTreeExtractor::extract(int start_vertex, std::vector<PolicyMotion>* motions) const {
   PathTree tree;
   tree.hypothesis_names = hypotheses_.names();
   tree.priors = hypotheses_.priors();
@@ -20,14 +20,15 @@ PathTree PathTreeExtractor::extract(int start_vertex) const {
   root.probability = 1.0;
   root.path = {root.configuration};
   tree.nodes.push_back(std::move(root));
-  const int child = follow(tree, BeliefSolver::initialBelief(), start_vertex, 0, {});
+  const int child = follow(tree, BeliefSolver::initialBelief(), start_vertex, 0, {}, motions);
   tree.nodes[0].children.push_back(child);
   finalize(tree, space, hypotheses_, solver_.observationCost());
   return tree;
 }
 
 int PathTreeExtractor::follow(PathTree& tree, int b, int vertex, int parent,
-                              std::vector<ObservedState> outcome) const {
+                              std::vector<ObservedState> outcome,
+                              std::vector<PolicyMotion>* motions) const {
   const auto& space = roadmap_.space();
   const auto& belief = solver_.belief(b);
   PathTreeNode node;
@@ -44,6 +45,7 @@ int PathTreeExtractor::follow(PathTree& tree, int b, int vertex, int parent,
     PTO_DEMAND(i >= 0);
     const int next = belief.next[i];
     if (next >= 0) {
+      if (motions) motions->push_back({b, v, next});
       v = next;
       node.path.push_back(space.toConfiguration(roadmap_.vertex(v).state));
       continue;
@@ -76,7 +78,7 @@ int PathTreeExtractor::follow(PathTree& tree, int b, int vertex, int parent,
     for (const auto& [o, s] : classes[split.classes[k]].seen) {
       seen.push_back({hypotheses_.objectId(o), hypotheses_.stateName(o, s)});
     }
-    const int child = follow(tree, split.children[k], v, id, std::move(seen));
+    const int child = follow(tree, split.children[k], v, id, std::move(seen), motions);
     tree.nodes[id].children.push_back(child);
   }
   return id;

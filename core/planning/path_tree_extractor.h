@@ -13,10 +13,19 @@ namespace pto::core {
 /// start, unlike a greedy extraction. Also fills every hypothesis' trajectory and cost.
 class PathTreeExtractor {
  public:
+  /// One motion of the optimal policy: the roadmap edge from -> to, taken in belief `belief`.
+  struct PolicyMotion {
+    int belief = -1;
+    int from = -1;
+    int to = -1;
+  };
+
   PathTreeExtractor(const Roadmap& roadmap, const BeliefSolver& solver,
                     const HypothesisSpace& hypotheses);
 
-  [[nodiscard]] PathTree extract(int start_vertex) const;
+  /// With `motions`, also lists the roadmap motions the tree is made of.
+  [[nodiscard]] PathTree extract(int start_vertex,
+                                 std::vector<PolicyMotion>* motions = nullptr) const;
 
   /// Recomputes path costs, hypothesis trajectories, expected cost and solved mass of a tree
   /// from its nodes (after the nodes' paths were edited, e.g. shortcut).
@@ -25,7 +34,7 @@ class PathTreeExtractor {
 
  private:
   int follow(PathTree& tree, int belief, int vertex, int parent,
-             std::vector<ObservedState> outcome) const;
+             std::vector<ObservedState> outcome, std::vector<PolicyMotion>* motions) const;
 
   const Roadmap& roadmap_;
   const BeliefSolver& solver_;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "pto/core/planning/belief_solver.h"
 #include "pto/core/base/check.h"
@@ -42,6 +43,10 @@ class ScopedTimer {
 constexpr double kDpGrowth = 0.2;
 constexpr std::size_t kMinDpGrowth = 20;
 
+// LAZY edge evaluation: the fractions of a new edge's motion whose states are checked at once
+// (Impl::addEdge).
+constexpr double kLazyProbes[] = {0.5, 0.25, 0.75};
+
 }  // namespace
 
 struct Planner::Impl {
@@ -64,7 +69,11 @@ struct Planner::Impl {
     gamma = options.gamma_factor * 2.0 * std::pow(1.0 + 1.0 / d, 1.0 / d) *
             std::pow(space.measure() / space.model().unitBallVolume(), 1.0 / d);
     dimension = d;
+    probe = space.allocState();
   }
+  ~Impl() { space.freeState(probe); }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
 
   double radius(std::size_t n) const {
     if (n < 2) n = 2;
@@ -132,6 +141,38 @@ struct Planner::Impl {
     return id;
   }
 
+  /// The mask of `motion` from vertex a to vertex b within `hypotheses` (at most those in which
+  /// both ends are free), with each end's clearance on its own side.
+  HypothesisSet motionMask(ConfigurationSpace::Motion& motion, int a, int b,
+                           const HypothesisSet& hypotheses) {
+    const auto* sa = roadmap.vertex(a).state;
+    const auto* sb = roadmap.vertex(b).state;
+    return collision->motionMask(space, motion, space.sweepBound(sa, sb, motion.length()),
+                                 hypotheses, options.collision_resolution, &clearances[a],
+                                 &clearances[b]);
+  }
+
+  /// Adds the edge a -> b (both ways in a symmetric space): checked now (EAGER; not added when
+  /// free in no hypothesis), or with the ends' hypotheses as its mask until checked (LAZY).
+  void addEdge(ConfigurationSpace::Motion& motion, int a, int b, const HypothesisSet& endpoints) {
+    const bool both_ways = space.symmetric();
+    if (options.edge_evaluation == EdgeEvaluation::kLazy) {
+      // A motion is free only where its inner states are: a few of them (a state check costs
+      // microseconds, a long motion's check a millisecond) take out the hypotheses in which the
+      // edge is surely blocked, so the policy rarely takes an edge its check then rules out.
+      HypothesisSet mask = endpoints;
+      for (double t : kLazyProbes) {
+        if (mask.empty()) return;  // blocked in every hypothesis: dropped, as EAGER drops it
+        motion.at(t, probe);
+        mask &= collision->stateMask(space, probe);
+      }
+      if (!mask.empty()) roadmap.addEdge(a, b, motion.length(), std::move(mask), both_ways, false);
+      return;
+    }
+    HypothesisSet mask = motionMask(motion, a, b, endpoints);
+    if (!mask.empty()) roadmap.addEdge(a, b, motion.length(), std::move(mask), both_ways);
+  }
+
   void connect(int u, int v) {
     const auto* su = roadmap.vertex(u).state;
     const auto* sv = roadmap.vertex(v).state;
@@ -140,32 +181,33 @@ struct Planner::Impl {
     const bool radius_rule = options.connection == ConnectionRule::kRadius;
     const double limit = radius_rule ? radius(roadmap.vertexCount()) :
                                        std::numeric_limits<double>::infinity();
-    // The motion from vertex a to vertex b, with each end's clearance on its own side.
-    auto check = [&](ConfigurationSpace::Motion& motion, int a, int b) {
-      const auto* sa = roadmap.vertex(a).state;
-      const auto* sb = roadmap.vertex(b).state;
-      return collision->motionMask(space, motion, space.sweepBound(sa, sb, motion.length()),
-                                   endpoints, options.collision_resolution, &clearances[a],
-                                   &clearances[b]);
-    };
     if (space.lowerBound(su, sv) > limit) return;
-    if (space.symmetric()) {
-      ConfigurationSpace::Motion motion(space, su, sv);
-      const double c = motion.length();
-      if (c > limit) return;
-      HypothesisSet mask = check(motion, u, v);
-      if (!mask.empty()) roadmap.addEdge(u, v, c, std::move(mask), true);
-      return;
-    }
     ConfigurationSpace::Motion forward(space, su, sv);
-    if (forward.length() <= limit) {
-      HypothesisSet mask = check(forward, u, v);
-      if (!mask.empty()) roadmap.addEdge(u, v, forward.length(), std::move(mask), false);
-    }
+    if (forward.length() <= limit) addEdge(forward, u, v, endpoints);
+    if (space.symmetric()) return;
     ConfigurationSpace::Motion backward(space, sv, su);
-    if (backward.length() <= limit) {
-      HypothesisSet mask = check(backward, v, u);
-      if (!mask.empty()) roadmap.addEdge(v, u, backward.length(), std::move(mask), false);
+    if (backward.length() <= limit) addEdge(backward, v, u, endpoints);
+  }
+
+  /// Checks the motion of the unchecked edge roadmap.outEdges(from)[k] and gives the edge (and,
+  /// in a symmetric space, its reverse) the checked mask. Returns true when the mask shrank.
+  bool checkEdge(int from, std::size_t k) {
+    const Roadmap::Edge& e = roadmap.outEdges(from)[k];
+    // A reversed edge stands for the motion to -> from, checked in that direction.
+    const int a = e.reversed ? e.to : from;
+    const int b = e.reversed ? from : e.to;
+    // Within the optimistic mask: the checked one is a subset of it.
+    const HypothesisSet optimistic = roadmap.mask(e.mask);
+    ConfigurationSpace::Motion motion(space, roadmap.vertex(a).state, roadmap.vertex(b).state);
+    return roadmap.setEdgeMask(from, k, motionMask(motion, a, b, optimistic));
+  }
+
+  /// Checks every edge not checked yet (an EAGER planner started from a LAZY one's roadmap).
+  void checkAllEdges() {
+    for (int v = 0; v < roadmap.vertexCount(); ++v) {
+      for (std::size_t k = 0; k < roadmap.outEdges(v).size(); ++k) {
+        if (!roadmap.outEdges(v)[k].checked) checkEdge(v, k);
+      }
     }
   }
 
@@ -182,6 +224,7 @@ struct Planner::Impl {
   std::vector<Eigen::Isometry3d> link_poses;          ///< scratch: the robot's link poses
   double gamma = 1.0;
   double dimension = 2.0;
+  ConfigurationSpace::State* probe = nullptr;  ///< scratch: an inner state of a lazy edge
 };
 
 Planner::Planner(std::shared_ptr<const Problem> problem)
@@ -302,30 +345,84 @@ class Planner::Run {
 
   /// Solves the belief graph (unless the roadmap is unchanged) and reports a better tree. A solve
   /// stopped by the rule leaves the best tree of the last complete solve standing.
+  ///
+  /// LAZY edge evaluation: unchecked edges carry the hypotheses of their ends, a superset of
+  /// their checked masks, so the value solved is a lower bound of the checked roadmap's. When it
+  /// beats the best so far, the edges of its optimal policy are checked; if each stays valid in
+  /// the belief that takes it, the policy is feasible on the checked roadmap at the bound's
+  /// value, hence optimal there (the same value as EAGER on the same vertices); otherwise the
+  /// graph is solved again with the checked masks. Each round checks at least one more edge.
   void solveAndReport() {
     if (m_.roadmap.vertexCount() == solved_vertices_) return;
-    bool complete_solve = false;
-    {
-      const auto dp_start = Clock::now();
-      ScopedTimer t(stats().time_dp);
-      complete_solve = m_.solver.solve(start_, [this]() { return rule_.interrupted(); });
-      ++stats().dp_runs;
+    const auto dp_start = Clock::now();
+    const bool lazy = opt_.edge_evaluation == EdgeEvaluation::kLazy;
+    std::optional<PathTree> tree;
+    Value v;
+    bool better = false;
+    while (true) {
+      bool complete_solve = false;
+      {
+        ScopedTimer t(stats().time_dp);
+        complete_solve = m_.solver.solve(start_, [this]() { return rule_.interrupted(); });
+        ++stats().dp_runs;
+      }
       last_dp_seconds_ = seconds(dp_start);
+      if (!complete_solve) return;
+      v = m_.solver.value(BeliefSolver::initialBelief(), start_);
+      better = v.unsolved < 1.0 - Value::kMassTolerance && v < best_dp_;
+      if (!better || !lazy) break;
+      tree = policyOnCheckedEdges();
+      if (tree) break;
+      if (rule_.interrupted()) return;
     }
-    if (!complete_solve) return;
+    last_dp_seconds_ = seconds(dp_start);
     solved_vertices_ = m_.roadmap.vertexCount();
-    const Value v = m_.solver.value(BeliefSolver::initialBelief(), start_);
     refreshStats();
-    if (v.unsolved < 1.0 - Value::kMassTolerance && v < best_dp_) {
+    if (better) {
       best_dp_ = v;
-      report(extractTree(), v);
+      report(tree ? shortened(std::move(*tree)) : extractTree(), v);
     }
     if (planner_.on_progress_) planner_.on_progress_(stats());
   }
 
+  /// LAZY: the optimal policy's tree, after checking the unchecked edges it takes, when each of
+  /// them is valid in the belief that takes it; nothing otherwise. Tells the solver when a mask
+  /// shrank.
+  std::optional<PathTree> policyOnCheckedEdges() {
+    std::vector<PathTreeExtractor::PolicyMotion> motions;
+    std::optional<PathTree> tree;
+    {
+      ScopedTimer t(stats().time_extraction);
+      tree = extractor_.extract(start_, &motions);
+    }
+    bool valid = true;
+    bool shrank = false;
+    ScopedTimer t(stats().time_collision);
+    for (const auto& motion : motions) {
+      const auto& out = m_.roadmap.outEdges(motion.from);
+      for (std::size_t k = 0; k < out.size(); ++k) {
+        if (out[k].to != motion.to || out[k].checked) continue;
+        shrank = m_.checkEdge(motion.from, k) || shrank;
+        valid = valid && m_.roadmap.validIn(out[k], m_.solver.belief(motion.belief).hypotheses);
+      }
+    }
+    if (shrank) m_.solver.invalidate();
+    if (!valid) tree.reset();
+    return tree;
+  }
+
   PathTree extractTree() {
+    PathTree tree;
+    {
+      ScopedTimer t(stats().time_extraction);
+      tree = extractor_.extract(start_);
+    }
+    return shortened(std::move(tree));
+  }
+
+  /// The tree, shortcut (shortcut_rounds).
+  PathTree shortened(PathTree tree) {
     ScopedTimer t(stats().time_extraction);
-    PathTree tree = extractor_.extract(start_);
     if (opt_.shortcut_rounds > 0) {
       shortcutter_.shorten(tree, opt_.shortcut_rounds, shortcut_rng_);
       PathTreeExtractor::finalize(tree, m_.space, hyps_, opt_.cost.observation);
@@ -351,6 +448,7 @@ class Planner::Run {
     auto& s = stats();
     s.vertices = static_cast<std::uint64_t>(m_.roadmap.vertexCount());
     s.edges = m_.roadmap.edgeCount();
+    s.unchecked_edges = m_.roadmap.uncheckedEdgeCount();
     s.belief_nodes = m_.solver.beliefs().size();
     s.beliefs_expanded = m_.solver.expandedCount();
     s.observation_edges = m_.solver.observationEdgeCount();
@@ -407,6 +505,7 @@ void Planner::startFrom(const RoadmapSnapshot& snapshot) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
   PTO_DEMAND(snapshot.hypothesis_count == 0 || snapshot.hypothesis_count == problem_->hypotheses().size());
   snapshot.restore(impl_->roadmap, impl_->clearances);
+  if (impl_->options.edge_evaluation == EdgeEvaluation::kEager) impl_->checkAllEdges();
   warm_vertices_ = snapshot.vertices.size();
   // A different sample stream from the one that built the snapshot (same seed, same samples).
   impl_->sampler.rng().seed(impl_->options.seed + 0x9e3779b97f4a7c15ULL * (warm_vertices_ + 1));

@@ -22,6 +22,7 @@ struct PlannerStats {
   std::uint64_t iterations = 0;  ///< samples drawn
   std::uint64_t vertices = 0;
   std::uint64_t edges = 0;       ///< directed roadmap edges
+  std::uint64_t unchecked_edges = 0;  ///< of those, not checked yet (edge_evaluation LAZY)
   std::uint64_t belief_nodes = 0;      ///< beliefs created (hashed) by the last solve
   std::uint64_t beliefs_expanded = 0;  ///< of those, beliefs whose reachable vertices were built
   std::uint64_t observation_edges = 0;
@@ -72,7 +73,11 @@ struct PlanResult {
 /// Each iteration draws a sample (goal / uniform / camera mix), keeps it if it is free in some
 /// hypothesis, annotates it with its validity, goal and observation masks, and connects it to
 /// the roadmap neighbours within r(n) = gamma (log n / n)^(1/d) (or its k(n) nearest) with edges
-/// carrying their validity masks. Every time the roadmap has grown by a fraction, the belief
+/// carrying their validity masks (edge_evaluation EAGER: each motion checked when its edge is
+/// added; LAZY: an edge carries the hypotheses of its ends until the optimal policy of a solve
+/// that would improve the best tree takes it, and is checked then, the graph solved again while
+/// the policy takes an edge its check ruled out; see Run::solveAndReport). Every time the
+/// roadmap has grown by a fraction, the belief
 /// graph is solved exactly (BeliefSolver: rebuilt, or continued from the last solve) and the
 /// optimal tree extracted; a tree
 /// strictly better than the best so far (lower unsolved mass, then lower expected cost, after

@@ -24,6 +24,14 @@ PlanResult plan(const Scene& scene, Planner::ImprovementCallback cb = {}) {
   return planner.solve();
 }
 
+/// An empty world with a wall to drive round, for a Dubins car (directed edges).
+Scene dubinsScene() {
+  Scene scene = testing::emptyScene(RobotKind::kDubins);
+  scene.robot.turning_radius = 0.5;
+  scene.obstacles.push_back(testing::box(0, 0, 0.5, 0.4, 6.0, 1.0));  // wall to drive round
+  return scene;
+}
+
 void expectValid(const Scene& scene, const PathTree& tree) {
   const auto problems = TreeChecker(Problem::create(scene)).check(tree);
   for (const auto& p : problems) ADD_FAILURE() << p;
@@ -212,12 +220,83 @@ TEST(Planner, ConnectionRadiusShrinksAboveTheBound) {
 }
 
 TEST(Planner, SolvesWithDirectedDubinsEdges) {
-  Scene scene = testing::emptyScene(RobotKind::kDubins);
-  scene.robot.turning_radius = 0.5;
-  scene.obstacles.push_back(testing::box(0, 0, 0.5, 0.4, 6.0, 1.0));  // wall to drive round
+  Scene scene = dubinsScene();
   scene.planner.max_iterations = 1500;
   const PlanResult r = plan(scene);
   ASSERT_EQ(r.status, PlanStatus::kComplete) << r.message;
+  expectValid(scene, *r.tree);
+}
+
+// ----- Lazy edge evaluation ----------------------------------------------------------------------
+
+/// The reference (exhaustive) DP value at the start (vertex 0) of the planner's final roadmap.
+Value referenceValue(const Planner& planner, const Problem& problem) {
+  BeliefSolver solver(planner.roadmap(), problem.hypotheses(), problem.scene().planner.cost.observation,
+                      BeliefSolver::Strategy::kExhaustive);
+  EXPECT_TRUE(solver.solve(0));
+  return solver.value(BeliefSolver::initialBelief(), 0);
+}
+
+TEST(Planner, LazyEdgesGiveTheEagerValueWithFewerChecksAndCheckedTrees) {
+  // Symmetric (corridor, two doors) and directed (Dubins) edges. Without shortcutting the best
+  // tree's value is the DP value, so both the run's and the final roadmap's values must agree.
+  for (Scene scene : {testing::corridorScene(), testing::twoDoorScene(), dubinsScene()}) {
+    scene.planner.max_iterations = 400;
+    scene.planner.time_budget = 0.0;
+    scene.planner.shortcut_rounds = 0;
+    Value reference[2];
+    PlanResult results[2];
+    for (int lazy = 0; lazy < 2; ++lazy) {
+      scene.planner.edge_evaluation = lazy ? EdgeEvaluation::kLazy : EdgeEvaluation::kEager;
+      const auto problem = Problem::create(scene);
+      Planner planner(problem);
+      results[lazy] = planner.solve();
+      reference[lazy] = referenceValue(planner, *problem);
+      ASSERT_TRUE(results[lazy].tree) << scene.id << " lazy " << lazy;
+      expectValid(scene, *results[lazy].tree);
+    }
+    const PlanResult& eager = results[0];
+    const PlanResult& lazy = results[1];
+    EXPECT_EQ(lazy.stats.vertices, eager.stats.vertices) << scene.id;
+    EXPECT_EQ(lazy.status, eager.status) << scene.id;
+    EXPECT_NEAR(lazy.dp_cost, eager.dp_cost, 1e-9) << scene.id;
+    EXPECT_NEAR(lazy.tree->expected_cost, eager.tree->expected_cost, 1e-9) << scene.id;
+    EXPECT_NEAR(reference[1].unsolved, reference[0].unsolved, 1e-9) << scene.id;
+    EXPECT_NEAR(reference[1].cost, reference[0].cost, 1e-9) << scene.id;
+    EXPECT_EQ(eager.stats.unchecked_edges, 0U) << scene.id;
+    EXPECT_GT(lazy.stats.unchecked_edges, 0U) << scene.id;
+    EXPECT_LT(lazy.stats.motion_checks, eager.stats.motion_checks) << scene.id;
+    std::printf("%s: %llu vertices, motion checks eager %llu lazy %llu, DP runs %llu / %llu\n",
+                scene.id.c_str(), static_cast<unsigned long long>(eager.stats.vertices),
+                static_cast<unsigned long long>(eager.stats.motion_checks),
+                static_cast<unsigned long long>(lazy.stats.motion_checks),
+                static_cast<unsigned long long>(eager.stats.dp_runs),
+                static_cast<unsigned long long>(lazy.stats.dp_runs));
+  }
+}
+
+TEST(Planner, AnEagerPlannerChecksTheUncheckedEdgesOfALazyRoadmap) {
+  Scene scene = testing::twoDoorScene();
+  scene.planner.max_iterations = 300;
+  scene.planner.time_budget = 0.0;
+  scene.planner.edge_evaluation = EdgeEvaluation::kLazy;
+  Planner lazy(Problem::create(scene));
+  (void)lazy.solve();
+  const auto snapshot = lazy.roadmapSnapshot();
+  std::size_t unchecked = 0;
+  for (const auto& e : snapshot->edges) unchecked += e.checked ? 0 : 1;
+  ASSERT_GT(unchecked, 0U);
+
+  Planner lazy_again(Problem::create(scene));
+  lazy_again.startFrom(*snapshot);
+  EXPECT_EQ(lazy_again.roadmap().uncheckedEdgeCount(), lazy.roadmap().uncheckedEdgeCount());
+
+  scene.planner.edge_evaluation = EdgeEvaluation::kEager;
+  Planner eager(Problem::create(scene));
+  eager.startFrom(*snapshot);
+  EXPECT_EQ(eager.roadmap().uncheckedEdgeCount(), 0U);
+  const PlanResult r = eager.solve();
+  ASSERT_TRUE(r.tree);
   expectValid(scene, *r.tree);
 }
 

@@ -53,8 +53,7 @@ int Roadmap::addVertex(ConfigurationSpace::State* state, HypothesisSet valid, Hy
   return id;
 }
 
-void Roadmap::addEdge(int from, int to, double cost, HypothesisSet mask, bool both_ways) {
-  PTO_ASSERT(from != to);
+int Roadmap::maskIndex(const HypothesisSet& mask) {
   if (hypothesis_count_ < 0) {
     hypothesis_count_ = mask.size();
     words_per_mask_ = static_cast<std::size_t>(mask.wordCount());
@@ -67,15 +66,58 @@ void Roadmap::addEdge(int from, int to, double cost, HypothesisSet mask, bool bo
     ++mask_count_;
     mask_words_.insert(mask_words_.end(), mask.words(), mask.words() + words_per_mask_);
   }
-  const int m = it->second;
-  out_[from].push_back(Edge{to, m, cost, false});
+  return it->second;
+}
+
+void Roadmap::addEdge(int from, int to, double cost, HypothesisSet mask, bool both_ways,
+                      bool checked) {
+  PTO_ASSERT(from != to);
+  const int m = maskIndex(mask);
+  out_[from].push_back(Edge{to, m, cost, false, checked});
   in_[to].push_back(InEdge{from, m, cost});
   ++edge_count_;
+  if (!checked) ++unchecked_count_;
   if (both_ways) {
-    out_[to].push_back(Edge{from, m, cost, true});
+    out_[to].push_back(Edge{from, m, cost, true, checked});
     in_[from].push_back(InEdge{to, m, cost});
     ++edge_count_;
+    if (!checked) ++unchecked_count_;
   }
+}
+
+void Roadmap::replaceInMask(int from, int to, int old, int m) {
+  for (InEdge& in : in_[to]) {
+    if (in.from == from && in.mask == old) {
+      in.mask = m;
+      return;
+    }
+  }
+  PTO_DEMAND(false);  // every out-edge has its in-edge
+}
+
+bool Roadmap::setEdgeMask(int from, std::size_t k, const HypothesisSet& mask) {
+  Edge& e = out_[from][k];
+  PTO_DEMAND(!e.checked);
+  const int old = e.mask;
+  const int m = maskIndex(mask);
+  const int to = e.to;
+  e.mask = m;
+  e.checked = true;
+  --unchecked_count_;
+  replaceInMask(from, to, old, m);
+  if (space_.symmetric()) {
+    // The other direction of the same motion, added with it (addEdge's both_ways).
+    for (Edge& twin : out_[to]) {
+      if (twin.to == from && !twin.checked && twin.mask == old && twin.reversed != e.reversed) {
+        twin.mask = m;
+        twin.checked = true;
+        --unchecked_count_;
+        replaceInMask(to, from, old, m);
+        break;
+      }
+    }
+  }
+  return m != old;
 }
 
 std::vector<int> Roadmap::near(const ConfigurationSpace::State* state, double radius) const {

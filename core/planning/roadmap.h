@@ -25,6 +25,9 @@ class Roadmap {
     int mask = -1;          ///< index of the validity mask (maskWords)
     double cost = 0.0;
     bool reversed = false;  ///< the checked motion runs to -> from (symmetric spaces)
+    /// False while the mask is only the hypotheses in which both ends are free (lazy edge
+    /// evaluation, Planner): the motion itself is not checked yet.
+    bool checked = true;
   };
   struct InEdge {
     int from = -1;
@@ -46,8 +49,16 @@ class Roadmap {
   /// Takes ownership of `state`.
   int addVertex(ConfigurationSpace::State* state, HypothesisSet valid, HypothesisSet goal,
                 std::vector<OutcomeClass> partition);
-  /// Adds the edge from -> to (and to -> from when `both_ways`) with the given validity mask.
-  void addEdge(int from, int to, double cost, HypothesisSet mask, bool both_ways);
+  /// Adds the edge from -> to (and to -> from when `both_ways`) with the given validity mask;
+  /// `checked` false: the mask is an optimistic one, to be replaced by setEdgeMask.
+  void addEdge(int from, int to, double cost, HypothesisSet mask, bool both_ways,
+               bool checked = true);
+  /// Replaces the mask of the unchecked edge outEdges(from)[k] by its checked `mask` (a subset
+  /// of the old one), in its in-edge and, in a symmetric space, in the reverse direction too
+  /// (the same motion), and marks it checked. Returns true when the mask shrank.
+  bool setEdgeMask(int from, std::size_t k, const HypothesisSet& mask);
+  /// Directed edges not checked yet.
+  [[nodiscard]] std::size_t uncheckedEdgeCount() const { return unchecked_count_; }
 
   /// Vertices u with proxyDistance(u, state) <= radius, by increasing index.
   [[nodiscard]] std::vector<int> near(const ConfigurationSpace::State* state, double radius) const;
@@ -92,7 +103,13 @@ class Roadmap {
   std::vector<std::vector<OutcomeClass>> partitions_;
   /// Distinct partitions by content: many vertices see the same thing.
   std::unordered_map<std::size_t, std::vector<int>> partition_ids_;
+  /// The index of `mask` among the distinct masks (added when new).
+  int maskIndex(const HypothesisSet& mask);
+  /// Sets the mask of the in-edge from -> to that has mask `old` to `m`.
+  void replaceInMask(int from, int to, int old, int m);
+
   std::size_t edge_count_ = 0;
+  std::size_t unchecked_count_ = 0;
   std::unique_ptr<ompl::NearestNeighbors<int>> nn_;
   // Query scratch: the NN structure compares vertex ids; id -1 stands for the query state.
   mutable const ConfigurationSpace::State* query_ = nullptr;

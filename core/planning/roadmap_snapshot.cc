@@ -38,7 +38,7 @@ RoadmapSnapshot RoadmapSnapshot::of(const Roadmap& roadmap,
   for (int v = 0; v < roadmap.vertexCount(); ++v) {
     for (const Roadmap::Edge& e : roadmap.outEdges(v)) {
       // In a symmetric space the reverse direction is the same checked motion, added with it.
-      if (!e.reversed) s.edges.push_back({v, e.to, e.cost, e.mask});
+      if (!e.reversed) s.edges.push_back({v, e.to, e.cost, e.mask, e.checked});
     }
   }
   return s;
@@ -57,7 +57,8 @@ void RoadmapSnapshot::restore(Roadmap& roadmap, std::vector<CollisionClearance>&
     clearances.push_back(v.clearance);
   }
   for (const Edge& e : edges) {
-    roadmap.addEdge(e.from, e.to, e.cost, masks[static_cast<std::size_t>(e.mask)], symmetric);
+    roadmap.addEdge(e.from, e.to, e.cost, masks[static_cast<std::size_t>(e.mask)], symmetric,
+                    e.checked);
   }
 }
 

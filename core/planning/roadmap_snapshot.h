@@ -32,6 +32,9 @@ struct RoadmapSnapshot {
     int to = -1;
     double cost = 0.0;
     int mask = -1;  ///< index into masks
+    /// False: `mask` is only the hypotheses in which both ends are free (a lazy planner's edge
+    /// not checked yet; Roadmap::Edge::checked).
+    bool checked = true;
   };
   int hypothesis_count = 0;
   int dimension = 0;

@@ -242,6 +242,12 @@ enum class CollisionCheckerKind {
   kExact,    ///< FCL on the exact primitives (CollisionWorld)
 };
 
+/// When a roadmap edge's motion is checked for collision (PlannerOptions::edge_evaluation).
+enum class EdgeEvaluation {
+  kEager,  ///< every edge when it is added
+  kLazy,   ///< when the optimal policy of the dynamic programme first uses it (Planner)
+};
+
 struct PlannerOptions {
   double time_budget = 5.0;        ///< seconds of wall time; 0: no time limit
   std::uint64_t max_iterations = 0; ///< samples drawn; 0: no cap
@@ -260,6 +266,7 @@ struct PlannerOptions {
   bool stop_at_first_complete = false;  ///< stop as soon as a complete path tree is found
   ObservationModelKind observation_model = ObservationModelKind::kRayCast;
   CollisionCheckerKind collision_checker = CollisionCheckerKind::kSpheres;
+  EdgeEvaluation edge_evaluation = EdgeEvaluation::kEager;
 };
 
 struct Scene {
