@@ -11,7 +11,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libcpp-httplib-dev libcairo2-dev libssl-dev liburdfdom-dev
   chromium chromium-driver python3-selenium  # the web view's real-browser test
-  libpq-dev postgresql-15  # the shared scene registry (--database-url) and its tests
+  libpq-dev postgresql-15  # the shared scene registry and job queue (--database-url) and their tests
 )
 
 missing=()

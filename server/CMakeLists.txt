@@ -12,7 +12,10 @@ add_library(pto_server
   request_limits.cc
   roadmap_cache.cc
   planner_service.cc
+  postgres_connection.cc
+  postgres_job_store.cc
   postgres_scene_registry.cc
+  remote_job_stream.cc
   pto_server.cc
   reflection_guard.cc
   scene_index.cc

@@ -38,9 +38,6 @@ bool isFinal(JobState s) {
   return s == JobState::kDone || s == JobState::kCancelled || s == JobState::kFailed;
 }
 
-namespace {
-
-// A log value in logfmt: bare when it is a plain word, quoted and escaped otherwise.
 std::string logValue(const std::string& value) {
   const bool plain = !value.empty() && value.find_first_of(" \t\n\r\"=\\") == std::string::npos;
   if (plain) return value;
@@ -59,6 +56,8 @@ std::string logValue(const std::string& value) {
   }
   return out + "\"";
 }
+
+namespace {
 
 std::string number(double v) {
   char buffer[32];
@@ -145,16 +144,21 @@ JobManager::JobManager(Options options) : options_(options) {
 JobManager::~JobManager() { shutdown(std::chrono::milliseconds(0)); }
 
 std::shared_ptr<Job> JobManager::submit(std::shared_ptr<const core::Problem> problem,
-                                        JobMetadata meta) {
+                                        JobMetadata meta, std::string id) {
   std::shared_ptr<Job> job;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!accepting_ || queue_.size() >= options_.max_queued) return nullptr;
     static thread_local std::mt19937_64 rng{std::random_device{}()};
-    char id[48];
-    std::snprintf(id, sizeof(id), "job-%llu-%08llx", static_cast<unsigned long long>(next_id_++),
-                  static_cast<unsigned long long>(rng() & 0xffffffffULL));
-    std::string line = "event=job_submitted job=" + std::string(id);
+    if (id.empty()) {
+      char made[48];
+      std::snprintf(made, sizeof(made), "job-%llu-%08llx",
+                    static_cast<unsigned long long>(next_id_++),
+                    static_cast<unsigned long long>(rng() & 0xffffffffULL));
+      id = made;
+    }
+    if (jobs_.count(id) > 0) return nullptr;
+    std::string line = "event=job_submitted job=" + id;
     if (!meta.label.empty()) line += " label=" + logValue(clipped(meta.label));
     if (!meta.scene_id.empty()) {
       line += " scene=" + logValue(meta.scene_id) + " version=" + std::to_string(meta.scene_version);
@@ -240,7 +244,7 @@ void JobManager::shutdown(std::chrono::milliseconds grace) {
         deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0 || !job->waitFinished(left)) break;
   }
-  for (const auto& job : all) job->cancel("the server is shutting down");
+  for (const auto& job : all) job->cancel(kShutdownReason);
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = true;

@@ -57,6 +57,10 @@ inline constexpr double kFinalMessageSeconds = 0.25;
 /// Approximate heap bytes of a path tree (its nodes, paths, trajectories and names).
 [[nodiscard]] std::size_t approximateBytes(const core::PathTree& tree);
 
+/// Why shutdown() cancels the jobs left after its grace period (a job store hands such jobs to
+/// another replica instead of recording them as cancelled).
+inline constexpr const char* kShutdownReason = "the server is shutting down";
+
 /// A job that reaches a worker with less plannable time than this before its call's deadline
 /// ends TIMED_OUT at once, without planning.
 inline constexpr double kMinPlanningSeconds = 0.1;
@@ -65,6 +69,8 @@ inline constexpr double kMinPlanningSeconds = 0.1;
 inline constexpr std::chrono::milliseconds kQueuedExpiry{200};
 
 [[nodiscard]] const char* toString(JobState state);
+/// A value for a key=value log line: bare when it is a plain word, quoted and escaped otherwise.
+[[nodiscard]] std::string logValue(const std::string& value);
 /// Done, cancelled or failed: the job will not change again.
 [[nodiscard]] bool isFinal(JobState state);
 
@@ -169,9 +175,10 @@ class JobManager {
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
 
-  /// The new job, or nullptr when the queue is full.
+  /// The new job, or nullptr when the queue is full. `id` names it (a job store's id, unique
+  /// across replicas; postgres_job_store.h); empty: the manager makes one.
   [[nodiscard]] std::shared_ptr<Job> submit(std::shared_ptr<const core::Problem> problem,
-                                            JobMetadata meta);
+                                            JobMetadata meta, std::string id = {});
   [[nodiscard]] std::shared_ptr<Job> submit(std::shared_ptr<const core::Problem> problem,
                                             std::string label = {}) {
     JobMetadata meta;

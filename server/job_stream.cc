@@ -14,27 +14,11 @@ JobStream::JobStream(grpc::CallbackServerContext* context, JobManager& jobs,
       jobs_(jobs),
       job_(std::move(job)),
       options_(options),
-      link_(std::make_shared<Link>()) {
-  link_->stream = this;
+      link_(std::make_shared<StreamLink<JobStream>>(this)) {
   if (options_.metrics != nullptr) options_.metrics->streamOpened();
   if (options_.open_streams != nullptr) ++*options_.open_streams;
-  listener_ = job_->addListener([link = link_] {
-    JobStream* stream = nullptr;
-    {
-      const std::lock_guard<std::mutex> lock(link->mutex);
-      if (link->stream == nullptr) return;
-      stream = link->stream;
-      ++link->active;
-    }
-    stream->pump();
-    bool last = false;
-    {
-      const std::lock_guard<std::mutex> lock(link->mutex);
-      --link->active;
-      last = link->done && link->active == 0;
-    }
-    if (last) delete stream;
-  });
+  listener_ = job_->addListener(
+      [link = link_] { link->call([](JobStream& stream) { stream.pump(); }); });
   pump();
 }
 
@@ -129,13 +113,7 @@ void JobStream::cancelOwnedJob() {
 }
 
 void JobStream::OnDone() {
-  bool last = false;
-  {
-    const std::lock_guard<std::mutex> lock(link_->mutex);
-    link_->stream = nullptr;
-    link_->done = true;
-    last = link_->active == 0;
-  }
+  const bool last = link_->close();
   job_->removeListener(listener_);
   if (options_.metrics != nullptr) options_.metrics->streamClosed();
   if (options_.open_streams != nullptr) --*options_.open_streams;

@@ -11,8 +11,8 @@
 // planner never waits for it: the listener runs on the planning worker and does no more than
 // take a snapshot, convert it and start a write when none is in flight.
 //
-// Lifetime: gRPC owns the reactor until OnDone; a listener call in progress holds it too (Link
-// counts them), and whichever of the two ends last deletes it. No lock is held across
+// Lifetime: gRPC owns the reactor until OnDone; a listener call in progress holds it too
+// (StreamLink counts them), and whichever of the two ends last deletes it. No lock is held across
 // StartWrite or Finish, whose reactions gRPC may run on the calling thread.
 //
 // A stream that owns its job (Plan) cancels it when the call is cancelled (by the client, its
@@ -27,6 +27,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include "pto/server/job_manager.h"
+#include "pto/server/stream_link.h"
 #include "pto/v1/planner_service.pb.h"
 
 namespace pto::server {
@@ -54,14 +55,9 @@ class JobStream final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   void OnDone() override;
 
  private:
-  struct Link {
-    std::mutex mutex;
-    JobStream* stream = nullptr;  ///< null once gRPC is done with the stream
-    int active = 0;               ///< listener calls in progress
-    bool done = false;
-  };
   enum class Sent { kNothing, kState, kProgress, kImprovement, kFinal };
 
+  friend class StreamLink<JobStream>;  // deletes the stream
   ~JobStream() override = default;
   /// Sends the newest update, or finishes, unless a write is in flight.
   void pump();
@@ -75,7 +71,7 @@ class JobStream final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
   JobManager& jobs_;
   const std::shared_ptr<Job> job_;
   const Options options_;
-  const std::shared_ptr<Link> link_;
+  const std::shared_ptr<StreamLink<JobStream>> link_;
   int listener_ = -1;
 
   std::mutex mutex_;

@@ -10,6 +10,8 @@
 #include "pto/server/job_conversion.h"
 #include "pto/server/job_stream.h"
 #include "pto/server/metrics.h"
+#include "pto/server/postgres_job_store.h"
+#include "pto/server/remote_job_stream.h"
 #include "pto/server/request_limits.h"
 #include "pto/server/status_mapping.h"
 #include "pto/server/wire_call.h"
@@ -76,6 +78,13 @@ grpc::Status PlannerServiceImpl::submit(
     return resolvePlanRequest(request, registry_, options_.limits, deadline, plan, &jobs_);
   });
   if (!status.ok()) return status;
+  if (options_.store != nullptr) {
+    status = options_.store->submitOwned(request, std::move(plan), job);
+    if (options_.metrics != nullptr) {
+      status.ok() ? options_.metrics->jobSubmitted() : options_.metrics->jobRejected();
+    }
+    return status;
+  }
   job = jobs_.submit(plan.problem, std::move(plan.meta));
   if (job == nullptr) {
     if (options_.metrics != nullptr) options_.metrics->jobRejected();
@@ -114,6 +123,7 @@ grpc::ServerUnaryReactor* PlannerServiceImpl::SubmitPlan(grpc::CallbackServerCon
       context, "SubmitPlan", request, response,
       [&](const pto::v1::PlanRequest& plan, pto::v1::Job& reply) {
         // A submitted job outlives the call: the call's deadline does not limit it.
+        if (options_.store != nullptr) return submitShared(plan, reply);
         std::shared_ptr<Job> job;
         grpc::Status status = submitOnce(plan, job);
         if (status.ok()) reply = jobToProto(job->snapshot(), false);
@@ -145,13 +155,33 @@ grpc::Status PlannerServiceImpl::submitOnce(const pto::v1::PlanRequest& request,
   return grpc::Status::OK;
 }
 
+grpc::Status PlannerServiceImpl::submitShared(const pto::v1::PlanRequest& request,
+                                              pto::v1::Job& reply) {
+  checkLength("request_id", request.request_id(), limits::kMaxRequestIdLength);
+  ResolvedPlan plan;
+  grpc::Status status = guarded([&] {
+    return resolvePlanRequest(request, registry_, options_.limits, std::nullopt, plan, &jobs_);
+  });
+  if (status.ok()) status = options_.store->submit(request, plan, reply);
+  if (options_.metrics != nullptr) {
+    status.ok() ? options_.metrics->jobSubmitted() : options_.metrics->jobRejected();
+  }
+  return status;
+}
+
 grpc::Status PlannerServiceImpl::findJob(const pto::v1::JobRequest& request,
-                                         std::shared_ptr<Job>& job) const {
+                                         std::shared_ptr<Job>& job, StoredJob* stored) const {
   if (request.job_id().empty()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "job_id: is required"};
   }
   checkLength("job_id", request.job_id(), limits::kMaxJobIdLength);
-  job = jobs_.find(request.job_id());
+  if (options_.store != nullptr) {
+    job = options_.store->local(request.job_id());
+    if (job != nullptr) return grpc::Status::OK;
+    if (stored != nullptr) return options_.store->get(request.job_id(), *stored);
+  } else {
+    job = jobs_.find(request.job_id());
+  }
   if (job == nullptr) {
     return {grpc::StatusCode::NOT_FOUND, "job_id: no job '" + clipped(request.job_id()) +
                                              "' (finished jobs are kept for a while)"};
@@ -164,8 +194,16 @@ grpc::ServerWriteReactor<grpc::ByteBuffer>* PlannerServiceImpl::WatchJob(
   pto::v1::JobRequest request;
   grpc::Status status = authorizedRequest(options_.auth, *context, *bytes, request);
   std::shared_ptr<Job> job;
-  if (status.ok()) status = guarded([&] { return findJob(request, job); });
+  StoredJob stored;
+  if (status.ok()) status = guarded([&] { return findJob(request, job, &stored); });
   if (!status.ok()) return failedStream("WatchJob", status);
+  if (job == nullptr) {
+    RemoteJobStream::Options stream;
+    stream.progress_interval = options_.progress_interval;
+    stream.metrics = options_.metrics;
+    stream.open_streams = &open_streams_;
+    return new RemoteJobStream(*options_.store, std::move(stored), stream);
+  }
   return startStream(context, std::move(job), /*owns_job=*/false, "WatchJob");
 }
 
@@ -176,8 +214,10 @@ grpc::ServerUnaryReactor* PlannerServiceImpl::CancelJob(grpc::CallbackServerCont
       context, "CancelJob", request, response,
       [&](const pto::v1::JobRequest& find, pto::v1::Job& reply) {
     std::shared_ptr<Job> job;
-    grpc::Status status = findJob(find, job);
+    StoredJob stored;
+    grpc::Status status = findJob(find, job, &stored);
     if (!status.ok()) return status;
+    if (job == nullptr) return options_.store->cancel(find.job_id(), kCancelWait, reply);
     jobs_.cancel(job->id(), "cancelled by CancelJob");
     // The reply is the state after the cancel: a queued job has ended already, a running one
     // stops within one planner iteration (waited for up to kCancelWait).
@@ -194,9 +234,19 @@ grpc::ServerUnaryReactor* PlannerServiceImpl::GetJob(grpc::CallbackServerContext
       context, "GetJob", request, response,
       [&](const pto::v1::JobRequest& find, pto::v1::Job& reply) {
     std::shared_ptr<Job> job;
-    grpc::Status status = findJob(find, job);
+    StoredJob stored;
+    grpc::Status status = findJob(find, job, &stored);
     if (!status.ok()) return status;
-    reply = jobToProto(job->snapshot(), !find.has_include_tree() || find.include_tree());
+    const bool with_tree = !find.has_include_tree() || find.include_tree();
+    if (job != nullptr) {
+      reply = jobToProto(job->snapshot(), with_tree);
+      return grpc::Status::OK;
+    }
+    reply = std::move(stored.job);
+    if (!with_tree) {
+      reply.clear_best();
+      if (reply.has_final()) reply.mutable_final()->clear_tree();
+    }
     return grpc::Status::OK;
   });
 }
@@ -244,6 +294,7 @@ grpc::Status PlannerServiceImpl::list(const pto::v1::ListJobsRequest& request,
   }
   checkLength("label", request.label(), limits::kMaxLabelLength);
   checkLength("scene_id", request.scene_id(), kMaxSceneIdLength);
+  if (options_.store != nullptr) return listShared(request, state, offset, page_size, response);
   std::vector<JobSnapshot> all = jobs_.list(state);
   all.erase(std::remove_if(all.begin(), all.end(),
                            [&](const JobSnapshot& s) { return !listed(s, request); }),
@@ -259,6 +310,35 @@ grpc::Status PlannerServiceImpl::list(const pto::v1::ListJobsRequest& request,
     *response.add_jobs() = std::move(job);
   }
   if (next < all.size()) response.set_next_page_token(std::to_string(next));
+  return grpc::Status::OK;
+}
+
+}  // namespace pto::server
+
+namespace pto::server {
+
+grpc::Status PlannerServiceImpl::listShared(const pto::v1::ListJobsRequest& request,
+                                            std::optional<JobState> state, std::size_t offset,
+                                            int page_size,
+                                            pto::v1::ListJobsResponse& response) const {
+  std::vector<pto::v1::Job> rows;
+  bool more = false;
+  const JobFilter filter{state, request.label(), request.scene_id()};
+  grpc::Status status = options_.store->list(filter, offset, page_size, rows, more);
+  if (!status.ok()) return status;
+  // The same page bound as the local listing: at most half the message limit, one job at least.
+  std::size_t bytes = 0;
+  std::size_t next = offset;
+  for (pto::v1::Job& job : rows) {
+    bytes += job.ByteSizeLong() + 8;
+    if (next > offset && bytes > options_.max_page_bytes) {
+      more = true;
+      break;
+    }
+    *response.add_jobs() = std::move(job);
+    ++next;
+  }
+  if (more) response.set_next_page_token(std::to_string(next));
   return grpc::Status::OK;
 }
 

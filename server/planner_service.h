@@ -25,6 +25,8 @@ namespace pto::server {
 
 class BearerTokenAuthenticator;
 class Metrics;
+class PostgresJobStore;
+struct StoredJob;
 
 /// Every method raw (wire_call.h): the token is checked before the request is parsed.
 using RawPlannerService = pto::v1::PlannerService::WithRawCallbackMethod_Plan<
@@ -47,6 +49,11 @@ class PlannerServiceImpl final : public RawPlannerService {
     std::size_t max_page_bytes = std::size_t{32} << 20;
     /// What GetServerInfo answers (the server fills it from its options).
     pto::v1::ServerInfo info;
+    /// Optional: jobs shared with other replicas through PostgreSQL (--database-url). Then jobs
+    /// are rows: SubmitPlan queues one for any replica, Plan runs its job here, and GetJob,
+    /// WatchJob, CancelJob and ListJobs answer for every replica's jobs from the rows (a job
+    /// this replica runs, from its local state).
+    PostgresJobStore* store = nullptr;
   };
 
   /// `jobs` and `registry` (and the options' pointers) must outlive the service.
@@ -79,7 +86,16 @@ class PlannerServiceImpl final : public RawPlannerService {
   grpc::Status submit(const pto::v1::PlanRequest& request,
                       std::optional<std::chrono::system_clock::time_point> deadline,
                       std::shared_ptr<Job>& job);
-  grpc::Status findJob(const pto::v1::JobRequest& request, std::shared_ptr<Job>& job) const;
+  /// The job in this replica's JobManager (with a store: one it runs now). With a store and
+  /// `stored`, a job it does not run is read into `stored` (job stays null).
+  grpc::Status findJob(const pto::v1::JobRequest& request, std::shared_ptr<Job>& job,
+                       StoredJob* stored = nullptr) const;
+  /// SubmitPlan with a store: a queued row for any replica.
+  grpc::Status submitShared(const pto::v1::PlanRequest& request, pto::v1::Job& reply);
+  /// ListJobs with a store: the rows' page, `offset` and `page_size` parsed already.
+  grpc::Status listShared(const pto::v1::ListJobsRequest& request, std::optional<JobState> state,
+                          std::size_t offset, int page_size,
+                          pto::v1::ListJobsResponse& response) const;
   grpc::Status list(const pto::v1::ListJobsRequest& request,
                     pto::v1::ListJobsResponse& response) const;
   template <typename Request, typename Response, typename Handler>

@@ -1,5 +1,7 @@
 #include "pto/server/postgres_scene_registry.h"
 
+#include "pto/server/postgres_connection.h"
+
 #include <libpq-fe.h>
 
 #include <chrono>
@@ -26,19 +28,29 @@ CREATE TABLE IF NOT EXISTS pto_scenes (
   created_us bigint NOT NULL,
   scene bytea NOT NULL,
   PRIMARY KEY (id, version));
+CREATE SEQUENCE IF NOT EXISTS pto_job_seq;
+CREATE TABLE IF NOT EXISTS pto_jobs (
+  seq bigint PRIMARY KEY,
+  id text COLLATE "C" NOT NULL UNIQUE,
+  request_id text COLLATE "C" UNIQUE,
+  state text NOT NULL,
+  label text NOT NULL,
+  scene_id text COLLATE "C" NOT NULL,
+  request bytea NOT NULL,
+  deadline_us bigint,
+  owner text,
+  lease_until timestamptz,
+  attempt integer NOT NULL DEFAULT 0,
+  cancel_requested boolean NOT NULL DEFAULT false,
+  improvements bigint NOT NULL DEFAULT 0,
+  sequence bigint NOT NULL DEFAULT 0,
+  finishes integer NOT NULL DEFAULT 0,
+  job bytea NOT NULL);
+CREATE INDEX IF NOT EXISTS pto_jobs_open ON pto_jobs (seq) WHERE state IN ('queued', 'running');
 )sql";
 
 RegistryError storageError(const std::string& message) {
   return RegistryError{RegistryErrorCode::kStorage, "database_url", message};
-}
-
-// The connection's last error message, without libpq's trailing newline.
-std::string serverMessage(const pg_conn* connection) {
-  std::string message = PQerrorMessage(connection);
-  while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) {
-    message.pop_back();
-  }
-  return message;
 }
 
 std::int64_t int64At(const PGresult* result, int row, int column) {
@@ -93,7 +105,7 @@ class PostgresSceneRegistry::Session {
     std::shared_ptr<PGresult> result(raw, &PQclear);
     const ExecStatusType status = raw == nullptr ? PGRES_FATAL_ERROR : PQresultStatus(raw);
     if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
-      const std::string message = serverMessage(connection_);
+      const std::string message = postgresMessage(connection_);
       return storageError(message.empty() ? "the database call failed" : message);
     }
     return result;
@@ -103,7 +115,7 @@ class PostgresSceneRegistry::Session {
   std::optional<RegistryError> script(const char* sql) {
     std::unique_ptr<PGresult, decltype(&PQclear)> result(PQexec(connection_, sql), &PQclear);
     if (result != nullptr && PQresultStatus(result.get()) == PGRES_COMMAND_OK) return std::nullopt;
-    return storageError(serverMessage(connection_));
+    return storageError(postgresMessage(connection_));
   }
 
   /// run() inside BEGIN ... COMMIT: `body` returns an error to roll back.
@@ -127,7 +139,7 @@ RegistryResult<std::unique_ptr<PostgresSceneRegistry>> PostgresSceneRegistry::op
     const std::string& url) {
   pg_conn* connection = PQconnectdb(url.c_str());
   if (PQstatus(connection) != CONNECTION_OK) {
-    const std::string message = serverMessage(connection);
+    const std::string message = postgresMessage(connection);
     PQfinish(connection);
     return storageError("cannot connect: " + message);
   }
@@ -151,10 +163,10 @@ RegistryResult<std::unique_ptr<PostgresSceneRegistry>> PostgresSceneRegistry::op
                           ", newer than this server's " + std::to_string(kSchemaVersion));
     }
     if (auto failed = session.script(kCreateSchema)) return *failed;
-    if (fresh) {
-      const std::string insert =
-          "INSERT INTO pto_schema_version VALUES (" + std::to_string(kSchemaVersion) + ")";
-      if (auto noted = session.run(insert.c_str()); !noted) return noted.error();
+    if (stored < kSchemaVersion) {
+      const std::string note = "DELETE FROM pto_schema_version; INSERT INTO pto_schema_version "
+                               "VALUES (" + std::to_string(kSchemaVersion) + ")";
+      if (auto failed = session.script(note.c_str())) return *failed;
     }
     return true;
   });

@@ -9,6 +9,8 @@
 //   pto_scenes(id text COLLATE "C", version bigint, digest text, created_us bigint,
 //              scene bytea, PRIMARY KEY (id, version))
 //
+//   pto_jobs, pto_job_seq (version 2): the job queue that replicas share, postgres_job_store.h
+//
 // pto_scene_ids keeps each id's highest version ever used, removed ids included, so version
 // numbers are never reused. A put is one transaction: the id's row is bumped with
 // INSERT ... ON CONFLICT DO UPDATE ... RETURNING last_version (which locks the row: concurrent
@@ -34,7 +36,8 @@ namespace pto::server {
 class PostgresSceneRegistry final : public SceneRegistry {
  public:
   /// The schema version this build writes and reads.
-  static constexpr int kSchemaVersion = 1;
+  /// 1: scenes; 2: and jobs (pto_jobs, pto_job_seq: postgres_job_store.h).
+  static constexpr int kSchemaVersion = 2;
 
   /// Connects to `url` (a libpq connection URI or "key=value" string) and creates or migrates
   /// the schema. Errors: kStorage "database_url" (cannot connect, or a schema newer than

@@ -146,6 +146,7 @@ std::unique_ptr<PtoServer> PtoServer::start(const ServerOptions& options) {
   s->openRegistry(options);
   s->loadTokens(options);
   const int workers = s->startJobs(options);
+  s->openJobStore(options, workers);
   s->keepVersions(options);
   s->makeServices(options, workers);
   s->watchGauges();
@@ -229,6 +230,22 @@ int PtoServer::startJobs(const ServerOptions& options) {
   return jobs.workers;
 }
 
+void PtoServer::openJobStore(const ServerOptions& options, int workers) {
+  if (options.database_url.empty()) return;
+  PostgresJobStore::Options store;
+  store.url = options.database_url;
+  store.lease = std::chrono::milliseconds(static_cast<long long>(options.lease_seconds * 1000));
+  store.max_queued = options.max_queued;
+  store.workers = workers;
+  store.job_history = options.job_history;
+  store.limits = jobLimits(options);
+  try {
+    job_store_ = std::make_unique<PostgresJobStore>(store, *jobs_, *registry_);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("--database-url: ") + e.what());
+  }
+}
+
 void PtoServer::makeServices(const ServerOptions& options, int workers) {
   PlannerServiceImpl::Options planner;
   planner.limits = jobLimits(options);
@@ -236,6 +253,12 @@ void PtoServer::makeServices(const ServerOptions& options, int workers) {
   planner.metrics = &metrics_;
   planner.max_page_bytes = static_cast<std::size_t>(options.max_message_mb) << 19;  // half
   planner.info = serverInfo(options, workers);
+  planner.store = job_store_.get();
+  if (job_store_) {
+    planner.info.set_replica_id(job_store_->replicaId());
+    planner.info.mutable_limits()->set_lease_seconds(options.lease_seconds);
+    planner.info.mutable_features()->set_shared_jobs(true);
+  }
   scene_service_ = std::make_unique<SceneServiceImpl>(*registry_, auth_.get(), &metrics_);
   planner_service_ = std::make_unique<PlannerServiceImpl>(*jobs_, *registry_, planner);
 }
@@ -307,7 +330,10 @@ void PtoServer::shutdown(std::chrono::milliseconds grace) {
   // Jobs first: no new ones are accepted (UNAVAILABLE), running and queued ones may finish
   // within the grace period and are cancelled after it, and each stream sends its job's final
   // message as the job ends.
+  if (job_store_) job_store_->beginShutdown();
   if (jobs_) jobs_->shutdown(grace);
+  // The jobs the grace period did not see finish go back to the queue for another replica.
+  if (job_store_) job_store_->stop();
   if (server_) {
     // Then the server: the streams send their final messages and finish (given up to
     // kDrainTime), then calls still open are cancelled and new ones refused.

@@ -21,6 +21,7 @@
 #include "pto/server/job_manager.h"
 #include "pto/server/metrics.h"
 #include "pto/server/planner_service.h"
+#include "pto/server/postgres_job_store.h"
 #include "pto/server/scene_registry.h"
 #include "pto/server/scene_service.h"
 #include "pto/server/server_options.h"
@@ -61,6 +62,8 @@ class PtoServer {
   void loadTokens(const ServerOptions& options);
   /// Returns the number of workers.
   int startJobs(const ServerOptions& options);
+  /// With --database-url: the job rows replicas share (after startJobs).
+  void openJobStore(const ServerOptions& options, int workers);
   /// The registry's retention (--keep-versions), pinning the versions of unfinished jobs.
   void keepVersions(const ServerOptions& options);
   void makeServices(const ServerOptions& options, int workers);
@@ -74,6 +77,7 @@ class PtoServer {
   Metrics metrics_;
   std::shared_ptr<RoadmapCache> roadmap_cache_;  ///< null with --roadmap-cache-mb 0
   std::unique_ptr<JobManager> jobs_;
+  std::unique_ptr<PostgresJobStore> job_store_;  ///< null without --database-url
   std::unique_ptr<SceneServiceImpl> scene_service_;
   std::unique_ptr<PlannerServiceImpl> planner_service_;
   std::unique_ptr<grpc::Server> server_;

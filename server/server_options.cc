@@ -25,6 +25,8 @@ constexpr long long kMaxJobMemoryMb = 16LL * 1024 * 1024;  // 16 TiB
 constexpr int kMaxMessageMb = 1024;
 constexpr long long kMaxJobHistory = 1000000;
 constexpr double kMaxShutdownGraceSeconds = 3600.0;
+constexpr double kMinLeaseSeconds = 0.5;
+constexpr double kMaxLeaseSeconds = 60.0;
 constexpr const char* kRunHelp = "\nRun with --help for more information.\n";
 
 // One value and where it came from: "--workers" or "PTO_WORKERS".
@@ -218,6 +220,10 @@ std::vector<Setting> settings() {
               "memory of the roadmaps kept for later jobs on the same stored scene version, MiB "
               "(0: no roadmap cache)",
               &O::roadmap_cache_mb, 0, kMaxJobMemoryMb),
+      seconds("lease-seconds",
+              "with --database-url: how long a replica's claim on a job holds without a "
+              "heartbeat before another replica takes the job over",
+              &O::lease_seconds, false, kMaxLeaseSeconds),
   };
 }
 
@@ -235,6 +241,10 @@ void checkCombinations(const ServerOptions& options,
   }
   if (!options.database_url.empty() && !options.data_dir.empty()) {
     throw UsageError(name("database-url"), "cannot be used with --data-dir (one scene store)");
+  }
+  if (options.lease_seconds < kMinLeaseSeconds) {
+    throw UsageError(name("lease-seconds"), "must be at least " + formatNumber(kMinLeaseSeconds) +
+                                                " (seconds)");
   }
   if (options.reflection == "token" && options.token_file.empty()) {
     throw UsageError(name("reflection"), "'token' requires --token-file");

@@ -70,6 +70,10 @@ struct ServerOptions {
   /// Memory of the roadmaps kept for later jobs on the same stored scene version, MiB (0: no
   /// roadmap cache). --roadmap-cache-mb.
   std::size_t roadmap_cache_mb = 512;
+  /// With database_url: how long a replica's claim on a job holds without a heartbeat (renewed
+  /// every third of it), seconds, 0.5..60; after it another replica runs the job again.
+  /// --lease-seconds.
+  double lease_seconds = 3;
 };
 
 /// What parseServerOptions found. exit_code >= 0 means: print `output` and exit with that code

@@ -46,6 +46,7 @@ void expectSameOptions(const ServerOptions& actual, const ServerOptions& expecte
   EXPECT_EQ(actual.log_format, expected.log_format);
   EXPECT_EQ(actual.metrics_address, expected.metrics_address);
   EXPECT_DOUBLE_EQ(actual.shutdown_grace_seconds, expected.shutdown_grace_seconds);
+  EXPECT_DOUBLE_EQ(actual.lease_seconds, expected.lease_seconds);
 }
 
 // Values for every setting, other than the defaults, as flag name -> value text.
@@ -67,6 +68,7 @@ const std::map<std::string, std::string>& customValues() {
       {"log-format", "json"},
       {"metrics-address", "[::1]:9090"},
       {"shutdown-grace", "0"},
+      {"lease-seconds", "1.5"},
   };
   return values;
 }
@@ -89,6 +91,7 @@ ServerOptions expectedCustomOptions() {
   o.log_format = "json";
   o.metrics_address = "[::1]:9090";
   o.shutdown_grace_seconds = 0;
+  o.lease_seconds = 1.5;
   return o;
 }
 
@@ -117,6 +120,7 @@ TEST(ServerOptionsTest, Defaults) {
   EXPECT_EQ(o.log_format, "text");
   EXPECT_EQ(o.metrics_address, "");
   EXPECT_DOUBLE_EQ(o.shutdown_grace_seconds, 10.0);
+  EXPECT_DOUBLE_EQ(o.lease_seconds, 3.0);
 }
 
 TEST(ServerOptionsTest, Flags) {
@@ -209,6 +213,9 @@ TEST(ServerOptionsTest, BadValuesAreUsageErrorsNamingTheFlagOrVariable) {
       {{}, {{"PTO_METRICS_ADDRESS", ":9090"}}, "PTO_METRICS_ADDRESS: ':9090': expected host:port"},
       {{"--shutdown-grace", "-1"}, {}, "--shutdown-grace: must be between 0 and at most 3600"},
       {{}, {{"PTO_SHUTDOWN_GRACE", "soon"}}, "PTO_SHUTDOWN_GRACE: not a number of seconds"},
+      {{"--lease-seconds", "0.2"}, {}, "--lease-seconds: must be at least 0.5 (seconds)"},
+      {{"--lease-seconds", "61"}, {}, "--lease-seconds: must be > 0 and at most 60 (seconds)"},
+      {{}, {{"PTO_LEASE_SECONDS", "1x"}}, "PTO_LEASE_SECONDS: not a number of seconds"},
       {{"--log-level", "loud"},
        {},
        "--log-level: must be one of trace|debug|info|warn|error|off, not 'loud'"},

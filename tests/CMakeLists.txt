@@ -40,6 +40,14 @@ add_test(NAME Container.ImageServesTheCli
 set_tests_properties(Container.ImageServesTheCli PROPERTIES
   LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77)
 
+# Three pto-server replicas on one throwaway PostgreSQL cluster (postgresql-15): shared scenes
+# and jobs, SIGKILL of a job's owner, kills and restarts under many jobs, the database restarted.
+pto_add_test(NAME pto_replicas_test LABEL integration TIMEOUT 300
+  SOURCES replicas_test.cc server_process.cc
+  LIBS pto::server pto_server_testing)
+target_compile_definitions(pto_replicas_test PRIVATE PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>")
+add_dependencies(pto_replicas_test pto-server)
+
 # Faults around a pto-server process: killed clients, SIGKILL during scene writes, many streams.
 pto_add_test(NAME pto_fault_test LABEL integration TIMEOUT 300
   SOURCES fault_test.cc server_process.cc

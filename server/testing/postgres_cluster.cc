@@ -55,8 +55,7 @@ PostgresCluster::PostgresCluster() : bin_(kPostgresBin) {
   // mkdtemp's path holds no blanks or quotes, so the commands need no quoting of their own.
   if (!run(bin_ + "/initdb -D " + dir_ + "/data -A trust -U postgres > " + dir_ +
            "/initdb.log 2>&1") ||
-      !run(bin_ + "/pg_ctl -D " + dir_ + "/data -o \"-p " + port + " -k " + dir_ +
-           " -c listen_addresses=127.0.0.1 -c fsync=off\" -l " + dir_ + "/log -w start > /dev/null") ||
+      !startServer() ||
       !run(bin_ + "/createdb -h 127.0.0.1 -p " + port + " -U postgres pto")) {
     error_ = "the cluster did not start; see " + dir_;
     return;
@@ -71,6 +70,17 @@ PostgresCluster::~PostgresCluster() {
   }
   std::error_code ec;
   std::filesystem::remove_all(dir_, ec);
+}
+
+bool PostgresCluster::startServer() {
+  const std::string port = std::to_string(port_);
+  return run(bin_ + "/pg_ctl -D " + dir_ + "/data -o \"-p " + port + " -k " + dir_ +
+             " -c listen_addresses=127.0.0.1 -c fsync=off\" -l " + dir_ + "/log -w start > /dev/null");
+}
+
+bool PostgresCluster::restart() {
+  if (!run(bin_ + "/pg_ctl -D " + dir_ + "/data -m immediate stop > /dev/null")) return false;
+  return startServer();
 }
 
 std::string PostgresCluster::freshDatabase(const std::string& name) const {

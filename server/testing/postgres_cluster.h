@@ -24,12 +24,17 @@ class PostgresCluster {
   [[nodiscard]] const std::string& url() const { return url_; }
   /// A fresh, empty database on the cluster (a URL), for a test that needs its own.
   [[nodiscard]] std::string freshDatabase(const std::string& name) const;
+  /// Stops the server at once (pg_ctl -m immediate: as a crash) and starts it again on the same
+  /// port and data; true when it is back.
+  bool restart();
 
  private:
   /// postgresql://postgres@127.0.0.1:PORT/NAME on this cluster.
   [[nodiscard]] std::string databaseUrl(const std::string& name) const;
   /// Runs a cluster command (as `postgres` when root); true on exit status 0.
   bool run(const std::string& command) const;
+  /// pg_ctl start on the cluster's port; true when it accepts connections.
+  bool startServer();
 
   std::string dir_;
   std::string bin_;

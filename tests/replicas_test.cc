@@ -1,0 +1,439 @@
+// Three pto-server processes on one PostgreSQL database (a throwaway cluster on a free loopback
+// port, removed afterwards): scenes and jobs shared, any replica answering for any job, SIGKILL
+// of the replica running a job, many tiny jobs through kills and restarts, and the database
+// restarted under load. Skipped where postgresql-15 is not installed.
+
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include "pto/io/scene_proto_file.h"
+#include "pto/server/postgres_connection.h"
+#include "pto/server/testing/postgres_cluster.h"
+#include "pto/v1/planner_service.grpc.pb.h"
+#include "pto/v1/scene_service.grpc.pb.h"
+#include "server_process.h"
+
+namespace {
+
+using pto::server::PostgresConnection;
+using pto::server::testing::PostgresCluster;
+using pto::testing::readFile;
+using pto::testing::ServerProcess;
+using std::chrono::milliseconds;
+
+const std::string kScenes = std::string(PTO_SOURCE_DIR) + "/scenes/";
+
+struct Replica {
+  std::unique_ptr<ServerProcess> process;
+  std::string replica_id;
+  std::unique_ptr<pto::v1::PlannerService::Stub> planner;
+  std::unique_ptr<pto::v1::SceneService::Stub> scenes;
+};
+
+void deadline(grpc::ClientContext& context, milliseconds timeout = milliseconds(20000)) {
+  context.set_deadline(std::chrono::system_clock::now() + timeout);
+}
+
+class ReplicasTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { cluster_ = new PostgresCluster(); }
+  static void TearDownTestSuite() {
+    delete cluster_;
+    cluster_ = nullptr;
+  }
+
+  void SetUp() override {
+    if (!cluster_->available()) GTEST_SKIP() << "no PostgreSQL: " << cluster_->error();
+    const std::string name =
+        std::string("t_") + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::string lower;
+    for (const char c : name) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    url_ = cluster_->freshDatabase(lower);
+    ASSERT_FALSE(url_.empty());
+    log_ = "/tmp/pto-replicas-" + std::to_string(::getpid()) + "-" + lower + ".log";
+  }
+  void TearDown() override {
+    replicas_.clear();
+    if (HasFailure()) std::cerr << "servers' log:\n" << readFile(log_);
+    std::remove(log_.c_str());
+  }
+
+  /// Starts replica `i` (again, after a kill): one worker, a 1 s lease.
+  void start(std::size_t i, std::vector<std::string> extra = {}) {
+    if (replicas_.size() <= i) replicas_.resize(i + 1);
+    std::vector<std::string> flags = {"--listen",       "127.0.0.1:0", "--database-url", url_,
+                                      "--workers",      "1",           "--lease-seconds", "1",
+                                      "--shutdown-grace", "0.2",       "--log-level",    "warn",
+                                      "--max-queued",   "1000"};
+    flags.insert(flags.end(), extra.begin(), extra.end());
+    Replica& r = replicas_[i];
+    r.process = std::make_unique<ServerProcess>(flags, log_);
+    const int port = r.process->readPort();
+    ASSERT_GT(port, 0) << "replica " << i << " did not start";
+    auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
+                                       grpc::InsecureChannelCredentials());
+    r.planner = pto::v1::PlannerService::NewStub(channel);
+    r.scenes = pto::v1::SceneService::NewStub(channel);
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::ServerInfo info;
+    ASSERT_TRUE(r.planner->GetServerInfo(&context, {}, &info).ok());
+    ASSERT_TRUE(info.features().shared_jobs());
+    r.replica_id = info.replica_id();
+  }
+
+  void kill(std::size_t i) {
+    EXPECT_EQ(replicas_[i].process->stop(SIGKILL, milliseconds(5000)), 128 + SIGKILL);
+    replicas_[i].process.reset();
+  }
+
+  pto::v1::PlannerService::Stub& planner(std::size_t i) { return *replicas_[i].planner; }
+
+  void putDoors(std::size_t i) {
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::PutSceneRequest put;
+    put.set_scene_id("doors");
+    *put.mutable_scene() = pto::io::loadSceneProtoFile(kScenes + "doors.json");
+    pto::v1::SceneInfo info;
+    ASSERT_TRUE(replicas_[i].scenes->PutScene(&context, put, &info).ok());
+  }
+
+  /// A request on the stored doors scene, capped by iterations (or planning until cancelled).
+  static pto::v1::PlanRequest doors(std::uint64_t iterations, double seconds = 0) {
+    pto::v1::PlanRequest request;
+    request.mutable_stored()->set_scene_id("doors");
+    request.mutable_overrides()->set_max_iterations(iterations);
+    request.mutable_overrides()->set_time_budget(seconds);
+    request.mutable_overrides()->set_seed(7);
+    return request;
+  }
+
+  grpc::Status submit(std::size_t i, const pto::v1::PlanRequest& request, pto::v1::Job& job) {
+    grpc::ClientContext context;
+    deadline(context, milliseconds(5000));
+    return planner(i).SubmitPlan(&context, request, &job);
+  }
+
+  pto::v1::Job get(std::size_t i, const std::string& id) {
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::JobRequest request;
+    request.set_job_id(id);
+    request.set_include_tree(false);
+    pto::v1::Job job;
+    const grpc::Status status = planner(i).GetJob(&context, request, &job);
+    EXPECT_TRUE(status.ok()) << status.error_message();
+    return job;
+  }
+
+  /// The job's row: owner, attempt, finishes, state.
+  std::map<std::string, std::string> row(const std::string& id) {
+    PostgresConnection db(url_);
+    auto rows = db.run(
+        "SELECT coalesce(owner, ''), attempt, finishes, state FROM pto_jobs WHERE id = $1",
+        {pto::server::PgParam::text(id)});
+    if (!rows || rows->size() == 0) return {};
+    return {{"owner", rows->text(0, 0)},
+            {"attempt", rows->text(0, 1)},
+            {"finishes", rows->text(0, 2)},
+            {"state", rows->text(0, 3)}};
+  }
+
+  /// Polls the row until `state` (10 s at most).
+  bool waitRow(const std::string& id, const std::string& state) {
+    const auto end = std::chrono::steady_clock::now() + milliseconds(10000);
+    while (std::chrono::steady_clock::now() < end) {
+      if (row(id)["state"] == state) return true;
+      std::this_thread::sleep_for(milliseconds(20));
+    }
+    return false;
+  }
+
+  std::size_t replicaRunning(const std::string& id) {
+    const std::string owner = row(id)["owner"];
+    for (std::size_t i = 0; i < replicas_.size(); ++i) {
+      if (replicas_[i].process && replicas_[i].replica_id == owner) return i;
+    }
+    return replicas_.size();
+  }
+
+  static PostgresCluster* cluster_;
+  std::string url_;
+  std::string log_;
+  std::vector<Replica> replicas_;
+};
+
+PostgresCluster* ReplicasTest::cluster_ = nullptr;
+
+/// A WatchJob stream read on its own thread: every message, and the status at the end.
+class Watch {
+ public:
+  Watch(pto::v1::PlannerService::Stub& stub, const std::string& id) {
+    deadline(context_, milliseconds(30000));
+    pto::v1::JobRequest request;
+    request.set_job_id(id);
+    reader_ = stub.WatchJob(&context_, request);
+    thread_ = std::thread([this] {
+      pto::v1::PlanUpdate update;
+      while (reader_->Read(&update)) {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        updates_.push_back(update);
+      }
+      status_ = reader_->Finish();
+    });
+  }
+  ~Watch() {
+    context_.TryCancel();
+    if (thread_.joinable()) thread_.join();
+  }
+  /// Joins the stream; its status.
+  grpc::Status finish() {
+    thread_.join();
+    return status_;
+  }
+  std::size_t count() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return updates_.size();
+  }
+  /// The final message, if one came.
+  std::optional<pto::v1::PlanFinal> final() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& u : updates_) {
+      if (u.has_final()) return u.final();
+    }
+    return std::nullopt;
+  }
+  std::size_t improvements() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    std::size_t n = 0;
+    for (const auto& u : updates_) n += u.has_improvement() ? 1 : 0;
+    return n;
+  }
+
+ private:
+  grpc::ClientContext context_;
+  std::unique_ptr<grpc::ClientReader<pto::v1::PlanUpdate>> reader_;
+  std::thread thread_;
+  std::mutex mutex_;
+  std::vector<pto::v1::PlanUpdate> updates_;
+  grpc::Status status_;
+};
+
+bool waitFor(const std::function<bool()>& condition, milliseconds timeout = milliseconds(10000)) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  return condition();
+}
+
+TEST_F(ReplicasTest, ASceneStoredThroughOneReplicaIsPlannedThroughAnother) {
+  start(0);
+  start(1);
+  putDoors(0);
+  grpc::ClientContext context;
+  deadline(context);
+  auto reader = planner(1).Plan(&context, doors(300));
+  pto::v1::PlanUpdate update;
+  std::optional<pto::v1::PlanFinal> final;
+  while (reader->Read(&update)) {
+    if (update.has_final()) final = update.final();
+  }
+  const grpc::Status status = reader->Finish();
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  ASSERT_TRUE(final.has_value());
+  EXPECT_EQ(final->progress().iterations(), 300u);
+  // The job is a row: replica 0 answers for it (once the owner's writer stored the final, which
+  // follows the stream's final message by one write).
+  ASSERT_TRUE(waitRow(update.job_id(), "done"));
+  const pto::v1::Job job = get(0, update.job_id());
+  EXPECT_EQ(job.state(), pto::v1::JOB_STATE_DONE);
+  EXPECT_EQ(job.scene().version(), 1);
+  EXPECT_EQ(row(update.job_id())["finishes"], "1");
+}
+
+TEST_F(ReplicasTest, AJobSubmittedThroughAIsWatchedThroughBAndCAndCancelledThroughC) {
+  for (std::size_t i = 0; i < 3; ++i) start(i);
+  putDoors(0);
+  pto::v1::Job job;
+  ASSERT_TRUE(submit(0, doors(0, 60), job).ok());  // plans until cancelled
+  ASSERT_TRUE(waitRow(job.job_id(), "running"));
+  const std::size_t owner = replicaRunning(job.job_id());
+  ASSERT_LT(owner, 3u);
+  Watch b(planner(1), job.job_id());
+  Watch c(planner(2), job.job_id());
+  // Both see the job run (its state, then progress or trees through the database).
+  ASSERT_TRUE(waitFor([&] { return b.count() >= 2 && c.count() >= 2; }))
+      << b.count() << " and " << c.count() << " messages";
+  grpc::ClientContext context;
+  deadline(context);
+  pto::v1::JobRequest cancel;
+  cancel.set_job_id(job.job_id());
+  pto::v1::Job cancelled;
+  ASSERT_TRUE(planner(2).CancelJob(&context, cancel, &cancelled).ok());
+  EXPECT_EQ(cancelled.state(), pto::v1::JOB_STATE_CANCELLED);
+  for (Watch* w : {&b, &c}) {
+    EXPECT_TRUE(w->finish().ok());
+    ASSERT_TRUE(w->final().has_value());
+    EXPECT_EQ(w->final()->status(), pto::v1::PLAN_STATUS_CANCELLED);
+  }
+  EXPECT_EQ(get(1, job.job_id()).state(), pto::v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(row(job.job_id())["finishes"], "1");
+  // ListJobs on any replica lists it.
+  grpc::ClientContext list_context;
+  deadline(list_context);
+  pto::v1::ListJobsRequest list;
+  list.set_state(pto::v1::JOB_STATE_CANCELLED);
+  pto::v1::ListJobsResponse listed;
+  ASSERT_TRUE(planner((owner + 1) % 3).ListJobs(&list_context, list, &listed).ok());
+  ASSERT_EQ(listed.jobs_size(), 1);
+  EXPECT_EQ(listed.jobs(0).job_id(), job.job_id());
+}
+
+TEST_F(ReplicasTest, AKilledReplicasJobIsFinishedByAnotherAndItsWatchersGetTheFinal) {
+  for (std::size_t i = 0; i < 3; ++i) start(i);
+  putDoors(0);
+  pto::v1::Job job;
+  ASSERT_TRUE(submit(0, doors(0, 2.0), job).ok());  // two seconds of planning
+  ASSERT_TRUE(waitRow(job.job_id(), "running"));
+  const std::size_t owner = replicaRunning(job.job_id());
+  ASSERT_LT(owner, 3u);
+  const std::string dead = replicas_[owner].replica_id;
+  Watch first(planner((owner + 1) % 3), job.job_id());
+  Watch second(planner((owner + 2) % 3), job.job_id());
+  ASSERT_TRUE(waitFor([&] { return first.count() >= 1 && second.count() >= 1; }));
+  kill(owner);
+  for (Watch* w : {&first, &second}) {
+    EXPECT_TRUE(w->finish().ok());
+    ASSERT_TRUE(w->final().has_value());
+    EXPECT_NE(w->final()->status(), pto::v1::PLAN_STATUS_CANCELLED);
+    EXPECT_NE(w->final()->status(), pto::v1::PLAN_STATUS_FAILED);
+  }
+  const auto finished = row(job.job_id());
+  EXPECT_EQ(finished.at("state"), "done");
+  EXPECT_EQ(finished.at("attempt"), "2");  // run again, once, by a survivor
+  EXPECT_EQ(finished.at("finishes"), "1");
+  EXPECT_NE(finished.at("owner"), dead);
+}
+
+TEST_F(ReplicasTest, ManyTinyJobsThroughTwoKillsAndRestartsAreNoneLostAndEachFinishedOnce) {
+  for (std::size_t i = 0; i < 3; ++i) start(i);
+  putDoors(0);
+  constexpr int kJobs = 200;
+  std::set<std::string> ids;
+  for (int n = 0; n < kJobs; ++n) {
+    if (n == 60) kill(0);
+    if (n == 100) start(0);
+    if (n == 130) kill(1);
+    if (n == 170) start(1);
+    pto::v1::PlanRequest request = doors(20);
+    request.set_request_id("tiny-" + std::to_string(n));
+    // Each submission is retried on the next replica until one acknowledges it (the same
+    // request_id: a retry never makes a second job).
+    bool acknowledged = false;
+    for (std::size_t attempt = 0; attempt < 6 && !acknowledged; ++attempt) {
+      const std::size_t i = (n + attempt) % 3;
+      if (!replicas_[i].process) continue;
+      pto::v1::Job job;
+      if (submit(i, request, job).ok()) {
+        ids.insert(job.job_id());
+        acknowledged = true;
+      }
+    }
+    ASSERT_TRUE(acknowledged) << "job " << n;
+  }
+  ASSERT_EQ(ids.size(), static_cast<std::size_t>(kJobs));
+  PostgresConnection db(url_);
+  ASSERT_TRUE(waitFor(
+      [&] {
+        auto open = db.run("SELECT count(*) FROM pto_jobs WHERE state IN ('queued', 'running')");
+        return open && open->integer(0, 0) == 0;
+      },
+      milliseconds(60000)));
+  auto rows = db.run("SELECT id, state, finishes FROM pto_jobs");
+  ASSERT_TRUE(rows);
+  EXPECT_EQ(rows->size(), kJobs);
+  int done = 0;
+  for (int r = 0; r < rows->size(); ++r) {
+    EXPECT_EQ(ids.count(rows->text(r, 0)), 1u);
+    EXPECT_EQ(rows->text(r, 2), "1") << rows->text(r, 0) << " finished more than once";
+    done += rows->text(r, 1) == "done" ? 1 : 0;
+  }
+  EXPECT_EQ(done, kJobs);
+}
+
+TEST_F(ReplicasTest, TheDatabaseRestartedUnderLoadLosesNoAcknowledgedSceneVersion) {
+  start(0, {"--keep-versions", "0"});  // every version stays: all acknowledged ones are checked
+  start(1, {"--keep-versions", "0"});
+  const pto::v1::Scene scene = pto::io::loadSceneProtoFile(kScenes + "corridor.json");
+  std::atomic<bool> stop{false};
+  std::vector<std::int64_t> acknowledged;
+  std::atomic<int> failures{0};
+  std::thread writer([&] {
+    for (int i = 0; !stop.load() && i < 100000; ++i) {
+      grpc::ClientContext context;
+      deadline(context, milliseconds(3000));
+      pto::v1::PutSceneRequest put;
+      put.set_scene_id("churn");
+      *put.mutable_scene() = scene;
+      pto::v1::SceneInfo info;
+      if (replicas_[i % 2].scenes->PutScene(&context, put, &info).ok()) {
+        acknowledged.push_back(info.version());
+      } else {
+        ++failures;
+        std::this_thread::sleep_for(milliseconds(20));
+      }
+    }
+  });
+  std::this_thread::sleep_for(milliseconds(500));
+  ASSERT_TRUE(cluster_->restart());
+  std::this_thread::sleep_for(milliseconds(1000));
+  stop = true;
+  writer.join();
+  std::cerr << acknowledged.size() << " versions acknowledged, " << failures.load()
+            << " puts failed around the restart\n";
+  ASSERT_GT(acknowledged.size(), 2u);
+  // Writes went on after the restart (the replicas reconnected) ...
+  const std::int64_t last = acknowledged.back();
+  for (std::size_t i = 0; i < 2; ++i) {
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::GetSceneRequest get;
+    get.set_scene_id("churn");
+    pto::v1::GetSceneResponse latest;
+    ASSERT_TRUE(replicas_[i].scenes->GetScene(&context, get, &latest).ok());
+    EXPECT_EQ(latest.info().version(), last);
+  }
+  // ... and every acknowledged version is there.
+  for (const std::int64_t version : acknowledged) {
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::GetSceneRequest get;
+    get.set_scene_id("churn");
+    get.set_version(version);
+    pto::v1::GetSceneResponse stored;
+    EXPECT_TRUE(replicas_[1].scenes->GetScene(&context, get, &stored).ok()) << version;
+  }
+  // Jobs run again after the restart too.
+  putDoors(0);
+  pto::v1::Job job;
+  const grpc::Status submitted = submit(1, doors(20), job);
+  ASSERT_TRUE(submitted.ok()) << submitted.error_message();
+  EXPECT_TRUE(waitRow(job.job_id(), "done"));
+}
+
+}  // namespace
