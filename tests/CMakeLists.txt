@@ -46,6 +46,13 @@ add_test(NAME Deploy.ManifestsAreConsistent
   COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/deploy_manifests_test.py"
           "${CMAKE_SOURCE_DIR}" "$<TARGET_FILE:pto-server>")
 set_tests_properties(Deploy.ManifestsAreConsistent PROPERTIES LABELS integration TIMEOUT 60)
+# Three pto-server replicas on one throwaway PostgreSQL cluster (postgresql-15): shared scenes
+# and jobs, SIGKILL of a job's owner, kills and restarts under many jobs, the database restarted.
+pto_add_test(NAME pto_replicas_test LABEL integration TIMEOUT 300
+  SOURCES replicas_test.cc server_process.cc
+  LIBS pto::server pto_server_testing)
+target_compile_definitions(pto_replicas_test PRIVATE PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>")
+add_dependencies(pto_replicas_test pto-server)
 
 # Faults around a pto-server process: killed clients, SIGKILL during scene writes, many streams.
 pto_add_test(NAME pto_fault_test LABEL integration TIMEOUT 300
