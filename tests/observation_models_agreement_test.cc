@@ -2,8 +2,9 @@
 // scenes: on random collision-free poses they must give the same partition of the hypotheses
 // almost always (measured on 300 poses: doors 100%, parking 96.7%; on 3000: doors 99.0%, parking
 // 97.9%; set PTO_AGREEMENT_POSES to try more). The same with see-through solids (doors with
-// glass walls and doors). Range sensors and several sensors: the rendered model rejects them
-// (one camera only), so there is nothing to compare.
+// glass walls and doors). Range sensors (the rendered model's cube maps) and several sensors: the
+// shipped glass office (a 3 m lidar, glass partitions), the doors scene with a lidar instead of
+// its camera, and with front and rear cameras plus a lidar.
 //
 // Where they differ, and why: the geometric model sees an object when one of its
 // probe_resolution^3 probe points (a 3x3x3 grid over 90% of the probe box) is in the frustum with a
@@ -159,7 +160,38 @@ TEST(ObservationModels, RenderedAndRayCastAgreeThroughGlass) {
   expectAgreement(scene, "doors.json with glass");
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenes, ObservationModels, ::testing::Values("doors.json", "parking.json"),
+/// A range sensor named `name` at height `z` with range `max_range` (ray cast: 3^3 probe points).
+core::Sensor lidar(const std::string& name, double z, double max_range) {
+  core::Sensor sensor;
+  sensor.name = name;
+  sensor.type = core::SensorType::kRange;
+  sensor.range.mount.position = Eigen::Vector3d(0.0, 0.0, z);
+  sensor.range.max_range = max_range;
+  return sensor;
+}
+
+// A range sensor: the doors scene seen by a 3 m lidar instead of its camera.
+TEST(ObservationModels, RenderedAndRayCastAgreeOnARangeSensor) {
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+  scene.robot.sensors = {lidar("lidar", scene.robot.camera.mount.position.z(), 3.0)};
+  expectAgreement(scene, "doors.json with a 3 m range sensor");
+}
+
+// Several sensors: the doors scene's camera, the same camera looking back, and a 2 m lidar.
+TEST(ObservationModels, RenderedAndRayCastAgreeOnSeveralSensors) {
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+  core::Sensor front;
+  front.name = "front";
+  front.camera = scene.robot.camera;
+  core::Sensor rear = front;
+  rear.name = "rear";
+  rear.camera.mount.yaw += M_PI;
+  scene.robot.sensors = {front, rear, lidar("lidar", scene.robot.camera.mount.position.z(), 2.0)};
+  expectAgreement(scene, "doors.json with front and rear cameras and a 2 m range sensor");
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, ObservationModels,
+                         ::testing::Values("doors.json", "parking.json", "glass_office.json"),
                          [](const auto& param_info) {
                            const std::string name = param_info.param;
                            return name.substr(0, name.find('.'));

@@ -411,24 +411,8 @@ TEST(RayCastObservationModel, VisibilityMatchesBruteForceOnRandomPoses) {
 
 // --- Range sensors, several sensors, see-through solids ----------------------------------------
 
-Sensor rangeSensor(const std::string& name, double max_range, double min_range = 0.0) {
-  Sensor sensor;
-  sensor.name = name;
-  sensor.type = SensorType::kRange;
-  sensor.range.mount.position = Vector3d(0, 0, 0.4);
-  sensor.range.max_range = max_range;
-  sensor.range.min_range = min_range;
-  sensor.range.probe_resolution = 1;
-  return sensor;
-}
-
-Sensor cameraSensor(const std::string& name, const Camera& camera) {
-  Sensor sensor;
-  sensor.name = name;
-  sensor.type = SensorType::kCamera;
-  sensor.camera = camera;
-  return sensor;
-}
+using testing::cameraSensor;
+using testing::rangeSensor;
 
 // Probe points at the objects' centres (resolution 1), 2 m range: a point is seen in every
 // direction up to 2 m (Euclidean, from the sensor at height 0.4), not beyond, not within

@@ -25,27 +25,37 @@ struct IdImage {
   std::vector<int> pixels;
 };
 
-/// The rendered camera (OSMesa, llvmpipe on the CPU). Same camera as RayCastObservationModel:
-/// camera frame = robot pose (x, y, yaw at z = 0) * camera.mount, optical axis +x, image right -y,
-/// up +z; horizontal_fov_deg with the vertical field of view from the image aspect; near and far
-/// clip the depth along the optical axis.
+/// The rendered sensors (OSMesa, llvmpipe on the CPU): the robot's sensors (robotSensors), each
+/// rendered as one or more lenses (perspective images):
+/// - a camera as one image, the same camera as RayCastObservationModel: camera frame = sensor
+///   pose, optical axis +x, image right -y, up +z; horizontal_fov_deg with the vertical field of
+///   view from the image aspect; near and far clip the depth along the optical axis; an object
+///   is seen with at least camera.min_pixels pixels;
+/// - a range sensor as a cube map: six 90 degree square faces of kRangeFacePixels^2 pixels around
+///   the sensor's origin (+-x, +-y, +-z of its mount frame). A fragment farther than max_range
+///   (Euclidean, from the origin, per fragment in a fragment shader) is dropped: it neither
+///   shows nor hides anything (what lies behind it is out of range too); a fragment nearer than
+///   min_range hides what is behind it but counts for nobody. An object is seen with at least
+///   kRangeMinPixels pixels summed over the faces; faces whose frustum (within max_range) holds
+///   no uncertain object's probe or solid are not rendered.
+/// An observation is what all the sensors see together: an object is seen in hypothesis h when
+/// some sensor sees it (the outcome classes of the union).
 ///
-/// Solids with occludes = false are not drawn (they hide nothing). One camera only: a robot
-/// with a range sensor or several sensors is rejected (renderedCamera).
+/// Solids with occludes = false are not drawn (they hide nothing).
 ///
 /// The image of hypothesis h: the static solids in a background id and each uncertain object's
 /// solids of its state in h in the object's own id, depth tested. An object whose state has no
 /// geometry (an open door, an absent item) is observed through its probe volume (the probe solid,
 /// or the bounding box of all its states' solids, as in the ray-cast model; a state whose solids
 /// all have occludes = false counts as one without geometry): probe volumes are
-/// drawn after every occluder, depth tested but without writing depth, so they hide nothing. An
-/// object is seen in h when at least camera.min_pixels pixels show its solid (state with geometry)
-/// or its unoccluded probe (state without geometry); the outcome is each seen object's state.
+/// drawn after every occluder, depth tested but without writing depth, so they hide nothing. The
+/// pixels that count for an object in h: those showing its solid (state with geometry) or its
+/// unoccluded probe (state without geometry); the outcome is each seen object's state.
 ///
-/// Queries do not render once per hypothesis: objects whose probe and solids all lie outside the
-/// frustum are culled (none left: no render), and one image is rendered per distinct combination
-/// of the states of the objects whose solids can appear in the view; hypotheses that agree on
-/// those share the image.
+/// Queries do not render once per hypothesis: per lens, objects whose probe and solids all lie
+/// outside the frustum are culled (none left: no render), and one image is rendered per distinct
+/// combination of the states of the objects whose solids can appear in the lens; hypotheses that
+/// agree on those share the image.
 ///
 /// Not thread safe: an instance owns one OSMesa context, created on first use and made current
 /// on the calling thread for each query. Use one instance per planner (thread); instances on
@@ -67,23 +77,35 @@ class RenderedObservationModel : public ObservationModel {
   RenderedObservationModel& operator=(RenderedObservationModel&&) = delete;
 
   [[nodiscard]] std::vector<OutcomeClass> observe(double x, double y, double yaw) override;
+  /// `camera` is the pose of the robot's one sensor (a mobile manipulator has one).
   [[nodiscard]] std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
                                                       const std::vector<Solid>& body) override;
 
-  /// Per object, the hypotheses in which it is seen from the pose.
+  /// Pixels per side of each face of a range sensor's cube map.
+  static constexpr int kRangeFacePixels = 256;
+  /// Pixels (summed over a range sensor's faces) needed to count an object as seen by it.
+  static constexpr int kRangeMinPixels = 20;
+
+  /// Per object, the hypotheses in which it is seen from the pose (every sensor).
   [[nodiscard]] std::vector<HypothesisSet> visibility(double x, double y, double yaw);
-  /// The same from a camera pose, with the robot's own `body` (world solids) in the images.
+  /// The same from the pose of the robot's one sensor (requires exactly one), with the robot's
+  /// own `body` (world solids) in the images.
   [[nodiscard]] std::vector<HypothesisSet> visibilityFrom(const Eigen::Isometry3d& camera,
                                                           const std::vector<Solid>& body);
-  /// The id image of hypothesis `h`'s world from the pose (for pictures and tests; not counted in
-  /// the stats).
-  [[nodiscard]] IdImage render(double x, double y, double yaw, int h);
-  /// The camera's pose in the world for a robot pose.
+  /// The same from every sensor at its pose (one per sensor, robotSensors order).
+  [[nodiscard]] std::vector<HypothesisSet> visibilityFromSensors(
+      const std::vector<Eigen::Isometry3d>& sensor_poses, const std::vector<Solid>& body);
+  /// The id image of hypothesis `h`'s world through lens `lens` (0: the first sensor's image or
+  /// first face) from the robot pose, nothing culled (for pictures and tests; not counted in the
+  /// stats).
+  [[nodiscard]] IdImage render(double x, double y, double yaw, int h, int lens = 0);
+  /// Lenses over all sensors (a camera 1, a range sensor 6), and the sensor a lens belongs to.
+  [[nodiscard]] int lensCount() const;
+  [[nodiscard]] int lensSensor(int lens) const;
+  /// Pixels needed for sensor `s` to see an object (camera.min_pixels or kRangeMinPixels).
+  [[nodiscard]] int minPixels(int s) const;
+  /// The first sensor's pose in the world for a robot pose.
   [[nodiscard]] Eigen::Isometry3d cameraPose(double x, double y, double yaw) const;
-
-  /// The one camera the model renders: the robot's only sensor. Throws InvalidInputError (field
-  /// robot.sensors) when the robot has a range sensor or several sensors (not supported here).
-  [[nodiscard]] static Camera renderedCamera(const Robot& robot);
 
   [[nodiscard]] const Stats& stats() const { return stats_; }
   [[nodiscard]] std::uint64_t renders() const override { return stats_.renders; }
@@ -95,32 +117,43 @@ class RenderedObservationModel : public ObservationModel {
   struct Context;
   struct Counts;
   struct View;
+  struct Lens;
+  struct SensorInfo;
 
-  void makeCurrent();
+  /// Makes the context current on this thread for a `width` x `height` image.
+  void makeCurrent(int width, int height);
   /// Tessellates a shape placed at `pose` into meshes_; returns its index.
   int addMesh(const Shape& shape, const Eigen::Isometry3d& pose);
   /// Renders statics, the solids of `solid_states` ((object, state) pairs) and the probes of
   /// `probe_objects`; counts pixels per object, optionally filling `image`.
-  void renderImage(const Eigen::Isometry3d& world_to_cam,
+  void renderImage(const Lens& lens, const Eigen::Isometry3d& world_to_cam,
                    const std::vector<std::pair<int, int>>& solid_states,
                    const std::vector<int>& probe_objects, Counts& counts, IdImage* image);
-  [[nodiscard]] bool inFrustum(const Eigen::Isometry3d& world_to_cam, const Mesh& mesh) const;
-  /// visibilityFrom's first step: what the camera at `world_to_cam` (inverse pose) can see.
-  [[nodiscard]] View cull(const Eigen::Isometry3d& world_to_cam) const;
+  [[nodiscard]] static bool inFrustum(const Lens& lens, const Eigen::Isometry3d& world_to_cam,
+                                      const Mesh& mesh);
+  /// A lens's first step: what it can see from `world_to_cam` (its inverse pose).
+  [[nodiscard]] View cull(const Lens& lens, const Eigen::Isometry3d& world_to_cam) const;
+  /// Renders one image per occluder combination of `view` and adds, per object and hypothesis,
+  /// the pixels that count (totals[o * hypotheses + h]).
+  void renderLens(const Lens& lens, const Eigen::Isometry3d& world_to_cam, const View& view,
+                  std::vector<int>& totals);
+  /// Adds the lenses of one sensor (sensor index `s`).
+  void addLenses(int s, const Sensor& sensor);
   // renderImage's steps: GL state, projection and view for the camera, buffers cleared; the
   // occluders in their ids (pass 1) and their pixels counted; the probes (pass 2) and theirs.
-  void setUpView(const Eigen::Isometry3d& world_to_cam);
+  void setUpView(const Lens& lens, const Eigen::Isometry3d& world_to_cam);
   void drawMesh(int m) const;
-  void drawOccluders(const Eigen::Isometry3d& world_to_cam,
+  void drawOccluders(const Lens& lens, const Eigen::Isometry3d& world_to_cam,
                      const std::vector<std::pair<int, int>>& solid_states);
-  void countSolidPixels(bool any_solids, Counts& counts, IdImage* image) const;
-  void drawAndCountProbes(const std::vector<int>& probe_objects, Counts& counts, IdImage* image);
+  void countSolidPixels(const Lens& lens, bool any_solids, Counts& counts, IdImage* image) const;
+  void drawAndCountProbes(const Lens& lens, const std::vector<int>& probe_objects, Counts& counts,
+                          IdImage* image);
+  /// The range lenses' fragment program (compiled on first use) with `probes` set.
+  void useRangeProgram(const Lens& lens, bool probes);
 
   const HypothesisSpace& hypotheses_;
-  Camera camera_;
-  Eigen::Isometry3d mount_;
-  double tan_h_ = 0.0;
-  double tan_v_ = 0.0;
+  std::vector<SensorInfo> sensors_;
+  std::vector<Lens> lenses_;
   std::vector<Mesh> meshes_;
   std::vector<int> static_meshes_;
   std::vector<int> body_meshes_;  // the robot's body in view, during one query

@@ -13,8 +13,8 @@
 
 #include <gtest/gtest.h>
 
-#include "pto/core/base/errors.h"
 #include "pto/core/planning/planner.h"
+#include "pto/core/sensing/ray_cast_observation_model.h"
 #include "pto/core/testing/png_writer.h"
 #include "pto/core/testing/test_scenes.h"
 #include "pto/core/testing/tree_checker.h"
@@ -116,33 +116,182 @@ TEST(RenderedObservationModel, SeeThroughSolidsHideNothing) {
   EXPECT_EQ(vis[0], hyps.all());
 }
 
-TEST(RenderedObservationModel, RejectsRangeSensorsAndSeveralSensorsNamingTheField) {
+/// Three doors side by side at x = 2, 100 degree camera: 8 hypotheses.
+Scene threeDoorScene() {
   Scene scene = cameraScene();
+  scene.robot.camera.horizontal_fov_deg = 100.0;
+  scene.objects.push_back(door("a", 2.0, -1.5, 1.0));
+  scene.objects.push_back(door("b", 2.0, 0.0, 1.0));
+  scene.objects.push_back(door("c", 2.0, 1.5, 1.0));
+  return scene;
+}
+
+// --- Range sensors (cube maps) and several sensors -------------------------------------------
+
+using testing::cameraSensor;
+using testing::rangeSensor;
+
+/// Per object, the hypotheses in which some sensor's full images (every lens of it, nothing
+/// culled or shared) show at least its min_pixels of the object, summed over its lenses.
+std::vector<HypothesisSet> bruteForceSensors(RenderedObservationModel& model,
+                                             const HypothesisSpace& hyps, double x, double y,
+                                             double yaw) {
+  std::vector<HypothesisSet> seen(hyps.objectCount(), HypothesisSet(hyps.size()));
+  for (int h = 0; h < hyps.size(); ++h) {
+    std::vector<std::vector<int>> pixels;  // per sensor, per object
+    for (int lens = 0; lens < model.lensCount(); ++lens) {
+      const int s = model.lensSensor(lens);
+      if (static_cast<int>(pixels.size()) <= s) pixels.resize(s + 1, std::vector<int>(hyps.objectCount(), 0));
+      const IdImage image = model.render(x, y, yaw, h, lens);
+      for (int o = 0; o < hyps.objectCount(); ++o) pixels[s][o] += image.pixels[o];
+    }
+    for (std::size_t s = 0; s < pixels.size(); ++s) {
+      for (int o = 0; o < hyps.objectCount(); ++o) {
+        if (pixels[s][o] >= model.minPixels(static_cast<int>(s))) seen[o].set(h);
+      }
+    }
+  }
+  return seen;
+}
+
+// Items (0.2 m cubes) around a range sensor at height 0.4 with range [0.6, 2]: seen in every
+// direction while their near surface is within range, not beyond, not when wholly within
+// min_range; the yaw does not matter.
+TEST(RenderedObservationModel, RangeSensorSeesAllAroundWithinItsRange) {
+  Scene scene = cameraScene();
+  scene.robot.sensors = {rangeSensor("lidar", 2.0, 0.6)};
+  scene.objects.push_back(item("east", 1.85, 0.0));
+  scene.objects.push_back(item("behind", -1.2, -1.2));    // 1.70 m
+  scene.objects.push_back(item("far", 0.0, 2.3));         // near face at 2.2 m
+  scene.objects.push_back(item("above", 0.0, -1.0, 2.1)); // 1.97 m, mostly on the +z face
+  scene.objects.push_back(item("close", 0.3, 0.3));       // farthest corner 0.57 m
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  ASSERT_EQ(model.lensCount(), 6);
+  const auto vis = model.visibility(0, 0, 0.7);
+  EXPECT_EQ(vis[0], hyps.all());
+  EXPECT_EQ(vis[1], hyps.all());
+  EXPECT_TRUE(vis[2].empty());
+  EXPECT_EQ(vis[3], hyps.all());
+  EXPECT_TRUE(vis[4].empty());
+  EXPECT_EQ(model.visibility(0, 0, -2.0), vis);
+  EXPECT_EQ(vis, bruteForceSensors(model, hyps, 0, 0, 0.7));
+  // Moved 0.4 m north, the far one comes into range.
+  EXPECT_EQ(model.visibility(0, 0.4, 0)[2], hyps.all());
+}
+
+// One item due east within range: only the +x face can see it, so only that face renders (one
+// image per state of the item); nothing within range: no render at all.
+TEST(RenderedObservationModel, RangeSensorRendersOnlyTheFacesThatCanSeeAnObject) {
+  Scene scene = cameraScene();
+  scene.robot.sensors = {rangeSensor("lidar", 2.5)};
   scene.objects.push_back(item("cup", 2.0, 0.0));
   const HypothesisSpace hyps(scene);
-  Sensor lidar;
-  lidar.name = "lidar";
-  lidar.type = SensorType::kRange;
-  lidar.range.max_range = 2.0;
-  const auto field = [&]() -> std::string {
-    try {
-      RenderedObservationModel model(scene, hyps);
-    } catch (const InvalidInputError& e) {
-      return e.field();
-    }
-    return "(no error)";
+  RenderedObservationModel model(scene, hyps);
+  EXPECT_EQ(model.visibility(0, 0, 0)[0], hyps.all());
+  EXPECT_EQ(model.stats().renders, 2U);
+  EXPECT_EQ(model.observe(0, 0, 0).size(), 2U);
+  model.resetStats();
+  EXPECT_TRUE(model.visibility(-1.0, 0, 0)[0].empty());  // 3 m: out of range
+  EXPECT_EQ(model.stats().renders, 0U);
+  EXPECT_EQ(model.stats().culled, 1U);
+}
+
+// A wall beyond the range neither shows nor hides; a wall within min_range still hides.
+TEST(RenderedObservationModel, RangeSensorWallsBeyondRangeHideNothingButNearOnesDo) {
+  Scene scene = cameraScene();
+  scene.robot.sensors = {rangeSensor("lidar", 2.0, 0.5)};
+  scene.objects.push_back(item("cup", 1.5, 0.0));
+  scene.obstacles.push_back(testing::box(0.3, 0.0, 0.5, 0.05, 2.0, 1.0));  // within min_range
+  const HypothesisSpace hyps(scene);
+  EXPECT_TRUE(RenderedObservationModel(scene, hyps).visibility(0, 0, 0)[0].empty());
+  scene.obstacles[0] = testing::box(2.5, 0.0, 0.5, 0.05, 2.0, 1.0);  // beyond the cup and range
+  EXPECT_EQ(RenderedObservationModel(scene, hyps).visibility(0, 0, 0)[0], hyps.all());
+}
+
+// Hand-made cases against the ray-cast model and the expected answer: a range sensor hidden by a
+// wall but not by glass; two cameras back to back seeing the union (4 classes); a camera and a
+// range sensor, each seeing one of two items.
+TEST(RenderedObservationModel, RangeAndSeveralSensorsMatchTheRayCastModelOnHandMadeCases) {
+  struct Case {
+    std::string name;
+    Scene scene;
+    std::vector<bool> seen;  // per object: in every hypothesis, or in none
+    std::size_t classes;
   };
-  scene.robot.sensors = {lidar};
-  EXPECT_EQ(field(), "robot.sensors");
-  Sensor front;
-  front.name = "front";
-  front.camera = scene.robot.camera;
-  Sensor rear = front;
-  rear.name = "rear";
-  scene.robot.sensors = {front, rear};
-  EXPECT_EQ(field(), "robot.sensors");
-  scene.robot.sensors = {front};  // one camera in the list: supported
-  EXPECT_EQ(field(), "(no error)");
+  std::vector<Case> cases;
+  {
+    Scene walled = cameraScene();
+    walled.robot.sensors = {rangeSensor("lidar", 3.0)};
+    walled.objects.push_back(item("cup", -2.0, 0.0));
+    walled.obstacles.push_back(testing::box(-1.0, 0.0, 0.5, 0.05, 2.0, 1.0));
+    cases.push_back({"wall", walled, {false}, 0});
+    walled.obstacles[0].occludes = false;  // a glass partition
+    cases.push_back({"glass", walled, {true}, 2});
+  }
+  {
+    Scene two = cameraScene();
+    Camera rear = two.robot.camera;
+    rear.mount.yaw = M_PI;
+    two.robot.sensors = {cameraSensor("front", two.robot.camera), cameraSensor("rear", rear)};
+    two.objects.push_back(item("ahead", 2.0, 0.0));
+    two.objects.push_back(item("behind", -2.0, 0.0));
+    cases.push_back({"front and rear", two, {true, true}, 4});
+    two.robot.sensors.pop_back();
+    cases.push_back({"front only", two, {true, false}, 2});
+    two.robot.sensors.push_back(rangeSensor("lidar", 1.5));
+    two.objects.push_back(item("beside", 0.0, -1.2));  // out of the camera's view, in range
+    cases.push_back({"front and lidar", two, {true, false, true}, 4});
+  }
+  for (const Case& c : cases) {
+    const HypothesisSpace hyps(c.scene);
+    RenderedObservationModel rendered(c.scene, hyps);
+    const auto vis = rendered.visibility(0, 0, 0);
+    EXPECT_EQ(vis, RayCastObservationModel(c.scene, hyps).visibility(0, 0, 0)) << c.name;
+    for (std::size_t o = 0; o < c.seen.size(); ++o) {
+      EXPECT_EQ(vis[o], c.seen[o] ? hyps.all() : HypothesisSet(hyps.size())) << c.name << " " << o;
+    }
+    const auto classes = rendered.observe(0, 0, 0);
+    EXPECT_EQ(classes.size(), c.classes) << c.name;
+    expectPartition(hyps, vis, classes);
+  }
+}
+
+// Three doors seen by a front camera, a range sensor off centre and a rear camera, with glass:
+// the culled, shared renders match every sensor's full per-hypothesis images on random poses.
+TEST(RenderedObservationModel, SeveralSensorsMatchPerHypothesisImagesOnRandomPoses) {
+  Scene scene = threeDoorScene();
+  scene.obstacles.push_back(testing::box(3.5, 0.0, 0.5, 0.1, 6.0, 1.0));
+  scene.obstacles.push_back(testing::box(0.5, -1.0, 0.5, 0.1, 1.0, 1.0));
+  scene.obstacles.back().occludes = false;
+  scene.objects.push_back(item("cup", 3.0, 0.2));
+  Camera front = scene.robot.camera;
+  front.width = 96;
+  front.height = 64;
+  Camera rear = front;
+  rear.mount.yaw = M_PI;
+  Sensor lidar = rangeSensor("lidar", 2.2, 0.3);
+  lidar.range.mount.position = Vector3d(0.1, 0.05, 0.3);
+  scene.robot.sensors = {cameraSensor("front", front), lidar, cameraSensor("rear", rear)};
+  const HypothesisSpace hyps(scene);
+  RenderedObservationModel model(scene, hyps);
+  ASSERT_EQ(model.lensCount(), 8);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(-1.0, 2.5);
+  std::uniform_real_distribution<double> uy(-2.5, 2.5);
+  std::uniform_real_distribution<double> uyaw(-M_PI, M_PI);
+  int informative = 0;
+  for (int i = 0; i < 8; ++i) {
+    const double x = ux(rng);
+    const double y = uy(rng);
+    const double yaw = uyaw(rng);
+    const auto vis = model.visibility(x, y, yaw);
+    EXPECT_EQ(vis, bruteForceSensors(model, hyps, x, y, yaw)) << x << " " << y << " " << yaw;
+    const auto classes = model.observe(x, y, yaw);
+    informative += !classes.empty();
+    expectPartition(hyps, vis, classes);
+  }
+  EXPECT_GE(informative, 3);
 }
 
 TEST(RenderedObservationModel, TheRobotsOwnBodyHidesWhatIsBehindIt) {
@@ -255,16 +404,6 @@ TEST(RenderedObservationModel, NoRenderWhenNothingIsInView) {
   EXPECT_EQ(model.stats().renders, 0U);
   EXPECT_EQ(model.stats().culled, 2U);
   EXPECT_EQ(model.stats().queries, 2U);
-}
-
-/// Three doors side by side at x = 2, 100 degree camera: 8 hypotheses.
-Scene threeDoorScene() {
-  Scene scene = cameraScene();
-  scene.robot.camera.horizontal_fov_deg = 100.0;
-  scene.objects.push_back(door("a", 2.0, -1.5, 1.0));
-  scene.objects.push_back(door("b", 2.0, 0.0, 1.0));
-  scene.objects.push_back(door("c", 2.0, 1.5, 1.0));
-  return scene;
 }
 
 TEST(RenderedObservationModel, RendersAtMostOncePerOccluderCombination) {

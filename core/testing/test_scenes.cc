@@ -66,6 +66,25 @@ Scene emptyScene(RobotKind kind) {
   return scene;
 }
 
+Sensor rangeSensor(const std::string& name, double max_range, double min_range) {
+  Sensor sensor;
+  sensor.name = name;
+  sensor.type = SensorType::kRange;
+  sensor.range.mount.position = Eigen::Vector3d(0, 0, 0.4);
+  sensor.range.max_range = max_range;
+  sensor.range.min_range = min_range;
+  sensor.range.probe_resolution = 1;
+  return sensor;
+}
+
+Sensor cameraSensor(const std::string& name, const Camera& camera) {
+  Sensor sensor;
+  sensor.name = name;
+  sensor.type = SensorType::kCamera;
+  sensor.camera = camera;
+  return sensor;
+}
+
 Scene cameraScene() {
   Scene scene = emptyScene(RobotKind::kSE2);
   Camera& c = scene.robot.camera;

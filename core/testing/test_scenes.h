@@ -46,6 +46,11 @@ UncertainObject item(const std::string& id, double x, double y, double z = 0.4);
 /// No geometry in either state ("absent", "present"), observed through a probe cube of side
 /// `size` centred at `at`.
 UncertainObject probeItem(const std::string& id, const Eigen::Vector3d& at, double size);
+/// A range sensor `name` at height 0.4 on the robot's origin, range [min_range, max_range], the
+/// ray-cast model's probe at each probe box's centre (probe_resolution 1).
+Sensor rangeSensor(const std::string& name, double max_range, double min_range = 0.0);
+/// A camera sensor `name`.
+Sensor cameraSensor(const std::string& name, const Camera& camera);
 /// A door across x = `x`, |y - y0| <= width / 2: open (state 0, nothing) or closed (state 1).
 UncertainObject door(const std::string& id, double x, double y0, double width);
 
