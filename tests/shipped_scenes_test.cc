@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -63,6 +64,7 @@ INSTANTIATE_TEST_SUITE_P(Scenes, ShippedScene,
                                            Case{"corridor.json", 1500, 1},
                                            Case{"corridor_range.json", 1500, 1},
                                            Case{"glass_office.json", 1500, 1},
+                                           Case{"blocked_zones.json", 2000, 1},
                                            Case{"warehouse.json", 3000, 1, true},
                                            Case{"search_and_rescue.json", 3000, 2, true}),
                          [](const auto& param_info) {
@@ -359,6 +361,45 @@ TEST(ShippedScene, GlassOfficeTreeObservesThroughTheGlass) {
   EXPECT_GE(through_glass, 1) << "no observation node sees an object only through the glass";
   std::printf("glass_office: expected cost %.3f, %d observations, %d objects seen through glass\n",
               r.tree->expected_cost, r.tree->observationCount(), through_glass);
+}
+
+// The predecessor's kind of map: every trajectory that crosses the wall at x = 5 through zone k
+// has seen zone k open at an observation on its way there (the tree observes before it commits
+// to a zone), and observing pays: the expected cost is below never observing, which must go round
+// the wall's end (at least 2 sqrt(4^2 + 4^2) = 11.31 from (1, 4) to (9, 4)).
+TEST(ShippedScene, BlockedZonesTreeSeesAZoneOpenBeforeCrossingIt) {
+  const core::Scene scene = deterministic("blocked_zones.json", 2000);
+  const auto problem = core::Problem::create(scene);
+  const core::PlanResult r = core::Planner(problem).solve();
+  ASSERT_EQ(r.status, core::PlanStatus::kComplete) << r.message;
+  for (const auto& p : core::TreeChecker(problem).check(*r.tree)) ADD_FAILURE() << p;
+  EXPECT_LT(r.tree->expected_cost, 2.0 * std::sqrt(32.0));
+  const double zones[] = {1.0, 3.0, 5.0, 7.0};
+  int crossings = 0;
+  for (int n = 0; n < static_cast<int>(r.tree->nodes.size()); ++n) {
+    const auto& path = r.tree->nodes[n].path;
+    for (std::size_t i = 1; i < path.size(); ++i) {
+      if ((path[i - 1][0] - 5.0) * (path[i][0] - 5.0) > 0.0) continue;  // not across x = 5
+      const double t = (5.0 - path[i - 1][0]) / (path[i][0] - path[i - 1][0]);
+      const double y = path[i - 1][1] + t * (path[i][1] - path[i - 1][1]);
+      if (y > 8.0) continue;  // round the wall's end: always open
+      int zone = -1;
+      for (int k = 0; k < 4; ++k) {
+        if (std::fabs(y - zones[k]) < 0.3) zone = k;
+      }
+      ASSERT_GE(zone, 0) << "node " << n << " crosses the wall at y = " << y;
+      ++crossings;
+      const std::string id = "zone_" + std::to_string(zone + 1);
+      bool seen_open = false;
+      for (int a = n; a > 0 && !seen_open; a = r.tree->nodes[a].parent) {
+        for (const auto& o : r.tree->nodes[a].outcome) seen_open |= o.object == id && o.state == "open";
+      }
+      EXPECT_TRUE(seen_open) << "node " << n << " crosses " << id << " before seeing it open";
+    }
+  }
+  EXPECT_GE(crossings, 1);
+  std::printf("blocked_zones: expected cost %.3f, %d observations, %d zone crossings\n",
+              r.tree->expected_cost, r.tree->observationCount(), crossings);
 }
 
 TEST(ShippedScene, PathTreeJsonNamesEveryHypothesis) {

@@ -229,9 +229,60 @@ TEST(ArmCamera, LooksForwardFromTheHandAndTheBodyHidesWhatIsBehindIt) {
   EXPECT_TRUE(model.observeFrom(cam, blocking).empty());
 }
 
-TEST(ArmPlanning, LooksBeforeItDrivesAndEveryTrajectoryIsFree) {
-  // A wall at x = 0 with passages at both ends; a crate blocks one passage or the other, seen
-  // from the start side.
+/// The hand camera of armScene as sensor "hand" and a 360-degree lidar on the base's top ("base").
+std::vector<Sensor> handCameraAndBaseLidar(const Scene& scene, double max_range) {
+  Sensor hand = testing::cameraSensor("hand", scene.robot.camera);
+  Sensor lidar = testing::rangeSensor("base", max_range);
+  lidar.link = "base_link";
+  lidar.range.mount.position = Eigen::Vector3d(0.0, 0.0, 0.2);
+  lidar.range.probe_resolution = 3;
+  return {hand, lidar};
+}
+
+// Two sensors on the arm robot: an observation is what both see together. The lidar on the base
+// sees the item behind the robot, the hand camera the one ahead; each sensor's body leaves out
+// only the links rigidly attached to its own link.
+TEST(ArmSensors, AHandCameraAndABaseLidarSeeTogether) {
+  Scene scene = armScene();
+  scene.robot.sensors = handCameraAndBaseLidar(scene, 2.0);
+  scene.objects.push_back(testing::item("ahead", 2.5, 0.0, 1.0));
+  scene.objects.push_back(testing::item("behind", -1.5, 0.0, 0.4));
+  const auto problem = Problem::create(scene);
+  ArmModel arm(problem->chain(), problem->scene().robot);
+  arm.place(at(0.0, 0.0, 0.0).data());
+  const RobotModel& robot = arm.model();
+  ASSERT_EQ(robot.sensorCount(), 2);
+  const int base = arm.chain().linkIndex("base_link");
+  EXPECT_EQ(robot.sensorLink(1), base);
+  EXPECT_EQ(robot.sensorLink(0), arm.chain().linkIndex("camera_link"));
+  const auto poses = robot.sensorPoses(arm.linkPoses());
+  EXPECT_TRUE(poses[0].isApprox(arm.cameraPose()));
+  EXPECT_TRUE(poses[1].translation().isApprox(
+      arm.linkPose(base) * Eigen::Vector3d(0.0, 0.0, 0.2)));
+  const auto bodies = robot.sensorBodies(arm.linkPoses());
+  auto named = [](const std::vector<Solid>& body, const std::string& link) {
+    for (const Solid& s : body) {
+      if (s.name == link) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(named(bodies[0], "base_link")) << "the base can hide things from the hand camera";
+  EXPECT_FALSE(named(bodies[1], "base_link")) << "but not from the lidar riding on it";
+  EXPECT_TRUE(named(bodies[1], "panda_link4")) << "the arm can hide things from the lidar";
+  RayCastObservationModel model(problem->scene(), problem->hypotheses());
+  const auto vis = model.visibilityFromSensors(poses, bodies);
+  EXPECT_EQ(vis[0], problem->hypotheses().all());
+  EXPECT_EQ(vis[1], problem->hypotheses().all());
+  EXPECT_EQ(model.observeFromSensors(poses, bodies).size(), 4U);
+  // The hand camera alone sees only the item ahead.
+  const auto hand_only = model.visibilityFromSensors(
+      poses, {bodies[0], {testing::box(-0.5, 0.0, 0.3, 0.1, 2.0, 1.0)}});
+  EXPECT_TRUE(hand_only[1].empty()) << "a solid in the lidar's body hides the item behind";
+}
+
+/// A wall at x = 0 with passages at both ends; a crate blocks one passage or the other, seen
+/// from the start side (stops at the first complete tree, seed 3, 600 iterations at most).
+Scene crateWallScene() {
   Scene scene = armScene();
   scene.robot.bounds = Bounds2{-4.0, 4.0, -3.0, 3.0};
   scene.obstacles.push_back(testing::box(0.0, 0.0, 0.75, 0.2, 3.6, 1.5));
@@ -251,6 +302,11 @@ TEST(ArmPlanning, LooksBeforeItDrivesAndEveryTrajectoryIsFree) {
   scene.planner.connection = ConnectionRule::kKNearest;
   scene.planner.sampler = SamplerMix{0.05, 0.45, 0.5, false};
   scene.planner.stop_at_first_complete = true;
+  return scene;
+}
+
+TEST(ArmPlanning, LooksBeforeItDrivesAndEveryTrajectoryIsFree) {
+  const Scene scene = crateWallScene();
   const auto problem = Problem::create(scene);
   Planner planner(problem);
   const PlanResult result = planner.solve();
@@ -262,6 +318,25 @@ TEST(ArmPlanning, LooksBeforeItDrivesAndEveryTrajectoryIsFree) {
   const TreeChecker checker(problem);
   const auto problems = checker.check(*result.tree);
   EXPECT_TRUE(problems.empty()) << problems.front();
+}
+
+// The same problem with a hand camera and a range sensor on the base: the planner's observations
+// are the union of both sensors'.
+TEST(ArmPlanning, WithAHandCameraAndABaseLidarEveryTrajectoryIsFree) {
+  Scene scene = crateWallScene();
+  scene.robot.sensors = handCameraAndBaseLidar(scene, 2.5);
+  const auto problem = Problem::create(scene);
+  const PlanResult result = Planner(problem).solve();
+  std::printf("arm plan, hand camera and base lidar: %s after %llu iterations, %d vertices, "
+              "%d observations\n",
+              result.message.c_str(), static_cast<unsigned long long>(result.stats.iterations),
+              static_cast<int>(result.stats.vertices),
+              result.tree ? result.tree->observationCount() : 0);
+  ASSERT_TRUE(result.tree.has_value()) << result.message;
+  EXPECT_EQ(result.status, PlanStatus::kComplete) << result.message;
+  EXPECT_GE(result.tree->observationCount(), 1);
+  // The checker recomputes each observation from both sensors at their links.
+  for (const auto& p : TreeChecker(problem).check(*result.tree)) ADD_FAILURE() << p;
 }
 
 }  // namespace

@@ -98,11 +98,11 @@ struct Planner::Impl {
       ScopedTimer t(stats.time_observation);
       const RobotModel& model = space.model();
       if (model.chain()) {
-        // The camera rides on its link, and the robot's other links can hide the view.
+        // Each sensor rides on its link, and the robot's other links can hide its view.
         space.values(state, body_values.data());
         model.linkPoses(body_values.data(), link_poses.data());
-        partition = observation->observeFrom(model.cameraPose(link_poses.data()),
-                                             model.bodySolids(link_poses.data(), true));
+        partition = observation->observeFromSensors(model.sensorPoses(link_poses.data()),
+                                                    model.sensorBodies(link_poses.data()));
       } else {
         // A base robot: every sensor of the robot, each at its mount (sensor_pose.h).
         partition = observation->observe(x, y, yaw);

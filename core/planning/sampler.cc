@@ -50,7 +50,7 @@ Sampler::Sampler(const Problem& problem, const ConfigurationSpace& space, std::u
     CameraIkOptions options;
     options.base_bounds = robot.bounds;
     options.max_iterations = kArmIkIterations;
-    // The robot's one sensor (an arm takes one), on its link.
+    // The first sensor, on its link, is the one aimed (others see what they see from there).
     ik_ = std::make_unique<CameraIk>(*chain, chain->linkIndex(sensors_.front().link),
                                      sensors_.front().mount().isometry(), options);
   }

@@ -75,7 +75,10 @@ MobileManipulatorModel::MobileManipulatorModel(const Robot& robot, const CostWei
   PTO_DEMAND(static_cast<int>(joint_weights_.size()) == dof);
   for (int j = 0; j < dof; ++j) joint_reach_.push_back(chain_->reachBeyond(j));
   setReach(chain_->maxRadius(), chain_->maxRadius());
-  setCameraBody(chain_->linkIndex(robotSensors(robot).front().link));
+  const std::vector<Sensor> sensors = robotSensors(robot);
+  for (std::size_t k = 0; k < sensors.size(); ++k) {
+    setSensorBody(static_cast<int>(k), chain_->linkIndex(sensors[k].link));
+  }
   ob::RealVectorBounds b(static_cast<unsigned int>(dimension()));
   b.setLow(0, bounds().x_min);
   b.setHigh(0, bounds().x_max);
@@ -92,12 +95,12 @@ MobileManipulatorModel::MobileManipulatorModel(const Robot& robot, const CostWei
   setSpace(s);
 }
 
-void MobileManipulatorModel::setCameraBody(int camera_link) {
-  PTO_DEMAND(camera_link >= 0);  // the validator checked the name
-  // The camera's rigid body: up from the camera link while the joint above is fixed, then every
+void MobileManipulatorModel::setSensorBody(int sensor, int link) {
+  PTO_DEMAND(link >= 0);  // the validator checked the name
+  // The sensor's rigid body: up from its link while the joint above is fixed, then every
   // link hanging below that root through fixed joints only (parents precede children).
   const KinematicChain& c = *chain_;
-  int root = camera_link;
+  int root = link;
   while (c.parentLink(root) >= 0 && c.jointTypeOfLink(root) == KinematicChain::JointType::kFixed) {
     root = c.parentLink(root);
   }
@@ -107,7 +110,7 @@ void MobileManipulatorModel::setCameraBody(int camera_link) {
     const int p = c.parentLink(l);
     if (p >= 0 && body[p] && c.jointTypeOfLink(l) == KinematicChain::JointType::kFixed) body[l] = 1;
   }
-  setCameraLink(camera_link, std::move(body));
+  setSensorLink(sensor, link, std::move(body));
 }
 
 void MobileManipulatorModel::values(const State* s, double* out) const {

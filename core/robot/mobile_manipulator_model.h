@@ -12,7 +12,8 @@ namespace pto::core {
 /// in one real vector bounded by the robot's bounds and the joint limits, distance
 /// sqrt(wx dx^2 + wy dy^2) + wyaw |dyaw| + sum_j w_j |dq_j|, and motions linear in every
 /// coordinate but yaw, which turns the shorter way. Its body is the arm's links (the chain's
-/// root on the base pose planarPose(x, y, yaw)); the camera rides on Arm::camera_link.
+/// root on the base pose planarPose(x, y, yaw)); each sensor rides on its link (Sensor::link,
+/// default Arm::camera_link).
 /// Weights: CostWeights::dimension_weights (x, y, yaw) and Arm::joint_weights (default 0.5).
 class MobileManipulatorModel final : public RobotModel {
  public:
@@ -52,7 +53,8 @@ class MobileManipulatorModel final : public RobotModel {
   void sampleJoints(std::mt19937_64& rng, State* out) const override;
 
  private:
-  void setCameraBody(int camera_link);
+  /// Puts sensor `sensor` on chain link `link`, with the links rigidly attached to it.
+  void setSensorBody(int sensor, int link);
 
   std::shared_ptr<const KinematicChain> chain_;
   double wx_, wy_, wyaw_;

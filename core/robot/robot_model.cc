@@ -52,9 +52,14 @@ RobotModel::RobotModel(const Robot& robot, int dimension, bool has_yaw)
       bounds_(robot.bounds),
       footprint_radius_(0.0),
       rotation_radius_(0.0),
-      // The robot's first sensor: its camera, or the first of `sensors` (an arm takes one).
-      camera_mount_(robotSensors(robot).front().mount().isometry()),
-      footprint_shapes_({footprintShape(robot.footprint)}) {}
+      footprint_shapes_({footprintShape(robot.footprint)}) {
+  // Every sensor on the base until a model with links places them (setSensorLink).
+  for (const Sensor& sensor : robotSensors(robot)) {
+    SensorMount mount;
+    mount.mount = sensor.mount().isometry();
+    sensors_.push_back(std::move(mount));
+  }
+}
 
 void RobotModel::setSpace(ompl::base::StateSpacePtr space) {
   space_ = std::move(space);
@@ -128,9 +133,30 @@ const std::string& RobotModel::linkName(int /*link*/) const {
 
 std::vector<Solid> RobotModel::bodySolids(const Eigen::Isometry3d* link_poses,
                                           bool without_camera_body) const {
+  return bodySolidsSkipping(link_poses, without_camera_body ? &sensors_[0].body : nullptr);
+}
+
+std::vector<Eigen::Isometry3d> RobotModel::sensorPoses(const Eigen::Isometry3d* link_poses) const {
+  std::vector<Eigen::Isometry3d> poses;
+  poses.reserve(sensors_.size());
+  for (int s = 0; s < sensorCount(); ++s) poses.push_back(sensorPose(s, link_poses));
+  return poses;
+}
+
+std::vector<std::vector<Solid>> RobotModel::sensorBodies(const Eigen::Isometry3d* link_poses) const {
+  std::vector<std::vector<Solid>> bodies;
+  bodies.reserve(sensors_.size());
+  for (const SensorMount& sensor : sensors_) {
+    bodies.push_back(bodySolidsSkipping(link_poses, &sensor.body));
+  }
+  return bodies;
+}
+
+std::vector<Solid> RobotModel::bodySolidsSkipping(const Eigen::Isometry3d* link_poses,
+                                                  const std::vector<char>* skip) const {
   std::vector<Solid> solids;
   for (int l = 0; l < linkCount(); ++l) {
-    if (without_camera_body && inCameraBody(l)) continue;
+    if (skip && (*skip)[l]) continue;
     for (const auto& cs : linkShapes(l)) {
       Solid s;
       s.name = linkName(l);

@@ -136,15 +136,27 @@ class RobotModel {
   [[nodiscard]] std::vector<Solid> bodySolids(const Eigen::Isometry3d* link_poses,
                                               bool without_camera_body) const;
   /// True when `link` is rigidly attached (through fixed joints only) to the camera's link.
-  [[nodiscard]] bool inCameraBody(int link) const { return camera_body_[link] != 0; }
+  [[nodiscard]] bool inCameraBody(int link) const { return sensors_[0].body[link] != 0; }
 
-  /// The link the camera rides on (0: the base), and the camera's world pose (optical axis +x,
-  /// image up +z) given the link poses: that link's pose times Camera::mount. The one place a
-  /// camera pose is made from a configuration.
-  [[nodiscard]] int cameraLink() const { return camera_link_; }
-  [[nodiscard]] const Eigen::Isometry3d& cameraMount() const { return camera_mount_; }
+  /// The robot's sensors (robotSensors order), each riding on a link (0: the base).
+  [[nodiscard]] int sensorCount() const { return static_cast<int>(sensors_.size()); }
+  [[nodiscard]] int sensorLink(int s) const { return sensors_[s].link; }
+  /// Sensor s's world pose given the link poses: its link's pose times its mount (a camera's
+  /// optical axis +x, image up +z). The one place a sensor pose is made from a configuration.
+  [[nodiscard]] Eigen::Isometry3d sensorPose(int s, const Eigen::Isometry3d* link_poses) const {
+    return link_poses[sensors_[s].link] * sensors_[s].mount;
+  }
+  /// Every sensor's pose, and per sensor the body that can hide things from it: bodySolids
+  /// without the links rigidly attached to that sensor's link.
+  [[nodiscard]] std::vector<Eigen::Isometry3d> sensorPoses(const Eigen::Isometry3d* link_poses) const;
+  [[nodiscard]] std::vector<std::vector<Solid>> sensorBodies(
+      const Eigen::Isometry3d* link_poses) const;
+
+  /// The first sensor (the camera of a one-camera robot): its link, mount and world pose.
+  [[nodiscard]] int cameraLink() const { return sensors_[0].link; }
+  [[nodiscard]] const Eigen::Isometry3d& cameraMount() const { return sensors_[0].mount; }
   [[nodiscard]] Eigen::Isometry3d cameraPose(const Eigen::Isometry3d* link_poses) const {
-    return link_poses[camera_link_] * camera_mount_;
+    return sensorPose(0, link_poses);
   }
 
  protected:
@@ -160,10 +172,10 @@ class RobotModel {
   /// centred on the reference point does not move when turning in place), or given.
   void setReach(const Footprint& footprint);
   void setReach(double footprint_radius, double rotation_radius);
-  /// The camera's link, and per link whether it is in the camera's rigid body (1 link: yes).
-  void setCameraLink(int link, std::vector<char> camera_body) {
-    camera_link_ = link;
-    camera_body_ = std::move(camera_body);
+  /// Sensor s's link, and per link whether it is in that link's rigid body (1 link: yes).
+  void setSensorLink(int s, int link, std::vector<char> rigid_body) {
+    sensors_[s].link = link;
+    sensors_[s].body = std::move(rigid_body);
   }
   /// sampleUniform's draws after x, y and yaw: the coordinates beyond the pose (none here).
   virtual void sampleJoints(std::mt19937_64& rng, State* out) const;
@@ -175,9 +187,16 @@ class RobotModel {
   Bounds2 bounds_;
   double footprint_radius_;
   double rotation_radius_;
-  int camera_link_ = 0;
-  std::vector<char> camera_body_ = {1};
-  Eigen::Isometry3d camera_mount_;
+  struct SensorMount {
+    int link = 0;
+    Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();  ///< in the link's frame
+    std::vector<char> body = {1};  ///< per link: rigidly attached to `link`
+  };
+  /// The body as world solids, without the links marked in `skip` (null: none skipped).
+  [[nodiscard]] std::vector<Solid> bodySolidsSkipping(const Eigen::Isometry3d* link_poses,
+                                                      const std::vector<char>* skip) const;
+
+  std::vector<SensorMount> sensors_;
   std::vector<KinematicChain::CollisionShape> footprint_shapes_;  // planar bodies: the prism
   ompl::base::StateSpacePtr space_;
 };

@@ -36,11 +36,20 @@ class ObservationModel {
   /// pose is uninformative for every belief).
   [[nodiscard]] virtual std::vector<OutcomeClass> observe(double x, double y, double yaw) = 0;
 
-  /// The partition for a camera at `camera` (its world pose: optical axis +x, image up +z),
-  /// with the robot's own `body` (world solids: an arm's links) hiding what lies behind it.
-  /// For robots whose camera is not at a fixed mount on the base (mobile manipulators).
-  [[nodiscard]] virtual std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
-                                                              const std::vector<Solid>& body) = 0;
+  /// The partition for every sensor at its world pose (`sensor_poses`, robotSensors order; a
+  /// camera's optical axis +x, image up +z), each with the robot's own body that can hide what
+  /// lies behind it from that sensor (`bodies[s]`, world solids: an arm's links; `bodies` empty:
+  /// no body). For robots whose sensors are not at fixed mounts on the base (mobile
+  /// manipulators): an observation is what all the sensors see together.
+  [[nodiscard]] virtual std::vector<OutcomeClass> observeFromSensors(
+      const std::vector<Eigen::Isometry3d>& sensor_poses,
+      const std::vector<std::vector<Solid>>& bodies) = 0;
+
+  /// observeFromSensors for a robot with one sensor at `camera`, `body` hiding from it.
+  [[nodiscard]] std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
+                                                      const std::vector<Solid>& body) {
+    return observeFromSensors({camera}, {body});
+  }
 
   /// Images rendered so far (0 for models that do not render).
   [[nodiscard]] virtual std::uint64_t renders() const { return 0; }

@@ -125,14 +125,17 @@ std::vector<HypothesisSet> RayCastObservationModel::visibility(double x, double 
 std::vector<HypothesisSet> RayCastObservationModel::visibilityFrom(
     const Eigen::Isometry3d& camera, const std::vector<Solid>& body) const {
   PTO_DEMAND(sensors_.size() == 1);  // the validator allows one sensor on an arm
-  return visibilityFromSensors({camera}, body);
+  return visibilityFromSensors({camera}, {body});
 }
 
 std::vector<HypothesisSet> RayCastObservationModel::visibilityFromSensors(
-    const std::vector<Eigen::Isometry3d>& sensor_poses, const std::vector<Solid>& body) const {
+    const std::vector<Eigen::Isometry3d>& sensor_poses,
+    const std::vector<std::vector<Solid>>& bodies) const {
   PTO_DEMAND(sensor_poses.size() == sensors_.size());
+  PTO_DEMAND(bodies.empty() || bodies.size() == sensors_.size());
   const int n_h = hypotheses_.size();
-  const RayCaster own(body);
+  std::vector<RayCaster> own(sensors_.size());
+  for (std::size_t s = 0; s < bodies.size(); ++s) own[s] = RayCaster(bodies[s]);
   std::vector<Eigen::Isometry3d> inverses;
   inverses.reserve(sensor_poses.size());
   for (const auto& pose : sensor_poses) inverses.push_back(pose.inverse());
@@ -140,7 +143,7 @@ std::vector<HypothesisSet> RayCastObservationModel::visibilityFromSensors(
   for (int o = 0; o < static_cast<int>(objects_.size()); ++o) {
     for (int s = 0; s < static_cast<int>(sensors_.size()); ++s) {
       if (seen[o].count() == n_h) break;
-      addSeen(s, inverses[s], sensor_poses[s].translation(), o, own, seen[o]);
+      addSeen(s, inverses[s], sensor_poses[s].translation(), o, own[s], seen[o]);
     }
   }
   return seen;
@@ -190,9 +193,10 @@ std::vector<OutcomeClass> RayCastObservationModel::observe(double x, double y, d
   return partitionByOutcome(hypotheses_, visibility(x, y, yaw));
 }
 
-std::vector<OutcomeClass> RayCastObservationModel::observeFrom(const Eigen::Isometry3d& camera,
-                                                                 const std::vector<Solid>& body) {
-  return partitionByOutcome(hypotheses_, visibilityFrom(camera, body));
+std::vector<OutcomeClass> RayCastObservationModel::observeFromSensors(
+    const std::vector<Eigen::Isometry3d>& sensor_poses,
+    const std::vector<std::vector<Solid>>& bodies) {
+  return partitionByOutcome(hypotheses_, visibilityFromSensors(sensor_poses, bodies));
 }
 
 }  // namespace pto::core

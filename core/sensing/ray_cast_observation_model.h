@@ -31,9 +31,9 @@ class RayCastObservationModel : public ObservationModel {
   RayCastObservationModel(const Scene& scene, const HypothesisSpace& hypotheses);
 
   [[nodiscard]] std::vector<OutcomeClass> observe(double x, double y, double yaw) override;
-  /// `camera` is the pose of the robot's one sensor (a mobile manipulator has one).
-  [[nodiscard]] std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
-                                                      const std::vector<Solid>& body) override;
+  [[nodiscard]] std::vector<OutcomeClass> observeFromSensors(
+      const std::vector<Eigen::Isometry3d>& sensor_poses,
+      const std::vector<std::vector<Solid>>& bodies) override;
 
   /// Per object, the hypotheses in which it is seen from the pose (exposed for tests).
   [[nodiscard]] std::vector<HypothesisSet> visibility(double x, double y, double yaw) const;
@@ -41,9 +41,11 @@ class RayCastObservationModel : public ObservationModel {
   /// `body` (world solids) blocking rays.
   [[nodiscard]] std::vector<HypothesisSet> visibilityFrom(const Eigen::Isometry3d& camera,
                                                           const std::vector<Solid>& body) const;
-  /// The same from every sensor at its pose (one per sensor, robotSensors order).
+  /// The same from every sensor at its pose (one per sensor, robotSensors order), `bodies[s]`
+  /// blocking sensor s's rays (`bodies` empty: no body).
   [[nodiscard]] std::vector<HypothesisSet> visibilityFromSensors(
-      const std::vector<Eigen::Isometry3d>& sensor_poses, const std::vector<Solid>& body) const;
+      const std::vector<Eigen::Isometry3d>& sensor_poses,
+      const std::vector<std::vector<Solid>>& bodies) const;
   /// The first sensor's pose in the world for a robot pose.
   [[nodiscard]] Eigen::Isometry3d cameraPose(double x, double y, double yaw) const;
   /// Probe points of object `o` in the world frame, for the first sensor.

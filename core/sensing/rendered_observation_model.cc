@@ -569,7 +569,7 @@ std::vector<HypothesisSet> RenderedObservationModel::visibility(double x, double
 std::vector<HypothesisSet> RenderedObservationModel::visibilityFrom(
     const Eigen::Isometry3d& camera, const std::vector<Solid>& body) {
   PTO_DEMAND(sensors_.size() == 1);  // the validator allows one sensor on an arm
-  return visibilityFromSensors({camera}, body);
+  return visibilityFromSensors({camera}, {body});
 }
 
 void RenderedObservationModel::renderLens(const Lens& lens, const Eigen::Isometry3d& world_to_cam,
@@ -617,20 +617,27 @@ void RenderedObservationModel::renderLens(const Lens& lens, const Eigen::Isometr
 }
 
 std::vector<HypothesisSet> RenderedObservationModel::visibilityFromSensors(
-    const std::vector<Eigen::Isometry3d>& sensor_poses, const std::vector<Solid>& body) {
+    const std::vector<Eigen::Isometry3d>& sensor_poses,
+    const std::vector<std::vector<Solid>>& bodies) {
   PTO_DEMAND(sensor_poses.size() == sensors_.size());
+  PTO_DEMAND(bodies.empty() || bodies.size() == sensors_.size());
   ++stats_.queries;
   const int n_h = hypotheses_.size();
   const int n_o = static_cast<int>(objects_.size());
   std::vector<HypothesisSet> seen(n_o, HypothesisSet(n_h));
-  // The robot's own body occludes like the static world, for this query only.
   const std::size_t saved_meshes = meshes_.size();
-  body_meshes_.clear();
-  for (const auto& solid : body) body_meshes_.push_back(addMesh(solid.shape, solid.pose.isometry()));
   bool rendered = false;
   std::vector<int> totals;
   for (std::size_t s = 0; s < sensors_.size(); ++s) {
     const SensorInfo& sensor = sensors_[s];
+    // The robot's own body occludes like the static world, for this sensor's images only.
+    meshes_.resize(saved_meshes);
+    body_meshes_.clear();
+    if (!bodies.empty()) {
+      for (const auto& solid : bodies[s]) {
+        body_meshes_.push_back(addMesh(solid.shape, solid.pose.isometry()));
+      }
+    }
     totals.assign(static_cast<std::size_t>(n_o) * n_h, 0);
     bool any = false;
     for (int l = sensor.first_lens; l < sensor.first_lens + sensor.lens_count; ++l) {
@@ -659,9 +666,10 @@ std::vector<OutcomeClass> RenderedObservationModel::observe(double x, double y, 
   return partitionByOutcome(hypotheses_, visibility(x, y, yaw));
 }
 
-std::vector<OutcomeClass> RenderedObservationModel::observeFrom(const Eigen::Isometry3d& camera,
-                                                                const std::vector<Solid>& body) {
-  return partitionByOutcome(hypotheses_, visibilityFrom(camera, body));
+std::vector<OutcomeClass> RenderedObservationModel::observeFromSensors(
+    const std::vector<Eigen::Isometry3d>& sensor_poses,
+    const std::vector<std::vector<Solid>>& bodies) {
+  return partitionByOutcome(hypotheses_, visibilityFromSensors(sensor_poses, bodies));
 }
 
 IdImage RenderedObservationModel::render(double x, double y, double yaw, int h, int lens) {

@@ -77,9 +77,9 @@ class RenderedObservationModel : public ObservationModel {
   RenderedObservationModel& operator=(RenderedObservationModel&&) = delete;
 
   [[nodiscard]] std::vector<OutcomeClass> observe(double x, double y, double yaw) override;
-  /// `camera` is the pose of the robot's one sensor (a mobile manipulator has one).
-  [[nodiscard]] std::vector<OutcomeClass> observeFrom(const Eigen::Isometry3d& camera,
-                                                      const std::vector<Solid>& body) override;
+  [[nodiscard]] std::vector<OutcomeClass> observeFromSensors(
+      const std::vector<Eigen::Isometry3d>& sensor_poses,
+      const std::vector<std::vector<Solid>>& bodies) override;
 
   /// Pixels per side of each face of a range sensor's cube map.
   static constexpr int kRangeFacePixels = 256;
@@ -92,9 +92,11 @@ class RenderedObservationModel : public ObservationModel {
   /// own `body` (world solids) in the images.
   [[nodiscard]] std::vector<HypothesisSet> visibilityFrom(const Eigen::Isometry3d& camera,
                                                           const std::vector<Solid>& body);
-  /// The same from every sensor at its pose (one per sensor, robotSensors order).
+  /// The same from every sensor at its pose (one per sensor, robotSensors order), `bodies[s]`
+  /// drawn in sensor s's images (`bodies` empty: no body).
   [[nodiscard]] std::vector<HypothesisSet> visibilityFromSensors(
-      const std::vector<Eigen::Isometry3d>& sensor_poses, const std::vector<Solid>& body);
+      const std::vector<Eigen::Isometry3d>& sensor_poses,
+      const std::vector<std::vector<Solid>>& bodies);
   /// The id image of hypothesis `h`'s world through lens `lens` (0: the first sensor's image or
   /// first face) from the robot pose, nothing culled (for pictures and tests; not counted in the
   /// stats).

@@ -90,8 +90,8 @@ void checkObservation(const PathTree& tree, int n, const HypothesisSpace& hyps,
   if (robot.chain()) {
     std::vector<Eigen::Isometry3d> poses(static_cast<std::size_t>(robot.linkCount()));
     robot.linkPoses(q.data(), poses.data());
-    classes =
-        camera.observeFrom(robot.cameraPose(poses.data()), robot.bodySolids(poses.data(), true));
+    classes = camera.observeFromSensors(robot.sensorPoses(poses.data()),
+                                        robot.sensorBodies(poses.data()));
   } else {
     // A base robot: every sensor, each at its mount (sensor_pose.h).
     classes = camera.observe(q[0], q[1], robot.hasYaw() ? q[2] : 0.0);

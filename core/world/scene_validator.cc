@@ -231,11 +231,6 @@ class SceneChecker {
            overCap(limits::kMaxSensors, "sensors", "max_sensors", robot.sensors.size()));
     }
     const bool arm = robot.kind == RobotKind::kMobileManipulator;
-    if (arm && robot.sensors.size() > 1) {
-      fail("robot.sensors", "a MOBILE_MANIPULATOR robot takes at most one sensor (several "
-                            "sensors on an arm are not supported), got " +
-                                std::to_string(robot.sensors.size()));
-    }
     std::set<std::string> names;
     for (std::size_t i = 0; i < robot.sensors.size(); ++i) {
       const Sensor& sensor = robot.sensors[i];

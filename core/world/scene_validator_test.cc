@@ -1173,8 +1173,12 @@ TEST(SceneValidator, ChecksSensorLinkOfAMobileManipulator) {
   scene.robot.sensors[0].link = "no_such_link";
   EXPECT_TRUE(failsAt(scene, "robot.sensors[0].link"));
   scene.robot.sensors[0].link.clear();
+  // Several sensors on an arm, each on its link; every link is checked.
   scene.robot.sensors.push_back(rangeSensor("second", 1.0));
-  EXPECT_TRUE(failsAt(scene, "robot.sensors"));
+  scene.robot.sensors.back().link = "turret";
+  EXPECT_NO_THROW(validateScene(scene));
+  scene.robot.sensors.back().link = "no_such_link";
+  EXPECT_TRUE(failsAt(scene, "robot.sensors[1].link"));
 }
 
 TEST(SceneValidator, RobotSensorsExpandsTheCameraShorthand) {
