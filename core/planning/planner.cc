@@ -106,11 +106,11 @@ struct Planner::Impl {
     ++stats.observation_queries;
     const RobotModel& model = space.model();
     if (model.chain()) {
-      // The camera rides on its link, and the robot's other links can hide the view.
+      // Each sensor rides on its link, and the robot's other links can hide its view.
       space.values(state, body_values.data());
       model.linkPoses(body_values.data(), link_poses.data());
-      return observation->observeFrom(model.cameraPose(link_poses.data()),
-                                      model.bodySolids(link_poses.data(), true));
+      return observation->observeFromSensors(model.sensorPoses(link_poses.data()),
+                                             model.sensorBodies(link_poses.data()));
     }
     // A base robot: every sensor of the robot, each at its mount (sensor_pose.h).
     double x, y, yaw;
