@@ -38,3 +38,14 @@ target_link_libraries(pto-soak-bench PRIVATE pto::server pto::io_wire pto::build
 add_executable(pto-warm-bench warm_replan_bench.cc)
 target_compile_definitions(pto-warm-bench PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(pto-warm-bench PRIVATE pto::server pto::build_flags)
+
+# pto-replicas-bench: replicas sharing jobs through a throwaway PostgreSQL cluster (issue 18):
+# first-tree latency against the file registry, 1 versus 2 replicas, takeover after SIGKILL.
+# Needs the test support library (the cluster), so it is built where tests are (dev preset).
+if(TARGET pto_server_testing)
+  add_executable(pto-replicas-bench replicas_bench.cc)
+  target_compile_definitions(pto-replicas-bench PRIVATE PTO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>")
+  target_link_libraries(pto-replicas-bench PRIVATE pto::server pto_server_testing pto::build_flags)
+  add_dependencies(pto-replicas-bench pto-server)
+endif()

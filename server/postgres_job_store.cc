@@ -33,11 +33,12 @@ std::string madeReplicaId() {
   return id;
 }
 
-std::string jobId(long long seq) {
+// 64 random bits: unique across replicas in practice, and the id column's UNIQUE constraint
+// refuses the one-in-2^64 clash rather than mixing two jobs.
+std::string newJobId() {
   static thread_local std::mt19937_64 rng{std::random_device{}()};
   char id[48];
-  std::snprintf(id, sizeof(id), "job-%lld-%08llx", seq,
-                static_cast<unsigned long long>(rng() & 0xffffffffULL));
+  std::snprintf(id, sizeof(id), "job-%016llx", static_cast<unsigned long long>(rng()));
   return id;
 }
 
@@ -157,15 +158,12 @@ grpc::Status PostgresJobStore::submit(const pto::v1::PlanRequest& request,
                     " jobs waiting across the replicas); retry later"};
       return false;
     }
-    auto seq = db.run("SELECT nextval('pto_job_seq')");
-    if (!seq) return false;
-    const long long n = seq->integer(0, 0);
-    const std::string id = jobId(n);
+    const std::string id = newJobId();
     out = unstartedJob(id, plan.meta, std::chrono::system_clock::now(), JobState::kQueued, "");
     return db.run(
                "INSERT INTO pto_jobs (seq, id, request_id, state, label, scene_id, request, job) "
-               "VALUES ($1, $2, $3, 'queued', $4, $5, $6, $7)",
-               {PgParam::text(std::to_string(n)), PgParam::text(id),
+               "VALUES (nextval('pto_job_seq'), $1, $2, 'queued', $3, $4, $5, $6)",
+               {PgParam::text(id),
                 request_id.empty() ? PgParam::null() : PgParam::text(request_id),
                 PgParam::text(plan.meta.label), PgParam::text(plan.meta.scene_id),
                 PgParam::bytes(bytes), PgParam::bytes(out.SerializeAsString())}) &&
@@ -178,46 +176,43 @@ grpc::Status PostgresJobStore::submit(const pto::v1::PlanRequest& request,
 
 grpc::Status PostgresJobStore::submitOwned(const pto::v1::PlanRequest& request,
                                            ResolvedPlan plan, std::shared_ptr<Job>& job) {
-  const std::string bytes = pinnedRequest(request, plan);
-  std::string id;
-  {
-    const std::lock_guard<std::mutex> lock(rpc_mutex_);
-    PostgresConnection& db = *rpc_;
-    auto seq = db.run("SELECT nextval('pto_job_seq')");
-    if (!seq) return unavailable(db);
-    const long long n = seq->integer(0, 0);
-    id = jobId(n);
-    const pto::v1::Job listing =
-        unstartedJob(id, plan.meta, std::chrono::system_clock::now(), JobState::kQueued, "");
-    const auto deadline = plan.meta.deadline;
-    if (!db.run("INSERT INTO pto_jobs (seq, id, state, label, scene_id, request, deadline_us, "
-                "owner, attempt, lease_until, job) VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7, "
-                "1, now() + $8::bigint * interval '1 millisecond', $9)",
-                {PgParam::text(std::to_string(n)), PgParam::text(id),
-                 PgParam::text(plan.meta.label), PgParam::text(plan.meta.scene_id),
-                 PgParam::bytes(bytes),
-                 deadline ? PgParam::text(std::to_string(unixMicros(*deadline)))
-                          : PgParam::null(),
-                 PgParam::text(options_.replica_id), PgParam::text(leaseMillis(options_.lease)),
-                 PgParam::bytes(listing.SerializeAsString())})) {
-      return unavailable(db);
-    }
-  }
+  // The job starts at once; its row is inserted by the writer before its first state write, so
+  // the call does not wait for the database (other replicas see the job a write later).
+  auto insert = std::make_shared<PendingInsert>();
+  insert->request = pinnedRequest(request, plan);
+  if (plan.meta.deadline) insert->deadline_us = unixMicros(*plan.meta.deadline);
+  const std::string id = newJobId();
+  insert->listing =
+      unstartedJob(id, plan.meta, std::chrono::system_clock::now(), JobState::kQueued, "")
+          .SerializeAsString();
+  insert->label = plan.meta.label;
+  insert->scene_id = plan.meta.scene_id;
   job = jobs_.submit(plan.problem, std::move(plan.meta), id);
   if (job == nullptr) {
-    const std::lock_guard<std::mutex> lock(rpc_mutex_);
-    (void)rpc_->run("DELETE FROM pto_jobs WHERE id = $1", {PgParam::text(id)});
     if (!jobs_.accepting()) return {grpc::StatusCode::UNAVAILABLE, "the server is shutting down"};
     return {grpc::StatusCode::RESOURCE_EXHAUSTED,
             "the job queue is full (" + std::to_string(jobs_.queued()) +
                 " jobs waiting); retry later"};
   }
-  adopt(job, 1, 0);
+  adopt(job, 1, 0, std::move(insert));
   return grpc::Status::OK;
 }
 
+bool PostgresJobStore::insertOwned(const std::string& id, const PendingInsert& row) {
+  return writer_connection_
+      ->run("INSERT INTO pto_jobs (seq, id, state, label, scene_id, request, deadline_us, "
+            "owner, attempt, lease_until, job) VALUES (nextval('pto_job_seq'), $1, 'queued', $2, "
+            "$3, $4, $5, $6, 1, now() + $7::bigint * interval '1 millisecond', $8)",
+            {PgParam::text(id), PgParam::text(row.label), PgParam::text(row.scene_id),
+             PgParam::bytes(row.request),
+             row.deadline_us ? PgParam::text(std::to_string(*row.deadline_us)) : PgParam::null(),
+             PgParam::text(options_.replica_id), PgParam::text(leaseMillis(options_.lease)),
+             PgParam::bytes(row.listing)})
+      .has_value();
+}
+
 void PostgresJobStore::adopt(const std::shared_ptr<Job>& job, long long attempt,
-                             std::uint64_t base) {
+                             std::uint64_t base, std::shared_ptr<PendingInsert> insert) {
   const std::string id = job->id();
   {
     const std::lock_guard<std::mutex> lock(mutex_);
@@ -225,6 +220,7 @@ void PostgresJobStore::adopt(const std::shared_ptr<Job>& job, long long attempt,
     owned.job = job;
     owned.attempt = attempt;
     owned.base_improvements = base;
+    owned.insert = std::move(insert);
   }
   const int listener = job->addListener([this, id] { markDirty(id); });
   {
@@ -493,6 +489,18 @@ void PostgresJobStore::flush(const std::string& id) {
     owned = it->second;
     draining = draining_;
   }
+  if (owned.insert != nullptr) {
+    if (!insertOwned(id, *owned.insert)) {
+      core::log::warn("event=job_insert_failed job=" + id +
+                      " error=" + logValue(writer_connection_->error()));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      markDirty(id);
+      return;
+    }
+    const std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = owned_.find(id);
+    if (it != owned_.end()) it->second.insert = nullptr;
+  }
   const JobSnapshot snapshot = owned.job->snapshot();
   const bool final = isFinal(snapshot.state);
   const bool released = final && draining && snapshot.state == JobState::kCancelled &&
@@ -554,6 +562,7 @@ void PostgresJobStore::heartbeat() {
   {
     const std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& [id, owned] : owned_) {
+      if (owned.insert != nullptr) continue;  // its row is not written yet
       const auto it = held.find(id);
       if (it == held.end() || it->second.first != owned.attempt) {
         if (!owned.job->finished()) lost.push_back(id);

@@ -10,8 +10,9 @@
 //
 // - SubmitPlan inserts a queued row (owner NULL) holding the PlanRequest with its stored scene's
 //   version pinned, under an advisory lock that makes the queue limit (--max-queued, queued rows
-//   without an owner) and request_id (a unique index) hold across replicas. A Plan call's job is
-//   inserted owned by the replica that serves the call and runs there.
+//   without an owner) and request_id (a unique index) hold across replicas. A Plan call's job
+//   runs on the replica that serves the call at once; the writer inserts its row, owned by that
+//   replica, before the job's first state write (so the call never waits for the database).
 // - Each replica's claimer takes rows with SELECT ... FOR UPDATE SKIP LOCKED, as many as it has
 //   idle workers: queued rows without an owner, and rows whose owner's lease expired. A claim
 //   sets owner, attempt + 1 (the fencing token) and lease_until.
@@ -128,8 +129,14 @@ class PostgresJobStore {
   void stop();
 
  private:
+  /// A Plan job's row, until the writer has inserted it.
+  struct PendingInsert {
+    std::string request, listing, label, scene_id;
+    std::optional<std::int64_t> deadline_us;
+  };
   struct Owned {
     std::shared_ptr<Job> job;
+    std::shared_ptr<PendingInsert> insert;  ///< null once the row exists
     long long attempt = 0;
     std::uint64_t base_improvements = 0;  ///< the row's count when this attempt began
     int listener = -1;
@@ -143,7 +150,10 @@ class PostgresJobStore {
   void claim(int count);
   void start(const Claimed& row);
   /// Runs `job` here as the owner of the row's `attempt`.
-  void adopt(const std::shared_ptr<Job>& job, long long attempt, std::uint64_t base);
+  void adopt(const std::shared_ptr<Job>& job, long long attempt, std::uint64_t base,
+             std::shared_ptr<PendingInsert> insert = nullptr);
+  /// The writer's INSERT of a Plan job's row; false when the database failed.
+  bool insertOwned(const std::string& id, const PendingInsert& row);
   /// Writes an owned job's state (the writer's thread).
   void flush(const std::string& id);
   void heartbeat();
