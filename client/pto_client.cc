@@ -132,8 +132,23 @@ grpc::Status PtoClient::plan(const pto::v1::PlanRequest& request, const UpdateCa
   } else {
     prepare(context, std::nullopt, system_clock::time_point::max());
   }
+  std::string job_id;
+  const UpdateCallback noting = [&](const pto::v1::PlanUpdate& update) {
+    if (job_id.empty()) job_id = update.job_id();
+    return on_update(update);
+  };
   auto reader = planner_->Plan(&context, request);
-  return readStream(context, *reader, on_update, final);
+  const grpc::Status status = readStream(context, *reader, noting, final);
+  if (status.error_code() != grpc::StatusCode::UNAVAILABLE || job_id.empty()) return status;
+  // The server serving the call went away. Replicas that share jobs (pto-server --database-url)
+  // run the job again on another one: follow it there, within what is left of the deadline.
+  std::optional<milliseconds> left;
+  if (context.deadline() != system_clock::time_point::max()) {
+    left = std::chrono::duration_cast<milliseconds>(context.deadline() - system_clock::now());
+    if (left->count() <= 0) return status;
+  }
+  const grpc::Status watched = watchJob(job_id, on_update, final, left);
+  return watched.ok() ? watched : status;
 }
 
 grpc::Status PtoClient::submitPlan(const pto::v1::PlanRequest& request, pto::v1::Job* job,

@@ -54,7 +54,11 @@ class PtoClient {
   // ---- Plans and jobs ----
   /// Plans and calls `on_update` with every update; `final` receives the last (PlanFinal). The
   /// call's deadline is `timeout`, else the request's time budget plus default_timeout (no
-  /// budget: no deadline). OK with `final` set when the stream ended normally.
+  /// budget: no deadline). OK with `final` set when the stream ended normally. When the stream
+  /// ends UNAVAILABLE after its first update (the server serving it died), plan() re-attaches
+  /// once with watchJob to the job id, within what is left of the deadline: replicas sharing jobs
+  /// through PostgreSQL run the job again on another replica (docs/service.md, "Replicas"); a
+  /// failed re-attach returns the stream's UNAVAILABLE.
   grpc::Status plan(const pto::v1::PlanRequest& request, const UpdateCallback& on_update,
                     pto::v1::PlanFinal* final,
                     std::optional<std::chrono::milliseconds> timeout = std::nullopt);

@@ -18,6 +18,7 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include "pto/client/pto_client.h"
 #include "pto/io/scene_proto_file.h"
 #include "pto/server/postgres_connection.h"
 #include "pto/server/testing/postgres_cluster.h"
@@ -37,6 +38,7 @@ const std::string kScenes = std::string(PTO_SOURCE_DIR) + "/scenes/";
 
 struct Replica {
   std::unique_ptr<ServerProcess> process;
+  int port = 0;
   std::string replica_id;
   std::unique_ptr<pto::v1::PlannerService::Stub> planner;
   std::unique_ptr<pto::v1::SceneService::Stub> scenes;
@@ -81,6 +83,7 @@ class ReplicasTest : public ::testing::Test {
     Replica& r = replicas_[i];
     r.process = std::make_unique<ServerProcess>(flags, log_);
     const int port = r.process->readPort();
+    r.port = port;
     ASSERT_GT(port, 0) << "replica " << i << " did not start";
     auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
                                        grpc::InsecureChannelCredentials());
@@ -328,6 +331,52 @@ TEST_F(ReplicasTest, AKilledReplicasJobIsFinishedByAnotherAndItsWatchersGetTheFi
   EXPECT_EQ(finished.at("attempt"), "2");  // run again, once, by a survivor
   EXPECT_EQ(finished.at("finishes"), "1");
   EXPECT_NE(finished.at("owner"), dead);
+}
+
+TEST_F(ReplicasTest, APlanWhoseReplicaDiesIsFollowedToAnotherByTheClientLibrary) {
+  start(0);
+  start(1);
+  putDoors(0);
+  // Both replicas behind one channel, as a dns:/// target with round_robin gives them.
+  grpc::ChannelArguments args;
+  args.SetLoadBalancingPolicyName("round_robin");
+  auto channel = grpc::CreateCustomChannel("ipv4:127.0.0.1:" + std::to_string(replicas_[0].port) +
+                                               ",127.0.0.1:" + std::to_string(replicas_[1].port),
+                                           grpc::InsecureChannelCredentials(), args);
+  pto::client::PtoClient client(channel, pto::client::ConnectionOptions{});
+  std::string id;
+  std::mutex mutex;
+  pto::v1::PlanFinal final;
+  grpc::Status status;
+  std::thread plan([&] {
+    status = client.plan(
+        doors(0, 2.0),
+        [&](const pto::v1::PlanUpdate& update) {
+          const std::lock_guard<std::mutex> lock(mutex);
+          id = update.job_id();
+          return true;
+        },
+        &final, milliseconds(30000));
+  });
+  ASSERT_TRUE(waitFor([&] {
+    const std::lock_guard<std::mutex> lock(mutex);
+    return !id.empty() && row(id)["state"] == "running";
+  }));
+  const std::string job_id = [&] {
+    const std::lock_guard<std::mutex> lock(mutex);
+    return id;
+  }();
+  const std::size_t owner = replicaRunning(job_id);
+  ASSERT_LT(owner, 2u);
+  kill(owner);  // the Plan stream ends UNAVAILABLE; plan() re-attaches through the other
+  plan.join();
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_NE(final.status(), pto::v1::PLAN_STATUS_CANCELLED);
+  EXPECT_NE(final.status(), pto::v1::PLAN_STATUS_FAILED);
+  const auto finished = row(job_id);
+  EXPECT_EQ(finished.at("state"), "done");
+  EXPECT_EQ(finished.at("attempt"), "2");
+  EXPECT_EQ(finished.at("finishes"), "1");
 }
 
 TEST_F(ReplicasTest, ManyTinyJobsThroughTwoKillsAndRestartsAreNoneLostAndEachFinishedOnce) {
