@@ -44,6 +44,18 @@ void JobStream::pump() {
     sent_sequence_ = snapshot.sequence;
     sending_ = Sent::kImprovement;
   } else if (isFinal(snapshot.state)) {
+    if (options_.handed_over_on_shutdown && snapshot.state == JobState::kCancelled &&
+        snapshot.message == kShutdownReason) {
+      finishing_ = true;
+      lock.unlock();
+      if (options_.metrics != nullptr) {
+        options_.metrics->rpcFinished(options_.method, grpc::UNAVAILABLE);
+      }
+      Finish(grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                          "the server is shutting down; the job goes on on another replica "
+                          "(WatchJob it there)"));
+      return;
+    }
     if (final_sent_) {
       finishing_ = true;
       lock.unlock();

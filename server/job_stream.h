@@ -42,6 +42,9 @@ class JobStream final : public grpc::ServerWriteReactor<grpc::ByteBuffer> {
     Metrics* metrics = nullptr;  ///< optional
     const char* method = "WatchJob";  ///< for metrics
     std::atomic<int>* open_streams = nullptr;  ///< optional: counts streams until OnDone
+    /// Jobs cancelled by the server's shutdown go on on another replica (a job store hands them
+    /// over): such a stream ends UNAVAILABLE instead of sending a cancelled final.
+    bool handed_over_on_shutdown = false;
   };
 
   /// Starts streaming `job` at once (its current best tree first, if any).

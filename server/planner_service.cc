@@ -67,6 +67,7 @@ grpc::ServerWriteReactor<grpc::ByteBuffer>* PlannerServiceImpl::startStream(
   stream.metrics = options_.metrics;
   stream.method = method;
   stream.open_streams = &open_streams_;
+  stream.handed_over_on_shutdown = options_.store != nullptr;
   return new JobStream(context, jobs_, std::move(job), stream);
 }
 

@@ -379,6 +379,33 @@ TEST_F(ReplicasTest, APlanWhoseReplicaDiesIsFollowedToAnotherByTheClientLibrary)
   EXPECT_EQ(finished.at("finishes"), "1");
 }
 
+TEST_F(ReplicasTest, AReplicaStoppedBySigtermHandsItsJobOverAtOnce) {
+  start(0);
+  start(1);
+  putDoors(0);
+  pto::v1::Job job;
+  ASSERT_TRUE(submit(0, doors(0, 3.0), job).ok());
+  ASSERT_TRUE(waitRow(job.job_id(), "running"));
+  const std::size_t owner = replicaRunning(job.job_id());
+  ASSERT_LT(owner, 2u);
+  Watch local(planner(owner), job.job_id());
+  Watch other(planner(1 - owner), job.job_id());
+  ASSERT_TRUE(waitFor([&] { return local.count() >= 1 && other.count() >= 1; }));
+  // --shutdown-grace 0.2: the job is cancelled locally, then handed back, not ended.
+  EXPECT_EQ(replicas_[owner].process->stop(SIGTERM, milliseconds(10000)), 0);
+  replicas_[owner].process.reset();
+  const grpc::Status ended = local.finish();
+  EXPECT_EQ(ended.error_code(), grpc::StatusCode::UNAVAILABLE) << ended.error_message();
+  EXPECT_FALSE(local.final().has_value());
+  EXPECT_TRUE(other.finish().ok());
+  ASSERT_TRUE(other.final().has_value());
+  EXPECT_NE(other.final()->status(), pto::v1::PLAN_STATUS_CANCELLED);
+  const auto finished = row(job.job_id());
+  EXPECT_EQ(finished.at("state"), "done");
+  EXPECT_EQ(finished.at("attempt"), "2");
+  EXPECT_EQ(finished.at("finishes"), "1");
+}
+
 TEST_F(ReplicasTest, ManyTinyJobsThroughTwoKillsAndRestartsAreNoneLostAndEachFinishedOnce) {
   for (std::size_t i = 0; i < 3; ++i) start(i);
   putDoors(0);
