@@ -129,15 +129,20 @@ std::vector<std::pair<std::string, std::string>> PostgresConnection::notificatio
     ::poll(nullptr, 0, timeout_ms);  // the database is away: wait before the next try
     return out;
   }
+  const auto drain = [&] {
+    while (PGnotify* n = PQnotifies(connection_)) {
+      out.emplace_back(n->relname, n->extra);
+      PQfreemem(n);
+    }
+  };
+  drain();  // read already, by a statement or a check of the socket on this connection
+  if (!out.empty()) return out;
   pollfd fd{PQsocket(connection_), POLLIN, 0};
   if (::poll(&fd, 1, timeout_ms) > 0) {
     // A dead server shows here as a failed read: the status turns bad and the next call resets.
     if (PQconsumeInput(connection_) == 0) return out;
   }
-  while (PGnotify* n = PQnotifies(connection_)) {
-    out.emplace_back(n->relname, n->extra);
-    PQfreemem(n);
-  }
+  drain();
   return out;
 }
 
