@@ -9,7 +9,9 @@
 namespace pto::core {
 
 Roadmap::Roadmap(const ConfigurationSpace& space)
-    : space_(space), nn_(std::make_unique<ompl::NearestNeighborsGNAT<int>>()) {
+    : space_(space),
+      linear_scan_(space.dimension() > kTreeMaxDimension),
+      nn_(std::make_unique<ompl::NearestNeighborsGNAT<int>>()) {
   nn_->setDistanceFunction([this](const int& a, const int& b) {
     const auto* sa = a < 0 ? query_ : vertices_[a].state;
     const auto* sb = b < 0 ? query_ : vertices_[b].state;
@@ -49,7 +51,7 @@ int Roadmap::addVertex(ConfigurationSpace::State* state, HypothesisSet valid, Hy
   vertices_.push_back(std::move(v));
   out_.emplace_back();
   in_.emplace_back();
-  nn_->add(id);
+  if (!linear_scan_) nn_->add(id);
   return id;
 }
 
@@ -123,6 +125,12 @@ bool Roadmap::setEdgeMask(int from, std::size_t k, const HypothesisSet& mask) {
 std::vector<int> Roadmap::near(const ConfigurationSpace::State* state, double radius) const {
   std::vector<int> out;
   if (vertices_.empty()) return out;
+  if (linear_scan_) {
+    for (int v = 0; v < vertexCount(); ++v) {
+      if (space_.proxyDistance(state, vertices_[v].state) <= radius) out.push_back(v);
+    }
+    return out;
+  }
   query_ = state;
   nn_->nearestR(-1, radius, out);
   query_ = nullptr;
@@ -133,6 +141,24 @@ std::vector<int> Roadmap::near(const ConfigurationSpace::State* state, double ra
 std::vector<int> Roadmap::nearest(const ConfigurationSpace::State* state, std::size_t k) const {
   std::vector<int> out;
   if (vertices_.empty() || k == 0) return out;
+  if (linear_scan_) {
+    // The k smallest (distance, index) pairs: a max-heap of the best so far.
+    std::vector<std::pair<double, int>> best;
+    best.reserve(k + 1);
+    for (int v = 0; v < vertexCount(); ++v) {
+      const double d = space_.proxyDistance(state, vertices_[v].state);
+      if (best.size() == k && !(d < best.front().first)) continue;
+      best.emplace_back(d, v);
+      std::push_heap(best.begin(), best.end());
+      if (best.size() > k) {
+        std::pop_heap(best.begin(), best.end());
+        best.pop_back();
+      }
+    }
+    for (const auto& [d, v] : best) out.push_back(v);
+    std::sort(out.begin(), out.end());
+    return out;
+  }
   query_ = state;
   nn_->nearestK(-1, k, out);
   query_ = nullptr;

@@ -110,7 +110,11 @@ class Roadmap {
 
   std::size_t edge_count_ = 0;
   std::size_t unchecked_count_ = 0;
-  std::unique_ptr<ompl::NearestNeighbors<int>> nn_;
+  /// Spaces of more dimensions than this (the arm's 10) find neighbours by a linear scan: GNAT
+  /// prunes little there and computed more distances than a scan (docs/benchmarks.md).
+  static constexpr int kTreeMaxDimension = 3;
+  bool linear_scan_ = false;
+  std::unique_ptr<ompl::NearestNeighbors<int>> nn_;  ///< unused with linear_scan_
   // Query scratch: the NN structure compares vertex ids; id -1 stands for the query state.
   mutable const ConfigurationSpace::State* query_ = nullptr;
 };
