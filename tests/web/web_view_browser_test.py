@@ -228,6 +228,56 @@ def check_live_job(driver, binary, source_dir, artefacts):
         server.stop()
 
 
+def check_sensor_views(driver, binary, source_dir, artefacts):
+    """Every sensor's view at the observation nodes (robot.sensors): doors.json with its camera as
+    sensor "front" and a 2 m range sensor "lidar" on the robot's origin; at each observation node
+    the page draws the camera's wedge and the range circle, centred on the node, of radius 2/8 of
+    the wedge's 8 m edge."""
+    from selenium.webdriver.common.by import By
+
+    with open(os.path.join(source_dir, "scenes", "doors.json")) as f:
+        scene = json.load(f)
+    scene["id"] = "doors_sensors"
+    camera = scene["robot"].pop("camera")
+    scene["robot"]["sensors"] = [{"name": "front", "camera": camera},
+                                 {"name": "lidar", "range": {"mount": {"position": {"z": 0.4}}, "max_range": 2.0}}]
+    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+        json.dump(scene, f)
+    server = Server(binary["server"])
+    try:
+        cli(binary["cli"], server, "scene", "put", f.name)
+        job_id = cli(binary["cli"], server, "plan", "--scene", "doors_sensors", "--time", "2s", "--seed", "1",
+                     "--detach").strip()
+        driver.get(f"{server.web}/jobs/{job_id}")
+        wait_for("the job's end", lambda: driver.execute_script("return document.body.dataset.state") == "done")
+        # Read in one step: the nodes and every view element with its node and sensor.
+        drawn = wait_for("observation nodes", lambda: (d := driver.execute_script("""
+          const map = document.getElementById('map');
+          return {
+            nodes: [...map.querySelectorAll('.obs-node')].map((c) => ({
+              node: c.dataset.node, cx: Number(c.getAttribute('cx')), cy: Number(c.getAttribute('cy')) })),
+            views: [...map.querySelectorAll('.view')].map((e) => ({
+              node: e.dataset.node, sensor: e.dataset.sensor, tag: e.tagName.toLowerCase(),
+              cx: Number(e.getAttribute('cx')), cy: Number(e.getAttribute('cy')), r: Number(e.getAttribute('r')),
+              points: e.tagName.toLowerCase() === 'polygon' ? [...e.points].map((p) => [p.x, p.y]) : [] })),
+          };""")) and d["nodes"] and d)
+        for node in drawn["nodes"]:
+            views = [v for v in drawn["views"] if v["node"] == node["node"]]
+            assert sorted((v["sensor"], v["tag"]) for v in views) == [("front", "polygon"), ("lidar", "circle")], views
+            wedge = next(v for v in views if v["tag"] == "polygon")
+            circle = next(v for v in views if v["tag"] == "circle")
+            assert abs(circle["cx"] - node["cx"]) < 0.01 and abs(circle["cy"] - node["cy"]) < 0.01, (circle, node)
+            (x0, y0), (x1, y1) = wedge["points"][0], wedge["points"][1]
+            edge = ((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5
+            assert abs(circle["r"] / edge - 2.0 / 8.0) < 1e-3, (circle["r"], edge)
+        os.makedirs(artefacts, exist_ok=True)
+        driver.save_screenshot(os.path.join(artefacts, "web_view_sensors.png"))
+        log(f"sensors: {len(drawn['nodes'])} observation nodes, each with the camera's wedge and the range circle")
+    finally:
+        server.stop()
+        os.unlink(f.name)
+
+
 def check_token(driver, binary):
     from selenium.webdriver.common.by import By
 
@@ -268,6 +318,7 @@ def main():
     driver = start_browser()
     try:
         check_live_job(driver, binary, source_dir, artefacts)
+        check_sensor_views(driver, binary, source_dir, artefacts)
         errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "WARNING")]
         assert not errors, f"console errors on the job and list pages: {errors}"
         check_token(driver, binary)

@@ -1,7 +1,8 @@
 // The job page's drawing: the scene top-down (static solids, each uncertain object's states,
 // start, goals) and the path tree (each hypothesis' branch in its own colour, observation nodes
-// with their camera views), as SVG. The same rules as the CLI's pictures (client/picture_*.cc):
-// solids are projected under their full pose, a pose's yaw is its third coordinate.
+// with every sensor's view: a camera's wedge, a range sensor's circle), as SVG. The same rules
+// as the CLI's pictures (client/picture_*.cc): solids are projected under their full pose, a
+// pose's yaw is its third coordinate.
 'use strict';
 
 const Draw = {};
@@ -14,6 +15,9 @@ const CIRCLE_SEGMENTS = 32;
 // Defaults of scene.proto, as in client/picture_model.cc.
 const DEFAULT_FOV_DEG = 45;
 const DEFAULT_FAR = 8;
+const DEFAULT_MAX_RANGE = 2;  // RangeSensor.max_range's default (scene.proto)
+// Each sensor's view in its own colour, by its place in robot.sensors.
+const SENSOR_COLOURS = ['#2c5fa8', '#b54708', '#6941c6', '#067647', '#c11574', '#475467', '#0e9384', '#854a0e'];
 const DEFAULT_DISK_RADIUS = 0.2;
 const DEFAULT_BOX = [0.5, 0.3];
 const MOBILE_BASE = [0.6, 0.5];
@@ -102,6 +106,25 @@ Draw.solidOutline = (solid) => {
   return null;
 };
 
+/**
+ * One sensor as the drawing needs it: a camera's wedge (position and yaw in the robot frame, half
+ * field of view, far) or a range sensor's circle (max_range). An arm's sensor pose comes from the
+ * server's kinematics instead of its mount.
+ */
+function sensorModel(sensor, manipulator) {
+  const spec = sensor.range || sensor.camera || {};
+  const mount = spec.mount || {};
+  const position = manipulator ? [0, 0] : [PTO.num((mount.position || {}).x), PTO.num((mount.position || {}).y)];
+  if (sensor.range) {
+    return { name: sensor.name || '', range: true, position, yaw: 0, maxRange: spec.max_range !== undefined ? PTO.num(spec.max_range) : DEFAULT_MAX_RANGE };
+  }
+  const fov = spec.horizontal_fov_deg !== undefined ? PTO.num(spec.horizontal_fov_deg) : DEFAULT_FOV_DEG;
+  return {
+    name: sensor.name || '', range: false, position, yaw: manipulator ? 0 : PTO.num(mount.yaw),
+    halfFov: (fov * Math.PI) / 360, far: spec.far !== undefined ? PTO.num(spec.far) : DEFAULT_FAR,
+  };
+}
+
 /** Poses from configurations: [x, y] and the yaw when the robot has one. */
 const poseOf = (values, hasYaw) => ({ x: PTO.num(values[0]), y: PTO.num(values[1]), yaw: hasYaw && values.length > 2 ? PTO.num(values[2]) : null });
 
@@ -112,15 +135,14 @@ Draw.sceneModel = (scene) => {
   const kind = robot.kind || 'KIND_UNSPECIFIED';
   const hasYaw = kind !== 'DISK';
   const fp = robot.footprint || {};
-  const camera = robot.camera || {};
-  const mount = camera.mount || {};
   const manipulator = kind === 'MOBILE_MANIPULATOR';
   let footprint = { disk: true, radius: DEFAULT_DISK_RADIUS, size: DEFAULT_BOX, offset: [0, 0] };
   if (manipulator) footprint = { disk: false, size: MOBILE_BASE, offset: [0, 0] };
   else if (fp.box) footprint = { disk: false, size: [Math.abs(PTO.num((fp.box.size || {}).x)) || DEFAULT_BOX[0], Math.abs(PTO.num((fp.box.size || {}).y)) || DEFAULT_BOX[1]] };
   else if (fp.disk && fp.disk.radius !== undefined) footprint.radius = Math.abs(PTO.num(fp.disk.radius));
   if (!manipulator && fp.offset) footprint.offset = [PTO.num(fp.offset.x), PTO.num(fp.offset.y)];
-  const fov = camera.horizontal_fov_deg !== undefined ? PTO.num(camera.horizontal_fov_deg) : DEFAULT_FOV_DEG;
+  // robot.sensors, or the one camera robot.camera (the shorthand) named "camera".
+  const sensors = robot.sensors && robot.sensors.length ? robot.sensors : [{ name: 'camera', camera: robot.camera || {} }];
   return {
     id: scene.id || '',
     kind,
@@ -131,12 +153,7 @@ Draw.sceneModel = (scene) => {
       yMin: b.y_min !== undefined ? PTO.num(b.y_min) : -1, yMax: b.y_max !== undefined ? PTO.num(b.y_max) : 1,
     },
     footprint,
-    camera: {
-      position: manipulator ? [0, 0] : [PTO.num((mount.position || {}).x), PTO.num((mount.position || {}).y)],
-      yaw: manipulator ? 0 : PTO.num(mount.yaw),
-      halfFov: (fov * Math.PI) / 360,
-      far: camera.far !== undefined ? PTO.num(camera.far) : DEFAULT_FAR,
-    },
+    sensors: sensors.map((sensor) => sensorModel(sensor, manipulator)),
     obstacles: (scene.obstacles || []).map(Draw.solidOutline).filter(Boolean),
     objects: (scene.objects || []).map((o) => ({
       id: o.id,
@@ -203,23 +220,44 @@ function robotOutline(model, pose) {
   return [[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]].map(([x, y]) => place([x + f.offset[0], y + f.offset[1]]));
 }
 
-/** The camera's field of view at a pose: [x, y, yaw] of the camera, as a wedge polygon. */
-function cameraWedge(model, camera) {
+/** A camera's field of view at a pose: [x, y, yaw] of the camera, as a wedge polygon. */
+function cameraWedge(sensor, camera) {
   const [x, y, yaw] = camera;
   const out = [[x, y]];
   const steps = 12;
   for (let i = 0; i <= steps; ++i) {
-    const a = yaw - model.camera.halfFov + (2 * model.camera.halfFov * i) / steps;
-    out.push([x + model.camera.far * Math.cos(a), y + model.camera.far * Math.sin(a)]);
+    const a = yaw - sensor.halfFov + (2 * sensor.halfFov * i) / steps;
+    out.push([x + sensor.far * Math.cos(a), y + sensor.far * Math.sin(a)]);
   }
   return out;
 }
 
-/** The camera at a robot pose (not for arms: their camera comes from the server's kinematics). */
-function cameraAt(model, pose) {
+/** A sensor's [x, y, yaw] at a robot pose (not for arms: theirs comes from the server's kinematics). */
+function sensorAt(sensor, pose) {
   const yaw = pose.yaw || 0;
-  const [cx, cy] = model.camera.position;
-  return [pose.x + Math.cos(yaw) * cx - Math.sin(yaw) * cy, pose.y + Math.sin(yaw) * cx + Math.cos(yaw) * cy, yaw + model.camera.yaw];
+  const [cx, cy] = sensor.position;
+  return [pose.x + Math.cos(yaw) * cx - Math.sin(yaw) * cy, pose.y + Math.sin(yaw) * cx + Math.cos(yaw) * cy, yaw + sensor.yaw];
+}
+
+/**
+ * Every sensor's view at an observation node: a camera's wedge, a range sensor's circle of
+ * max_range, each in its sensor's colour. An arm's pose gives its first sensor's place only.
+ */
+function drawViews(layer, model, node, n, armPose, t) {
+  model.sensors.forEach((sensor, k) => {
+    let at = null;
+    if (!model.manipulator) at = sensorAt(sensor, node.pose);
+    else if (k === 0 && armPose && armPose.camera) at = armPose.camera.map(Number);
+    if (!at) return;
+    const colour = SENSOR_COLOURS[k % SENSOR_COLOURS.length];
+    const style = { 'data-node': n, 'data-sensor': sensor.name, 'clip-path': 'url(#bounds-clip)', fill: colour, 'fill-opacity': 0.06, stroke: colour, 'stroke-opacity': 0.45 };
+    if (sensor.range) {
+      const [cx, cy] = t.px(at);
+      layer.append(svg('circle', { class: 'view range', cx, cy, r: sensor.maxRange * t.ppm, 'stroke-dasharray': '4 3', ...style }));
+    } else {
+      layer.append(svg('polygon', { class: 'view camera', points: pointsAttr(cameraWedge(sensor, at).map(t.px)), ...style }));
+    }
+  });
 }
 
 // ---- The scene --------------------------------------------------------------------------------
@@ -356,8 +394,7 @@ function drawNodes(root, model, tree, arm, t, onObservation) {
     const armPose = armPoses[n];
     if (armPose) drawArm(layer, armPose, t);
     if (node.kind === 'OBSERVATION') {
-      const camera = armPose && armPose.camera ? armPose.camera.map(Number) : cameraAt(model, node.pose);
-      layer.append(svg('polygon', { class: 'view', 'data-node': n, points: pointsAttr(cameraWedge(model, camera).map(t.px)), 'clip-path': 'url(#bounds-clip)', fill: '#2c5fa8', 'fill-opacity': 0.06, stroke: '#2c5fa8', 'stroke-opacity': 0.35 }));
+      drawViews(layer, model, node, n, armPose, t);
       const c = svg('circle', { class: 'obs-node', 'data-node': n, cx: x, cy: y, r: 6, fill: '#fff', stroke: '#1d2330', 'stroke-width': 2 });
       c.addEventListener('click', () => onObservation(n));
       layer.append(c);
