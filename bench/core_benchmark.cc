@@ -355,6 +355,21 @@ BENCHMARK(BM_EdgeValidity)
 // ---------------------------------------------------------------------------------------------
 // Observations: one query per roadmap vertex.
 
+/// The ray-cast or (OSMesa builds only) the rendered model of the problem; null, with the
+/// benchmark skipped, when the rendered one is not built.
+std::unique_ptr<ObservationModel> observationModel(const Problem& problem, bool rendered,
+                                                   [[maybe_unused]] benchmark::State& state) {
+  if (!rendered) {
+    return std::make_unique<RayCastObservationModel>(problem.scene(), problem.hypotheses());
+  }
+#ifdef PTO_WITH_OSMESA
+  return std::make_unique<RenderedObservationModel>(problem.scene(), problem.hypotheses());
+#else
+  state.SkipWithError("built without OSMesa (PTO_WITH_OSMESA)");
+  return nullptr;
+#endif
+}
+
 /// One observation query at a free pose of the scene's sampler: ray-cast (model 0) or rendered
 /// (model 1, OSMesa builds only). Counter renders: images rendered per query.
 void BM_Observe(benchmark::State& state) {
@@ -362,17 +377,8 @@ void BM_Observe(benchmark::State& state) {
   const bool rendered = state.range(1) != 0;
   const auto problem = sceneProblem(scene_id);
   const auto poses = freePoses(*problem, 256, 21);
-  std::unique_ptr<ObservationModel> model;
-  if (rendered) {
-#ifdef PTO_WITH_OSMESA
-    model = std::make_unique<RenderedObservationModel>(problem->scene(), problem->hypotheses());
-#else
-    state.SkipWithError("built without OSMesa (PTO_WITH_OSMESA)");
-    return;
-#endif
-  } else {
-    model = std::make_unique<RayCastObservationModel>(problem->scene(), problem->hypotheses());
-  }
+  const std::unique_ptr<ObservationModel> model = observationModel(*problem, rendered, state);
+  if (!model) return;
   // The first query creates the GL context: not part of the per-query cost.
   benchmark::DoNotOptimize(model->observe(poses[0][0], poses[0][1], poses[0][2]));
   const std::uint64_t renders0 = model->renders();
@@ -416,26 +422,37 @@ Scene doorsWithSensors(int variant) {
   return scene;
 }
 
-/// Ray-cast observation cost per vertex by sensor set (doorsWithSensors), on the same free poses.
+/// Observation cost per vertex by sensor set (doorsWithSensors), on the same free poses: the
+/// ray-cast model (model 0) or the rendered one (model 1: a range sensor as a cube map).
 void BM_ObserveSensors(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
+  const bool rendered = state.range(1) != 0;
   const auto problem = Problem::create(doorsWithSensors(variant));
   const auto poses = freePoses(*sceneProblem(kDoors), 256, 21);
-  RayCastObservationModel model(problem->scene(), problem->hypotheses());
+  const std::unique_ptr<ObservationModel> model = observationModel(*problem, rendered, state);
+  if (!model) return;
+  benchmark::DoNotOptimize(model->observe(poses[0][0], poses[0][1], poses[0][2]));  // GL context
+  const std::uint64_t renders0 = model->renders();
   std::size_t i = 0;
   std::size_t informative = 0;
   for (auto _ : state) {
     const Configuration& q = poses[i++ % poses.size()];
-    const auto classes = model.observe(q[0], q[1], q[2]);
+    const auto classes = model->observe(q[0], q[1], q[2]);
     informative += !classes.empty();
     benchmark::DoNotOptimize(classes);
   }
   state.counters["informative"] = benchmark::Counter(static_cast<double>(informative),
                                                      benchmark::Counter::kAvgIterations);
+  state.counters["renders"] = benchmark::Counter(static_cast<double>(model->renders() - renders0),
+                                                 benchmark::Counter::kAvgIterations);
   static const char* const kLabels[] = {"one camera", "one range sensor", "three sensors"};
-  state.SetLabel(std::string("doors, ") + kLabels[variant]);
+  state.SetLabel(std::string("doors, ") + kLabels[variant] + (rendered ? ", rendered" : ", ray-cast"));
 }
-BENCHMARK(BM_ObserveSensors)->DenseRange(0, 2)->ArgName("sensors")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ObserveSensors)
+    ->ArgsProduct({{0, 1, 2}, {0, 1}})
+    ->ArgNames({"sensors", "rendered"})
+    ->UseRealTime()  // llvmpipe renders on its own threads
+    ->Unit(benchmark::kMicrosecond);
 
 // ---------------------------------------------------------------------------------------------
 // Nearest neighbours: the roadmap's structure (OMPL GNAT over the proxy distance), SE(2).
