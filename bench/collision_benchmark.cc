@@ -1,6 +1,6 @@
-// The two collision checkers side by side (issue 13): a configuration's mask over all hypotheses
+// The collision checkers side by side (issue 13): a configuration's mask over all hypotheses
 // and the motion mask of a roadmap edge, on the shipped scenes, EXACT (FCL, CollisionWorld) and
-// SPHERES (SphereChecker) in the same run. Run (docs/benchmarks.md):
+// SPHERES (SphereChecker), and on planar scenes FOOTPRINT (FootprintChecker), in the same run. Run (docs/benchmarks.md):
 //   ./build/release/bench/pto-core-benchmark --benchmark_filter=Checker
 //     --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 
@@ -15,6 +15,7 @@
 #include <benchmark/benchmark.h>
 
 #include "pto/core/collision/collision_world.h"
+#include "pto/core/collision/footprint_checker.h"
 #include "pto/core/collision/sphere_checker.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/planning/sampler.h"
@@ -26,7 +27,8 @@ namespace pto::core {
 namespace {
 
 const char* const kScenes[] = {"warehouse", "search_and_rescue", "doors", "parking"};
-const char* const kCheckers[] = {" EXACT", " SPHERES", " SPHERES whole-robot stepping"};
+const char* const kCheckers[] = {" EXACT", " SPHERES", " SPHERES whole-robot stepping",
+                                 " FOOTPRINT"};
 constexpr int kConfigurations = 1000;
 constexpr int kVertices = 1000;    // free vertices drawn by the scene's sampler
 constexpr int kEdgeSources = 200;  // each joined to its kNeighbours nearest vertices
@@ -55,6 +57,9 @@ struct CheckerFixture {
     auto whole = std::make_unique<SphereChecker>(scene, problem->hypotheses(), problem->chain());
     whole->setMotionStepping(SphereChecker::MotionStepping::kWholeRobot);
     checkers[2] = std::move(whole);
+    if (problem->chain() == nullptr) {
+      checkers[3] = std::make_unique<FootprintChecker>(scene, problem->hypotheses());
+    }
     std::mt19937_64 rng(1);
     for (int i = 0; i < kConfigurations; ++i) {
       configs.push_back(space->allocState());
@@ -69,10 +74,12 @@ struct CheckerFixture {
       space->copyState(vertices.back(), s);
     }
     space->freeState(s);
-    for (int c = 0; c < 2; ++c) {
+    for (int c = 0; c < 3; ++c) {
+      CollisionChecker* checker = checkers[c == 2 ? 3 : c].get();
+      if (checker == nullptr) continue;
       for (auto* v : vertices) {
-        masks[c].push_back(checkers[c]->stateMask(*space, v));
-        clearances[c].push_back(checkers[c]->stateClearance(*space, v));
+        masks[c].push_back(checker->stateMask(*space, v));
+        clearances[c].push_back(checker->stateClearance(*space, v));
       }
     }
     for (int a = 0; a < kEdgeSources; ++a) {
@@ -87,12 +94,14 @@ struct CheckerFixture {
 
   std::shared_ptr<const Problem> problem;
   std::unique_ptr<ConfigurationSpace> space;
-  /// EXACT, SPHERES (per-link motion stepping, the default), SPHERES stepping the whole robot.
-  std::unique_ptr<CollisionChecker> checkers[3];
+  /// EXACT, SPHERES (per-link motion stepping, the default), SPHERES stepping the whole robot,
+  /// FOOTPRINT (planar robots only; null for an arm).
+  std::unique_ptr<CollisionChecker> checkers[4];
   std::vector<ConfigurationSpace::State*> configs;
   std::vector<ConfigurationSpace::State*> vertices;
-  std::vector<HypothesisSet> masks[2];
-  std::vector<CollisionChecker::Clearance> clearances[2];
+  // End states' masks and clearances: EXACT, SPHERES, FOOTPRINT.
+  std::vector<HypothesisSet> masks[3];
+  std::vector<CollisionChecker::Clearance> clearances[3];
   std::vector<Edge> edges;
 };
 
@@ -104,9 +113,13 @@ CheckerFixture& fixture(int scene_id) {
 }
 
 /// A uniform random configuration's mask over all hypotheses. Args: scene, checker (0 EXACT,
-/// 1 SPHERES).
+/// 1 SPHERES, 3 FOOTPRINT).
 void BM_CheckerConfigurationMask(benchmark::State& state) {
   auto& f = fixture(static_cast<int>(state.range(0)));
+  if (f.checkers[state.range(1)] == nullptr) {
+    state.SkipWithError("FOOTPRINT is for planar robots");
+    return;
+  }
   auto& checker = *f.checkers[state.range(1)];
   std::size_t i = 0;
   for (auto _ : state) {
@@ -116,16 +129,20 @@ void BM_CheckerConfigurationMask(benchmark::State& state) {
   state.SetLabel(std::string(kScenes[state.range(0)]) + kCheckers[state.range(1)]);
 }
 BENCHMARK(BM_CheckerConfigurationMask)
-    ->ArgsProduct({{0, 1, 2, 3}, {0, 1}})
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1, 3}})
     ->Unit(benchmark::kMicrosecond);
 
 /// The motion mask of a roadmap edge (nearest neighbours among free sampled vertices), with the
 /// end states' masks and clearances as the planner passes them. Args: scene, checker (0 EXACT,
 /// 1 SPHERES, 2 SPHERES stepping the whole robot at one sweep bound, the path before per-link
-/// stepping).
+/// stepping, 3 FOOTPRINT).
 void BM_CheckerEdgeMotionMask(benchmark::State& state) {
   auto& f = fixture(static_cast<int>(state.range(0)));
   const int c = static_cast<int>(state.range(1));
+  if (f.checkers[c] == nullptr) {
+    state.SkipWithError("FOOTPRINT is for planar robots");
+    return;
+  }
   auto& checker = *f.checkers[c];
   const double resolution = f.problem->scene().planner.collision_resolution;
   std::size_t i = 0;
@@ -136,7 +153,7 @@ void BM_CheckerEdgeMotionMask(benchmark::State& state) {
     const auto* a = f.vertices[e.a];
     const auto* b = f.vertices[e.b];
     ConfigurationSpace::Motion motion(*f.space, a, b);
-    const int m = std::min(c, 1);  // both sphere checkers have the same state masks
+    const int m = c == 3 ? 2 : std::min(c, 1);  // both sphere checkers: the same state masks
     const HypothesisSet ends = f.masks[m][e.a] & f.masks[m][e.b];
     benchmark::DoNotOptimize(checker.motionMask(*f.space, motion,
                                                 f.space->sweepBound(a, b, motion.length()), ends,
@@ -153,7 +170,7 @@ void BM_CheckerEdgeMotionMask(benchmark::State& state) {
   state.SetLabel(std::string(kScenes[state.range(0)]) + kCheckers[c]);
 }
 BENCHMARK(BM_CheckerEdgeMotionMask)
-    ->ArgsProduct({{0, 1, 2, 3}, {0, 1, 2}})
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 1, 2, 3}})
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -62,6 +62,18 @@ std::string perScenePath(const std::string& path, const std::string& scene_id, b
   return path.substr(0, dot) + "_" + scene_id + path.substr(dot);
 }
 
+const char* collisionName(pto::core::CollisionCheckerKind k) {
+  switch (k) {
+    case pto::core::CollisionCheckerKind::kExact:
+      return "exact";
+    case pto::core::CollisionCheckerKind::kFootprint:
+      return "footprint";
+    case pto::core::CollisionCheckerKind::kSpheres:
+      break;
+  }
+  return "spheres";
+}
+
 std::vector<std::string> settings(const pto::core::Scene& s) {
   const auto& p = s.planner;
   std::ostringstream gamma;
@@ -77,8 +89,7 @@ std::vector<std::string> settings(const pto::core::Scene& s) {
               (p.observation_model == pto::core::ObservationModelKind::kRendered ? "rendered"
                                                                                   : "ray_cast"),
           std::string("collision_checker = ") +
-              (p.collision_checker == pto::core::CollisionCheckerKind::kExact ? "exact"
-                                                                               : "spheres")};
+              collisionName(p.collision_checker)};
 }
 
 /// Per-run costs at grid time k, +inf for runs without a complete tree by then.
@@ -238,8 +249,9 @@ void declareOptions(CLI::App& app, BenchOptions& o) {
   app.add_option("--observation", o.observation, "ray_cast or rendered (default: the scene's)")
       ->check(CLI::IsMember({"ray_cast", "raycast", "rendered"}));
   app.add_option("--collision", o.collision,
-                 "collision_checker: spheres or exact (default: the scene's, SPHERES)")
-      ->check(CLI::IsMember({"spheres", "exact"}));
+                 "collision_checker: spheres, exact or footprint (planar robots); default: "
+                 "the scene's")
+      ->check(CLI::IsMember({"spheres", "exact", "footprint"}));
   app.add_flag("--start-views", o.start_views, "add the camera views from the start position");
   app.add_flag("--stop-at-first-complete", o.stop_at_first,
                "end each run at its first complete tree (the scaling study)");
@@ -287,6 +299,7 @@ void applyOptions(const BenchOptions& o, pto::core::PlannerOptions& planner) {
   using pto::core::CollisionCheckerKind;
   if (o.collision == "spheres") planner.collision_checker = CollisionCheckerKind::kSpheres;
   if (o.collision == "exact") planner.collision_checker = CollisionCheckerKind::kExact;
+  if (o.collision == "footprint") planner.collision_checker = CollisionCheckerKind::kFootprint;
   if (o.start_views) planner.sampler.start_views = true;
   if (o.stop_at_first) planner.stop_at_first_complete = true;
 }

@@ -28,6 +28,7 @@ add_library(pto_core
   robot/self_collision.cc
   collision/collision_checker.cc
   collision/collision_world.cc
+  collision/footprint_checker.cc
   collision/fcl_geometry.cc
   collision/sphere_checker.cc
   collision/sphere_kernels.cc
@@ -109,6 +110,7 @@ if(PTO_BUILD_TESTS)
       robot/robot_model_test.cc
       robot/self_collision_test.cc
       collision/collision_world_test.cc
+      collision/footprint_checker_test.cc
       collision/sphere_checker_test.cc
       collision/sphere_model_test.cc
       sensing/ray_cast_observation_model_test.cc

@@ -17,6 +17,7 @@ set_target_properties(pto_io_files PROPERTIES EXPORT_NAME io_files)
 add_library(pto_io_wire
   json_message.cc
   scene_proto_file.cc
+  sphere_file.cc
   urdf_file.cc
 )
 add_library(pto::io_wire ALIAS pto_io_wire)

@@ -17,4 +17,9 @@ std::optional<std::string> readWholeFile(const std::filesystem::path& path) {
   return text.str();
 }
 
+std::filesystem::path namedBy(const std::string& file, const std::string& name) {
+  const std::filesystem::path named(name);
+  return named.is_absolute() ? named : std::filesystem::path(file).parent_path() / named;
+}
+
 }  // namespace pto::io

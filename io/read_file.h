@@ -13,4 +13,8 @@ namespace pto::io {
 /// be read to its end.
 [[nodiscard]] std::optional<std::string> readWholeFile(const std::filesystem::path& path);
 
+/// Where a file that the file at `file` names as `name` is: `name` itself when absolute, else
+/// relative to `file`'s directory (how a scene file names its URDF and sphere files).
+[[nodiscard]] std::filesystem::path namedBy(const std::string& file, const std::string& name);
+
 }  // namespace pto::io

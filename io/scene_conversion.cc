@@ -242,6 +242,22 @@ core::Robot fromProto(const pb::Robot& r) {
   robot.arm.urdf = a.urdf();
   robot.arm.camera_link = a.camera_link();
   robot.arm.joint_weights = doubles(a.joint_weights());
+
+  const pb::RobotSpheres& spheres = r.spheres();
+  if (!spheres.file().empty()) {
+    throw InvalidInputError("robot.spheres.file",
+                            "names the file '" + spheres.file() +
+                                "', which only a scene-file loader (pto CLI, pto-plan) reads; "
+                                "send the spheres themselves in robot.spheres.links");
+  }
+  for (const pb::LinkSpheres& l : spheres.links()) {
+    core::LinkSpheres link;
+    link.link = l.link();
+    for (const pb::CollisionSphere& c : l.spheres()) {
+      link.spheres.push_back({fromProto(c.centre()), c.radius()});
+    }
+    robot.spheres.push_back(std::move(link));
+  }
   return robot;
 }
 
@@ -279,6 +295,16 @@ void toProto(const core::Robot& robot, pb::Robot* out) {
   a->set_urdf(robot.arm.urdf);
   a->set_camera_link(robot.arm.camera_link);
   setDoubles(robot.arm.joint_weights, a->mutable_joint_weights());
+
+  for (const core::LinkSpheres& link : robot.spheres) {
+    pb::LinkSpheres* l = out->mutable_spheres()->add_links();
+    l->set_link(link.link);
+    for (const core::Sphere& sphere : link.spheres) {
+      pb::CollisionSphere* c = l->add_spheres();
+      toProto(sphere.centre, c->mutable_centre());
+      c->set_radius(sphere.radius);
+    }
+  }
 }
 
 // ----- Objects and hypotheses -------------------------------------------------------------------
@@ -496,6 +522,8 @@ core::CollisionCheckerKind fromProto(pb::PlannerOptions::CollisionChecker checke
       return core::CollisionCheckerKind::kSpheres;
     case pb::PlannerOptions::EXACT:
       return core::CollisionCheckerKind::kExact;
+    case pb::PlannerOptions::FOOTPRINT:
+      return core::CollisionCheckerKind::kFootprint;
     default:
       unknownEnum(field, checker);
   }
@@ -507,6 +535,8 @@ pb::PlannerOptions::CollisionChecker toProto(core::CollisionCheckerKind checker)
       return pb::PlannerOptions::SPHERES;
     case core::CollisionCheckerKind::kExact:
       return pb::PlannerOptions::EXACT;
+    case core::CollisionCheckerKind::kFootprint:
+      return pb::PlannerOptions::FOOTPRINT;
   }
   return pb::PlannerOptions::COLLISION_CHECKER_UNSPECIFIED;
 }

@@ -223,6 +223,15 @@ void expectEq(const core::Scene& a, const core::Scene& b) {
   }
   EXPECT_EQ(a.robot.arm.urdf, b.robot.arm.urdf);
   EXPECT_EQ(a.robot.arm.camera_link, b.robot.arm.camera_link);
+  ASSERT_EQ(a.robot.spheres.size(), b.robot.spheres.size());
+  for (std::size_t l = 0; l < a.robot.spheres.size(); ++l) {
+    EXPECT_EQ(a.robot.spheres[l].link, b.robot.spheres[l].link);
+    ASSERT_EQ(a.robot.spheres[l].spheres.size(), b.robot.spheres[l].spheres.size());
+    for (std::size_t k = 0; k < a.robot.spheres[l].spheres.size(); ++k) {
+      EXPECT_EQ(a.robot.spheres[l].spheres[k].centre, b.robot.spheres[l].spheres[k].centre);
+      EXPECT_EQ(a.robot.spheres[l].spheres[k].radius, b.robot.spheres[l].spheres[k].radius);
+    }
+  }
   EXPECT_EQ(a.robot.arm.joint_weights, b.robot.arm.joint_weights);
 
   ASSERT_EQ(a.obstacles.size(), b.obstacles.size());
@@ -337,6 +346,11 @@ TEST(SceneConversion, RoundTripKeepsDiskFootprintAndEveryEnumValue) {
   scene.planner.connection = core::ConnectionRule::kRadius;
   scene.planner.observation_model = core::ObservationModelKind::kRayCast;
   expectEq(scene, sceneFromProto(sceneToProto(scene)));
+  for (auto checker : {core::CollisionCheckerKind::kSpheres, core::CollisionCheckerKind::kExact,
+                       core::CollisionCheckerKind::kFootprint}) {
+    scene.planner.collision_checker = checker;
+    expectEq(scene, sceneFromProto(sceneToProto(scene)));
+  }
 }
 
 // Several sensors (a camera and a range sensor, every field off its default) both ways; the
@@ -418,6 +432,28 @@ TEST(SceneConversion, RoundTripKeepsMobileManipulatorAndItsArm) {
   pto::v1::Scene parsed;
   ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(sceneToJson(scene), &parsed).ok());
   expectEq(scene, sceneFromProto(parsed));
+}
+
+TEST(SceneConversion, RoundTripKeepsOwnSpheres) {
+  core::Scene scene = fullScene();
+  scene.robot.kind = core::RobotKind::kMobileManipulator;
+  scene.robot.spheres = {{"base", {{Eigen::Vector3d(0.1, -0.2, 0.3), 0.25},
+                                   {Eigen::Vector3d(1e-7, 0.0, -4.5), 1.0 / 3.0}}},
+                         {"upper", {}}};
+  const pto::v1::Scene proto = sceneToProto(scene);
+  ASSERT_EQ(proto.robot().spheres().links_size(), 2);
+  EXPECT_EQ(proto.robot().spheres().links(0).spheres(1).radius(), 1.0 / 3.0);
+  EXPECT_TRUE(proto.robot().spheres().file().empty());
+  expectEq(scene, sceneFromProto(proto));
+  pto::v1::Scene parsed;  // through the JSON mapping too
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(sceneToJson(scene), &parsed).ok());
+  expectEq(scene, sceneFromProto(parsed));
+}
+
+TEST(SceneConversion, RejectsSphereFileLeftUnresolved) {
+  pto::v1::Scene proto = sceneToProto(fullScene());
+  proto.mutable_robot()->mutable_spheres()->set_file("robots/panda_spheres.json");
+  EXPECT_EQ(failedField([&] { (void)sceneFromProto(proto); }), "robot.spheres.file");
 }
 
 TEST(SceneConversion, MobileManipulatorKindMapsFromTheWire) {

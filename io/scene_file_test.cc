@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "pto/core/base/errors.h"
+#include "pto/core/base/limits.h"
 #include "pto/io/scene_proto_file.h"
 
 namespace pto::io {
@@ -289,6 +290,70 @@ TEST(SceneFile, RejectsMissingUrdfFileNamingTheFieldAndThePath) {
                   &message),
               "robot.arm.urdf_file");
     EXPECT_NE(message.find("robots/none.urdf"), std::string::npos) << message;
+  }
+}
+
+// armSceneJson naming the sphere file `spheres_file` too.
+std::string armSceneWithSpheresJson(const std::string& urdf_file, const std::string& spheres_file) {
+  std::string json = armSceneJson(urdf_file);
+  const std::string arm = "\"arm\": {";
+  json.insert(json.find(arm), "\"spheres\": {\"file\": \"" + spheres_file + "\"},\n    ");
+  return json;
+}
+
+TEST(SceneFile, ReadsSphereFileRelativeToTheSceneFile) {
+  const TempDir dir;
+  dir.write("robots/two.urdf", kTwoJointUrdf);
+  dir.write("robots/two_spheres.json", R"({"collision_spheres": {
+      "upper": [{"center": [0, 0, 0.01], "radius": 0.06}],
+      "base_link": [{"center": [0.1, 0, 0.15], "radius": 0.3},
+                    {"center": [-0.1, 0, 0.15], "radius": 0.3}]}})");
+  const std::string scene_path = dir.write(
+      "scenes/arm.json", armSceneWithSpheresJson("../robots/two.urdf", "../robots/two_spheres.json"));
+  const pto::v1::Scene proto = loadSceneProtoFile(scene_path);
+  EXPECT_TRUE(proto.robot().spheres().file().empty());
+  const core::Scene scene = loadSceneFile(scene_path);  // converted and validated
+  ASSERT_EQ(scene.robot.spheres.size(), 2U);
+  EXPECT_EQ(scene.robot.spheres[0].link, "base_link");  // links in name order
+  ASSERT_EQ(scene.robot.spheres[0].spheres.size(), 2U);
+  EXPECT_EQ(scene.robot.spheres[0].spheres[1].centre, Eigen::Vector3d(-0.1, 0, 0.15));
+  EXPECT_EQ(scene.robot.spheres[0].spheres[1].radius, 0.3);
+  EXPECT_EQ(scene.robot.spheres[1].link, "upper");
+  EXPECT_EQ(scene.robot.spheres[1].spheres[0].centre, Eigen::Vector3d(0, 0, 0.01));
+}
+
+TEST(SceneFile, RejectsBadSphereFilesNamingTheFieldAndWhereInTheFile) {
+  const TempDir dir;
+  dir.write("two.urdf", kTwoJointUrdf);
+  std::string many = R"({"collision_spheres": {"upper": [)";
+  for (std::size_t i = 0; i <= core::limits::kMaxRobotSpheres; ++i) {
+    many += std::string(i == 0 ? "" : ",") + R"({"center": [0, 0, 0], "radius": 0.05})";
+  }
+  many += "]}}";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"", "cannot read"},  // no file
+      {"{not json", "not a valid sphere file"},
+      {R"({"spheres": {}})", "spheres: unknown key"},
+      {R"({"collision_spheres": []})", "collision_spheres: required"},
+      {R"({"collision_spheres": {"upper": {"center": [0, 0, 0]}}})", "collision_spheres.upper:"},
+      {R"({"collision_spheres": {"upper": [{"center": [0, 0], "radius": 1}]}})",
+       "collision_spheres.upper[0].center"},
+      {R"({"collision_spheres": {"upper": [{"center": [0, 0, 0], "radius": "1"}]}})",
+       "collision_spheres.upper[0].radius"},
+      {R"({"collision_spheres": {"upper": [{"center": [0, 0, 0], "radius": 1, "r": 2}]}})",
+       "collision_spheres.upper[0].r: unknown key"},
+      {many, "(limit max_robot_spheres)"},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const std::string name = "spheres" + std::to_string(i) + ".json";
+    if (!cases[i].first.empty()) dir.write(name, cases[i].first);
+    const std::string scene_path =
+        dir.write("arm" + std::to_string(i) + ".json", armSceneWithSpheresJson("two.urdf", name));
+    std::string message;
+    EXPECT_EQ(failedField([&] { (void)loadSceneProtoFile(scene_path); }, &message),
+              "robot.spheres.file")
+        << i;
+    EXPECT_NE(message.find(cases[i].second), std::string::npos) << i << ": " << message;
   }
 }
 

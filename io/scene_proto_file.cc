@@ -7,6 +7,7 @@
 #include "pto/core/base/errors.h"
 #include "pto/io/json_message.h"
 #include "pto/io/read_file.h"
+#include "pto/io/sphere_file.h"
 #include "pto/io/urdf_file.h"
 
 namespace pto::io {
@@ -26,6 +27,7 @@ pto::v1::Scene loadSceneProtoFile(const std::string& path) {
   if (!text) throw core::InvalidInputError("path", "cannot read scene file '" + path + "'");
   pto::v1::Scene scene = parseSceneProtoJson(*text, path);
   inlineUrdfFile(path, &scene);
+  inlineSphereFile(path, &scene);
   return scene;
 }
 

@@ -12,9 +12,7 @@ namespace pto::io {
 void inlineUrdfFile(const std::string& scene_path, pto::v1::Scene* scene) {
   if (!scene->has_robot() || scene->robot().arm().urdf_file().empty()) return;
   pto::v1::Arm* arm = scene->mutable_robot()->mutable_arm();
-  const std::filesystem::path named(arm->urdf_file());
-  const std::filesystem::path file =
-      named.is_absolute() ? named : std::filesystem::path(scene_path).parent_path() / named;
+  const std::filesystem::path file = namedBy(scene_path, arm->urdf_file());
   std::optional<std::string> urdf = readWholeFile(file);
   if (!urdf) {
     throw core::InvalidInputError("robot.arm.urdf_file",

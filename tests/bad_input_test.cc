@@ -201,6 +201,39 @@ TEST(BadInput, Sensors) {
   EXPECT_EQ(wireRejection(scene), "robot.sensors[1].name: must be at most 128 bytes, got 200");
 }
 
+TEST(BadInput, RobotSpheres) {
+  v1::Scene scene = io::loadSceneProtoFile(PTO_SOURCE_DIR "/scenes/warehouse.json");
+  v1::RobotSpheres* spheres = scene.mutable_robot()->mutable_spheres();
+  spheres->set_file("robots/panda_spheres.json");
+  EXPECT_EQ(wireRejection(scene),
+            "robot.spheres.file: names the file 'robots/panda_spheres.json', which only a "
+            "scene-file loader (pto CLI, pto-plan) reads; send the spheres themselves in "
+            "robot.spheres.links");
+  spheres->clear_file();
+  v1::LinkSpheres* link = spheres->add_links();
+  link->set_link("panda_link9");
+  EXPECT_EQ(wireRejection(scene).substr(0, 69),
+            "robot.spheres.links[0].link: robot.arm.urdf has no link 'panda_link9'");
+  link->set_link("panda_link1");
+  v1::CollisionSphere* ball = link->add_spheres();
+  ball->mutable_centre()->set_z(-0.11);
+  ball->set_radius(-0.1);
+  EXPECT_EQ(wireRejection(scene),
+            "robot.spheres.links[0].spheres[0].radius: must be > 0, got -0.1");
+  ball->set_radius(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(jsonRejection(toJson(scene)),
+            "robot.spheres.links[0].spheres[0].radius: must be a finite number, got nan");
+  ball->set_radius(0.1);
+  ball->mutable_centre()->set_x(1.0);
+  EXPECT_EQ(wireRejection(scene),
+            "robot.spheres.links[0].spheres[0].centre: lies outside every collision primitive of "
+            "link 'panda_link1' (a sphere's centre must lie inside one)");
+  ball->mutable_centre()->set_x(0.0);
+  for (int i = 0; i < 100000; ++i) *link->add_spheres() = *ball;
+  EXPECT_EQ(wireRejection(scene),
+            "robot.spheres: at most 4096 spheres (limit max_robot_spheres), got 100001");
+}
+
 TEST(BadInput, HugeArrays) {
   // 2 * 10^4 obstacles as text (3 MB; 10^5 take 3 s, nearly all in protobuf's JSON parser, too
   // slow for sanitizer builds), 10^5 on the wire.

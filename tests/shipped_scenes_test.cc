@@ -292,11 +292,11 @@ core::Scene deterministic(const std::string& file, std::uint64_t iterations) {
   return scene;
 }
 
-// Glass blocks motion: a pose on a glass front is in collision with both checkers, and a pose
+// Glass blocks motion: a pose on a glass front is in collision with every checker, and a pose
 // in the corridor in front of it is free.
 TEST(ShippedScene, GlassOfficeGlassBlocksTheRobot) {
-  for (const auto checker :
-       {core::CollisionCheckerKind::kSpheres, core::CollisionCheckerKind::kExact}) {
+  for (const auto checker : {core::CollisionCheckerKind::kSpheres, core::CollisionCheckerKind::kExact,
+                             core::CollisionCheckerKind::kFootprint}) {
     core::Scene scene = deterministic("glass_office.json", 1);
     scene.planner.collision_checker = checker;
     const auto problem = core::Problem::create(scene);

@@ -3,7 +3,8 @@
 // in at least 95% of the configurations; the share of FCL-free configurations it rejects is
 // printed. The suite runs 2000 configurations and 100 motions per scene; PTO_AGREEMENT_SCALE=50
 // runs the full counts: 10^5 configurations and 5000 motions per scene (10^4 motions
-// over the two arm scenes).
+// over the two arm scenes). The footprint checker (FOOTPRINT) runs the same on the planar
+// scenes, and the Panda's shipped sphere file on warehouse.
 
 #include <cstdio>
 #include <cstdlib>
@@ -11,10 +12,14 @@
 
 #include <gtest/gtest.h>
 
+#include "pto/core/collision/footprint_checker.h"
 #include "pto/core/collision/sphere_checker.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/testing/checker_agreement.h"
+#include "pto/io/scene_conversion.h"
 #include "pto/io/scene_file.h"
+#include "pto/io/scene_proto_file.h"
+#include "pto/io/sphere_file.h"
 
 namespace pto {
 namespace {
@@ -37,6 +42,60 @@ TEST_P(SphereAgreement, IsConservativeAndTightAgainstFcl) {
   EXPECT_EQ(a.violations, 0);
   EXPECT_EQ(a.motion_violations, 0);
   EXPECT_GE(a.equalShare(), 0.95);
+}
+
+// The footprint checker (FOOTPRINT) on the shipped planar scenes, the same counts.
+class FootprintAgreement : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(FootprintAgreement, IsConservativeAndTightAgainstFcl) {
+  const auto problem = core::Problem::create(
+      io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + GetParam() + ".json"));
+  core::FootprintChecker footprint(problem->scene(), problem->hypotheses());
+  const auto a = core::testing::compareWithExact(*problem, footprint, 2000 * scale(),
+                                                 100 * scale(), 1.0, 0.002, 13);
+  std::printf("%s (footprint): %s\n", GetParam(), a.summary().c_str());
+  EXPECT_EQ(a.violations, 0);
+  EXPECT_EQ(a.motion_violations, 0);
+  EXPECT_GE(a.equalShare(), 0.95);
+  EXPECT_LE(a.tightness(), 0.05);
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, FootprintAgreement,
+                         ::testing::Values("doors", "parking", "corridor", "door_chain_10",
+                                           "doors_narrow_camera"));
+
+/// Warehouse with the Panda's shipped sphere file (scenes/robots/panda_spheres.json) instead of
+/// the generated cover, its radii scaled by `scale_radii`.
+std::shared_ptr<const core::Problem> warehouseWithSphereFile(double scale_radii) {
+  const std::string path = std::string(PTO_SOURCE_DIR) + "/scenes/warehouse.json";
+  v1::Scene proto = io::loadSceneProtoFile(path);
+  proto.mutable_robot()->mutable_spheres()->set_file("robots/panda_spheres.json");
+  io::inlineSphereFile(path, &proto);
+  core::Scene scene = io::sceneFromProto(proto);
+  for (auto& link : scene.robot.spheres) {
+    for (auto& s : link.spheres) s.radius *= scale_radii;
+  }
+  return core::Problem::create(scene);
+}
+
+TEST(SphereFile, ThePandasShippedFileIsConservativeAgainstFcl) {
+  const auto problem = warehouseWithSphereFile(1.0);
+  ASSERT_FALSE(problem->scene().robot.spheres.empty());
+  core::SphereChecker spheres(problem->scene(), problem->hypotheses(), problem->chain());
+  const auto a = core::testing::compareWithExact(*problem, spheres, 2000 * scale(), 100 * scale(),
+                                                 0.2, 0.005, 13);
+  std::printf("warehouse, panda_spheres.json: %s\n", a.summary().c_str());
+  EXPECT_EQ(a.violations, 0);
+  EXPECT_EQ(a.motion_violations, 0);
+}
+
+TEST(SphereFile, TheAgreementHarnessCatchesAFileThatDoesNotCoverThePrimitives) {
+  // The same file with every radius at 60%: the primitives stick out of the spheres.
+  const auto problem = warehouseWithSphereFile(0.6);
+  core::SphereChecker spheres(problem->scene(), problem->hypotheses(), problem->chain());
+  const auto a = core::testing::compareWithExact(*problem, spheres, 2000, 0, 0.2, 0.005, 13);
+  std::printf("warehouse, panda_spheres.json at 60%% radii: %s\n", a.summary().c_str());
+  EXPECT_GT(a.violations, 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, SphereAgreement,

@@ -37,6 +37,11 @@ inline constexpr std::size_t kMaxSensors = 8;             ///< max_sensors: Robo
 /// max_sensor_range: a range sensor's max_range, metres (a sanity bound on user input).
 inline constexpr double kMaxSensorRange = 1.0e4;
 
+// A robot's own collision spheres (Robot::spheres).
+inline constexpr std::size_t kMaxRobotSpheres = 4096;     ///< max_robot_spheres: in all links
+/// max_sphere_extent: |each centre coordinate| and each radius, metres.
+inline constexpr double kMaxSphereExtent = 10.0;
+
 /// How an error names the limit it hit: "(limit max_solids)".
 inline std::string named(const char* limit) { return std::string("(limit ") + limit + ")"; }
 

@@ -71,6 +71,27 @@ class CollisionChecker {
   [[nodiscard]] virtual const Stats& stats() const = 0;
 };
 
+/// The start of a motion check, one rule for the checkers that use it: whether the static world
+/// must be checked, and into `active` the state solids k < `count` whose hypotheses
+/// (`hypotheses(k)`) meet `mask` and that the end states' clearances (`from`, `to`; null: not
+/// known) do not prove out of reach. A state at fraction t of a motion is within t * sweep of
+/// `from` and (1 - t) * sweep of `to`, so a geometry whose two end clearances add up to more than
+/// `reach` (the sweep, plus twice what the checker keeps from geometry, plus the clearances'
+/// rounding) keeps more than that from every state of the motion.
+template <class Hypotheses>
+bool motionReach(const CollisionClearance* from, const CollisionClearance* to, double reach,
+                 const HypothesisSet& mask, int count, const Hypotheses& hypotheses,
+                 std::vector<int>& active) {
+  const bool have = from != nullptr && to != nullptr;
+  active.clear();
+  for (int k = 0; k < count; ++k) {
+    if (!hypotheses(k).intersects(mask)) continue;
+    if (have && static_cast<double>(from->solids[k]) + to->solids[k] > reach) continue;
+    active.push_back(k);
+  }
+  return !have || static_cast<double>(from->static_distance) + to->static_distance <= reach;
+}
+
 /// The checker the scene's planner options select (PlannerOptions::collision_checker).
 /// `chain`: the arm of a kMobileManipulator (required for that kind).
 [[nodiscard]] std::unique_ptr<CollisionChecker> makeCollisionChecker(

@@ -359,18 +359,9 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
   // less FCL's error. (The clearances are floats: keep a little more.)
   const double reach =
       sweep * (1.0 + 1e-6) + 2.0 * (m.margin + kStepAllowance) + kFloatSlack;
-  const bool have_clearance = from != nullptr && to != nullptr;
-  const bool check_static =
-      !have_clearance || static_cast<double>(from->static_distance) + to->static_distance <= reach;
-  m.active.clear();
-  for (int i = 0; i < static_cast<int>(m.state_solids.size()); ++i) {
-    if (!m.state_solids[i].hypotheses.intersects(mask)) continue;
-    if (have_clearance &&
-        static_cast<double>(from->solids[i]) + to->solids[i] > reach) {
-      continue;
-    }
-    m.active.push_back(i);
-  }
+  const bool check_static = motionReach(
+      from, to, reach, mask, static_cast<int>(m.state_solids.size()),
+      [&m](int k) -> const HypothesisSet& { return m.state_solids[k].hypotheses; }, m.active);
   if (!check_static && m.active.empty()) {
     ++stats_.motions_skipped;
     return mask;

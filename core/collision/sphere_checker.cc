@@ -50,16 +50,26 @@ double reachOf(const SphereModel& m) {
   return reach;
 }
 
+/// The largest sphere radius: every centre lies inside a primitive (generated covers by
+/// construction, a robot's own spheres by validation), so no sphere reaches farther than this
+/// beyond the primitives.
+double largestRadius(const SphereModel& m) {
+  double r = SphereModel::kDefaultTolerance;
+  for (const auto& s : m.spheres()) r = std::max(r, s.radius);
+  return r;
+}
+
 }  // namespace
 
 SphereChecker::SphereChecker(const Scene& scene, const HypothesisSpace& hypotheses,
                              std::shared_ptr<const KinematicChain> chain, const SphereModel* model)
     : model_(model != nullptr ? *model
-             : chain != nullptr ? SphereModel::fromChain(*chain)
-                                : SphereModel::fromFootprint(scene.robot.footprint)),
+             : chain != nullptr
+                 ? SphereModel::fromChain(*chain, SphereModel::kDefaultTolerance,
+                                          scene.robot.spheres)
+                 : SphereModel::fromFootprint(scene.robot.footprint)),
       world_(scene, hypotheses,
-             chain != nullptr ? chain->maxRadius() + SphereModel::kDefaultTolerance
-                              : reachOf(model_)),
+             chain != nullptr ? chain->maxRadius() + largestRadius(model_) : reachOf(model_)),
       hypothesis_count_(hypotheses.size()) {
   if (scene.robot.kind == RobotKind::kMobileManipulator) {
     PTO_DEMAND(chain != nullptr);

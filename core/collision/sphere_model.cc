@@ -130,9 +130,17 @@ std::vector<Sphere> SphereModel::cover(const Shape& shape, const Eigen::Isometry
   return local;
 }
 
-SphereModel SphereModel::fromChain(const KinematicChain& chain, double tolerance) {
+SphereModel SphereModel::fromChain(const KinematicChain& chain, double tolerance,
+                                   const std::vector<LinkSpheres>& own) {
   SphereModel m;
   for (int l = 0; l < chain.linkCount(); ++l) {
+    const auto given = std::find_if(own.begin(), own.end(), [&](const LinkSpheres& o) {
+      return o.link == chain.linkName(l);
+    });
+    if (given != own.end()) {
+      m.addLink(given->spheres);
+      continue;
+    }
     std::vector<Sphere> spheres;
     for (const auto& cs : chain.collisionShapes(l)) {
       const auto part = cover(cs.shape, cs.origin, tolerance);

@@ -14,12 +14,6 @@
 
 namespace pto::core {
 
-/// A ball: centre (metres, in the frame of whatever holds it) and radius (metres).
-struct Sphere {
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  double radius = 0.0;
-};
-
 /// A robot body as spheres per link, in each link's frame, with a two-level hierarchy of coarse
 /// bounding spheres checked first: one sphere per link holding all of that link's spheres, and
 /// one per block of at most kBlock spheres (the unit the SIMD kernels test at once).
@@ -56,9 +50,11 @@ class SphereModel {
                                                  const Eigen::Isometry3d& origin,
                                                  double tolerance);
 
-  /// Every link of `chain`, from its collision primitives.
+  /// Every link of `chain`, from its collision primitives, except the links that `own` lists
+  /// (Robot::spheres: the robot's own spheres, names already validated), which take those.
   [[nodiscard]] static SphereModel fromChain(const KinematicChain& chain,
-                                             double tolerance = kDefaultTolerance);
+                                             double tolerance = kDefaultTolerance,
+                                             const std::vector<LinkSpheres>& own = {});
   /// A planar robot's footprint prism (z from 0 to height) as one link in the robot frame
   /// (planarPose(x, y, yaw)).
   [[nodiscard]] static SphereModel fromFootprint(const Footprint& footprint,

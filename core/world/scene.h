@@ -28,6 +28,18 @@ struct Pose {
   [[nodiscard]] Eigen::Isometry3d isometry() const;
 };
 
+/// A ball: centre (metres, in the frame of whatever holds it) and radius (metres).
+struct Sphere {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double radius = 0.0;
+};
+
+/// A robot's own spheres for one link (Robot::spheres), in the link's frame.
+struct LinkSpheres {
+  std::string link;  ///< the URDF link's name
+  std::vector<Sphere> spheres;
+};
+
 /// A robot base's frame: at (x, y) on the floor (z = 0), turned by yaw about the vertical.
 [[nodiscard]] Eigen::Isometry3d planarPose(double x, double y, double yaw);
 
@@ -138,6 +150,9 @@ struct Robot {
   Camera camera;
   /// The robot's sensors; empty: the one camera `camera` (see robotSensors).
   std::vector<Sensor> sensors;
+  /// kMobileManipulator only: the arm's own collision spheres (SphereChecker), per link; a link
+  /// not listed keeps the cover generated from its primitives. Empty: all generated.
+  std::vector<LinkSpheres> spheres;
 };
 
 /// The robot's sensors as the observation models and samplers use them: `robot.sensors`, or when
@@ -240,6 +255,7 @@ enum class ObservationModelKind {
 enum class CollisionCheckerKind {
   kSpheres,  ///< conservative sphere models of the robot, SIMD distances (SphereChecker)
   kExact,    ///< FCL on the exact primitives (CollisionWorld)
+  kFootprint,  ///< planar robots: the footprint prism's exact distances (FootprintChecker)
 };
 
 struct PlannerOptions {

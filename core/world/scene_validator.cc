@@ -159,6 +159,30 @@ std::string someLinkNames(const KinematicChain& chain, int count) {
   return out;
 }
 
+/// Whether `p` (in a link's frame) lies inside one of the link's collision shapes (within 1e-9 m).
+bool insideAPrimitive(const std::vector<KinematicChain::CollisionShape>& shapes,
+                      const Eigen::Vector3d& p) {
+  constexpr double kSlack = 1e-9;
+  for (const auto& cs : shapes) {
+    const Eigen::Vector3d q = cs.origin.inverse() * p;
+    switch (cs.shape.type) {
+      case ShapeType::kBox:
+        if ((q.cwiseAbs() - 0.5 * cs.shape.size).maxCoeff() <= kSlack) return true;
+        break;
+      case ShapeType::kCylinder:
+        if (q.head<2>().norm() <= cs.shape.radius + kSlack &&
+            std::fabs(q.z()) <= 0.5 * cs.shape.length + kSlack) {
+          return true;
+        }
+        break;
+      case ShapeType::kSphere:
+        if (q.norm() <= cs.shape.radius + kSlack) return true;
+        break;
+    }
+  }
+  return false;
+}
+
 // ----- The scene --------------------------------------------------------------------------------
 
 class SceneChecker {
@@ -219,7 +243,63 @@ class SceneChecker {
 
     checkCamera(robot.camera, "robot.camera");
     checkSensors();
+    checkSphereCount();
     if (robot.kind == RobotKind::kMobileManipulator) checkArm();
+  }
+
+  // Robot::spheres: only on an arm, at most kMaxRobotSpheres (before anything reads them).
+  void checkSphereCount() const {
+    const Robot& robot = scene_.robot;
+    if (robot.spheres.empty()) return;
+    if (robot.kind != RobotKind::kMobileManipulator) {
+      fail("robot.spheres", "are only for kind MOBILE_MANIPULATOR (a planar robot's body is its "
+                            "footprint)");
+    }
+    std::size_t count = 0;
+    for (const LinkSpheres& l : robot.spheres) count += l.spheres.size();
+    if (count > limits::kMaxRobotSpheres) {
+      fail("robot.spheres",
+           overCap(limits::kMaxRobotSpheres, "spheres", "max_robot_spheres", count));
+    }
+  }
+
+  // Each of the robot's own sphere lists names a link of the chain once; every sphere is
+  // finite, within max_sphere_extent, and centred inside one of its link's primitives (so the
+  // chain's motion bounds, which bound the primitives' points, bound the centres).
+  void checkSphereLinks() const {
+    std::set<std::string> seen;
+    const double extent = limits::kMaxSphereExtent;
+    for (std::size_t i = 0; i < scene_.robot.spheres.size(); ++i) {
+      const LinkSpheres& l = scene_.robot.spheres[i];
+      const std::string path = fieldItem("robot.spheres.links", i);
+      const int link = chain_->linkIndex(l.link);
+      if (link < 0) {
+        fail(path + ".link", "robot.arm.urdf has no link " + quoted(l.link) + " (its links: " +
+                                 someLinkNames(*chain_, 12) + ")");
+      }
+      if (!seen.insert(l.link).second) fail(path + ".link", "duplicate link " + quoted(l.link));
+      for (std::size_t k = 0; k < l.spheres.size(); ++k) {
+        const Sphere& sphere = l.spheres[k];
+        const std::string spath = fieldItem(path + ".spheres", k);
+        const std::string of = " (link " + quoted(l.link) + ")";
+        const std::string centre = fieldMember(spath, "centre");
+        checkVector3(sphere.centre, centre);
+        if (!(sphere.centre.cwiseAbs().maxCoeff() <= extent)) {
+          fail(centre, "coordinates must be within +-" + num(extent) + " m " +
+                           limits::named("max_sphere_extent") + of);
+        }
+        requirePositive(sphere.radius, fieldMember(spath, "radius"));
+        if (!(sphere.radius <= extent)) {
+          fail(fieldMember(spath, "radius"), "must be <= " + num(extent) + " m " +
+                                                 limits::named("max_sphere_extent") + ", got " +
+                                                 num(sphere.radius) + of);
+        }
+        if (!insideAPrimitive(chain_->collisionShapes(link), sphere.centre)) {
+          fail(centre, "lies outside every collision primitive of link " + quoted(l.link) +
+                           " (a sphere's centre must lie inside one)");
+        }
+      }
+    }
   }
 
   // Names unique and present, each sensor valid, links only on (and of) a mobile manipulator.
@@ -288,6 +368,7 @@ class SceneChecker {
     }
 
     checkSensorLinks();
+    checkSphereLinks();
 
     const std::string wpath = "robot.arm.joint_weights";
     if (!arm.joint_weights.empty()) {
@@ -325,6 +406,9 @@ class SceneChecker {
     name(scene_.id, "id");
     length(scene_.description, "description", limits::kMaxDescriptionLength);
     name(scene_.robot.arm.camera_link, "robot.arm.camera_link");
+    for (std::size_t k = 0; k < scene_.robot.spheres.size(); ++k) {
+      name(scene_.robot.spheres[k].link, fieldItem("robot.spheres.links", k) + ".link");
+    }
     for (std::size_t k = 0; k < scene_.robot.sensors.size(); ++k) {
       name(scene_.robot.sensors[k].name, fieldItem("robot.sensors", k) + ".name");
       name(scene_.robot.sensors[k].link, fieldItem("robot.sensors", k) + ".link");
@@ -708,6 +792,12 @@ class SceneChecker {
     requireNonNegative(o.max_connection_radius, "planner.max_connection_radius");
     requirePositive(o.collision_resolution, "planner.collision_resolution");
     requireNonNegative(o.safety_margin, "planner.safety_margin");
+    if (o.collision_checker == CollisionCheckerKind::kFootprint &&
+        scene_.robot.kind == RobotKind::kMobileManipulator) {
+      fail("planner.collision_checker",
+           "FOOTPRINT checks a planar robot's footprint; a MOBILE_MANIPULATOR's body is its "
+           "arm's links (use SPHERES or EXACT)");
+    }
     if (scene_.robot.kind != RobotKind::kMobileManipulator) {
       // Motion checks may step this far unchecked near obstacles: never more than the robot is
       // wide, so the robot cannot jump over an obstacle. (A mobile manipulator's body is its

@@ -979,6 +979,87 @@ TEST(SceneValidator, RejectsUnknownCameraLink) {
   EXPECT_TRUE(failsAt(scene, "robot.arm.camera_link"));
 }
 
+// ----- A robot's own spheres (robot.spheres) ----------------------------------------------------
+
+// armScene with its own spheres on base_link (inside its box) and turret (its sphere's centre).
+Scene armSceneWithSpheres() {
+  Scene scene = armScene();
+  scene.robot.spheres = {{"base_link", {{Eigen::Vector3d(0.1, 0.0, 0.15), 0.3},
+                                        {Eigen::Vector3d(-0.1, 0.0, 0.15), 0.3}}},
+                         {"turret", {{Eigen::Vector3d::Zero(), 0.06}}}};
+  return scene;
+}
+
+TEST(SceneValidator, AcceptsOwnSpheres) { EXPECT_NO_THROW(validateScene(armSceneWithSpheres())); }
+
+TEST(SceneValidator, AcceptsALinkWithAnEmptySphereList) {
+  Scene scene = armSceneWithSpheres();
+  scene.robot.spheres[1].spheres.clear();
+  EXPECT_NO_THROW(validateScene(scene));
+}
+
+TEST(SceneValidator, RejectsSpheresOnAnUnknownLink) {
+  Scene scene = armSceneWithSpheres();
+  scene.robot.spheres[1].link = "elbow";
+  EXPECT_TRUE(failsAt(scene, "robot.spheres.links[1].link"));
+}
+
+TEST(SceneValidator, RejectsALinkListedTwice) {
+  Scene scene = armSceneWithSpheres();
+  scene.robot.spheres[1].link = "base_link";
+  EXPECT_TRUE(failsAt(scene, "robot.spheres.links[1].link"));
+}
+
+TEST(SceneValidator, RejectsANegativeZeroOrHugeSphereRadius) {
+  for (const double r : {-0.1, 0.0, 11.0, std::nan("")}) {
+    Scene scene = armSceneWithSpheres();
+    scene.robot.spheres[0].spheres[1].radius = r;
+    EXPECT_TRUE(failsAt(scene, "robot.spheres.links[0].spheres[1].radius")) << r;
+  }
+}
+
+TEST(SceneValidator, RejectsANonFiniteOrFarSphereCentre) {
+  for (const double x : {std::nan(""), HUGE_VAL, 20.0}) {
+    Scene scene = armSceneWithSpheres();
+    scene.robot.spheres[0].spheres[0].centre.x() = x;
+    const std::string field = std::isfinite(x) ? "robot.spheres.links[0].spheres[0].centre"
+                                               : "robot.spheres.links[0].spheres[0].centre.x";
+    EXPECT_TRUE(failsAt(scene, field)) << x;
+  }
+}
+
+TEST(SceneValidator, RejectsASphereCentredOutsideItsLinksPrimitives) {
+  Scene scene = armSceneWithSpheres();
+  scene.robot.spheres[0].spheres[0].centre = Eigen::Vector3d(0.25, 0.0, 0.15);  // box: |x| <= 0.2
+  EXPECT_TRUE(failsAt(scene, "robot.spheres.links[0].spheres[0].centre"));
+  scene = armSceneWithSpheres();
+  scene.robot.spheres.push_back({"camera_link", {{Eigen::Vector3d::Zero(), 0.01}}});  // no shapes
+  EXPECT_TRUE(failsAt(scene, "robot.spheres.links[2].spheres[0].centre"));
+}
+
+TEST(SceneValidator, RejectsMoreSpheresThanTheLimit) {
+  Scene scene = armSceneWithSpheres();
+  scene.robot.spheres[0].spheres.resize(limits::kMaxRobotSpheres, scene.robot.spheres[0].spheres[0]);
+  EXPECT_TRUE(failsAt(scene, "robot.spheres"));  // 4096 + the turret's one
+  scene.robot.spheres[1].spheres.clear();
+  EXPECT_NO_THROW(validateScene(scene));  // exactly the limit
+}
+
+TEST(SceneValidator, RejectsSpheresOnAPlanarRobot) {
+  Scene scene = validScene();
+  scene.robot.spheres = armSceneWithSpheres().robot.spheres;
+  EXPECT_TRUE(failsAt(scene, "robot.spheres"));
+}
+
+TEST(SceneValidator, RejectsTheFootprintCheckerOnAnArm) {
+  Scene scene = armScene();
+  scene.planner.collision_checker = CollisionCheckerKind::kFootprint;
+  EXPECT_TRUE(failsAt(scene, "planner.collision_checker"));
+  scene = validScene();
+  scene.planner.collision_checker = CollisionCheckerKind::kFootprint;
+  EXPECT_NO_THROW(validateScene(scene));
+}
+
 TEST(SceneValidator, AcceptsCameraOnTheRootLink) {
   Scene scene = armScene();
   scene.robot.arm.camera_link = "base_link";
