@@ -50,14 +50,25 @@ double reachOf(const SphereModel& m) {
   return reach;
 }
 
+/// The largest sphere radius: every centre lies inside a primitive (generated covers by
+/// construction, a robot's own spheres by validation), so no sphere reaches farther than this
+/// beyond the primitives.
+double largestRadius(const SphereModel& m) {
+  double r = SphereModel::kDefaultTolerance;
+  for (const auto& s : m.spheres()) r = std::max(r, s.radius);
+  return r;
+}
+
 }  // namespace
 
 SphereChecker::SphereChecker(const Scene& scene, const HypothesisSpace& hypotheses,
                              std::shared_ptr<const KinematicChain> chain, const SphereModel* model)
     : model_(model != nullptr ? *model
-             : chain != nullptr ? SphereModel::fromChain(*chain)
-                                : SphereModel::fromFootprint(scene.robot.footprint)),
-      body_reach_(chain != nullptr ? chain->maxRadius() + SphereModel::kDefaultTolerance
+             : chain != nullptr
+                 ? SphereModel::fromChain(*chain, SphereModel::kDefaultTolerance,
+                                          scene.robot.spheres)
+                 : SphereModel::fromFootprint(scene.robot.footprint)),
+      body_reach_(chain != nullptr ? chain->maxRadius() + largestRadius(model_)
                                    : reachOf(model_)),
       world_(scene, hypotheses, body_reach_),
       hypothesis_count_(hypotheses.size()) {
