@@ -135,5 +135,32 @@ TEST(RoadmapCache, ConcurrentFindsAndOffersKeepTheLargest) {
   EXPECT_EQ(cache.stats().entries, 1u);
 }
 
+TEST(RoadmapCache, ConcurrentStartsDerivesAndOffersAcrossVersions) {
+  // Jobs on versions 1..4 of one scene start, rebase and offer while PutScene notes new diffs
+  // (run under TSan: docs/benchmarks.md).
+  RoadmapCache cache(std::size_t{64} << 20);
+  cache.offer("s\n1\no", snapshotOf(5));
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&cache, t] {
+      for (int i = 1; i <= 40; ++i) {
+        const std::int64_t version = 1 + (i + t) % 4;
+        if (t == 0) cache.derive("s", version, version + 1, std::vector<core::Solid>(1));
+        const RoadmapCache::Start start = cache.start("s\n" + std::to_string(version) + "\no");
+        if (start.snapshot != nullptr) {
+          EXPECT_GE(start.snapshot->vertices.size(), 5u);
+          if (start.changed) cache.noteRebase(start.changed->size(), 10);
+        }
+        cache.offer("s\n" + std::to_string(version) + "\no",
+                    snapshotOf(5 + static_cast<std::size_t>(i)));
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  const RoadmapCache::Stats s = cache.stats();
+  EXPECT_EQ(s.hits + s.rebases + s.misses, 160u);
+  EXPECT_EQ(cache.start("s\n1\no").snapshot->vertices.size(), 45u);
+}
+
 }  // namespace
 }  // namespace pto::server
