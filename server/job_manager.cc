@@ -496,7 +496,7 @@ void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
   const RoadmapCache::Start start = options_.roadmap_cache->start(key);
   if (start.snapshot == nullptr) return;
   if (!start.changed) {
-    planner.startFrom(*start.snapshot);
+    planner.startFrom(*start.snapshot, /*replay=*/true);
     core::log::info("event=roadmap_cache_hit job=" + job.id() +
                     " vertices=" + std::to_string(start.snapshot->vertices.size()));
     return;

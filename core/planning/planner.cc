@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <unordered_map>
 
 #include "pto/core/planning/belief_solver.h"
@@ -197,6 +198,43 @@ struct Planner::Impl {
     }
   }
 
+  /// Planner::startFrom with `replay`: are snapshot vertices still to be added?
+  bool replaying() const { return replay && replayed < replay->vertices.size(); }
+
+  /// Adds the next snapshot vertex with its annotations and its snapshot edges to the snapshot
+  /// vertices before it (no checks: they are the snapshot's), and connects it, checked, to the
+  /// neighbours the connection rule gives it among this run's own vertices (start, start
+  /// views, samples). `scratch`: a state to use.
+  void replayNext(ConfigurationSpace::State* scratch, PlannerStats& stats) {
+    const RoadmapSnapshot& s = *replay;
+    const std::size_t i = replayed++;
+    const RoadmapSnapshot::Vertex& sv = s.vertices[i];
+    space.fromConfiguration(sv.configuration, scratch);
+    std::vector<OutcomeClass> partition;
+    if (sv.partition >= 0) partition = s.partitions[static_cast<std::size_t>(sv.partition)];
+    const auto id = static_cast<std::size_t>(roadmap.vertexCount());
+    from_snapshot.resize(id + 1, 0);
+    from_snapshot[id] = 1;
+    replayed_ids.push_back(static_cast<int>(id));
+    (void)insert(scratch, sv.valid, sv.goal, std::move(partition), sv.clearance, stats,
+                 [this](int u, int v) {
+                   if (from_snapshot.size() <= static_cast<std::size_t>(u) ||
+                       from_snapshot[static_cast<std::size_t>(u)] == 0) {
+                     connect(u, v);
+                   }
+                 });
+    for (const int e : replay_edges[i]) {
+      const RoadmapSnapshot::Edge& edge = s.edges[static_cast<std::size_t>(e)];
+      roadmap.addEdge(replayed_ids[static_cast<std::size_t>(edge.from)],
+                      replayed_ids[static_cast<std::size_t>(edge.to)], edge.cost,
+                      s.masks[static_cast<std::size_t>(edge.mask)], s.symmetric);
+    }
+    if (!replaying()) {
+      replay.reset();
+      replay_edges.clear();
+    }
+  }
+
   const Problem& problem;
   const PlannerOptions& options;
   ConfigurationSpace space;
@@ -206,6 +244,14 @@ struct Planner::Impl {
   Sampler sampler;
   std::unique_ptr<ObservationModel> observation;
   std::vector<CollisionChecker::Clearance> clearances;  ///< per roadmap vertex
+  // startFrom with replay: the snapshot, how far it is replayed, per snapshot vertex the
+  // snapshot edges to earlier ones, the roadmap index of each replayed vertex, and per roadmap
+  // vertex whether it came from the snapshot.
+  std::optional<RoadmapSnapshot> replay;
+  std::size_t replayed = 0;
+  std::vector<std::vector<int>> replay_edges;
+  std::vector<int> replayed_ids;
+  std::vector<char> from_snapshot;
   std::vector<double> body_values;                    ///< scratch: one configuration
   std::vector<Eigen::Isometry3d> link_poses;          ///< scratch: the robot's link poses
   double gamma = 1.0;
@@ -310,13 +356,17 @@ class Planner::Run {
         result_.termination = *fired;
         return;
       }
-      ++stats().iterations;
-      {
-        ScopedTimer t(stats().time_sampling);
-        m_.sampler.sample(scratch_);
+      if (m_.replaying()) {
+        m_.replayNext(scratch_, stats());
+      } else {
+        ++stats().iterations;
+        {
+          ScopedTimer t(stats().time_sampling);
+          m_.sampler.sample(scratch_);
+        }
+        if (!m_.space.inBounds(scratch_)) continue;
+        m_.addVertex(scratch_, stats());
       }
-      if (!m_.space.inBounds(scratch_)) continue;
-      m_.addVertex(scratch_, stats());
       const auto n = static_cast<std::size_t>(m_.roadmap.vertexCount());
       if (n < next_dp_) continue;
       solveAndReport();
@@ -431,11 +481,24 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
   return Run(*this, stop).run();
 }
 
-void Planner::startFrom(const RoadmapSnapshot& snapshot) {
+void Planner::startFrom(const RoadmapSnapshot& snapshot, bool replay) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
   PTO_DEMAND(snapshot.hypothesis_count == 0 || snapshot.hypothesis_count == problem_->hypotheses().size());
-  snapshot.restore(impl_->roadmap, impl_->clearances);
   continueSampling(snapshot.vertices.size());
+  if (!replay) {
+    snapshot.restore(impl_->roadmap, impl_->clearances);
+    return;
+  }
+  PTO_DEMAND(snapshot.dimension == impl_->space.dimension() &&
+             snapshot.symmetric == impl_->space.symmetric());
+  Impl& m = *impl_;
+  m.replay = snapshot;
+  m.replay_edges.assign(snapshot.vertices.size(), {});
+  for (std::size_t e = 0; e < snapshot.edges.size(); ++e) {
+    const RoadmapSnapshot::Edge& edge = snapshot.edges[e];
+    m.replay_edges[static_cast<std::size_t>(std::max(edge.from, edge.to))].push_back(
+        static_cast<int>(e));
+  }
 }
 
 void Planner::continueSampling(std::size_t warm_vertices) {

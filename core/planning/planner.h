@@ -121,7 +121,14 @@ class Planner {
   /// see RoadmapSnapshot) instead of an empty one; the start and start views are added to it as
   /// new vertices, and sampling continues with the seed mixed with the snapshot's size (so it
   /// does not redraw the samples that built it). Call before solve(), at most once.
-  void startFrom(const RoadmapSnapshot& snapshot);
+  /// With `replay`, the snapshot's vertices are not added at once but by solve(), in the
+  /// snapshot's order, before any new sample (each with its snapshot edges to the ones before
+  /// it, unchecked, and checked connections to the run's own start, start views and samples),
+  /// with the dynamic programme run on the way as the roadmap grows, as for samples: the first
+  /// trees come from a prefix of the snapshot, as in the cold run that built it, instead of a
+  /// first solve over all of it. Replayed vertices are not samples (not iterations). A run that
+  /// stops early (stop_at_first_complete, the time budget) leaves the rest out.
+  void startFrom(const RoadmapSnapshot& snapshot, bool replay = false);
   /// Starts from `snapshot`, the roadmap of an earlier version of this scene that differs from
   /// it only in the solids `changed` (obstacles, objects' state solids or probes; each moved
   /// one where it was and where it is): same robot, hypotheses, objects and states, and roadmap

@@ -57,6 +57,29 @@ TEST(RoadmapSnapshot, RestoresTheSameGraph) {
   EXPECT_EQ(again->bytes(), snapshot->bytes());
 }
 
+TEST(RoadmapSnapshot, AReplayedStartEndsWithTheWholeSnapshotAndIsNeverWorse) {
+  const auto problem = Problem::create(doors(400));
+  Planner cold(problem);
+  const PlanResult first = cold.solve();
+  ASSERT_TRUE(first.tree);
+  const auto snapshot = cold.roadmapSnapshot();
+  const auto problem_one = Problem::create(doors(1));
+  Planner warm(problem_one);
+  warm.startFrom(*snapshot, /*replay=*/true);
+  EXPECT_EQ(warm.roadmap().vertexCount(), 0);  // replayed by solve()
+  const PlanResult second = warm.solve();
+  ASSERT_TRUE(second.tree);
+  // Every snapshot vertex and edge is there (the replay's order and edges are the snapshot's),
+  // plus the start and one sample.
+  EXPECT_EQ(second.stats.vertices, first.stats.vertices + 2);
+  EXPECT_GE(warm.roadmap().edgeCount(), cold.roadmap().edgeCount());
+  EXPECT_EQ(second.stats.iterations, 1u);
+  EXPECT_GT(second.stats.dp_runs, 1u);  // solved on the way, as the roadmap grew
+  EXPECT_LE(second.dp_cost, first.dp_cost + 1e-9);
+  EXPECT_NEAR(second.tree->expected_cost, second.dp_cost, 1e-9);
+  expectValid(problem_one, *second.tree);
+}
+
 TEST(RoadmapSnapshot, AWarmSolveIsNeverWorseThanTheRoadmapItStartsFrom) {
   const auto problem = Problem::create(doors(400));
   Planner cold(problem);
