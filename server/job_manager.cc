@@ -501,8 +501,11 @@ void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
                     " vertices=" + std::to_string(start.snapshot->vertices.size()));
     return;
   }
-  // An earlier version's roadmap: what the changed solids can reach is checked again.
-  const core::RebaseStats r = planner.rebaseFrom(*start.snapshot, *start.changed);
+  // An earlier version's roadmap: rebased onto this version on a planner of its own (what the
+  // changed solids can reach checked again), then replayed like a cached one.
+  core::Planner rebaser(job.problem());
+  const core::RebaseStats r = rebaser.rebaseFrom(*start.snapshot, *start.changed);
+  planner.startFrom(*rebaser.roadmapSnapshot(), /*replay=*/true);
   options_.roadmap_cache->noteRebase(r.motions_rechecked, r.motions);
   core::log::info("event=roadmap_cache_rebase job=" + job.id() +
                   " vertices=" + std::to_string(r.vertices) +
