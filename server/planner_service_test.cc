@@ -1676,11 +1676,13 @@ TEST(PlannerService, TwoConcurrentJobsOnOneSceneBothExtendItsRoadmap) {
     EXPECT_GT(job->final().progress().vertices(), built);
     expectTreeValid(job->final().tree());
   }
-  // The larger of the two roadmaps stays: a next job starts from at least that.
+  // The larger of the two roadmaps stays: a next job starts from at least that. It replays it
+  // within its time budget (its start comes first); under TSan the budget can end before the
+  // last cached vertex is replayed (seen: 897 of 1 + 897), hence >=.
   const std::uint64_t larger =
       std::max(a.final().progress().vertices(), b.final().progress().vertices());
   const pto::v1::Job next = storedDoorsJob(f, 1, 10);
-  EXPECT_GT(next.final().progress().vertices(), larger);
+  EXPECT_GE(next.final().progress().vertices(), larger);
 }
 
 }  // namespace
