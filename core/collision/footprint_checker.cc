@@ -209,6 +209,16 @@ CollisionChecker::Clearance FootprintChecker::stateClearance(const Configuration
   return c;
 }
 
+double FootprintChecker::reach(const ConfigurationSpace& space, double sweep) const {
+  // States look at geometry within kClearanceCap (and 2 keep for the mask); a motion's steps
+  // within the rest of the sweep plus the margin, kKeep and kMinStep; the clearances' float
+  // rounding on top.
+  const double keep = margin_ + kKeep;
+  return space.footprintRadius() +
+         std::max({kClearanceCap, 2.0 * (margin_ + kStateSlack), sweep + keep + kMinStep}) +
+         2.0 * keep + kFloatSlack;
+}
+
 HypothesisSet FootprintChecker::motionMask(const ConfigurationSpace& space,
                                            ConfigurationSpace::Motion& motion, double sweep,
                                            const HypothesisSet& endpoints, double /*resolution*/,

@@ -59,6 +59,10 @@ class FootprintChecker final : public CollisionChecker {
                                          const Clearance* from = nullptr,
                                          const Clearance* to = nullptr) override;
   [[nodiscard]] const Stats& stats() const override { return stats_; }
+  [[nodiscard]] double reach(const ConfigurationSpace& space, double sweep) const override;
+  /// 0: the answers are in double precision with fixed allowances (kKeep, kStateSlack), which
+  /// do not depend on the world.
+  [[nodiscard]] double precision() const override { return 0.0; }
 
   /// The distance from the footprint prism at pose (x, y, yaw) to solid `solid` of the scene
   /// (obstacles first, then the objects' state solids in order), metres, 0 when they touch; a

@@ -240,6 +240,19 @@ struct Planner::Impl {
     }
   }
 
+  /// Adds snapshot edge `edge` as the roadmap edge a -> b with the snapshot's `mask`: as it was
+  /// (checked, or unchecked for a LAZY planner), or, when it is unchecked and this planner is
+  /// EAGER, checked now (not added when free in no hypothesis, as EAGER drops such edges).
+  void addSnapshotEdge(int a, int b, const RoadmapSnapshot::Edge& edge, const HypothesisSet& mask) {
+    if (edge.checked || options.edge_evaluation == EdgeEvaluation::kLazy) {
+      roadmap.addEdge(a, b, edge.cost, mask, space.symmetric(), edge.checked);
+      return;
+    }
+    ConfigurationSpace::Motion motion(space, roadmap.vertex(a).state, roadmap.vertex(b).state);
+    HypothesisSet checked = motionMask(motion, a, b, mask);
+    if (!checked.empty()) roadmap.addEdge(a, b, edge.cost, std::move(checked), space.symmetric());
+  }
+
   /// Planner::startFrom with `replay`: are snapshot vertices still to be added?
   bool replaying() const { return replay && replayed < replay->vertices.size(); }
 
@@ -267,9 +280,9 @@ struct Planner::Impl {
                  });
     for (const int e : replay_edges[i]) {
       const RoadmapSnapshot::Edge& edge = s.edges[static_cast<std::size_t>(e)];
-      roadmap.addEdge(replayed_ids[static_cast<std::size_t>(edge.from)],
-                      replayed_ids[static_cast<std::size_t>(edge.to)], edge.cost,
-                      s.masks[static_cast<std::size_t>(edge.mask)], s.symmetric);
+      addSnapshotEdge(replayed_ids[static_cast<std::size_t>(edge.from)],
+                      replayed_ids[static_cast<std::size_t>(edge.to)], edge,
+                      s.masks[static_cast<std::size_t>(edge.mask)]);
     }
     if (!replaying()) {
       replay.reset();
@@ -593,11 +606,12 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
 void Planner::startFrom(const RoadmapSnapshot& snapshot, bool replay) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
   PTO_DEMAND(snapshot.hypothesis_count == 0 || snapshot.hypothesis_count == problem_->hypotheses().size());
-  continueSampling(snapshot.vertices.size());
   if (!replay) {
     snapshot.restore(impl_->roadmap, impl_->clearances);
+    continueSampling(snapshot.vertices.size());
     return;
   }
+  continueSampling(snapshot.vertices.size());
   PTO_DEMAND(snapshot.dimension == impl_->space.dimension() &&
              snapshot.symmetric == impl_->space.symmetric());
   Impl& m = *impl_;
@@ -611,7 +625,8 @@ void Planner::startFrom(const RoadmapSnapshot& snapshot, bool replay) {
 }
 
 void Planner::continueSampling(std::size_t warm_vertices) {
-  // A snapshot of a lazy job may hold unchecked edges; an eager job checks them first.
+  // A snapshot of a lazy job may hold unchecked edges; an eager job checks them first (a
+  // replayed snapshot's, as they are added: addSnapshotEdge).
   if (impl_->options.edge_evaluation == EdgeEvaluation::kEager) impl_->checkAllEdges();
   warm_vertices_ = warm_vertices;
   // A different sample stream from the one that built the snapshot (same seed, same samples).
@@ -703,9 +718,9 @@ class Planner::Rebase {
     const auto it = edges_.find(key(from, to));
     if (it == edges_.end()) return;
     const RoadmapSnapshot::Edge& e = *it->second;
-    // An unchecked (lazy) edge's mask is its ends' masks, unchanged here (neither end changed).
-    m_.roadmap.addEdge(from, to, e.cost, old_.masks[static_cast<std::size_t>(e.mask)],
-                       m_.space.symmetric(), e.checked);
+    // An unchecked (lazy) edge's mask is its ends' and inner probes' masks, unchanged here
+    // (neither end changed, no change within reach of the motion).
+    m_.addSnapshotEdge(from, to, e, old_.masks[static_cast<std::size_t>(e.mask)]);
   }
 
   Impl& m_;

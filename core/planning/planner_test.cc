@@ -298,6 +298,22 @@ TEST(Planner, AnEagerPlannerChecksTheUncheckedEdgesOfALazyRoadmap) {
   const PlanResult r = eager.solve();
   ASSERT_TRUE(r.tree);
   expectValid(scene, *r.tree);
+
+  // The same through a replayed start (the server's path for a cached roadmap): an eager
+  // planner checks each unchecked edge as it is replayed, a lazy one keeps them unchecked.
+  Planner eager_replay(Problem::create(scene));
+  eager_replay.startFrom(*snapshot, /*replay=*/true);
+  const PlanResult replayed = eager_replay.solve();
+  EXPECT_EQ(eager_replay.roadmap().uncheckedEdgeCount(), 0U);
+  ASSERT_TRUE(replayed.tree);
+  expectValid(scene, *replayed.tree);
+  scene.planner.edge_evaluation = EdgeEvaluation::kLazy;
+  Planner lazy_replay(Problem::create(scene));
+  lazy_replay.startFrom(*snapshot, /*replay=*/true);
+  const PlanResult lazy_replayed = lazy_replay.solve();
+  EXPECT_GT(lazy_replay.roadmap().uncheckedEdgeCount(), 0U);
+  ASSERT_TRUE(lazy_replayed.tree);
+  expectValid(scene, *lazy_replayed.tree);
 }
 
 }  // namespace
