@@ -289,9 +289,7 @@ CollisionWorld::CollisionWorld(const Scene& scene, const HypothesisSpace& hypoth
   }
 }
 
-CollisionWorld::~CollisionWorld() {
-  if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
-}
+CollisionWorld::~CollisionWorld() = default;
 
 HypothesisSet CollisionWorld::maskHere() {
   auto& m = *impl_;
@@ -375,17 +373,12 @@ HypothesisSet CollisionWorld::motionMask(const ConfigurationSpace& space,
     ++stats_.motions_skipped;
     return mask;
   }
-  if (scratch_space_ != space.space()) {
-    if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
-    scratch_space_ = space.space();
-    scratch_ = scratch_space_->allocState();
-  }
   // Clearance stepping: at each visited state, `step` is the distance the robot may still move
   // keeping the margin from every geometry that matters (its distance, less the margin and
   // FCL's error); the next state is that far along the sweep bound. A step is never longer than
   // the clearance it was decided on, so the balls around the visited states cover the whole
   // motion. Where a geometry leaves less than kMinStep, the motion is not provably free of it.
-  ConfigurationSpace::State* state = scratch_;
+  ConfigurationSpace::State* state = scratch_.of(space);
   double t = 0.0;
   double t_before = 0.0;
   m.resetPartBounds();

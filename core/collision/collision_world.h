@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "pto/core/collision/collision_checker.h"
+#include "pto/core/collision/scratch_state.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/world/hypothesis_set.h"
 #include "pto/core/world/hypothesis_space.h"
@@ -86,8 +87,7 @@ class CollisionWorld final : public CollisionChecker {
   std::unique_ptr<Impl> impl_;
   // Scratch state for motion checks, of the OMPL space last passed to motionMask (held, so that
   // the state can be freed whatever outlives what).
-  ompl::base::StateSpacePtr scratch_space_;
-  ConfigurationSpace::State* scratch_ = nullptr;
+  ScratchState scratch_;  // the state motions are stepped in
   Stats stats_;
 };
 

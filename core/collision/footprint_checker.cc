@@ -88,9 +88,7 @@ FootprintChecker::FootprintChecker(const Scene& scene, const HypothesisSpace& hy
   robot_.bound = robot_.rectangle ? std::hypot(robot_.hx, robot_.hy) : robot_.radius;
 }
 
-FootprintChecker::~FootprintChecker() {
-  if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
-}
+FootprintChecker::~FootprintChecker() = default;
 
 void FootprintChecker::placePose(double x, double y, double yaw) {
   const double c = std::cos(yaw), s = std::sin(yaw);
@@ -234,16 +232,12 @@ HypothesisSet FootprintChecker::motionMask(const ConfigurationSpace& space,
     ++stats_.motions_skipped;
     return mask;
   }
-  if (scratch_space_ != space.space()) {
-    if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
-    scratch_space_ = space.space();
-    scratch_ = scratch_space_->allocState();
-  }
+  ConfigurationSpace::State* const state = scratch_.of(space);
   // Clearance stepping: each step is at most the room (distance - margin - kKeep) to every
   // geometry that matters at the state it was decided on, along the sweep bound.
   for (double t = 0.0; t < 1.0;) {
-    motion.at(t, scratch_);
-    place(space, scratch_);
+    motion.at(t, state);
+    place(space, state);
     ++stats_.motion_states;
     ++stats_.distance_queries;
     const double rest = (1.0 - t) * sweep;

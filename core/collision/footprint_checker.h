@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "pto/core/collision/collision_checker.h"
+#include "pto/core/collision/scratch_state.h"
 #include "pto/core/world/hypothesis_set.h"
 #include "pto/core/world/hypothesis_space.h"
 #include "pto/core/world/scene.h"
@@ -106,8 +107,7 @@ class FootprintChecker final : public CollisionChecker {
   // floor-plan bounding radius.
   Plan robot_;
 
-  ompl::base::StateSpacePtr scratch_space_;
-  ConfigurationSpace::State* scratch_ = nullptr;
+  ScratchState scratch_;  // the state motions are stepped in
   Stats stats_;
 };
 

@@ -166,9 +166,7 @@ void SphereChecker::buildGroups() {
   whole_robot_group_ = {all};
 }
 
-SphereChecker::~SphereChecker() {
-  if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
-}
+SphereChecker::~SphereChecker() = default;
 
 sphere_kernels::Block SphereChecker::block(int b) const {
   const std::size_t o = static_cast<std::size_t>(b) * kBlock;
@@ -382,29 +380,22 @@ CollisionChecker::Clearance SphereChecker::stateClearance(const ConfigurationSpa
   return c;
 }
 
-void SphereChecker::ensureScratch(const ConfigurationSpace& space) {
-  if (scratch_space_ == space.space()) return;
-  if (scratch_ != nullptr) scratch_space_->freeState(scratch_);
-  scratch_space_ = space.space();
-  scratch_ = scratch_space_->allocState();
-}
-
 void SphereChecker::linkRates(const ConfigurationSpace& space,
                               ConfigurationSpace::Motion& motion, double sweep,
                               std::vector<double>& out) {
   out.assign(static_cast<std::size_t>(model_.linkCount()), sweep);
   pair_rate_.assign(self_pairs_.size(), 2.0 * sweep);
   if (arm_ == nullptr) return;
-  ensureScratch(space);
+  ConfigurationSpace::State* const state = scratch_.of(space);
   // The motion's own end states: every coordinate moves linearly between them (yaw the shorter
   // way round), so per unit of the parameter a centre moves at most its rate (see the class).
   const std::size_t dim = static_cast<std::size_t>(space.dimension());
   from_values_.resize(dim);
   to_values_.resize(dim);
-  motion.at(0.0, scratch_);
-  space.values(scratch_, from_values_.data());
-  motion.at(1.0, scratch_);
-  space.values(scratch_, to_values_.data());
+  motion.at(0.0, state);
+  space.values(state, from_values_.data());
+  motion.at(1.0, state);
+  space.values(state, to_values_.data());
   const double translation =
       std::hypot(to_values_[0] - from_values_[0], to_values_[1] - from_values_[1]);
   const double turn = angleDistance(from_values_[2], to_values_[2]);
@@ -559,7 +550,6 @@ HypothesisSet SphereChecker::motionMask(const ConfigurationSpace& space,
     ++stats_.motions_skipped;
     return mask;
   }
-  ensureScratch(space);
   if (stepping_ == MotionStepping::kPerLink) {
     linkRates(space, motion, sweep, rate_);
   } else {
@@ -573,6 +563,7 @@ HypothesisSet SphereChecker::stepMotion(ConfigurationSpace::Motion& motion,
                                         const ConfigurationSpace& space, bool check_static,
                                         const Clearance* from, const Clearance* to,
                                         HypothesisSet mask) {
+  ConfigurationSpace::State* const state = scratch_.of(space);
   const std::vector<Group>& groups =
       stepping_ == MotionStepping::kPerLink ? per_link_groups_ : whole_robot_group_;
   // The end states' clearances to the state solids still relevant.
@@ -599,8 +590,8 @@ HypothesisSet SphereChecker::stepMotion(ConfigurationSpace::Motion& motion,
       return mask;
     }
     const double t = forward ? fronts_[g].lo : fronts_[g].hi;
-    motion.at(t, scratch_);
-    placeFrames(space, scratch_);
+    motion.at(t, state);
+    placeFrames(space, state);
     ++stats_.motion_states;
     // This group, and every other whose next check on the same side is near t (t inside its
     // proven-free stretch, at most kShareStates of its last step short of its next check).

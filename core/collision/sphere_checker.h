@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "pto/core/collision/collision_checker.h"
+#include "pto/core/collision/scratch_state.h"
 #include "pto/core/collision/sphere_model.h"
 #include "pto/core/collision/sphere_world.h"
 #include "pto/core/robot/arm_model.h"
@@ -118,7 +119,6 @@ class SphereChecker final : public CollisionChecker {
   void placeLink(int l);
   void computeLevers();
   void buildGroups();
-  void ensureScratch(const ConfigurationSpace& space);
   /// The stepping loop of motionMask (rate_ and active_ set up), from `mask`.
   HypothesisSet stepMotion(ConfigurationSpace::Motion& motion, const ConfigurationSpace& space,
                            bool check_static, const Clearance* from, const Clearance* to,
@@ -187,8 +187,7 @@ class SphereChecker final : public CollisionChecker {
   std::uint32_t frames_epoch_ = 0;
   std::vector<double> from_values_, to_values_;
 
-  ompl::base::StateSpacePtr scratch_space_;
-  ConfigurationSpace::State* scratch_ = nullptr;
+  ScratchState scratch_;  // the state motions are stepped in
   Stats stats_;
 };
 
