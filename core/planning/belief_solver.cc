@@ -245,44 +245,63 @@ void BeliefSolver::extend(int b) {
 
 bool BeliefSolver::resolve(int b) {
   Belief& belief = beliefs_[b];
-  const HypothesisSet& set = belief.hypotheses;
-  decideMasks(set);
+  decideMasks(belief.hypotheses);
   const std::size_t old_n = belief.values.size(), n = belief.reach.size();
   belief.values.resize(n, Value{1.0, 0.0});
   belief.next.resize(n, static_cast<int>(Action::kGiveUp));
-  auto& values = belief.values;
   heap_.swap(belief.pending);  // the queue left by the last solve, a valid heap
   belief.pending.clear();
-  auto offer = [&](std::size_t i, const Value& v, int next) {
-    if (!(v < values[i])) return;
-    values[i] = v;
-    belief.next[i] = next;
-    heap_.push_back(QueueItem{v, static_cast<int>(i)});
-    std::push_heap(heap_.begin(), heap_.end(), later);
-  };
-  auto moveTo = [&](std::size_t i, int to, double cost) {
-    const int j = belief.local(to);
-    if (j < 0) return;
-    const Value& vj = values[j];
-    offer(i, Value{vj.unsolved, vj.cost + cost, vj.observations}, to);
-  };
+  lowerNewReach(belief, old_n);
+  lowerAlongNewEdges(belief, old_n);
+  lowerAtObservations(b);
+  if (!settleEntries(belief)) return false;
+  dropStaleItems(heap_, belief.values);  // values.size() == n
+  belief.pending.swap(heap_);
+  heap_.clear();
+  belief.changed = noteEntryValues(belief);
+  return true;
+}
+
+void BeliefSolver::offer(Belief& belief, std::size_t i, const Value& v, int next) {
+  if (!(v < belief.values[i])) return;
+  belief.values[i] = v;
+  belief.next[i] = next;
+  heap_.push_back(QueueItem{v, static_cast<int>(i)});
+  std::push_heap(heap_.begin(), heap_.end(), later);
+}
+
+void BeliefSolver::offerMove(Belief& belief, std::size_t i, int to, double cost) {
+  const int j = belief.local(to);
+  if (j < 0) return;
+  const Value& vj = belief.values[j];
+  offer(belief, i, Value{vj.unsolved, vj.cost + cost, vj.observations}, to);
+}
+
+void BeliefSolver::lowerNewReach(Belief& belief, std::size_t old_n) {
   // Vertices new to the reach: a goal, or a move into the reach.
-  for (std::size_t i = old_n; i < n; ++i) {
+  for (std::size_t i = old_n; i < belief.reach.size(); ++i) {
     const int v = belief.reach[i];
-    if (set.isSubsetOf(roadmap_.vertex(v).goal)) {
-      offer(i, Value{0.0, 0.0, 0.0}, static_cast<int>(Action::kGoal));
+    if (belief.hypotheses.isSubsetOf(roadmap_.vertex(v).goal)) {
+      offer(belief, i, Value{0.0, 0.0, 0.0}, static_cast<int>(Action::kGoal));
     }
     for (const auto& e : roadmap_.outEdges(v)) {
-      if (mask_ok_[e.mask]) moveTo(i, e.to, e.cost);
+      if (mask_ok_[e.mask]) offerMove(belief, i, e.to, e.cost);
     }
   }
+}
+
+void BeliefSolver::lowerAlongNewEdges(Belief& belief, std::size_t old_n) {
   // New edges between vertices reached before.
   for (const NewEdge& e : new_edges_) {
     const int i = belief.local(e.from);
     if (i < 0 || static_cast<std::size_t>(i) >= old_n || !mask_ok_[e.mask]) continue;
-    moveTo(static_cast<std::size_t>(i), e.to, e.cost);
+    offerMove(belief, static_cast<std::size_t>(i), e.to, e.cost);
   }
+}
+
+void BeliefSolver::lowerAtObservations(int b) {
   // New observations, and those where a child's value changed (children are solved first).
+  Belief& belief = beliefs_[b];
   for (std::size_t o = 0; o < belief.observations.size(); ++o) {
     const Observation obs = belief.observations[o];
     if (o < belief.solved_observations) {
@@ -290,14 +309,18 @@ bool BeliefSolver::resolve(int b) {
       for (int c : belief.splits[obs.split].children) changed = changed || beliefs_[c].changed;
       if (!changed) continue;
     }
-    offer(static_cast<std::size_t>(belief.local(obs.vertex)), observationValue(b, obs),
+    offer(belief, static_cast<std::size_t>(belief.local(obs.vertex)), observationValue(b, obs),
           static_cast<int>(Action::kObserve));
   }
   belief.solved_observations = belief.observations.size();
+}
+
+bool BeliefSolver::settleEntries(Belief& belief) {
   // Dijkstra from the lowered values (an item is current while its vertex still holds its
   // value; values only fall). It stops once no queued value can lower an entry's (only entries
   // are read, and the extraction follows successors from an entry through vertices popped
   // before it); the rest of the queue is kept for the next solve.
+  const auto& values = belief.values;
   auto entriesSettled = [&](const Value& top) {
     for (int v : belief.entries) {
       if (top < values[belief.local(v)]) return false;
@@ -317,13 +340,10 @@ bool BeliefSolver::resolve(int b) {
     for (const auto& e : roadmap_.inEdges(w)) {
       const int j = belief.local(e.from);
       if (j < 0 || !mask_ok_[e.mask]) continue;
-      offer(static_cast<std::size_t>(j), Value{vi.unsolved, vi.cost + e.cost, vi.observations}, w);
+      offer(belief, static_cast<std::size_t>(j),
+            Value{vi.unsolved, vi.cost + e.cost, vi.observations}, w);
     }
   }
-  dropStaleItems(heap_, values);  // values.size() == n
-  belief.pending.swap(heap_);
-  heap_.clear();
-  belief.changed = noteEntryValues(belief);
   return true;
 }
 

@@ -172,6 +172,16 @@ class BeliefSolver {
   void extend(int b);
   /// kIncremental: continues the belief's Dijkstra from what changed since the last solve.
   bool resolve(int b);
+  /// resolve's steps (kIncremental): lower a value of `belief` and queue it; lower it by a move
+  /// to `to`; seed the values of the vertices new to the reach, of the new edges between old
+  /// ones and of the observations; then the Dijkstra until the entries are settled (false when
+  /// stopped).
+  void offer(Belief& belief, std::size_t i, const Value& v, int next);
+  void offerMove(Belief& belief, std::size_t i, int to, double cost);
+  void lowerNewReach(Belief& belief, std::size_t old_n);
+  void lowerAlongNewEdges(Belief& belief, std::size_t old_n);
+  void lowerAtObservations(int b);
+  bool settleEntries(Belief& belief);
   /// Adds `vertex` to the belief's reach (and reach_, frontier_) unless it is there.
   void visit(Belief& belief, int vertex);
   /// Extends the reach from frontier_ over the edges valid in the belief (decideMasks first).
