@@ -286,11 +286,13 @@ grpc::Status PostgresJobStore::list(const JobFilter& filter, std::size_t offset,
                                     std::vector<pto::v1::Job>& out, bool& more) {
   const std::lock_guard<std::mutex> lock(rpc_mutex_);
   auto rows = rpc_->run(
-      "SELECT job FROM pto_jobs WHERE ($1 = '' OR state = $1) AND ($2 = '' OR label = $2) "
+      "SELECT job FROM pto_jobs WHERE ($1 = '' OR state = $1) "
+      "AND ($2 = '' OR label = $2 OR ($6 AND strpos(label, $2) > 0)) "
       "AND ($3 = '' OR scene_id = $3) ORDER BY seq DESC OFFSET $4::bigint LIMIT $5::bigint",
       {PgParam::text(filter.state ? toString(*filter.state) : ""), PgParam::text(filter.label),
        PgParam::text(filter.scene_id), PgParam::text(std::to_string(offset)),
-       PgParam::text(std::to_string(limit + 1))});
+       PgParam::text(std::to_string(limit + 1)),
+       PgParam::text(filter.label_contains ? "true" : "false")});
   if (!rows) return unavailable(*rpc_);
   more = rows->size() > limit;
   for (int row = 0; row < rows->size() && row < limit; ++row) {

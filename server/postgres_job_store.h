@@ -65,6 +65,7 @@ struct JobFilter {
   std::optional<JobState> state;
   std::string label;
   std::string scene_id;
+  bool label_contains = false;  ///< `label` matches labels containing it (the web view's filter)
 };
 
 class PostgresJobStore {

@@ -133,6 +133,7 @@ void PtoServer::startWebView(const ServerOptions& options) {
   web.max_live_connections = options.web_max_connections;
   web.api.limits = jobLimits(options);
   web.api.metrics = &metrics_;
+  web.api.store = job_store_.get();
   try {
     web_ = WebView::start(web, *jobs_, *registry_, metrics_);
   } catch (const std::exception& e) {

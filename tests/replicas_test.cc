@@ -5,6 +5,7 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <iostream>
@@ -15,8 +16,10 @@
 #include <thread>
 #include <vector>
 
+#include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+#include <httplib.h>
 
 #include "pto/client/pto_client.h"
 #include "pto/io/scene_proto_file.h"
@@ -39,6 +42,7 @@ const std::string kScenes = std::string(PTO_SOURCE_DIR) + "/scenes/";
 struct Replica {
   std::unique_ptr<ServerProcess> process;
   int port = 0;
+  int web_port = 0;  ///< with --web-address
   std::string replica_id;
   std::unique_ptr<pto::v1::PlannerService::Stub> planner;
   std::unique_ptr<pto::v1::SceneService::Stub> scenes;
@@ -85,6 +89,10 @@ class ReplicasTest : public ::testing::Test {
     const int port = r.process->readPort();
     r.port = port;
     ASSERT_GT(port, 0) << "replica " << i << " did not start";
+    if (std::find(extra.begin(), extra.end(), "--web-address") != extra.end()) {
+      r.web_port = r.process->readWebPort();
+      ASSERT_GT(r.web_port, 0) << "replica " << i << " has no web view";
+    }
     auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
                                        grpc::InsecureChannelCredentials());
     r.planner = pto::v1::PlannerService::NewStub(channel);
@@ -305,6 +313,73 @@ TEST_F(ReplicasTest, AJobSubmittedThroughAIsWatchedThroughBAndCAndCancelledThrou
   ASSERT_TRUE(planner((owner + 1) % 3).ListJobs(&list_context, list, &listed).ok());
   ASSERT_EQ(listed.jobs_size(), 1);
   EXPECT_EQ(listed.jobs(0).job_id(), job.job_id());
+}
+
+// The web view of either replica is the cluster's: a job submitted through A's page is a row
+// (listed, read, its tree and scene shown, and cancelled through B's page); only its live events
+// stay with the replica that runs it.
+TEST_F(ReplicasTest, EitherReplicasWebViewListsShowsAndCancelsTheClustersJobs) {
+  for (std::size_t i = 0; i < 2; ++i) start(i, {"--web-address", "127.0.0.1:0"});
+  putDoors(0);
+  httplib::Client a("127.0.0.1", replicas_[0].web_port), b("127.0.0.1", replicas_[1].web_port);
+  for (httplib::Client* web : {&a, &b}) web->set_read_timeout(10, 0);
+  auto parsed = [](const std::string& json, google::protobuf::Message& m) {
+    EXPECT_TRUE(google::protobuf::util::JsonStringToMessage(json, &m).ok()) << json;
+  };
+  auto posted = a.Post("/api/jobs",
+                       R"({"stored": {"scene_id": "doors"}, "label": "from-the-web-a",)"
+                       R"( "overrides": {"time_budget": 60, "seed": 7}})",
+                       "application/json");
+  ASSERT_TRUE(posted);
+  ASSERT_EQ(posted->status, 201) << posted->body;
+  pto::v1::Job job;
+  parsed(posted->body, job);
+  const std::string id = job.job_id();
+  ASSERT_FALSE(row(id).empty()) << "the web view's job is no row";
+  EXPECT_EQ(replicaRunning(id), 0u);  // submitted through A, run there
+  // B lists it (the label filter matches a part of the label, as on a single server).
+  auto listed = b.Get("/api/jobs?label=web-a");
+  ASSERT_TRUE(listed);
+  ASSERT_EQ(listed->status, 200) << listed->body;
+  pto::v1::ListJobsResponse list;
+  parsed(listed->body, list);
+  ASSERT_EQ(list.jobs_size(), 1);
+  EXPECT_EQ(list.jobs(0).job_id(), id);
+  // B reads the job and, once A stored one, its tree; and the scene it plans on.
+  ASSERT_TRUE(waitFor([&] {
+    auto tree = b.Get("/api/jobs/" + id + "/tree");
+    return tree && tree->status == 200;
+  }));
+  auto got = b.Get("/api/jobs/" + id);
+  ASSERT_TRUE(got);
+  ASSERT_EQ(got->status, 200) << got->body;
+  pto::v1::Job read;
+  parsed(got->body, read);
+  EXPECT_EQ(read.job_id(), id);
+  EXPECT_TRUE(read.has_best());
+  auto scene = b.Get("/api/jobs/" + id + "/scene");
+  ASSERT_TRUE(scene);
+  ASSERT_EQ(scene->status, 200) << scene->body;
+  pto::v1::GetSceneResponse shown;
+  parsed(scene->body, shown);
+  EXPECT_EQ(shown.info().scene_id(), "doors");
+  EXPECT_EQ(shown.scene().objects_size(), 3);
+  // The live events are A's to serve; B names why it does not.
+  auto events = b.Get("/api/jobs/" + id + "/events");
+  ASSERT_TRUE(events);
+  EXPECT_EQ(events->status, 404);
+  EXPECT_NE(events->body.find("on this replica"), std::string::npos) << events->body;
+  // B cancels it: A's run stops and the row ends cancelled, once.
+  auto cancelled = b.Post("/api/jobs/" + id + "/cancel", "", "application/json");
+  ASSERT_TRUE(cancelled);
+  EXPECT_EQ(cancelled->status, 200) << cancelled->body;
+  ASSERT_TRUE(waitRow(id, "cancelled"));
+  EXPECT_EQ(row(id)["finishes"], "1");
+  // Unknown jobs are still 404 through the store, naming the field.
+  auto unknown = b.Get("/api/jobs/no-such-job");
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->status, 404);
+  EXPECT_NE(unknown->body.find("job_id"), std::string::npos) << unknown->body;
 }
 
 TEST_F(ReplicasTest, AKilledReplicasJobIsFinishedByAnotherAndItsWatchersGetTheFinal) {

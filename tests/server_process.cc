@@ -70,11 +70,15 @@ int ServerProcess::readPort() {
   return 0;
 }
 
-int ServerProcess::readMetricsPort() {
+int ServerProcess::readMetricsPort() { return nextLinePort("metrics on "); }
+
+int ServerProcess::readWebPort() { return nextLinePort("web view on "); }
+
+int ServerProcess::nextLinePort(const std::string& marker) {
   char line[512];
   if (out_ == nullptr || std::fgets(line, sizeof(line), out_) == nullptr) return 0;
   const std::string text(line);
-  if (text.rfind("metrics on ", 0) != 0) return 0;
+  if (text.rfind(marker, 0) != 0) return 0;
   return std::stoi(text.substr(text.rfind(':') + 1));
 }
 

@@ -25,6 +25,8 @@ class ServerProcess {
   int readPort();
   /// The port from the next "metrics on HOST:PORT" line, or 0.
   int readMetricsPort();
+  /// The port from the next "web view on SCHEME://HOST:PORT/" line, or 0.
+  int readWebPort();
   /// Sends `signal` and waits (at most `timeout`) for the exit; the exit status, or -1.
   int stop(int signal, std::chrono::milliseconds timeout);
   /// Waits for the process to end by itself; its exit status.
@@ -32,6 +34,9 @@ class ServerProcess {
   [[nodiscard]] pid_t pid() const { return pid_; }
 
  private:
+  /// The port at the end of the next line if it starts with `marker` (before a final '/'), or 0.
+  int nextLinePort(const std::string& marker);
+
   pid_t pid_ = -1;
   bool reaped_ = false;
   FILE* out_ = nullptr;

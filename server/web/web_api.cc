@@ -19,6 +19,9 @@
 namespace pto::server {
 namespace {
 
+// How long a cancel of another replica's job waits for its final state.
+constexpr std::chrono::milliseconds kWebCancelWait{1000};
+
 WebError badRequest(const std::string& message) { return {400, "INVALID_ARGUMENT", message}; }
 
 WebError fromStatus(const grpc::Status& status) {
@@ -163,7 +166,10 @@ WebReply WebApi::jobs(const WebQuery& query) const {
   const std::optional<JobState> state = parseState(q.text("state"));
   const std::string label = q.text("label");
   const std::string scene = q.text("scene");
-  const auto limit = q.integer("limit", 1, kMaxWebListLimit, kDefaultWebListLimit);
+  const auto limit = static_cast<int>(q.integer("limit", 1, kMaxWebListLimit, kDefaultWebListLimit));
+  if (options_.store != nullptr) {
+    return storedJobs(JobFilter{state, label, scene, /*label_contains=*/true}, limit);
+  }
   pto::v1::ListJobsResponse response;
   for (const JobSnapshot& s : jobs_.list(state)) {
     if (!label.empty() && s.meta.label.find(label) == std::string::npos) continue;
@@ -174,28 +180,67 @@ WebReply WebApi::jobs(const WebQuery& query) const {
   return {200, toWebJson(response)};
 }
 
+// The cluster's jobs, newest first, from the shared rows (without trees).
+WebReply WebApi::storedJobs(const JobFilter& filter, int limit) const {
+  std::vector<pto::v1::Job> rows;
+  bool more = false;
+  const grpc::Status status = options_.store->list(filter, 0, limit, rows, more);
+  if (!status.ok()) throw fromStatus(status);
+  pto::v1::ListJobsResponse response;
+  for (pto::v1::Job& job : rows) *response.add_jobs() = std::move(job);
+  return {200, toWebJson(response)};
+}
+
 std::shared_ptr<Job> WebApi::findJob(const std::string& job_id) const {
   if (job_id.empty()) throw badRequest("job_id: is required");
   if (job_id.size() > kMaxWebJobIdLength) {
     throw badRequest("job_id: longer than " + std::to_string(kMaxWebJobIdLength) + " characters");
   }
-  auto job = jobs_.find(job_id);
-  if (!job) throw WebError(404, "NOT_FOUND", "job_id: no job '" + job_id + "'");
+  auto job = options_.store != nullptr ? options_.store->local(job_id) : jobs_.find(job_id);
+  if (!job) {
+    const std::string where = options_.store != nullptr ? " on this replica" : "";
+    throw WebError(404, "NOT_FOUND", "job_id: no job '" + job_id + "'" + where);
+  }
   return job;
 }
 
+std::shared_ptr<Job> WebApi::findJobOrRow(const std::string& job_id, StoredJob& row) const {
+  if (options_.store == nullptr) return findJob(job_id);
+  try {
+    return findJob(job_id);
+  } catch (const WebError& e) {
+    if (e.httpStatus() != 404) throw;
+  }
+  const grpc::Status status = options_.store->get(job_id, row);
+  if (!status.ok()) throw fromStatus(status);
+  return nullptr;
+}
+
 WebReply WebApi::job(const std::string& job_id) const {
-  return {200, toWebJson(jobToProto(findJob(job_id)->snapshot(), /*with_best=*/true))};
+  StoredJob row;
+  const auto job = findJobOrRow(job_id, row);
+  if (job == nullptr) return {200, toWebJson(row.job)};
+  return {200, toWebJson(jobToProto(job->snapshot(), /*with_best=*/true))};
 }
 
 WebReply WebApi::jobTree(const std::string& job_id) const {
-  const JobSnapshot s = findJob(job_id)->snapshot();
+  StoredJob row;
+  const auto job = findJobOrRow(job_id, row);
+  if (job == nullptr) {
+    if (!row.job.has_best()) {
+      throw WebError(404, "NOT_FOUND", "job_id: job '" + job_id + "' has no tree yet");
+    }
+    return {200, toWebJson(row.job.best())};
+  }
+  const JobSnapshot s = job->snapshot();
   if (!s.best) throw WebError(404, "NOT_FOUND", "job_id: job '" + job_id + "' has no tree yet");
   return {200, toWebJson(improvementToProto(s))};
 }
 
 WebReply WebApi::jobScene(const std::string& job_id) const {
-  const auto job = findJob(job_id);
+  StoredJob row;
+  const auto job = findJobOrRow(job_id, row);
+  if (job == nullptr) return storedJobScene(row);
   const JobSnapshot s = job->snapshot();
   pto::v1::GetSceneResponse response;
   if (!s.meta.scene_id.empty()) {
@@ -206,6 +251,24 @@ WebReply WebApi::jobScene(const std::string& job_id) const {
       static_cast<std::int32_t>(job->problem()->hypotheses().size()));
   *response.mutable_scene() = io::sceneToProto(job->problem()->scene());
   // The arm's description can be large and the page does not read it.
+  response.mutable_scene()->mutable_robot()->mutable_arm()->clear_urdf();
+  return {200, toWebJson(response)};
+}
+
+// Another replica's job: the stored scene version it plans on (the request's overrides are not
+// in the row; the tree's nodes carry the start). An inline scene stays with that replica.
+WebReply WebApi::storedJobScene(const StoredJob& row) const {
+  const pto::v1::SceneRef& ref = row.job.scene();
+  if (ref.scene_id().empty()) {
+    throw WebError(404, "NOT_FOUND",
+                   "job_id: job '" + row.job.job_id() +
+                       "' plans an inline scene, which only the replica running it holds");
+  }
+  auto stored = registry_.get(ref.scene_id(), ref.version());
+  if (!stored) throw fromRegistry(stored.error());
+  pto::v1::GetSceneResponse response;
+  fillSceneInfo(stored.value().record, *response.mutable_info());
+  *response.mutable_scene() = *stored.value().scene;
   response.mutable_scene()->mutable_robot()->mutable_arm()->clear_urdf();
   return {200, toWebJson(response)};
 }
@@ -280,18 +343,40 @@ WebReply WebApi::submit(const std::string& body) {
   const grpc::Status status =
       resolvePlanRequest(request, registry_, options_.limits, std::nullopt, plan, &jobs_);
   if (!status.ok()) throw fromStatus(status);
-  auto job = jobs_.submit(plan.problem, std::move(plan.meta));
+  const auto job = submitJob(request, std::move(plan));
+  return {201, toWebJson(jobToProto(job->snapshot(), /*with_best=*/false))};
+}
+
+// Runs the plan here: as a job row this replica owns (with a store) or in the local queue.
+std::shared_ptr<Job> WebApi::submitJob(const pto::v1::PlanRequest& request, ResolvedPlan plan) {
+  std::shared_ptr<Job> job;
+  if (options_.store != nullptr) {
+    const grpc::Status status = options_.store->submitOwned(request, std::move(plan), job);
+    if (options_.metrics != nullptr) {
+      status.ok() ? options_.metrics->jobSubmitted() : options_.metrics->jobRejected();
+    }
+    if (!status.ok()) throw fromStatus(status);
+    return job;
+  }
+  job = jobs_.submit(plan.problem, std::move(plan.meta));
   if (!job) {
     if (options_.metrics != nullptr) options_.metrics->jobRejected();
     if (!jobs_.accepting()) throw WebError(503, "UNAVAILABLE", "the server is shutting down");
     throw WebError(429, "RESOURCE_EXHAUSTED", "the job queue is full; retry later");
   }
   if (options_.metrics != nullptr) options_.metrics->jobSubmitted();
-  return {201, toWebJson(jobToProto(job->snapshot(), /*with_best=*/false))};
+  return job;
 }
 
 WebReply WebApi::cancel(const std::string& job_id) {
-  const auto job = findJob(job_id);
+  StoredJob row;
+  const auto job = findJobOrRow(job_id, row);
+  if (job == nullptr) {
+    pto::v1::Job cancelled;
+    const grpc::Status status = options_.store->cancel(job_id, kWebCancelWait, cancelled);
+    if (!status.ok()) throw fromStatus(status);
+    return {200, toWebJson(cancelled)};
+  }
   jobs_.cancel(job->id(), "cancelled from the web view");
   return {200, toWebJson(jobToProto(job->snapshot(), /*with_best=*/false))};
 }

@@ -28,6 +28,7 @@
 
 #include "pto/server/job_manager.h"
 #include "pto/server/plan_request.h"
+#include "pto/server/postgres_job_store.h"
 #include "pto/server/scene_registry.h"
 
 namespace pto::server {
@@ -78,6 +79,11 @@ class WebApi {
   struct Options {
     JobLimits limits;            ///< the server's per-job limits, as for gRPC submissions
     Metrics* metrics = nullptr;  ///< optional: submissions are counted as gRPC's are
+    /// Optional (--database-url): the job rows the replicas share. With it, submissions become
+    /// rows run by this replica, the listing is the cluster's, and a job another replica runs
+    /// is read (job, tree, scene) and cancelled through its row; its live events and arm poses
+    /// are served by the replica that runs it (404 here, naming that).
+    PostgresJobStore* store = nullptr;
   };
 
   /// `jobs` and `registry` (and options.metrics) must outlive the WebApi.
@@ -102,6 +108,13 @@ class WebApi {
   [[nodiscard]] std::shared_ptr<Job> findJob(const std::string& job_id) const;
 
  private:
+  /// The job if this replica has it; else (with a store) its row in `row`; else WebError 404.
+  [[nodiscard]] std::shared_ptr<Job> findJobOrRow(const std::string& job_id, StoredJob& row) const;
+  [[nodiscard]] WebReply storedJobs(const JobFilter& filter, int limit) const;
+  [[nodiscard]] WebReply storedJobScene(const StoredJob& row) const;
+  [[nodiscard]] std::shared_ptr<Job> submitJob(const pto::v1::PlanRequest& request,
+                                               ResolvedPlan plan);
+
   JobManager& jobs_;
   const SceneRegistry& registry_;
   const Options options_;

@@ -8,6 +8,9 @@ checks one branch per hypothesis, sees the drawing change when a better tree arr
 branch and clicks an observation node, cancels from the page (GetJob then says CANCELLED) and
 compares every drawn hypothesis cost with what GetJob reports; no console errors. A second,
 token-protected server refuses its endpoints without the token and shows only the token form.
+With postgresql-15 installed, two replicas share a throwaway cluster: a job submitted through
+A's web view is followed on B's page (from its shared row, every second), drawn, and cancelled
+there.
 
 Usage: web_view_browser_test.py PTO_SERVER PTO_CLI SOURCE_DIR ARTEFACT_DIR
 Exit 77 (skipped) only when chromium or chromedriver cannot start here.
@@ -15,6 +18,8 @@ Exit 77 (skipped) only when chromium or chromedriver cannot start here.
 
 import json
 import os
+import shutil
+import socket
 import re
 import subprocess
 import sys
@@ -78,6 +83,43 @@ class Server:
             self.process.wait(10)
         except subprocess.TimeoutExpired:
             self.process.kill()
+
+
+class Postgres:
+    """A throwaway PostgreSQL 15 cluster on a free loopback port (url is None where it cannot run)."""
+
+    BIN = "/usr/lib/postgresql/15/bin"
+
+    def __init__(self):
+        self.url = None
+        self.dir = None
+        if not os.path.exists(self.BIN + "/initdb"):
+            self.why = "postgresql-15 is not installed"
+            return
+        self.dir = tempfile.mkdtemp(prefix="pto-web-pg-")
+        self.user = ["runuser", "-u", "postgres", "--"] if os.geteuid() == 0 else []
+        if self.user:
+            shutil.chown(self.dir, "postgres")
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            self.port = s.getsockname()[1]
+        data = os.path.join(self.dir, "data")
+        steps = [[self.BIN + "/initdb", "-D", data, "-A", "trust", "-U", "postgres"],
+                 [self.BIN + "/pg_ctl", "-D", data, "-w", "-l", os.path.join(self.dir, "log"), "-o",
+                  f"-p {self.port} -k {self.dir} -c listen_addresses=127.0.0.1", "start"]]
+        for step in steps:
+            result = subprocess.run(self.user + step, capture_output=True, text=True, timeout=60)
+            if result.returncode != 0:
+                self.why = f"{os.path.basename(step[0])} failed: {result.stderr.strip()[:200]}"
+                return
+        self.url = f"postgresql://postgres@127.0.0.1:{self.port}/postgres"
+
+    def stop(self):
+        if self.url:
+            subprocess.run(self.user + [self.BIN + "/pg_ctl", "-D", os.path.join(self.dir, "data"),
+                                        "-m", "immediate", "stop"], capture_output=True, timeout=60)
+        if self.dir:
+            shutil.rmtree(self.dir, ignore_errors=True)
 
 
 def cli(binary, server, *args, token=None):
@@ -308,6 +350,46 @@ def check_token(driver, binary):
         os.unlink(f.name)
 
 
+def check_replica_job(driver, binary, source_dir):
+    """A job another replica runs: B's page follows its row (no live events there) and cancels it."""
+    from selenium.webdriver.common.by import By
+
+    database = Postgres()
+    if not database.url:
+        log(f"replicas check skipped: {database.why}")
+        return
+    servers = []
+    try:
+        for _ in range(2):
+            servers.append(Server(binary["server"], ["--database-url", database.url]))
+        a, b = servers
+        cli(binary["cli"], a, "scene", "put", os.path.join(source_dir, "scenes", "doors.json"))
+        body = json.dumps({"stored": {"scene_id": "doors"}, "label": "replica-a",
+                           "overrides": {"time_budget": 25, "seed": 11}}).encode()
+        request = urllib.request.Request(a.web + "/api/jobs", data=body, method="POST",
+                                         headers={"Content-Type": "application/json"})
+        job_id = json.loads(urllib.request.urlopen(request, timeout=10).read())["job_id"]
+        driver.get(f"{b.web}/jobs/{job_id}")
+        wait_for("B's page following the job's row",
+                 lambda: driver.execute_script("return document.body.dataset.follow") == "poll")
+        tree = wait_for("the tree drawn on B's page", lambda: (t := drawn_tree(driver))["improvements"] >= 1 and t)
+        assert len(tree["branches"]) == HYPOTHESES, tree["branches"]
+        assert all(b["lines"] for b in tree["branches"]), "a hypothesis without a drawn branch"
+        driver.find_element(By.ID, "cancel").click()
+        wait_for("the cancelled state on B's page",
+                 lambda: driver.execute_script("return document.body.dataset.state") == "cancelled")
+        state = get_job(binary["cli"], a, job_id)["state"]
+        assert state == "JOB_STATE_CANCELLED", state
+        errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "WARNING")
+                  and not ("/events" in e["message"] and " 404 " in e["message"])]
+        assert not errors, f"console errors on the replica's page: {errors}"
+        log(f"replicas: A's job {job_id} drawn on B's page from its row, and cancelled there")
+    finally:
+        for server in servers:
+            server.stop()
+        database.stop()
+
+
 def main():
     if len(sys.argv) != 5:
         print(__doc__)
@@ -321,6 +403,7 @@ def main():
         check_sensor_views(driver, binary, source_dir, artefacts)
         errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "WARNING")]
         assert not errors, f"console errors on the job and list pages: {errors}"
+        check_replica_job(driver, binary, source_dir)
         check_token(driver, binary)
         # There the browser logs the refused calls (401), as the server answers them; nothing else.
         errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE" and " 401 " not in e["message"]]

@@ -86,7 +86,9 @@ PTO.stream = async (path, onEvent, signal) => {
     const text = await response.text();
     let message = 'HTTP ' + response.status;
     try { message = JSON.parse(text).message || message; } catch (e) { /* not JSON */ }
-    throw new Error(message);
+    const error = new Error(message);
+    error.status = response.status;
+    throw error;
   }
   const reader = response.body.getReader();
   const decoder = new TextDecoder();

@@ -96,7 +96,7 @@ async function improvement(best) {
   page.tree = best;
   page.improvements += 1;
   page.points.push({ t: PTO.num(best.elapsed), cost: PTO.num(best.expected_cost), solved: PTO.num(best.tree.solved_probability) });
-  if (page.model.manipulator) {
+  if (page.model.manipulator && !page.polled) {
     try { page.arm = await PTO.api(base() + '/arm'); } catch (e) { PTO.showError(e); }
   }
   redraw();
@@ -153,10 +153,40 @@ async function follow() {
       });
     } catch (e) {
       if (e.unauthenticated) return;
+      // With replicas, another replica may run the job: its events are served there, and this
+      // page follows the job's shared row instead.
+      if (e.status === 404) return poll();
       PTO.showError(e);
     }
     if (page.final) return;
     await new Promise((r) => setTimeout(r, 1000));
+  }
+}
+
+// The job's record (GET /api/jobs/ID with its best tree), read every second until it ends.
+async function poll() {
+  page.polled = true;
+  document.body.dataset.follow = 'poll';
+  let shown = null;
+  while (!page.final) {
+    try {
+      const job = await PTO.api(base());
+      setState(job);
+      const best = job.best && job.best.tree ? job.best : null;
+      if (best && (!shown || PTO.num(best.elapsed) !== PTO.num(shown.elapsed))) {
+        shown = best;
+        improvement(best);
+      }
+      if (job.progress) progress(job.progress);
+      if (FINAL_STATES.includes(PTO.stateName(job.state))) {
+        page.final = job.final || {};
+        counters();
+      }
+    } catch (e) {
+      if (e.unauthenticated) return;
+      PTO.showError(e);
+    }
+    if (!page.final) await new Promise((r) => setTimeout(r, 1000));
   }
 }
 
