@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pto/core/testing/checker_agreement.h"
 #include "pto/core/testing/reference_collision.h"
 #include "pto/core/testing/test_scenes.h"
 
@@ -505,45 +506,49 @@ TEST(CollisionWorld, BoxFootprintClippingACornerBy1Point4MillimetresIsRejected) 
   }
 }
 
-TEST(CollisionWorld, SafetyMarginIsKeptByStatesAndMotions) {
-  // A disk (r = 0.2) beside a wall (x in [0, 1], y in [-1, 1]); the robot's centre at
-  // x = -0.25 leaves 5 cm. A door 5 cm thick across x = -1 (face at x = -0.975).
-  Scene scene = testing::emptyScene(RobotKind::kDisk);
-  scene.robot.footprint.radius = 0.2;
-  scene.obstacles.push_back(testing::box(0.5, 0.0, 0.5, 1.0, 2.0, 1.0));
-  scene.objects.push_back(testing::door("door", -1.0, 0.0, 2.0));
+TEST(CollisionCheckers, SafetyMarginIsKeptByStatesAndMotions) {
+  // A disk 5 cm from a wall and 0.775 m from a door (testing::wallAndDoorScene), the same
+  // answers from all three checkers (SPHERES' disk cover overshoots the side by at most 1 cm,
+  // less than any of the gaps left here).
+  Scene scene = testing::wallAndDoorScene();
   const HypothesisSpace hyps(scene);
   const ConfigurationSpace space(scene.robot, scene.planner.cost);
   auto* a = space.allocState();
   auto* b = space.allocState();
-  auto check = [&](double margin, double x_from, double x_to, double y_from, double y_to) {
-    scene.planner.safety_margin = margin;
-    CollisionWorld world(scene, hyps);
-    space.setPose2(x_from, y_from, 0.0, a);
-    space.setPose2(x_to, y_to, 0.0, b);
-    const HypothesisSet ends = world.stateMask(space, a) & world.stateMask(space, b);
-    ConfigurationSpace::Motion m(space, a, b);
-    return world.motionMask(space, m, space.sweepBound(a, b), ends, 0.02);
-  };
-  // Along the wall 5 cm off it (and 55 cm from the door): free with a 3 cm margin, not with 10 cm
-  // (then not even its end states are).
-  EXPECT_EQ(check(0.0, -0.25, -0.25, -0.5, 0.5), hyps.all());
-  EXPECT_EQ(check(0.03, -0.25, -0.25, -0.5, 0.5), hyps.all());
-  EXPECT_TRUE(check(0.1, -0.25, -0.25, -0.5, 0.5).empty());
-  // Over the wall's top face 5 cm above it, from end states 0.45 m from its corners: free with
-  // a 3 cm margin; with 8 cm the end states are free and the motion is not.
-  EXPECT_EQ(check(0.03, -0.6, 1.6, 1.25, 1.25), hyps.all());
-  EXPECT_TRUE(check(0.08, -0.6, 1.6, 1.25, 1.25).empty());
-  {
-    scene.planner.safety_margin = 0.08;
-    CollisionWorld world(scene, hyps);
-    EXPECT_EQ(world.poseMask(-0.6, 1.25, 0.0), hyps.all());
-    EXPECT_EQ(world.poseMask(1.6, 1.25, 0.0), hyps.all());
+  for (const CollisionCheckerKind kind :
+       {CollisionCheckerKind::kExact, CollisionCheckerKind::kSpheres,
+        CollisionCheckerKind::kFootprint}) {
+    scene.planner.collision_checker = kind;
+    auto check = [&](double margin, double x_from, double x_to, double y_from, double y_to) {
+      scene.planner.safety_margin = margin;
+      const auto checker = makeCollisionChecker(scene, hyps);
+      space.setPose2(x_from, y_from, 0.0, a);
+      space.setPose2(x_to, y_to, 0.0, b);
+      return testing::plannerMotionMask(*checker, space, a, b, 0.02);
+    };
+    SCOPED_TRACE(static_cast<int>(kind));
+    // Along the wall 5 cm off it (and 55 cm from the door): free with a 3 cm margin, not with
+    // 10 cm (then not even its end states are).
+    EXPECT_EQ(check(0.0, -0.25, -0.25, -0.5, 0.5), hyps.all());
+    EXPECT_EQ(check(0.03, -0.25, -0.25, -0.5, 0.5), hyps.all());
+    EXPECT_TRUE(check(0.1, -0.25, -0.25, -0.5, 0.5).empty());
+    // Past the wall's north face 5 cm off it, from end states 0.45 m from its corners: free
+    // with a 3 cm margin; with 8 cm the end states are free and the motion is not.
+    EXPECT_EQ(check(0.03, -0.6, 1.6, 1.25, 1.25), hyps.all());
+    EXPECT_TRUE(check(0.08, -0.6, 1.6, 1.25, 1.25).empty());
+    {
+      scene.planner.safety_margin = 0.08;
+      const auto checker = makeCollisionChecker(scene, hyps);
+      for (const double x : {-0.6, 1.6}) {
+        space.setPose2(x, 1.25, 0.0, a);
+        EXPECT_EQ(checker->stateMask(space, a), hyps.all()) << x;
+      }
+    }
+    // Along the door 7 cm off its face: a 5 cm margin keeps it, one of 8 cm does not where it
+    // is closed.
+    EXPECT_EQ(check(0.05, -0.705, -0.705, -0.5, 0.5), hyps.all());
+    EXPECT_EQ(check(0.08, -0.705, -0.705, -0.5, 0.5), hyps.stateMask(0, 0));
   }
-  // Along the door 7 cm off its face: a 5 cm margin keeps it, one of 8 cm does not where it is
-  // closed.
-  EXPECT_EQ(check(0.05, -0.705, -0.705, -0.5, 0.5), hyps.all());
-  EXPECT_EQ(check(0.08, -0.705, -0.705, -0.5, 0.5), hyps.stateMask(0, 0));
   space.freeState(a);
   space.freeState(b);
 }

@@ -50,6 +50,15 @@ double reachOf(const SphereModel& m) {
   return reach;
 }
 
+/// What a world gap keeps (metres, floats): the kernels' error bound and the safety margin,
+/// rounded up so that the float never falls below their sum.
+float keepFrom(float error, double safety_margin) {
+  const double keep = static_cast<double>(error) + safety_margin;
+  auto f = static_cast<float>(keep);
+  if (static_cast<double>(f) < keep) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+  return f;
+}
+
 /// The largest sphere radius: every centre lies inside a primitive (generated covers by
 /// construction, a robot's own spheres by validation), so no sphere reaches farther than this
 /// beyond the primitives.
@@ -71,6 +80,8 @@ SphereChecker::SphereChecker(const Scene& scene, const HypothesisSpace& hypothes
       body_reach_(chain != nullptr ? chain->maxRadius() + largestRadius(model_)
                                    : reachOf(model_)),
       world_(scene, hypotheses, body_reach_),
+      keep_(keepFrom(world_.margin(), scene.planner.safety_margin)),
+      safety_margin_(scene.planner.safety_margin),
       hypothesis_count_(hypotheses.size()) {
   if (scene.robot.kind == RobotKind::kMobileManipulator) {
     PTO_DEMAND(chain != nullptr);
@@ -229,7 +240,7 @@ void SphereChecker::place(const ConfigurationSpace& space, const ConfigurationSp
 }
 
 float SphereChecker::linkSolidGap(int l, int s, float best, bool stop_on_contact) const {
-  const float margin = world_.margin();
+  const float margin = keep_;  // the float error and the safety margin
   const Eigen::Vector3f sc = world_.boundCentre(s);
   const float sr = world_.boundRadius(s);
   const SphereModel::Link& link = model_.link(l);
@@ -302,7 +313,9 @@ void SphereChecker::evaluate(float cap, const HypothesisSet* relevant, bool stop
   std::fill(state_gaps_.begin(), state_gaps_.end(), cap);
   self_gap_ = selfGap(self_gap_, stop_on_contact);
   if (stop_on_contact && self_gap_ <= 0.0F) return;
-  findCandidates(lo_.x() - cap, lo_.y() - cap, hi_.x() + cap, hi_.y() + cap);
+  // A solid up to the cap plus the safety margin away can have a gap below the cap.
+  const float reach = cap + keep_;
+  findCandidates(lo_.x() - reach, lo_.y() - reach, hi_.x() + reach, hi_.y() + reach);
   // Static solids first (they are numbered first): a static contact ends a mask query.
   std::sort(candidates_.begin(), candidates_.end());
   for (const int s : candidates_) {
@@ -331,8 +344,9 @@ HypothesisSet SphereChecker::maskHere() {
 double SphereChecker::reach(const ConfigurationSpace& /*space*/, double sweep) const {
   // States look at geometry within kClearanceCap of a sphere, motions' steps within
   // kMotionGapCap (capFor) of the spheres where each step is taken (the end states' clearances
-  // are the motion's inputs).
-  return body_reach_ + (sweep > 0.0 ? kMotionGapCap : kClearanceCap) + world_.margin();
+  // are the motion's inputs), the gaps less the safety margin.
+  return body_reach_ + (sweep > 0.0 ? kMotionGapCap : kClearanceCap) + world_.margin() +
+         safety_margin_;
 }
 
 HypothesisSet SphereChecker::stateMask(const ConfigurationSpace& space,
@@ -443,7 +457,7 @@ float SphereChecker::linkGaps(int l, float cap, bool check_static, bool stop_on_
   ++stats_.distance_queries;
   for (const int k : active_) state_gaps_[k] = cap;
   const Eigen::Vector2f c = link_centre_[l].head<2>();
-  const float reach = link_radius_[l] + cap;
+  const float reach = link_radius_[l] + cap + keep_;
   findCandidates(c.x() - reach, c.y() - reach, c.x() + reach, c.y() + reach);
   float static_gap = cap;
   for (const int s : candidates_) {

@@ -46,6 +46,12 @@ namespace pto::core {
 /// sweep is skipped (each state of the motion is nearer than its clearance to one of the two
 /// ends).
 ///
+/// Safety margin (PlannerOptions::safety_margin, metres, default 0), as in EXACT: every gap to a
+/// static or state solid is measured less the margin (and the float error bound), so a state is
+/// free only where each solid is farther than the margin, a motion steps on those reduced gaps
+/// (every state of an accepted motion keeps the margin), and clearances are reduced gaps. The
+/// arm's gaps to itself keep no margin (self-collision is contact, as in EXACT).
+///
 /// Not thread safe (scratch state): one per planner.
 class SphereChecker final : public CollisionChecker {
  public:
@@ -153,6 +159,11 @@ class SphereChecker final : public CollisionChecker {
   SphereModel model_;
   double body_reach_ = 0.0;  // how far the spheres reach from the reference point (base origin)
   SphereWorld world_;
+  // Taken off every gap to a world solid (metres): world_.margin() (the floats' error) plus
+  // the safety margin, rounded up. Self-collision gaps take off only world_.margin() (the
+  // safety margin keeps the robot from the world, as in EXACT).
+  float keep_ = 0.0F;
+  double safety_margin_ = 0.0;  // PlannerOptions::safety_margin
   int hypothesis_count_ = 0;
   std::unique_ptr<ArmModel> arm_;                  // mobile manipulators only
   std::vector<std::pair<int, int>> self_pairs_;    // checked link pairs

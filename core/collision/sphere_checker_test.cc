@@ -214,5 +214,44 @@ TEST(SphereChecker, AMotionThroughAClosedDoorIsFreeOnlyWhereItIsOpen) {
   space.freeState(b);
 }
 
+TEST(SphereChecker, ClearancesAreTheGapsLessTheSafetyMargin) {
+  // (States and motions keeping the margin: CollisionCheckers.SafetyMarginIsKeptByStatesAndMotions
+  // in collision_world_test.cc, and tests/sphere_agreement_test.cc against FCL.)
+  Scene scene = testing::wallAndDoorScene();
+  const HypothesisSpace hyps(scene);
+  const ConfigurationSpace space(scene.robot, scene.planner.cost);
+  SphereChecker bare(scene, hyps);
+  scene.planner.safety_margin = 0.02;
+  SphereChecker kept(scene, hyps);
+  auto* a = space.allocState();
+  space.setPose2(-0.25, 0.0, 0.0, a);  // 5 cm from the wall, 0.525 m from the door
+  const auto cb = bare.stateClearance(space, a);
+  const auto ck = kept.stateClearance(space, a);
+  EXPECT_NEAR(cb.static_distance - ck.static_distance, 0.02, 1e-5);
+  ASSERT_EQ(ck.solids.size(), 1U);
+  EXPECT_NEAR(cb.solids[0] - ck.solids[0], 0.02, 1e-5);
+  EXPECT_GT(ck.static_distance, 0.0F);
+  space.freeState(a);
+}
+
+TEST(SphereChecker, ArmStatesKeepTheSafetyMargin) {
+  // The arm at its start in the cluttered room: free with no or a 1 cm margin, within every
+  // margin wider than the room (5 m); a subset of EXACT's mask with the same margin each time.
+  Scene scene = clutteredArmScene();
+  const auto problem = Problem::create(scene);
+  const ConfigurationSpace space(scene.robot, scene.planner.cost, problem->chain());
+  auto* s = space.allocState();
+  space.fromConfiguration(scene.start, s);
+  for (const double margin : {0.0, 0.01, 5.0}) {
+    scene.planner.safety_margin = margin;
+    SphereChecker spheres(scene, problem->hypotheses(), problem->chain());
+    CollisionWorld exact(scene, problem->hypotheses(), problem->chain());
+    const HypothesisSet mask = spheres.stateMask(space, s);
+    EXPECT_TRUE(mask.isSubsetOf(exact.stateMask(space, s))) << margin;
+    EXPECT_EQ(mask.empty(), margin > 1.0) << margin;
+  }
+  space.freeState(s);
+}
+
 }  // namespace
 }  // namespace pto::core

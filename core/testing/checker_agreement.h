@@ -37,4 +37,32 @@ struct CheckerAgreement {
                                                 double max_coordinate_step, double oracle_step,
                                                 std::uint64_t seed);
 
+/// The checker's mask of the motion a -> b of `space` as the planner asks for it: given the
+/// hypotheses in which both ends are free for the checker, their clearances and the sweep bound.
+[[nodiscard]] HypothesisSet plannerMotionMask(CollisionChecker& checker,
+                                              const ConfigurationSpace& space,
+                                              const ConfigurationSpace::State* a,
+                                              const ConfigurationSpace::State* b,
+                                              double resolution);
+
+/// The safety margin kept (PlannerOptions::safety_margin), checked against plain FCL per
+/// hypothesis (ReferenceCollision on that hypothesis' world, sharing nothing with CollisionWorld's
+/// masks): every (state, hypothesis) pair the checker calls free, at random configurations and at
+/// states at most `oracle_step` (metres of sweep) apart along random motions it calls free,
+/// must be at least the margin from every solid of that hypothesis.
+struct MarginCheck {
+  long free_pairs = 0;  ///< (state, hypothesis) pairs the checker calls free, all checked
+  long violations = 0;  ///< ... of which FCL measures nearer than the margin (less 1e-6 m)
+  int motions_free = 0;
+  double closest = 0.0;  ///< the least FCL distance over the free pairs (capped at twice the margin)
+  [[nodiscard]] std::string summary() const;
+};
+
+/// `configurations` uniform random states and `motions` random motions drawn as in
+/// compareWithExact (their ends free in some hypothesis for `checker`). Deterministic in `seed`.
+[[nodiscard]] MarginCheck checkSafetyMargin(const Problem& problem, CollisionChecker& checker,
+                                            int configurations, int motions,
+                                            double max_coordinate_step, double oracle_step,
+                                            std::uint64_t seed);
+
 }  // namespace pto::core::testing

@@ -160,6 +160,14 @@ Scene corridorScene() {
   return scene;
 }
 
+Scene wallAndDoorScene() {
+  Scene scene = emptyScene(RobotKind::kDisk);
+  scene.robot.footprint.radius = 0.2;
+  scene.obstacles.push_back(box(0.5, 0.0, 0.5, 1.0, 2.0, 1.0));
+  scene.objects.push_back(door("door", -1.0, 0.0, 2.0));
+  return scene;
+}
+
 Scene twoDoorScene() {
   Scene scene;
   scene.id = "two_doors";

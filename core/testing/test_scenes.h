@@ -35,6 +35,11 @@ Scene corridorScene();
 /// A small SE(2) scene: a room with two doors and a goal behind them.
 Scene twoDoorScene();
 
+/// The safety-margin tests' scene: a disk (r = 0.2) beside a wall (x in [0, 1], y in [-1, 1]),
+/// so the robot's centre at x = -0.25 leaves 5 cm; a door ("door", open or closed) 5 cm thick
+/// across x = -1 (face at x = -0.975).
+Scene wallAndDoorScene();
+
 /// Empty square world [-5, 5]^2 with a disk robot and a camera facing +x; no objects.
 Scene emptyScene(RobotKind kind);
 
