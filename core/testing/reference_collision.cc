@@ -36,6 +36,8 @@ struct ReferenceCollision::Impl {
   std::unique_ptr<SelfCollision> own_self;
   std::vector<Part> parts;
   std::vector<Body> bodies;
+  /// clearanceAlong: per (part, body), part-major, a lower bound on their distance.
+  std::vector<double> pair_bound;
 
   void place(const Configuration& q) {
     if (arm == nullptr) {
@@ -105,20 +107,35 @@ bool ReferenceCollision::collides(const Configuration& q) {
 }
 
 ReferenceCollision::Clearance ReferenceCollision::clearance(const Configuration& q, double cap) {
+  return clearanceAlong(q, cap, -1.0);
+}
+
+ReferenceCollision::Clearance ReferenceCollision::clearanceAlong(const Configuration& q,
+                                                                 double cap, double moved) {
   auto& m = *impl_;
   m.place(q);
   Clearance c;
   c.self = m.self == nullptr ? std::numeric_limits<double>::infinity()
                              : 0.5 * m.self->distance(m.arm->linkPoses(), 2.0 * cap);
   c.world = cap;
-  for (const auto& part : m.parts) {
-    for (const auto& body : m.bodies) {
-      if (Impl::sphereBound(part, body) >= c.world) continue;
+  const std::size_t n = m.bodies.size();
+  if (moved < 0.0 || m.pair_bound.size() != m.parts.size() * n) {
+    m.pair_bound.assign(m.parts.size() * n, 0.0);
+  } else {
+    for (double& b : m.pair_bound) b -= moved;
+  }
+  for (std::size_t p = 0; p < m.parts.size(); ++p) {
+    const auto& part = m.parts[p];
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& body = m.bodies[k];
+      double& bound = m.pair_bound[p * n + k];
+      bound = std::max(bound, Impl::sphereBound(part, body));
+      if (bound >= c.world) continue;
       fcl::DistanceRequestd request;  // libccd GJK: not the planner's solver
       fcl::DistanceResultd result;
-      c.world = std::min(c.world, fcl::distance(part.object.get(), body.object.get(), request,
-                                                result));
-      if (c.world <= 0.0) return c;
+      bound = fcl::distance(part.object.get(), body.object.get(), request, result);
+      c.world = std::min(c.world, bound);
+      if (c.world <= 0.0) return c;  // the pairs not looked at keep valid bounds
     }
   }
   return c;

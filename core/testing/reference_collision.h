@@ -42,6 +42,15 @@ class ReferenceCollision {
   };
   [[nodiscard]] Clearance clearance(const Configuration& q, double cap);
 
+  /// clearance(q, cap) along a motion: the same bounds, with fewer FCL queries. Each (robot
+  /// primitive, solid) pair keeps a lower bound on its distance from the previous call (its FCL
+  /// distance then, less `moved`: how far any robot point can have moved since that call, in
+  /// metres), and a pair whose bound is already no nearer than the running minimum is not asked
+  /// again. So every solid is at least world - FCL's error away, as with clearance(). `moved` <
+  /// 0 starts a new motion (no bounds kept). The arm's self distance is measured as in
+  /// clearance().
+  [[nodiscard]] Clearance clearanceAlong(const Configuration& q, double cap, double moved);
+
   /// One-off checks (build the world for the call): the robot at a pose (planar kinds), and at
   /// a configuration of any kind (an arm also against itself, with `self` when given: building
   /// one costs milliseconds, so callers that check many keep one).

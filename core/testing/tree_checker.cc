@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <memory>
+#include <utility>
 #include <sstream>
 
 #include "pto/core/robot/robot_model_factory.h"
@@ -117,18 +120,22 @@ void checkObservation(const PathTree& tree, int n, const HypothesisSpace& hyps,
 /// Proves the motion a -> b free of `world` with `margin` to spare, by clearance stepping: at
 /// each visited state (fraction t) the room r = min(distance - margin, half the arm's self
 /// distance) - kDistanceError covers the motion up to t + r / sweep (no point moves further
-/// than sweep times the fraction travelled). Empty when proved; else where it fails.
+/// than sweep times the fraction travelled). The distances along the motion come from
+/// ReferenceCollision::clearanceAlong (each primitive-solid pair's last FCL distance, less how far
+/// the robot has moved since, spares the queries that cannot be the nearest). Empty when
+/// proved; else where it fails.
 std::string proveMotion(const ConfigurationSpace& space, ReferenceCollision& world,
                         const ConfigurationSpace::State* a, const ConfigurationSpace::State* b,
                         double margin, ConfigurationSpace::State* scratch) {
   const double sweep = space.sweepBound(a, b);
   ConfigurationSpace::Motion motion(space, a, b);
   double t = 0.0;
+  double moved = -1.0;  // a new motion
   while (true) {
     motion.at(t, scratch);
     const Configuration here = space.toConfiguration(scratch);
     const double rest = (1.0 - t) * sweep;
-    const auto c = world.clearance(here, rest + margin + kDistanceError + kMinStep);
+    const auto c = world.clearanceAlong(here, rest + margin + kDistanceError + kMinStep, moved);
     const double room = std::min(c.world - margin, c.self) - kDistanceError;
     if (room < kMinStep) {
       std::ostringstream why;
@@ -139,7 +146,75 @@ std::string proveMotion(const ConfigurationSpace& space, ReferenceCollision& wor
     }
     if (room >= rest) return "";
     t += room / sweep;
+    moved = room;
   }
+}
+
+/// The world of a set of hypotheses: the static obstacles and every state solid of an object in
+/// a state that one of them has. A motion free of it is free in each of them (each hypothesis'
+/// world is part of it); a motion all of them take is free of it when it is free in each.
+std::vector<Solid> unionWorld(const Scene& scene, const HypothesisSpace& hyps,
+                              const std::vector<int>& set) {
+  std::vector<Solid> world = scene.obstacles;
+  for (int o = 0; o < hyps.objectCount(); ++o) {
+    std::vector<int> states;
+    for (const int h : set) states.push_back(hyps.stateOf(h, o));
+    std::sort(states.begin(), states.end());
+    states.erase(std::unique(states.begin(), states.end()), states.end());
+    for (const int st : states) {
+      const auto& solids = scene.objects[o].states[st].solids;
+      world.insert(world.end(), solids.begin(), solids.end());
+    }
+  }
+  return world;
+}
+
+/// The motions that trajectories of several hypotheses share (the same two waypoints), each
+/// proved once in the union of their worlds (unionWorld) instead of once per hypothesis: per
+/// trajectory, per waypoint k >= 1, whether its motion from waypoint k - 1 is proved so. A motion
+/// not proved there (or taken by one hypothesis only) is left to the per-hypothesis proof.
+std::vector<std::vector<char>> proveSharedMotions(const Problem& problem, const PathTree& tree,
+                                                  const ConfigurationSpace& space,
+                                                  SelfCollision* self) {
+  const Scene& scene = problem.scene();
+  const HypothesisSpace& hyps = problem.hypotheses();
+  const auto n_t = tree.trajectories.size();
+  std::vector<std::vector<char>> proven(n_t);
+  auto valid = [&](const Configuration& q, ConfigurationSpace::State* s) {
+    if (static_cast<int>(q.size()) != space.dimension()) return false;
+    space.fromConfiguration(q, s);
+    return space.inBounds(s);
+  };
+  auto* a = space.allocState();
+  auto* b = space.allocState();
+  auto* s = space.allocState();
+  // Who takes each motion: (trajectory, waypoint) pairs.
+  std::map<std::pair<Configuration, Configuration>, std::vector<std::pair<std::size_t, std::size_t>>>
+      users;
+  for (std::size_t ti = 0; ti < n_t; ++ti) {
+    const auto& w = tree.trajectories[ti].waypoints;
+    proven[ti].assign(w.size(), 0);
+    for (std::size_t k = 1; k < w.size(); ++k) users[{w[k - 1], w[k]}].emplace_back(ti, k);
+  }
+  std::map<std::vector<int>, std::unique_ptr<ReferenceCollision>> worlds;
+  for (const auto& [motion, takers] : users) {
+    std::vector<int> set;
+    for (const auto& [ti, k] : takers) set.push_back(tree.trajectories[ti].hypothesis);
+    std::sort(set.begin(), set.end());
+    set.erase(std::unique(set.begin(), set.end()), set.end());
+    if (set.size() < 2 || !valid(motion.first, a) || !valid(motion.second, b)) continue;
+    auto& world = worlds[set];
+    if (!world) {
+      world = std::make_unique<ReferenceCollision>(scene.robot, problem.chain(),
+                                                   unionWorld(scene, hyps, set), self);
+    }
+    if (!proveMotion(space, *world, a, b, scene.planner.safety_margin, s).empty()) continue;
+    for (const auto& [ti, k] : takers) proven[ti][k] = 1;
+  }
+  space.freeState(a);
+  space.freeState(b);
+  space.freeState(s);
+  return proven;
 }
 
 }  // namespace
@@ -188,8 +263,10 @@ void TreeChecker::checkTrajectories(const PathTree& tree,
   auto* a = space.allocState();
   auto* b = space.allocState();
   auto* s = space.allocState();
+  const auto shared = proveSharedMotions(*problem_, tree, space, self.get());
   double expected = 0.0;
-  for (const auto& t : tree.trajectories) {
+  for (std::size_t ti = 0; ti < tree.trajectories.size(); ++ti) {
+    const auto& t = tree.trajectories[ti];
     const int h = t.hypothesis;
     ReferenceCollision world(scene.robot, problem_->chain(), hypothesisWorld(scene, hyps, h),
                              self.get());
@@ -211,6 +288,7 @@ void TreeChecker::checkTrajectories(const PathTree& tree,
       }
       space.fromConfiguration(t.waypoints[k - 1], a);
       motion_cost += space.distance(a, b);
+      if (shared[ti][k]) continue;  // proved in the union of the worlds that take it
       const std::string why = proveMotion(space, world, a, b, margin, s);
       if (!why.empty()) {
         problems.push_back(t.name + ": " + why + " between " + str(t.waypoints[k - 1]) +

@@ -20,6 +20,11 @@ namespace pto::core {
 ///    by balls about visited states, each no larger than the distance there less the safety
 ///    margin (PlannerOptions::safety_margin) and FCL's error (1e-5 m), stepped along the
 ///    configuration space's sweep bound; a motion whose clearance falls below that is reported.
+///    Two savings that prove the same: along a motion, a primitive-solid pair whose last FCL
+///    distance, less how far the robot has moved since, is no nearer than the running minimum
+///    is not asked again (ReferenceCollision::clearanceAlong); and a motion that trajectories of
+///    several hypotheses share is proved once in the union of their worlds (free of it, free in
+///    each), and only a motion not proved so is proved per hypothesis (and reported there).
 ///    Solved trajectories end in a goal region of their hypothesis, and costs add up;
 ///  - shared prefixes: two hypotheses follow the same waypoints until the observation node
 ///    where they part.
