@@ -11,10 +11,12 @@
 //      and warm (from the job's cached roadmap), each stopping at its first complete tree;
 //   3. doors diff: a 1500-sample job on stored doors, then a new version with one obstacle moved
 //      (by 0.2 m in x; obstacle r mod n in repetition r) and a job on it, cold (roadmap_cache off)
-//      and warm (from version 1's roadmap rebased onto version 2: Planner::rebaseFrom), each
-//      stopping at its first complete tree. Reported too: the client's wall time to the first
-//      complete tree (the warm one includes the rebase, done before the planner's clock starts)
-//      and the fraction of motions the rebase checked again (the server's metrics).
+//      and warm (from version 1's roadmap rebased onto version 2 as the job replays it:
+//      Planner::rebaseFrom with replay), each stopping at its first complete tree. Reported too:
+//      the client's wall time to the first complete tree, and the fraction of motions the
+//      rebase checked again (the server's metrics, counted once the job has rebased the whole
+//      roadmap: the part its replay did not reach is rebased after its final; the bench waits
+//      for that before the next job, so it does not delay it).
 //
 //   pto-warm-bench [--scenes DIR] [--reps 10] [--time 30]
 //
@@ -23,6 +25,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <functional>
+#include <thread>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -147,15 +151,19 @@ void warehouse(Stubs& s, const v1::Scene& scene, int reps, double budget) {
 
 /// `request` cold (roadmap_cache off) and as it is (warm), in repetition r's order: odd
 /// repetitions cold first, even ones warm first.
-std::pair<Run, Run> coldAndWarm(Stubs& s, const v1::PlanRequest& request, int r) {
+/// `after_warm` runs after the warm one.
+std::pair<Run, Run> coldAndWarm(Stubs& s, const v1::PlanRequest& request, int r,
+                                const std::function<void()>& after_warm = [] {}) {
   v1::PlanRequest cold_request = request;
   (*cold_request.mutable_parameters())["roadmap_cache"] = "off";
   Run c, w;
   if (r % 2 == 1) {
     c = plan(s, cold_request);
     w = plan(s, request);
+    after_warm();
   } else {
     w = plan(s, request);
+    after_warm();
     c = plan(s, cold_request);
   }
   return {c, w};
@@ -226,7 +234,19 @@ void doorsDiff(Stubs& s, const v1::Scene& scene, int reps, double budget) {
     const v1::PlanRequest again = storedRequest(id, static_cast<std::uint64_t>(r) + 1000, budget);
     const double rechecked_before = metric(s, "pto_roadmap_cache_motions_rechecked_total");
     const double reused_before = metric(s, "pto_roadmap_cache_motions_reused_total");
-    const auto [c, w] = coldAndWarm(s, again, r);
+    // The warm job's rebase is counted once it has rebased all of the roadmap (after its
+    // final when the job stopped first): wait for it (at most 30 s).
+    const auto rebased = [&] {
+      for (int wait = 0; wait < 6000; ++wait) {
+        if (metric(s, "pto_roadmap_cache_motions_rechecked_total") +
+                metric(s, "pto_roadmap_cache_motions_reused_total") >
+            rechecked_before + reused_before) {
+          return;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    };
+    const auto [c, w] = coldAndWarm(s, again, r, rebased);
     const double dr = metric(s, "pto_roadmap_cache_motions_rechecked_total") - rechecked_before;
     const double du = metric(s, "pto_roadmap_cache_motions_reused_total") - reused_before;
     rechecked += dr;

@@ -477,14 +477,18 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
         planner.solve(ompl::base::PlannerTerminationCondition([&] { return job->cancelRequested(); }));
     const bool cancelled = result.termination == core::Termination::kCancelled;
     result.tree.reset();  // the snapshot keeps it as `best`
-    // Before the final: a client that sees the job end and plans again finds its roadmap.
-    offerToCache(*job, planner);
+    // Before the final: a client that sees the job end and plans again finds its roadmap;
+    // unless the job stopped before replaying all of a cached one: then after the final.
+    const bool pending = planner.replayPending();
+    if (!pending) offerToCache(*job, planner);
     job->update([&](JobSnapshot& s) {
       s.progress = result.stats;
       s.state = cancelled ? JobState::kCancelled : JobState::kDone;
       s.result = std::move(result);
       s.finished = std::chrono::system_clock::now();
     });
+    if (pending) finishReplay(*job, planner);
+    noteRebase(*job, planner);
   } catch (const std::exception& e) {
     job->update([&](JobSnapshot& s) {
       s.state = JobState::kFailed;
@@ -505,11 +509,26 @@ void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
                     " vertices=" + std::to_string(start.snapshot->vertices.size()));
     return;
   }
-  // An earlier version's roadmap: rebased onto this version on a planner of its own (what the
-  // changed solids can reach checked again), then replayed like a cached one.
-  core::Planner rebaser(job.problem());
-  const core::RebaseStats r = rebaser.rebaseFrom(*start.snapshot, *start.changed);
-  planner.startFrom(*rebaser.roadmapSnapshot(), /*replay=*/true);
+  // An earlier version's roadmap: rebased onto this version as the job replays it (what the
+  // changed solids can reach checked again when the replay reaches it, under the job's stop
+  // rule), so the job's first trees come before most of it is rebased.
+  (void)planner.rebaseFrom(*start.snapshot, *start.changed, /*everything=*/false, /*replay=*/true);
+}
+
+void JobManager::finishReplay(const Job& job, core::Planner& planner) const {
+  // The job has ended; the rest of the cached roadmap (rebased) and the job's own vertices
+  // become the version's entry, so the next job on it starts from all of it. Shutdown stops it.
+  try {
+    planner.finishReplay(ompl::base::PlannerTerminationCondition([this] { return !accepting(); }));
+    if (!planner.replayPending()) offerToCache(job, planner);
+  } catch (const std::exception& e) {
+    core::log::warn("event=roadmap_cache_replay_failed job=" + job.id() + " error=" + e.what());
+  }
+}
+
+void JobManager::noteRebase(const Job& job, const core::Planner& planner) const {
+  const core::RebaseStats r = planner.rebaseStats();
+  if (options_.roadmap_cache == nullptr || r.vertices == 0) return;
   options_.roadmap_cache->noteRebase(r.motions_rechecked, r.motions);
   core::log::info("event=roadmap_cache_rebase job=" + job.id() +
                   " vertices=" + std::to_string(r.vertices) +

@@ -216,6 +216,10 @@ class JobManager {
   static bool fitToDeadline(Job& job, core::Planner& planner);
   /// The roadmap cache's entry for the job, if it has one: the planner starts from it.
   void startFromCache(const Job& job, core::Planner& planner) const;
+  /// After a job's final: replays what it left of its cached roadmap, then offers it.
+  void finishReplay(const Job& job, core::Planner& planner) const;
+  /// Counts the job's rebase (if it was rebased) in the cache's stats and logs it.
+  void noteRebase(const Job& job, const core::Planner& planner) const;
   /// Offers the planner's roadmap to the cache when it is larger than the entry there.
   void offerToCache(const Job& job, const core::Planner& planner) const;
 

@@ -3,6 +3,9 @@
 // added or removed, an object's state solid moved), equals the cold build of the same vertices
 // on the edited version (rebaseFrom with `everything`), mask for mask; and that cold build of an
 // unchanged scene is the roadmap the planner built (so the oracle is the planner's own build).
+// The server's path, the rebase done as a job replays the snapshot (rebaseFrom with `replay`),
+// ends with the same roadmap once replayed, its own vertices aside, and a valid tree; a stop
+// during it ends the run between two vertices, and finishReplay rebases the rest.
 
 #include <cstdio>
 #include <memory>
@@ -15,6 +18,7 @@
 #include "pto/core/planning/planner.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/planning/roadmap_snapshot.h"
+#include "pto/core/testing/tree_checker.h"
 #include "pto/io/scene_file.h"
 
 namespace pto {
@@ -68,6 +72,56 @@ void expectSame(const RoadmapSnapshot& a, const RoadmapSnapshot& b, const std::s
     EXPECT_EQ(ea.cost, eb.cost) << what << " edge " << e;
     EXPECT_EQ(a.masks[static_cast<std::size_t>(ea.mask)], b.masks[static_cast<std::size_t>(eb.mask)])
         << what << " edge " << e;
+  }
+}
+
+/// The part of `all` (a replayed run's roadmap) that replayed `snapshot`: its vertices, found
+/// where their configurations line up, and the edges among them, renumbered from 0, in order.
+RoadmapSnapshot replayedPart(const RoadmapSnapshot& all, const RoadmapSnapshot& snapshot) {
+  const std::size_t n = snapshot.vertices.size();
+  auto line_up = [&](std::size_t at) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (all.vertices[at + i].configuration != snapshot.vertices[i].configuration) return false;
+    }
+    return true;
+  };
+  std::size_t at = 0;
+  while (at + n <= all.vertices.size() && !line_up(at)) ++at;
+  RoadmapSnapshot part = all;
+  part.vertices.clear();
+  part.edges.clear();
+  if (at + n > all.vertices.size()) {
+    ADD_FAILURE() << "the snapshot's vertices are not in the replayed roadmap";
+    return part;
+  }
+  part.vertices.assign(all.vertices.begin() + static_cast<std::ptrdiff_t>(at),
+                       all.vertices.begin() + static_cast<std::ptrdiff_t>(at + n));
+  const auto inside = [&](int v) { return v >= static_cast<int>(at) && v < static_cast<int>(at + n); };
+  for (RoadmapSnapshot::Edge e : all.edges) {
+    if (!inside(e.from) || !inside(e.to)) continue;
+    e.from -= static_cast<int>(at);
+    e.to -= static_cast<int>(at);
+    part.edges.push_back(e);
+  }
+  return part;
+}
+
+/// The server's path: rebased while replayed by a run (one sample after it); the replayed
+/// part equals `cold` and the tree, if any, is valid on the edited scene.
+void expectReplayedRebase(const std::shared_ptr<const core::Problem>& problem,
+                          const RoadmapSnapshot& snapshot, const std::vector<Solid>& changed,
+                          const RoadmapSnapshot& cold, const std::string& what) {
+  core::Planner replayed(problem);
+  const core::RebaseStats before = replayed.rebaseFrom(snapshot, changed, false, /*replay=*/true);
+  EXPECT_EQ(before.vertices, 0u) << what;
+  const core::PlanResult r = replayed.solve();
+  // A start or goal the edit blocks: the run never starts; the replay is left to finishReplay.
+  if (r.termination == core::Termination::kNotStarted) replayed.finishReplay();
+  EXPECT_FALSE(replayed.replayPending()) << what << ": " << r.message;
+  EXPECT_EQ(replayed.rebaseStats().vertices, snapshot.vertices.size()) << what;
+  expectSame(cold, replayedPart(*replayed.roadmapSnapshot(), snapshot), what + " (replayed)");
+  if (r.tree) {
+    for (const auto& p : core::TreeChecker(problem).check(*r.tree)) ADD_FAILURE() << what << ": " << p;
   }
 }
 
@@ -136,6 +190,10 @@ void rebaseRandomEdits(const std::string& file, std::uint64_t iterations, int ed
     core::Planner cold(problem);
     (void)cold.rebaseFrom(*snapshot, {}, true);
     expectSame(*cold.roadmapSnapshot(), *local.roadmapSnapshot(), file + ": " + what);
+    core::Scene one_sample = edited;
+    one_sample.planner.max_iterations = 1;
+    expectReplayedRebase(core::Problem::create(one_sample), *snapshot, changed,
+                         *cold.roadmapSnapshot(), file + ": " + what);
     std::printf("%s %s: %llu of %llu vertices, %llu partitions, %llu of %llu motions rechecked\n",
                 file.c_str(), what.c_str(),
                 static_cast<unsigned long long>(stats.vertices_rechecked),
@@ -154,6 +212,36 @@ TEST(RoadmapRebase, EqualsAColdBuildOnRandomEditsOfDoors) { rebaseRandomEdits("d
 
 TEST(RoadmapRebase, EqualsAColdBuildOnRandomEditsOfWarehouse) {
   rebaseRandomEdits("warehouse.json", 40, 4);
+}
+
+TEST(RoadmapRebase, AStopDuringTheReplayedRebaseEndsTheRunAndFinishReplayRebasesTheRest) {
+  const core::Scene scene = shipped("doors.json", 400);
+  const auto snapshot = build(scene);
+  core::Scene edited = scene;
+  std::mt19937_64 rng(5);
+  std::string what;
+  const std::vector<Solid> changed = edit(edited, 0, rng, what);
+  const auto problem = core::Problem::create(edited);
+  core::Planner planner(problem);
+  (void)planner.rebaseFrom(*snapshot, changed, false, /*replay=*/true);
+  // A cancel arriving while the run replays: the stop rule is asked between two vertices.
+  int asked = 0;
+  const core::PlanResult r =
+      planner.solve(ompl::base::PlannerTerminationCondition([&] { return ++asked > 60; }));
+  EXPECT_EQ(r.termination, core::Termination::kCancelled);
+  ASSERT_TRUE(planner.replayPending());
+  const std::uint64_t rebased = planner.rebaseStats().vertices;
+  EXPECT_GT(rebased, 0u);
+  EXPECT_LT(rebased, snapshot->vertices.size());
+  EXPECT_LE(r.stats.vertices, rebased + 20);  // the start and its views, and what was replayed
+  // The rest, after the run: the whole snapshot, as a cold build of it on the edited scene.
+  planner.finishReplay();
+  EXPECT_FALSE(planner.replayPending());
+  EXPECT_EQ(planner.rebaseStats().vertices, snapshot->vertices.size());
+  core::Planner cold(problem);
+  (void)cold.rebaseFrom(*snapshot, {}, true);
+  expectSame(*cold.roadmapSnapshot(), replayedPart(*planner.roadmapSnapshot(), *snapshot),
+             "doors " + what + " (stopped, then finished)");
 }
 
 }  // namespace

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
-#include <unordered_map>
 
 #include "pto/core/planning/belief_solver.h"
 #include "pto/core/planning/change_region.h"
@@ -51,6 +50,54 @@ constexpr std::size_t kMinDpGrowth = 20;
 constexpr double kLazyProbes[] = {0.5, 0.25, 0.75};
 
 }  // namespace
+
+/// Planner::startFrom with `replay` and Planner::rebaseFrom: a snapshot's vertices added to the
+/// roadmap one at a time in the snapshot's order (next()), each with its edges to the snapshot
+/// vertices before it (the snapshot's; rebased: those a cold build of the snapshot's vertices
+/// on this scene gives, checked again only where a changed solid can reach them) and checked
+/// connections to the run's own vertices (start, start views, samples) the connection rule
+/// gives. Snapshot and roadmap indices differ by the own vertices added before (ids_, index_).
+class Planner::Replay {
+ public:
+  /// `region`: rebase onto this scene (rebaseFrom); none: the snapshot is of this scene.
+  Replay(Impl& m, const RoadmapSnapshot& snapshot, std::optional<ChangeRegion> region,
+         bool everything);
+  [[nodiscard]] bool done() const { return next_ == size_; }
+  /// Adds the next snapshot vertex. `scratch`: a state to use.
+  void next(ConfigurationSpace::State* scratch, PlannerStats& stats);
+  [[nodiscard]] const RebaseStats& stats() const { return stats_; }
+
+ private:
+  struct Annotations {
+    HypothesisSet valid;
+    HypothesisSet goal;
+    std::vector<OutcomeClass> partition;
+    CollisionClearance clearance;
+  };
+  Annotations annotate(std::size_t i, ConfigurationSpace::State* state, PlannerStats& stats);
+  [[nodiscard]] std::vector<int> snapshotNeighbours(const ConfigurationSpace::State* state,
+                                                    std::size_t i) const;
+  void addSnapshotEdges(std::size_t i);
+  void connectRebased(std::size_t i, const std::vector<int>& pairs);
+  [[nodiscard]] bool affected(std::size_t j, std::size_t i) const;
+  void reuse(std::size_t from, std::size_t to);
+  [[nodiscard]] int snapshotIndex(int v) const {
+    return static_cast<std::size_t>(v) < index_.size() ? index_[static_cast<std::size_t>(v)] : -1;
+  }
+
+  Impl& m_;
+  RoadmapSnapshot s_;  ///< released once done
+  const std::size_t size_;
+  const std::optional<ChangeRegion> region_;
+  const bool everything_;
+  std::size_t next_ = 0;
+  std::vector<std::vector<int>> edges_;  ///< per snapshot vertex: its edges to earlier ones
+  std::vector<int> ids_;                 ///< per replayed snapshot vertex: its roadmap index
+  std::vector<int> index_;  ///< per roadmap vertex (to the last replayed): snapshot index, -1 own
+  std::vector<double> distance_;  ///< rebased, per replayed vertex: lower bound to the change
+  std::vector<char> changed_;     ///< rebased: its mask or clearance differs from the snapshot's
+  RebaseStats stats_;
+};
 
 struct Planner::Impl {
   Impl(const Problem& p)
@@ -203,13 +250,17 @@ struct Planner::Impl {
   }
 
   void connect(int u, int v) {
+    const bool radius_rule = options.connection == ConnectionRule::kRadius;
+    connect(u, v, radius_rule ? radius(roadmap.vertexCount()) :
+                                std::numeric_limits<double>::infinity());
+  }
+
+  /// Connects u and v by the motions between them no longer than `limit`.
+  void connect(int u, int v, double limit) {
     const auto* su = roadmap.vertex(u).state;
     const auto* sv = roadmap.vertex(v).state;
     const HypothesisSet endpoints = roadmap.vertex(u).valid & roadmap.vertex(v).valid;
     if (endpoints.empty()) return;
-    const bool radius_rule = options.connection == ConnectionRule::kRadius;
-    const double limit = radius_rule ? radius(roadmap.vertexCount()) :
-                                       std::numeric_limits<double>::infinity();
     if (space.lowerBound(su, sv) > limit) return;
     ConfigurationSpace::Motion forward(space, su, sv);
     if (forward.length() <= limit) addEdge(forward, u, v, endpoints);
@@ -253,42 +304,8 @@ struct Planner::Impl {
     if (!checked.empty()) roadmap.addEdge(a, b, edge.cost, std::move(checked), space.symmetric());
   }
 
-  /// Planner::startFrom with `replay`: are snapshot vertices still to be added?
-  bool replaying() const { return replay && replayed < replay->vertices.size(); }
-
-  /// Adds the next snapshot vertex with its annotations and its snapshot edges to the snapshot
-  /// vertices before it (no checks: they are the snapshot's), and connects it, checked, to the
-  /// neighbours the connection rule gives it among this run's own vertices (start, start
-  /// views, samples). `scratch`: a state to use.
-  void replayNext(ConfigurationSpace::State* scratch, PlannerStats& stats) {
-    const RoadmapSnapshot& s = *replay;
-    const std::size_t i = replayed++;
-    const RoadmapSnapshot::Vertex& sv = s.vertices[i];
-    space.fromConfiguration(sv.configuration, scratch);
-    std::vector<OutcomeClass> partition;
-    if (sv.partition >= 0) partition = s.partitions[static_cast<std::size_t>(sv.partition)];
-    const auto id = static_cast<std::size_t>(roadmap.vertexCount());
-    from_snapshot.resize(id + 1, 0);
-    from_snapshot[id] = 1;
-    replayed_ids.push_back(static_cast<int>(id));
-    (void)insert(scratch, sv.valid, sv.goal, std::move(partition), sv.clearance, stats,
-                 [this](int u, int v) {
-                   if (from_snapshot.size() <= static_cast<std::size_t>(u) ||
-                       from_snapshot[static_cast<std::size_t>(u)] == 0) {
-                     connect(u, v);
-                   }
-                 });
-    for (const int e : replay_edges[i]) {
-      const RoadmapSnapshot::Edge& edge = s.edges[static_cast<std::size_t>(e)];
-      addSnapshotEdge(replayed_ids[static_cast<std::size_t>(edge.from)],
-                      replayed_ids[static_cast<std::size_t>(edge.to)], edge,
-                      s.masks[static_cast<std::size_t>(edge.mask)]);
-    }
-    if (!replaying()) {
-      replay.reset();
-      replay_edges.clear();
-    }
-  }
+  /// Planner::startFrom with `replay`, rebaseFrom: are snapshot vertices still to be added?
+  bool replaying() const { return replay && !replay->done(); }
 
   const Problem& problem;
   const PlannerOptions& options;
@@ -299,14 +316,7 @@ struct Planner::Impl {
   Sampler sampler;
   std::unique_ptr<ObservationModel> observation;
   std::vector<CollisionChecker::Clearance> clearances;  ///< per roadmap vertex
-  // startFrom with replay: the snapshot, how far it is replayed, per snapshot vertex the
-  // snapshot edges to earlier ones, the roadmap index of each replayed vertex, and per roadmap
-  // vertex whether it came from the snapshot.
-  std::optional<RoadmapSnapshot> replay;
-  std::size_t replayed = 0;
-  std::vector<std::vector<int>> replay_edges;
-  std::vector<int> replayed_ids;
-  std::vector<char> from_snapshot;
+  std::unique_ptr<Replay> replay;  ///< startFrom with replay, rebaseFrom
   std::vector<double> body_values;                    ///< scratch: one configuration
   std::vector<Eigen::Isometry3d> link_poses;          ///< scratch: the robot's link poses
   double gamma = 1.0;
@@ -424,7 +434,7 @@ class Planner::Run {
         return;
       }
       if (m_.replaying()) {
-        m_.replayNext(scratch_, stats());
+        m_.replay->next(scratch_, stats());
       } else {
         ++stats().iterations;
         {
@@ -614,14 +624,7 @@ void Planner::startFrom(const RoadmapSnapshot& snapshot, bool replay) {
   continueSampling(snapshot.vertices.size());
   PTO_DEMAND(snapshot.dimension == impl_->space.dimension() &&
              snapshot.symmetric == impl_->space.symmetric());
-  Impl& m = *impl_;
-  m.replay = snapshot;
-  m.replay_edges.assign(snapshot.vertices.size(), {});
-  for (std::size_t e = 0; e < snapshot.edges.size(); ++e) {
-    const RoadmapSnapshot::Edge& edge = snapshot.edges[e];
-    m.replay_edges[static_cast<std::size_t>(std::max(edge.from, edge.to))].push_back(
-        static_cast<int>(e));
-  }
+  impl_->replay = std::make_unique<Replay>(*impl_, snapshot, std::nullopt, false);
 }
 
 void Planner::continueSampling(std::size_t warm_vertices) {
@@ -633,121 +636,198 @@ void Planner::continueSampling(std::size_t warm_vertices) {
   impl_->sampler.rng().seed(impl_->options.seed + 0x9e3779b97f4a7c15ULL * (warm_vertices_ + 1));
 }
 
-/// Planner::rebaseFrom: the snapshot's vertices inserted in order through the cold insertion
-/// (Impl::insert: the same neighbours), each annotation and motion reused unless a changed
-/// solid can reach it.
-class Planner::Rebase {
- public:
-  Rebase(Impl& m, const RoadmapSnapshot& old, const ChangeRegion& region, bool everything)
-      : m_(m), old_(old), region_(region), everything_(everything) {}
-
-  RebaseStats run() {
-    const auto start = Clock::now();
-    for (const RoadmapSnapshot::Edge& e : old_.edges) edges_.emplace(key(e.from, e.to), &e);
-    scratch_ = m_.space.allocState();
-    for (const RoadmapSnapshot::Vertex& v : old_.vertices) add(v);
-    m_.space.freeState(scratch_);
-    stats_.vertices = old_.vertices.size();
-    stats_.seconds = seconds(start);
-    return stats_;
+Planner::Replay::Replay(Impl& m, const RoadmapSnapshot& snapshot,
+                        std::optional<ChangeRegion> region, bool everything)
+    : m_(m),
+      s_(snapshot),
+      size_(snapshot.vertices.size()),
+      region_(std::move(region)),
+      everything_(everything) {
+  edges_.assign(size_, {});
+  for (std::size_t e = 0; e < s_.edges.size(); ++e) {
+    const RoadmapSnapshot::Edge& edge = s_.edges[e];
+    edges_[static_cast<std::size_t>(std::max(edge.from, edge.to))].push_back(static_cast<int>(e));
   }
+  ids_.reserve(size_);
+}
 
- private:
-  static std::uint64_t key(int from, int to) {
-    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(from)) << 32) |
-           static_cast<std::uint32_t>(to);
+void Planner::Replay::next(ConfigurationSpace::State* scratch, PlannerStats& stats) {
+  const auto start = Clock::now();
+  const std::size_t i = next_++;
+  m_.space.fromConfiguration(s_.vertices[i].configuration, scratch);
+  Annotations a = annotate(i, scratch, stats);
+  // Rebased: the pairs a cold build of the snapshot's vertices gives (found before the vertex
+  // is in the roadmap, as Impl::insert finds them).
+  const std::vector<int> pairs = region_ ? snapshotNeighbours(scratch, i) : std::vector<int>{};
+  const int id = m_.insert(scratch, std::move(a.valid), std::move(a.goal), std::move(a.partition),
+                           std::move(a.clearance), stats, [this](int u, int v) {
+                             if (snapshotIndex(u) < 0) m_.connect(u, v);  // the run's own
+                           });
+  ids_.push_back(id);
+  index_.resize(static_cast<std::size_t>(id) + 1, -1);
+  index_[static_cast<std::size_t>(id)] = static_cast<int>(i);
+  if (region_) {
+    connectRebased(i, pairs);
+    ++stats_.vertices;
+    stats_.seconds += seconds(start);
+  } else {
+    addSnapshotEdges(i);
   }
-  static bool sameClearance(const CollisionClearance& a, const CollisionClearance& b) {
-    return a.static_distance == b.static_distance && a.solids == b.solids && a.parts == b.parts;
+  if (done()) {
+    s_ = RoadmapSnapshot{};
+    edges_ = {};
   }
+}
 
-  void add(const RoadmapSnapshot::Vertex& v) {
-    m_.space.fromConfiguration(v.configuration, scratch_);
-    double x, y, yaw;
-    m_.space.pose2(scratch_, x, y, yaw);
-    const double d = everything_ ? 0.0 : region_.distance(x, y);
-    HypothesisSet valid = v.valid;
-    CollisionClearance clearance = v.clearance;
-    bool changed = everything_;
-    if (everything_ || d <= m_.collision->reach(m_.space, 0.0)) {
-      ++stats_.vertices_rechecked;
-      valid = m_.validAt(scratch_, planner_stats_);
-      clearance = m_.collision->stateClearance(m_.space, scratch_);
-      changed = changed || !(valid == v.valid) || !sameClearance(clearance, v.clearance);
+/// The snapshot vertex's annotations; rebased, each computed again where the change can reach.
+Planner::Replay::Annotations Planner::Replay::annotate(std::size_t i,
+                                                       ConfigurationSpace::State* state,
+                                                       PlannerStats& stats) {
+  const RoadmapSnapshot::Vertex& v = s_.vertices[i];
+  Annotations a{v.valid, v.goal, {}, v.clearance};
+  const auto snapshot_partition = [&] {
+    if (v.partition >= 0) a.partition = s_.partitions[static_cast<std::size_t>(v.partition)];
+  };
+  if (!region_) {
+    snapshot_partition();
+    return a;
+  }
+  double x, y, yaw;
+  m_.space.pose2(state, x, y, yaw);
+  if (everything_ || region_->mayEnterView(x, y, yaw)) {
+    ++stats_.partitions_recomputed;
+    a.partition = m_.partitionAt(state, stats);
+  } else {
+    snapshot_partition();
+  }
+  const double d = everything_ ? 0.0 : region_->distance(x, y);
+  bool changed = everything_;
+  if (everything_ || d <= m_.collision->reach(m_.space, 0.0)) {
+    ++stats_.vertices_rechecked;
+    a.valid = m_.validAt(state, stats);
+    {
+      ScopedTimer t(stats.time_collision);
+      a.clearance = m_.collision->stateClearance(m_.space, state);
     }
-    std::vector<OutcomeClass> partition;
-    if (everything_ || region_.mayEnterView(x, y, yaw)) {
-      ++stats_.partitions_recomputed;
-      partition = m_.partitionAt(scratch_, planner_stats_);
-    } else if (v.partition >= 0) {
-      partition = old_.partitions[static_cast<std::size_t>(v.partition)];
-    }
-    distance_.push_back(d);
-    changed_.push_back(changed ? 1 : 0);
-    HypothesisSet goal = m_.goalAt(scratch_, valid);
-    m_.insert(scratch_, std::move(valid), std::move(goal), std::move(partition),
-              std::move(clearance), planner_stats_, [this](int u, int w) { connect(u, w); });
+    const CollisionClearance& c = v.clearance;
+    changed = changed || !(a.valid == v.valid) || a.clearance.static_distance != c.static_distance ||
+              a.clearance.solids != c.solids || a.clearance.parts != c.parts;
   }
+  distance_.push_back(d);
+  changed_.push_back(changed ? 1 : 0);
+  a.goal = m_.goalAt(state, a.valid);  // goals are the problem's: always computed
+  return a;
+}
 
-  /// The pair (u, v), v the new vertex: checked again when an end changed or a changed solid
-  /// is within the checker's reach of the motion; otherwise the snapshot's edges (none where the
-  /// snapshot has none: the same inputs gave no edge).
-  void connect(int u, int v) {
+/// The snapshot vertices before snapshot vertex i that the connection rule gives it in a build
+/// of the snapshot's vertices alone (radius r(i + 1), or its k(i + 1) nearest), by index.
+std::vector<int> Planner::Replay::snapshotNeighbours(const ConfigurationSpace::State* state,
+                                                     std::size_t i) const {
+  std::vector<int> out;
+  const Roadmap& roadmap = m_.roadmap;
+  if (m_.options.connection == ConnectionRule::kRadius) {
+    for (const int u : roadmap.near(state, m_.radius(i + 1))) {
+      if (snapshotIndex(u) >= 0) out.push_back(u);
+    }
+    return out;
+  }
+  // The k nearest of the snapshot's are among the k + (own vertices) nearest of all.
+  const std::size_t k = m_.k(i + 1);
+  const std::size_t own = static_cast<std::size_t>(roadmap.vertexCount()) - i;
+  std::vector<std::pair<double, int>> best;
+  for (const int u : roadmap.nearest(state, k + own)) {
+    if (snapshotIndex(u) >= 0) best.emplace_back(m_.space.proxyDistance(state, roadmap.vertex(u).state), u);
+  }
+  if (best.size() > k) {
+    std::nth_element(best.begin(), best.begin() + static_cast<std::ptrdiff_t>(k), best.end());
+    best.resize(k);
+  }
+  for (const auto& b : best) out.push_back(b.second);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+/// Snapshot vertex i's snapshot edges to the ones before it, as they are (no checks).
+void Planner::Replay::addSnapshotEdges(std::size_t i) {
+  for (const int e : edges_[i]) {
+    const RoadmapSnapshot::Edge& edge = s_.edges[static_cast<std::size_t>(e)];
+    m_.addSnapshotEdge(ids_[static_cast<std::size_t>(edge.from)],
+                       ids_[static_cast<std::size_t>(edge.to)], edge,
+                       s_.masks[static_cast<std::size_t>(edge.mask)]);
+  }
+}
+
+/// Rebased: each pair (u, snapshot vertex i) checked again when an end changed or a changed
+/// solid is within the checker's reach of the motion (within the snapshot build's radius
+/// r(i + 1)); otherwise the snapshot's edges (none where it has none: the same inputs gave none).
+void Planner::Replay::connectRebased(std::size_t i, const std::vector<int>& pairs) {
+  const double limit = m_.options.connection == ConnectionRule::kRadius
+                           ? m_.radius(i + 1)
+                           : std::numeric_limits<double>::infinity();
+  for (const int u : pairs) {
+    const auto j = static_cast<std::size_t>(index_[static_cast<std::size_t>(u)]);
     ++stats_.motions;
-    if (affected(u, v)) {
+    if (affected(j, i)) {
       ++stats_.motions_rechecked;
-      m_.connect(u, v);
-      return;
+      m_.connect(u, ids_[i], limit);
+      continue;
     }
-    reuse(u, v);
-    if (!m_.space.symmetric()) reuse(v, u);
+    reuse(j, i);
+    if (!m_.space.symmetric()) reuse(i, j);
   }
+}
 
-  bool affected(int u, int v) const {
-    if (changed_[u] != 0 || changed_[v] != 0) return true;
-    const auto* su = m_.roadmap.vertex(u).state;
-    const auto* sv = m_.roadmap.vertex(v).state;
-    double sweep = m_.space.sweepBound(su, sv);
-    if (!m_.space.symmetric()) sweep = std::max(sweep, m_.space.sweepBound(sv, su));
-    // Every robot point along the motion is within `sweep` of where it is at an end, so the
-    // robot stays (d_u + d_v - sweep) / 2 from the change (d: from the reference points).
-    return distance_[u] + distance_[v] <= sweep + 2.0 * m_.collision->reach(m_.space, sweep);
-  }
+bool Planner::Replay::affected(std::size_t j, std::size_t i) const {
+  if (changed_[j] != 0 || changed_[i] != 0) return true;
+  const auto* su = m_.roadmap.vertex(ids_[j]).state;
+  const auto* sv = m_.roadmap.vertex(ids_[i]).state;
+  double sweep = m_.space.sweepBound(su, sv);
+  if (!m_.space.symmetric()) sweep = std::max(sweep, m_.space.sweepBound(sv, su));
+  // Every robot point along the motion is within `sweep` of where it is at an end, so the
+  // robot stays (d_u + d_v - sweep) / 2 from the change (d: from the reference points).
+  return distance_[j] + distance_[i] <= sweep + 2.0 * m_.collision->reach(m_.space, sweep);
+}
 
-  void reuse(int from, int to) {
-    const auto it = edges_.find(key(from, to));
-    if (it == edges_.end()) return;
-    const RoadmapSnapshot::Edge& e = *it->second;
+/// The snapshot's edge from -> to (snapshot indices), if it has one.
+void Planner::Replay::reuse(std::size_t from, std::size_t to) {
+  for (const int e : edges_[std::max(from, to)]) {
+    const RoadmapSnapshot::Edge& edge = s_.edges[static_cast<std::size_t>(e)];
+    if (edge.from != static_cast<int>(from) || edge.to != static_cast<int>(to)) continue;
     // An unchecked (lazy) edge's mask is its ends' and inner probes' masks, unchanged here
     // (neither end changed, no change within reach of the motion).
-    m_.addSnapshotEdge(from, to, e, old_.masks[static_cast<std::size_t>(e.mask)]);
+    m_.addSnapshotEdge(ids_[from], ids_[to], edge, s_.masks[static_cast<std::size_t>(edge.mask)]);
+    return;
   }
-
-  Impl& m_;
-  const RoadmapSnapshot& old_;
-  const ChangeRegion& region_;
-  const bool everything_;
-  std::unordered_map<std::uint64_t, const RoadmapSnapshot::Edge*> edges_;
-  std::vector<double> distance_;  ///< per vertex: lower bound on the distance to the change
-  std::vector<char> changed_;     ///< per vertex: its mask or clearance differs from the snapshot's
-  ConfigurationSpace::State* scratch_ = nullptr;
-  PlannerStats planner_stats_;    ///< the insertion's counters (not reported)
-  RebaseStats stats_;
-};
+}
 
 RebaseStats Planner::rebaseFrom(const RoadmapSnapshot& snapshot, const std::vector<Solid>& changed,
-                                bool everything) {
+                                bool everything, bool replay) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
   PTO_DEMAND(snapshot.hypothesis_count == 0 ||
              snapshot.hypothesis_count == problem_->hypotheses().size());
   PTO_DEMAND(snapshot.dimension == impl_->space.dimension() &&
              snapshot.symmetric == impl_->space.symmetric());
-  const ChangeRegion region(changed, problem_->scene().robot, impl_->space.footprintRadius());
+  ChangeRegion region(changed, problem_->scene().robot, impl_->space.footprintRadius());
   // Answers made with another error allowance are not reused.
   everything = everything || snapshot.collision_precision != impl_->collision->precision();
-  const RebaseStats stats = Rebase(*impl_, snapshot, region, everything).run();
+  impl_->replay = std::make_unique<Replay>(*impl_, snapshot, std::move(region), everything);
   continueSampling(snapshot.vertices.size());
-  return stats;
+  if (!replay) finishReplay();
+  return rebaseStats();
+}
+
+RebaseStats Planner::rebaseStats() const {
+  return impl_->replay ? impl_->replay->stats() : RebaseStats{};
+}
+
+bool Planner::replayPending() const { return impl_->replaying(); }
+
+void Planner::finishReplay(const ompl::base::PlannerTerminationCondition& stop) {
+  if (!impl_->replaying()) return;
+  ConfigurationSpace::State* scratch = impl_->space.allocState();
+  PlannerStats stats;  // the insertion's counters (not reported)
+  while (impl_->replaying() && !stop()) impl_->replay->next(scratch, stats);
+  impl_->space.freeState(scratch);
 }
 
 std::shared_ptr<const RoadmapSnapshot> Planner::roadmapSnapshot() const {

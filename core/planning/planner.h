@@ -50,14 +50,15 @@ struct PlannerStats {
   std::size_t peak_memory_bytes = 0;  ///< the largest memory_bytes seen after a solve
 };
 
-/// What Planner::rebaseFrom did: how much of the earlier roadmap it checked again.
+/// What Planner::rebaseFrom did: how much of the earlier roadmap it checked again. With
+/// `replay`, the counts grow as the replay adds the snapshot's vertices (Planner::rebaseStats).
 struct RebaseStats {
-  std::uint64_t vertices = 0;
+  std::uint64_t vertices = 0;               ///< snapshot vertices rebased so far
   std::uint64_t vertices_rechecked = 0;     ///< state masks and clearances computed again
   std::uint64_t partitions_recomputed = 0;  ///< observation partitions computed again
   std::uint64_t motions = 0;                ///< neighbour pairs the connection rule gives
   std::uint64_t motions_rechecked = 0;      ///< of those, the pairs whose motions were checked again
-  double seconds = 0.0;                     ///< wall time of the rebase
+  double seconds = 0.0;                     ///< wall time spent rebasing vertices
 };
 
 enum class PlanStatus {
@@ -138,16 +139,31 @@ class Planner {
   /// Starts from `snapshot`, the roadmap of an earlier version of this scene that differs from
   /// it only in the solids `changed` (obstacles, objects' state solids or probes; each moved
   /// one where it was and where it is): same robot, hypotheses, objects and states, and roadmap
-  /// options. The roadmap gets the snapshot's vertices in the snapshot's order, connected by
-  /// the connection rule as a cold build of them would be; a vertex's state mask, clearance and
-  /// observation partition, and a neighbour pair's motion, are computed again only where a
-  /// changed solid can reach them (CollisionChecker::reach, ChangeRegion), the rest is the
-  /// snapshot's. With `everything`, all of it is computed again: a cold build of the same
-  /// vertices on this scene (the tests' oracle; the rebase equals it). A vertex the change
-  /// blocks in every hypothesis stays, with no edges, so indices and connection radii stay the
-  /// snapshot's. Call before solve(), at most once, instead of startFrom.
+  /// options. The snapshot's vertices are added in the snapshot's order, each connected to the
+  /// snapshot vertices before it as a cold build of them would be (the snapshot's connection
+  /// rule and radius); a vertex's state mask, clearance and observation partition, and a
+  /// neighbour pair's motion, are computed again only where a changed solid can reach them
+  /// (CollisionChecker::reach, ChangeRegion), the rest is the snapshot's. With `everything`,
+  /// all of it is computed again: a cold build of the same vertices on this scene (the tests'
+  /// oracle; the rebase equals it). A vertex the change blocks in every hypothesis stays, with
+  /// no edges, so connection radii stay the snapshot's. Call before solve(), at most once,
+  /// instead of startFrom.
+  /// Without `replay`, every vertex is rebased now (the roadmap is then the snapshot's vertices,
+  /// same indices). With `replay` (the server's path), nothing is done now: solve() replays the
+  /// snapshot as for startFrom(snapshot, true) and rebases each vertex and its pairs when it
+  /// reaches it, under the run's stop rule (a cancel or deadline ends it between two vertices);
+  /// the run's own vertices are connected to them, checked. Returns what was rebased now.
   RebaseStats rebaseFrom(const RoadmapSnapshot& snapshot, const std::vector<Solid>& changed,
-                         bool everything = false);
+                         bool everything = false, bool replay = false);
+  /// What the rebase did so far (rebaseFrom; zero otherwise).
+  [[nodiscard]] RebaseStats rebaseStats() const;
+  /// After solve(): are snapshot vertices left that the run did not replay (it stopped first)?
+  [[nodiscard]] bool replayPending() const;
+  /// After solve(): adds (and rebases) the snapshot vertices the run did not replay, without
+  /// solving, until `stop`; the roadmap then holds the whole snapshot and the run's own
+  /// vertices, as a run that replayed it all would.
+  void finishReplay(const ompl::base::PlannerTerminationCondition& stop =
+                        ompl::base::plannerNonTerminatingCondition());
   /// The roadmap as it is now (after solve(): everything it built), for later planners.
   [[nodiscard]] std::shared_ptr<const RoadmapSnapshot> roadmapSnapshot() const;
 
@@ -161,7 +177,7 @@ class Planner {
  private:
   struct Impl;
   class Run;
-  class Rebase;
+  class Replay;
   void continueSampling(std::size_t warm_vertices);
   std::shared_ptr<const Problem> problem_;
   std::unique_ptr<Impl> impl_;
