@@ -45,6 +45,10 @@ class ScopedTimer {
 constexpr double kDpGrowth = 0.2;
 constexpr std::size_t kMinDpGrowth = 20;
 
+// While a snapshot is replayed and some possible hypothesis reaches no goal yet, reachability is
+// looked at again every this many vertices (Run::replaySolveMayImprove).
+constexpr std::size_t kReplayReachStep = 10;
+
 // LAZY edge evaluation: the fractions of a new edge's motion whose states are checked at once
 // (Impl::addEdge).
 constexpr double kLazyProbes[] = {0.5, 0.25, 0.75};
@@ -304,6 +308,38 @@ struct Planner::Impl {
     if (!checked.empty()) roadmap.addEdge(a, b, edge.cost, std::move(checked), space.symmetric());
   }
 
+  /// The hypotheses of `possible` in which a goal vertex is reachable from `start` by edges
+  /// valid in them (unchecked edges by their optimistic masks): a complete tree needs them all.
+  HypothesisSet goalsReachable(int start, const HypothesisSet& possible) const {
+    const auto w = static_cast<std::size_t>(possible.wordCount());
+    std::vector<std::uint64_t> reach(static_cast<std::size_t>(roadmap.vertexCount()) * w, 0);
+    std::copy(possible.words(), possible.words() + w, reach.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(start) * w));
+    std::vector<int> work{start};
+    while (!work.empty()) {
+      const int u = work.back();
+      work.pop_back();
+      const std::uint64_t* ru = reach.data() + static_cast<std::size_t>(u) * w;
+      for (const Roadmap::Edge& e : roadmap.outEdges(u)) {
+        const std::uint64_t* m = roadmap.maskWords(e.mask);
+        std::uint64_t* rv = reach.data() + static_cast<std::size_t>(e.to) * w;
+        bool grew = false;
+        for (std::size_t i = 0; i < w; ++i) {
+          const std::uint64_t add = ru[i] & m[i] & ~rv[i];
+          rv[i] |= add;
+          grew = grew || add != 0;
+        }
+        if (grew) work.push_back(e.to);
+      }
+    }
+    std::vector<std::uint64_t> reached(w, 0);
+    for (int v = 0; v < roadmap.vertexCount(); ++v) {
+      const std::uint64_t* rv = reach.data() + static_cast<std::size_t>(v) * w;
+      const std::uint64_t* goal = roadmap.vertex(v).goal.words();
+      for (std::size_t i = 0; i < w; ++i) reached[i] |= rv[i] & goal[i];
+    }
+    return HypothesisSet::fromWords(possible.size(), reached.data());
+  }
+
   /// Planner::startFrom with `replay`, rebaseFrom: are snapshot vertices still to be added?
   bool replaying() const { return replay && !replay->done(); }
 
@@ -446,6 +482,10 @@ class Planner::Run {
       }
       const auto n = static_cast<std::size_t>(m_.roadmap.vertexCount());
       if (n < next_dp_) continue;
+      if (m_.replaying() && !replaySolveMayImprove()) {
+        next_dp_ = n + kReplayReachStep;
+        continue;
+      }
       solveAndReport();
       next_dp_ = n + std::max(kMinDpGrowth, static_cast<std::size_t>(kDpGrowth * static_cast<double>(n)));
       if (opt_.stop_at_first_complete && result_.tree && result_.tree->complete()) {
@@ -453,6 +493,18 @@ class Planner::Run {
         return;
       }
     }
+  }
+
+  /// While replaying a snapshot: the belief graph is solved on the usual schedule once every
+  /// possible hypothesis reaches a goal in the roadmap (a complete tree may exist); before, only
+  /// when the hypotheses that do have grown since the last solve (a tree may solve more).
+  bool replaySolveMayImprove() {
+    const HypothesisSet& possible = hyps_.possible();
+    const HypothesisSet reached = m_.goalsReachable(start_, possible);
+    if (reached == possible) return true;
+    if (replay_reached_ && *replay_reached_ == reached) return false;
+    replay_reached_ = reached;
+    return !reached.empty();
   }
 
   /// Solves the belief graph (unless the roadmap is unchanged) and reports a better tree. A solve
@@ -607,6 +659,7 @@ class Planner::Run {
   std::size_t next_dp_ = 1;
   int solved_vertices_ = -1;  // roadmap size at the last completed solve
   double last_dp_seconds_ = 0.0;
+  std::optional<HypothesisSet> replay_reached_;  ///< replaySolveMayImprove at the last solve
 };
 
 PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
