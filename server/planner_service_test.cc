@@ -1648,15 +1648,23 @@ TEST(PlannerService, JobsOnAStoredSceneVersionStartFromItsCachedRoadmap) {
   EXPECT_LE(other.final().progress().vertices(), 14u);
 }
 
+// A finished 1500-sample job on version 1 of doors (returned), then version 2 of it, `moved`:
+// its first obstacle moved.
+pto::v1::Job doorsThenAMovedWall(Fixture& f, pto::v1::Scene& moved) {
+  const pto::v1::Job first = finishedDoorsJob(f);
+  moved = doors();
+  moved.mutable_obstacles(0)->mutable_pose()->mutable_position()->set_x(2.0);
+  PTO_DEMAND(putDoors(f, moved) == 2);
+  return first;
+}
+
 TEST(PlannerService, ANewSceneVersionStartsFromTheOldVersionsRoadmapOnlyRebased) {
   Fixture f;
-  const pto::v1::Job first = finishedDoorsJob(f);  // version 1
-  const std::uint64_t built = first.final().progress().vertices();
   // An obstacle moved: version 2 starts from version 1's roadmap rebased onto it (the same
   // vertices, what the moved wall can reach checked again), and its tree is valid in version 2.
-  pto::v1::Scene moved = doors();
-  moved.mutable_obstacles(0)->mutable_pose()->mutable_position()->set_x(2.0);
-  ASSERT_EQ(putDoors(f, moved), 2);
+  pto::v1::Scene moved;
+  const pto::v1::Job first = doorsThenAMovedWall(f, moved);
+  const std::uint64_t built = first.final().progress().vertices();
   const pto::v1::Job on_v2 = storedDoorsJob(f, 0, 10);  // the latest: version 2
   EXPECT_EQ(on_v2.scene().version(), 2);
   EXPECT_GE(on_v2.final().progress().vertices(), built + 1);
@@ -1672,6 +1680,47 @@ TEST(PlannerService, ANewSceneVersionStartsFromTheOldVersionsRoadmapOnlyRebased)
   // Version 1's entry is still there for version 1.
   const pto::v1::Job on_v1 = storedDoorsJob(f, 1, 10);
   EXPECT_GT(on_v1.final().progress().vertices(), first.final().progress().vertices());
+}
+
+// A counter of the server's metrics (0 when absent).
+double metric(Fixture& f, const std::string& name) {
+  const std::string text = f.server().metrics().renderPrometheus();
+  const std::size_t at = text.find("\n" + name + " ");
+  return at == std::string::npos ? 0.0 : std::stod(text.substr(at + name.size() + 2));
+}
+
+TEST(PlannerService, AJobThatStopsBeforeReplayingARebasedRoadmapRebasesTheRestAfterItsFinal) {
+  Fixture f;
+  pto::v1::Scene moved;
+  const std::uint64_t built = doorsThenAMovedWall(f, moved).final().progress().vertices();
+  // The rebase's motions are counted once all of version 1's roadmap is rebased.
+  const auto motions = [&] {
+    return metric(f, "pto_roadmap_cache_motions_rechecked_total") +
+           metric(f, "pto_roadmap_cache_motions_reused_total");
+  };
+  const double motions_before = motions();
+  pto::v1::PlanRequest request;
+  request.mutable_stored()->set_scene_id("doors");
+  request.mutable_overrides()->set_stop_at_first_complete(true);
+  const pto::v1::Job quick = runToEnd(f, request);
+  ASSERT_EQ(quick.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << quick.final().message();
+  // Its first complete tree came from a prefix of the roadmap, rebased as it was replayed.
+  ASSERT_LT(quick.final().progress().vertices(), built);
+  expectTreeValid(quick.final().tree(), moved);
+  for (int i = 0; i < 2000 && motions() == motions_before; ++i) {
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  ASSERT_GT(motions(), motions_before);
+  // The rest was rebased after the final and offered: the next job on version 2 is a hit on
+  // all of it and the quick job's own vertices (no second rebase).
+  const double rebases = metric(f, "pto_roadmap_cache_rebases_total");
+  const double hits = metric(f, "pto_roadmap_cache_hits_total");
+  const pto::v1::Job next = storedDoorsJob(f, 2, 10);
+  EXPECT_EQ(metric(f, "pto_roadmap_cache_rebases_total"), rebases);
+  EXPECT_EQ(metric(f, "pto_roadmap_cache_hits_total"), hits + 1);
+  EXPECT_GT(next.final().progress().vertices(), built + 1);
+  ASSERT_EQ(next.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << next.final().message();
+  expectTreeValid(next.final().tree(), moved);
 }
 
 TEST(PlannerService, TwoConcurrentJobsOnOneSceneBothExtendItsRoadmap) {
