@@ -504,7 +504,7 @@ void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
   const RoadmapCache::Start start = options_.roadmap_cache->start(key);
   if (start.snapshot == nullptr) return;
   if (!start.changed) {
-    planner.startFrom(*start.snapshot, /*replay=*/true);
+    planner.startFrom(start.snapshot);  // replayed
     core::log::info("event=roadmap_cache_hit job=" + job.id() +
                     " vertices=" + std::to_string(start.snapshot->vertices.size()));
     return;
@@ -512,7 +512,7 @@ void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
   // An earlier version's roadmap: rebased onto this version as the job replays it (what the
   // changed solids can reach checked again when the replay reaches it, under the job's stop
   // rule), so the job's first trees come before most of it is rebased.
-  (void)planner.rebaseFrom(*start.snapshot, *start.changed, /*everything=*/false, /*replay=*/true);
+  (void)planner.rebaseFrom(start.snapshot, *start.changed, /*everything=*/false, /*replay=*/true);
 }
 
 void JobManager::finishReplay(const Job& job, core::Planner& planner) const {

@@ -64,8 +64,8 @@ constexpr double kLazyProbes[] = {0.5, 0.25, 0.75};
 class Planner::Replay {
  public:
   /// `region`: rebase onto this scene (rebaseFrom); none: the snapshot is of this scene.
-  Replay(Impl& m, const RoadmapSnapshot& snapshot, std::optional<ChangeRegion> region,
-         bool everything);
+  Replay(Impl& m, std::shared_ptr<const RoadmapSnapshot> snapshot,
+         std::optional<ChangeRegion> region, bool everything);
   [[nodiscard]] bool done() const { return next_ == size_; }
   /// Adds the next snapshot vertex. `scratch`: a state to use.
   void next(ConfigurationSpace::State* scratch, PlannerStats& stats);
@@ -90,7 +90,7 @@ class Planner::Replay {
   }
 
   Impl& m_;
-  RoadmapSnapshot s_;  ///< released once done
+  std::shared_ptr<const RoadmapSnapshot> s_;  ///< released once done
   const std::size_t size_;
   const std::optional<ChangeRegion> region_;
   const bool everything_;
@@ -667,17 +667,24 @@ PlanResult Planner::solve(const ompl::base::PlannerTerminationCondition& stop) {
 }
 
 void Planner::startFrom(const RoadmapSnapshot& snapshot, bool replay) {
-  PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
-  PTO_DEMAND(snapshot.hypothesis_count == 0 || snapshot.hypothesis_count == problem_->hypotheses().size());
-  if (!replay) {
-    snapshot.restore(impl_->roadmap, impl_->clearances);
-    continueSampling(snapshot.vertices.size());
+  if (replay) {
+    startFrom(std::make_shared<const RoadmapSnapshot>(snapshot));
     return;
   }
+  PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
+  PTO_DEMAND(snapshot.hypothesis_count == 0 || snapshot.hypothesis_count == problem_->hypotheses().size());
+  snapshot.restore(impl_->roadmap, impl_->clearances);
   continueSampling(snapshot.vertices.size());
-  PTO_DEMAND(snapshot.dimension == impl_->space.dimension() &&
-             snapshot.symmetric == impl_->space.symmetric());
-  impl_->replay = std::make_unique<Replay>(*impl_, snapshot, std::nullopt, false);
+}
+
+void Planner::startFrom(std::shared_ptr<const RoadmapSnapshot> snapshot) {
+  PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
+  PTO_DEMAND(snapshot->hypothesis_count == 0 ||
+             snapshot->hypothesis_count == problem_->hypotheses().size());
+  PTO_DEMAND(snapshot->dimension == impl_->space.dimension() &&
+             snapshot->symmetric == impl_->space.symmetric());
+  continueSampling(snapshot->vertices.size());
+  impl_->replay = std::make_unique<Replay>(*impl_, std::move(snapshot), std::nullopt, false);
 }
 
 void Planner::continueSampling(std::size_t warm_vertices) {
@@ -689,16 +696,16 @@ void Planner::continueSampling(std::size_t warm_vertices) {
   impl_->sampler.rng().seed(impl_->options.seed + 0x9e3779b97f4a7c15ULL * (warm_vertices_ + 1));
 }
 
-Planner::Replay::Replay(Impl& m, const RoadmapSnapshot& snapshot,
+Planner::Replay::Replay(Impl& m, std::shared_ptr<const RoadmapSnapshot> snapshot,
                         std::optional<ChangeRegion> region, bool everything)
     : m_(m),
-      s_(snapshot),
-      size_(snapshot.vertices.size()),
+      s_(std::move(snapshot)),
+      size_(s_->vertices.size()),
       region_(std::move(region)),
       everything_(everything) {
   edges_.assign(size_, {});
-  for (std::size_t e = 0; e < s_.edges.size(); ++e) {
-    const RoadmapSnapshot::Edge& edge = s_.edges[e];
+  for (std::size_t e = 0; e < s_->edges.size(); ++e) {
+    const RoadmapSnapshot::Edge& edge = s_->edges[e];
     edges_[static_cast<std::size_t>(std::max(edge.from, edge.to))].push_back(static_cast<int>(e));
   }
   ids_.reserve(size_);
@@ -707,7 +714,7 @@ Planner::Replay::Replay(Impl& m, const RoadmapSnapshot& snapshot,
 void Planner::Replay::next(ConfigurationSpace::State* scratch, PlannerStats& stats) {
   const auto start = Clock::now();
   const std::size_t i = next_++;
-  m_.space.fromConfiguration(s_.vertices[i].configuration, scratch);
+  m_.space.fromConfiguration(s_->vertices[i].configuration, scratch);
   Annotations a = annotate(i, scratch, stats);
   // Rebased: the pairs a cold build of the snapshot's vertices gives (found before the vertex
   // is in the roadmap, as Impl::insert finds them).
@@ -727,7 +734,7 @@ void Planner::Replay::next(ConfigurationSpace::State* scratch, PlannerStats& sta
     addSnapshotEdges(i);
   }
   if (done()) {
-    s_ = RoadmapSnapshot{};
+    s_.reset();
     edges_ = {};
   }
 }
@@ -736,10 +743,10 @@ void Planner::Replay::next(ConfigurationSpace::State* scratch, PlannerStats& sta
 Planner::Replay::Annotations Planner::Replay::annotate(std::size_t i,
                                                        ConfigurationSpace::State* state,
                                                        PlannerStats& stats) {
-  const RoadmapSnapshot::Vertex& v = s_.vertices[i];
+  const RoadmapSnapshot::Vertex& v = s_->vertices[i];
   Annotations a{v.valid, v.goal, {}, v.clearance};
   const auto snapshot_partition = [&] {
-    if (v.partition >= 0) a.partition = s_.partitions[static_cast<std::size_t>(v.partition)];
+    if (v.partition >= 0) a.partition = s_->partitions[static_cast<std::size_t>(v.partition)];
   };
   if (!region_) {
     snapshot_partition();
@@ -803,10 +810,10 @@ std::vector<int> Planner::Replay::snapshotNeighbours(const ConfigurationSpace::S
 /// Snapshot vertex i's snapshot edges to the ones before it, as they are (no checks).
 void Planner::Replay::addSnapshotEdges(std::size_t i) {
   for (const int e : edges_[i]) {
-    const RoadmapSnapshot::Edge& edge = s_.edges[static_cast<std::size_t>(e)];
+    const RoadmapSnapshot::Edge& edge = s_->edges[static_cast<std::size_t>(e)];
     m_.addSnapshotEdge(ids_[static_cast<std::size_t>(edge.from)],
                        ids_[static_cast<std::size_t>(edge.to)], edge,
-                       s_.masks[static_cast<std::size_t>(edge.mask)]);
+                       s_->masks[static_cast<std::size_t>(edge.mask)]);
   }
 }
 
@@ -844,27 +851,33 @@ bool Planner::Replay::affected(std::size_t j, std::size_t i) const {
 /// The snapshot's edge from -> to (snapshot indices), if it has one.
 void Planner::Replay::reuse(std::size_t from, std::size_t to) {
   for (const int e : edges_[std::max(from, to)]) {
-    const RoadmapSnapshot::Edge& edge = s_.edges[static_cast<std::size_t>(e)];
+    const RoadmapSnapshot::Edge& edge = s_->edges[static_cast<std::size_t>(e)];
     if (edge.from != static_cast<int>(from) || edge.to != static_cast<int>(to)) continue;
     // An unchecked (lazy) edge's mask is its ends' and inner probes' masks, unchanged here
     // (neither end changed, no change within reach of the motion).
-    m_.addSnapshotEdge(ids_[from], ids_[to], edge, s_.masks[static_cast<std::size_t>(edge.mask)]);
+    m_.addSnapshotEdge(ids_[from], ids_[to], edge, s_->masks[static_cast<std::size_t>(edge.mask)]);
     return;
   }
 }
 
 RebaseStats Planner::rebaseFrom(const RoadmapSnapshot& snapshot, const std::vector<Solid>& changed,
                                 bool everything, bool replay) {
+  return rebaseFrom(std::make_shared<const RoadmapSnapshot>(snapshot), changed, everything, replay);
+}
+
+RebaseStats Planner::rebaseFrom(std::shared_ptr<const RoadmapSnapshot> snapshot,
+                                const std::vector<Solid>& changed, bool everything, bool replay) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
-  PTO_DEMAND(snapshot.hypothesis_count == 0 ||
-             snapshot.hypothesis_count == problem_->hypotheses().size());
-  PTO_DEMAND(snapshot.dimension == impl_->space.dimension() &&
-             snapshot.symmetric == impl_->space.symmetric());
+  PTO_DEMAND(snapshot->hypothesis_count == 0 ||
+             snapshot->hypothesis_count == problem_->hypotheses().size());
+  PTO_DEMAND(snapshot->dimension == impl_->space.dimension() &&
+             snapshot->symmetric == impl_->space.symmetric());
   ChangeRegion region(changed, problem_->scene().robot, impl_->space.footprintRadius());
   // Answers made with another error allowance are not reused.
-  everything = everything || snapshot.collision_precision != impl_->collision->precision();
-  impl_->replay = std::make_unique<Replay>(*impl_, snapshot, std::move(region), everything);
-  continueSampling(snapshot.vertices.size());
+  everything = everything || snapshot->collision_precision != impl_->collision->precision();
+  const std::size_t vertices = snapshot->vertices.size();
+  impl_->replay = std::make_unique<Replay>(*impl_, std::move(snapshot), std::move(region), everything);
+  continueSampling(vertices);
   if (!replay) finishReplay();
   return rebaseStats();
 }

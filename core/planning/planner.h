@@ -133,9 +133,13 @@ class Planner {
   /// it, unchecked, and checked connections to the run's own start, start views and samples),
   /// with the dynamic programme run on the way as the roadmap grows, as for samples: the first
   /// trees come from a prefix of the snapshot, as in the cold run that built it, instead of a
-  /// first solve over all of it. Replayed vertices are not samples (not iterations). A run that
-  /// stops early (stop_at_first_complete, the time budget) leaves the rest out.
+  /// first solve over all of it. While some possible hypothesis reaches no goal in the roadmap
+  /// (no complete tree can exist yet), it is solved only when the hypotheses that do have grown.
+  /// Replayed vertices are not samples (not iterations). A run that stops early
+  /// (stop_at_first_complete, the time budget, a cancel) leaves the rest to finishReplay.
   void startFrom(const RoadmapSnapshot& snapshot, bool replay = false);
+  /// startFrom(*snapshot, true) without copying it (the planner keeps it while it replays).
+  void startFrom(std::shared_ptr<const RoadmapSnapshot> snapshot);
   /// Starts from `snapshot`, the roadmap of an earlier version of this scene that differs from
   /// it only in the solids `changed` (obstacles, objects' state solids or probes; each moved
   /// one where it was and where it is): same robot, hypotheses, objects and states, and roadmap
@@ -155,6 +159,10 @@ class Planner {
   /// the run's own vertices are connected to them, checked. Returns what was rebased now.
   RebaseStats rebaseFrom(const RoadmapSnapshot& snapshot, const std::vector<Solid>& changed,
                          bool everything = false, bool replay = false);
+  /// The same without copying `snapshot` (kept while it is replayed).
+  RebaseStats rebaseFrom(std::shared_ptr<const RoadmapSnapshot> snapshot,
+                         const std::vector<Solid>& changed, bool everything = false,
+                         bool replay = false);
   /// What the rebase did so far (rebaseFrom; zero otherwise).
   [[nodiscard]] RebaseStats rebaseStats() const;
   /// After solve(): are snapshot vertices left that the run did not replay (it stopped first)?
