@@ -6,13 +6,17 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <random>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "pto/core/planning/belief_solver.h"
 #include "pto/core/planning/planner.h"
+#include "pto/core/planning/path_tree_extractor.h"
 #include "pto/core/planning/problem.h"
+#include "pto/core/planning/shortcutter.h"
 #include "pto/core/collision/collision_checker.h"
 #include "pto/core/collision/collision_world.h"
 #include "pto/core/robot/configuration_space.h"
@@ -99,6 +103,17 @@ struct Fixed {
   std::uint64_t iterations;
 };
 
+/// A shipped arm scene with SPHERES, to its first complete tree within 1500 iterations.
+core::Scene armFirstTreeScene(const char* file, std::uint64_t seed) {
+  core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file);
+  scene.planner.collision_checker = core::CollisionCheckerKind::kSpheres;
+  scene.planner.time_budget = 0.0;
+  scene.planner.max_iterations = 1500;
+  scene.planner.seed = seed;
+  scene.planner.stop_at_first_complete = true;
+  return scene;
+}
+
 // Issue 13: with the sphere checker, the arm scenes' first complete trees pass the exact tree
 // checker (FCL on the URDF primitives) for 10 seeds each. Iterations are capped; a seed whose
 // roadmap has no complete tree by then still has its best tree checked.
@@ -106,12 +121,7 @@ TEST(ShippedScene, ArmScenesWithSpheresGiveTreesTheExactCheckerAcceptsForTenSeed
   for (const char* file : {"warehouse.json", "search_and_rescue.json"}) {
     int complete = 0;
     for (std::uint64_t seed = 1; seed <= 10; ++seed) {
-      core::Scene scene = io::loadSceneFile(std::string(PTO_SOURCE_DIR) + "/scenes/" + file);
-      scene.planner.collision_checker = core::CollisionCheckerKind::kSpheres;
-      scene.planner.time_budget = 0.0;
-      scene.planner.max_iterations = 1500;
-      scene.planner.seed = seed;
-      scene.planner.stop_at_first_complete = true;
+      core::Scene scene = armFirstTreeScene(file, seed);
       const auto problem = core::Problem::create(scene);
       const core::PlanResult r = core::Planner(problem).solve();
       ASSERT_TRUE(r.tree) << file << " seed " << seed << ": " << r.message;
@@ -132,6 +142,57 @@ TEST(ShippedScene, ArmScenesWithSpheresGiveTreesTheExactCheckerAcceptsForTenSeed
     std::printf("%s with SPHERES: %d of 10 seeds complete within 1500 iterations\n", file,
                 complete);
     EXPECT_GE(complete, 8) << file;
+  }
+}
+
+// Issue 13: the shortcutter remembers a node's blocked waypoint pairs instead of checking them
+// again. On the arm scenes' raw first trees (no shortcutting in the planner), both modes give
+// the same paths from the same random numbers, the remembered one with fewer motion checks, and
+// the exact tree checker accepts the result.
+TEST(ShippedScene, ShortcutterRemembersBlockedPairsWithTheSameTrees) {
+  using Mode = core::Shortcutter::BlockedPairs;
+  for (const char* file : {"warehouse.json", "search_and_rescue.json"}) {
+    std::uint64_t checks[2] = {0, 0};
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      core::Scene scene = armFirstTreeScene(file, seed);
+      const int rounds = scene.planner.shortcut_rounds;
+      scene.planner.shortcut_rounds = 0;
+      const auto problem = core::Problem::create(scene);
+      const core::PlanResult r = core::Planner(problem).solve();
+      ASSERT_TRUE(r.tree) << file << " seed " << seed;
+      const core::ConfigurationSpace space(scene.robot, scene.planner.cost, problem->chain());
+      // [mode][call]: twice from the same generator, as the planner does at each improvement.
+      std::vector<core::PathTree> shortened[2];
+      for (const Mode mode : {Mode::kCheckedAgain, Mode::kRemembered}) {
+        const int m = mode == Mode::kRemembered ? 1 : 0;
+        const auto collision = core::makeCollisionChecker(scene, problem->hypotheses(),
+                                                          problem->chain());
+        core::Shortcutter shortcutter(space, *collision, problem->hypotheses(),
+                                      scene.planner.collision_resolution, mode);
+        std::mt19937_64 rng(seed);
+        shortened[m] = {*r.tree, *r.tree};
+        for (auto& tree : shortened[m]) shortcutter.shorten(tree, rounds, rng);
+        checks[m] += collision->stats().motion_checks;
+      }
+      for (std::size_t call = 0; call < 2; ++call) {
+        const auto& a = shortened[0][call].nodes;
+        const auto& b = shortened[1][call].nodes;
+        ASSERT_EQ(a.size(), b.size());
+        for (std::size_t k = 0; k < a.size(); ++k) {
+          EXPECT_EQ(a[k].path, b[k].path) << file << " seed " << seed << " node " << k;
+        }
+      }
+      core::PathTree& tree = shortened[1][0];
+      core::PathTreeExtractor::finalize(tree, space, problem->hypotheses(),
+                                        scene.planner.cost.observation);
+      for (const auto& p : core::TreeChecker(problem).check(tree)) {
+        ADD_FAILURE() << file << " seed " << seed << ": " << p;
+      }
+    }
+    std::printf("%s, 3 seeds: %llu motion checks checking blocked pairs again, %llu remembering\n",
+                file, static_cast<unsigned long long>(checks[0]),
+                static_cast<unsigned long long>(checks[1]));
+    EXPECT_LT(checks[1], checks[0]) << file;
   }
 }
 

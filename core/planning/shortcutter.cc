@@ -3,8 +3,13 @@
 namespace pto::core {
 
 Shortcutter::Shortcutter(const ConfigurationSpace& space, CollisionChecker& collision,
-                         const HypothesisSpace& hypotheses, double resolution)
-    : space_(space), collision_(collision), hypotheses_(hypotheses), resolution_(resolution) {}
+                         const HypothesisSpace& hypotheses, double resolution,
+                         BlockedPairs blocked)
+    : space_(space),
+      collision_(collision),
+      hypotheses_(hypotheses),
+      resolution_(resolution),
+      blocked_mode_(blocked) {}
 
 bool Shortcutter::free(const Configuration& a, const Configuration& b,
                        const HypothesisSet& belief) {
@@ -18,6 +23,15 @@ bool Shortcutter::free(const Configuration& a, const Configuration& b,
   space_.freeState(sa);
   space_.freeState(sb);
   return belief.isSubsetOf(mask);
+}
+
+bool Shortcutter::freeOnce(const Configuration& a, const Configuration& b, std::size_t ia,
+                           std::size_t ib, const HypothesisSet& belief) {
+  const bool remember = blocked_mode_ == BlockedPairs::kRemembered;
+  if (remember && blocked_.count({ia, ib}) > 0) return false;
+  const bool ok = free(a, b, belief);
+  if (remember && !ok) blocked_.insert({ia, ib});
+  return ok;
 }
 
 int Shortcutter::shorten(PathTree& tree, int rounds, std::mt19937_64& rng) {
@@ -39,18 +53,23 @@ int Shortcutter::shorten(PathTree& tree, int rounds, std::mt19937_64& rng) {
     if (path.size() < 3) continue;
     HypothesisSet belief(hypotheses_.size());
     for (int h : node.belief) belief.set(h);
+    blocked_.clear();
     // Greedy pass: from each waypoint, jump to the farthest one the direct motion reaches.
+    // `index` keeps each kept waypoint's index in the node's original path.
     std::vector<Configuration> out{path.front()};
+    std::vector<std::size_t> index{0};
     std::size_t i = 0;
     while (i + 1 < path.size()) {
       std::size_t j = path.size() - 1;
       for (; j > i + 1; --j) {
-        if (dist(path[i], path[j]) < cost(path, i, j) - 1e-9 && free(path[i], path[j], belief)) {
+        if (dist(path[i], path[j]) < cost(path, i, j) - 1e-9 &&
+            freeOnce(path[i], path[j], i, j, belief)) {
           ++made;
           break;
         }
       }
       out.push_back(path[j]);
+      index.push_back(j);
       i = j;
     }
     path = std::move(out);
@@ -60,9 +79,12 @@ int Shortcutter::shorten(PathTree& tree, int rounds, std::mt19937_64& rng) {
       std::size_t a = pick(rng), b = pick(rng);
       if (a > b) std::swap(a, b);
       if (b < a + 2) continue;
-      if (dist(path[a], path[b]) < cost(path, a, b) - 1e-9 && free(path[a], path[b], belief)) {
-        path.erase(path.begin() + static_cast<std::ptrdiff_t>(a) + 1,
-                   path.begin() + static_cast<std::ptrdiff_t>(b));
+      if (dist(path[a], path[b]) < cost(path, a, b) - 1e-9 &&
+          freeOnce(path[a], path[b], index[a], index[b], belief)) {
+        const auto first = static_cast<std::ptrdiff_t>(a) + 1;
+        const auto last = static_cast<std::ptrdiff_t>(b);
+        path.erase(path.begin() + first, path.begin() + last);
+        index.erase(index.begin() + first, index.begin() + last);
         ++made;
       }
     }
