@@ -27,6 +27,7 @@ target_link_libraries(pto_io_wire
 
 add_library(pto_io
   path_tree_conversion.cc
+  roadmap_snapshot_file.cc
   scene_conversion.cc
   scene_file.cc
   start_knowledge_conversion.cc
@@ -46,8 +47,9 @@ if(PTO_BUILD_TESTS)
       json_message_test.cc
       path_tree_conversion_test.cc
       read_file_test.cc
+      roadmap_snapshot_file_test.cc
       scene_conversion_test.cc
       scene_file_test.cc
       start_knowledge_conversion_test.cc
-    LIBS pto::io pto::io_files)
+    LIBS pto::io pto::io_files pto::core_testing)
 endif()

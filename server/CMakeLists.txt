@@ -1,6 +1,7 @@
 # pto::server — the service side: the scene registry and its gRPC service, the job manager and the
 # planner service. Conversion between the wire schema and core and scene files are pto::io (io/).
 add_library(pto_server
+  atomic_file.cc
   bearer_auth.cc
   file_scene_registry.cc
   in_memory_scene_registry.cc
@@ -11,6 +12,7 @@ add_library(pto_server
   plan_request.cc
   request_limits.cc
   roadmap_cache.cc
+  roadmap_store.cc
   planner_service.cc
   postgres_connection.cc
   postgres_job_store.cc
@@ -48,6 +50,7 @@ if(PTO_BUILD_TESTS)
       job_manager_test.cc
       metrics_test.cc
       roadmap_cache_test.cc
+      roadmap_store_test.cc
       scene_service_test.cc
       server_options_test.cc
     LIBS pto::server pto_server_testing httplib::httplib)

@@ -19,6 +19,7 @@
 #include <google/protobuf/wire_format_lite.h>
 
 #include "pto/core/base/log.h"
+#include "pto/server/atomic_file.h"
 
 namespace pto::server {
 namespace {
@@ -29,7 +30,6 @@ using google::protobuf::internal::WireFormatLite;
 constexpr char kScenesDir[] = "scenes";
 constexpr char kTombstone[] = "removed";
 constexpr char kVersionSuffix[] = ".pb";
-constexpr char kTempMarker[] = ".tmp-";
 
 // Envelope field numbers (see the header).
 constexpr int kFieldScene = 1;
@@ -43,48 +43,12 @@ RegistryError storageError(const std::string& what, const std::string& path, int
                        what + " " + path + ": " + std::strerror(error_number)};
 }
 
-// fsync of a directory, so that entries created, renamed or deleted in it are durable.
-int syncDirectory(const std::string& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) return errno;
-  const int result = ::fsync(fd) == 0 ? 0 : errno;
-  ::close(fd);
-  return result;
-}
-
-// Writes `bytes` to dir/name atomically: temporary file in `dir`, fsync, rename, fsync of `dir`.
-std::optional<RegistryError> writeFileAtomically(const std::string& dir, const std::string& name,
-                                                 const std::string& bytes) {
-  const std::string path = dir + "/" + name;
-  std::string temp = dir + "/." + name + kTempMarker + "XXXXXX";
-  const int fd = ::mkstemp(temp.data());
-  if (fd < 0) return storageError("cannot create a temporary file in", dir, errno);
-  const auto fail = [&](const std::string& what, int error_number) {
-    ::close(fd);
-    ::unlink(temp.c_str());
-    return storageError(what, temp, error_number);
-  };
-  std::size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return fail("cannot write", errno);
-    }
-    written += static_cast<std::size_t>(n);
+// The atomic write (atomic_file.h), failing as a kStorage error.
+std::optional<RegistryError> writeAtomically(const std::string& dir, const std::string& name,
+                                             const std::string& bytes) {
+  if (auto e = writeFileAtomically(dir, name, bytes)) {
+    return storageError(e->what, e->path, e->error_number);
   }
-  if (::fsync(fd) != 0) return fail("cannot sync", errno);
-  if (::close(fd) != 0) {
-    const int error_number = errno;
-    ::unlink(temp.c_str());
-    return storageError("cannot close", temp, error_number);
-  }
-  if (::rename(temp.c_str(), path.c_str()) != 0) {
-    const int error_number = errno;
-    ::unlink(temp.c_str());
-    return storageError("cannot rename a temporary file to", path, error_number);
-  }
-  if (const int e = syncDirectory(dir); e != 0) return storageError("cannot sync", dir, e);
   return std::nullopt;
 }
 
@@ -360,7 +324,7 @@ RegistryResult<SceneRecord> FileSceneRegistry::put(const std::string& id,
   }
   const std::string dir = sceneDir(id);
   if (auto error = makeDirectory(dir, data_dir_ + "/" + kScenesDir)) return *std::move(error);
-  if (auto error = writeFileAtomically(
+  if (auto error = writeAtomically(
           dir, std::to_string(stored.record.version) + kVersionSuffix,
           encodeEnvelope(stored.record, bytes))) {
     return *std::move(error);
@@ -404,7 +368,7 @@ RegistryResult<bool> FileSceneRegistry::remove(const std::string& id) {
   if (latest == 0) return false;
   const std::string dir = sceneDir(id);
   // The tombstone is the commit point: once it is on disk, versions up to `latest` are gone.
-  if (auto error = writeFileAtomically(dir, kTombstone, std::to_string(latest) + "\n")) {
+  if (auto error = writeAtomically(dir, kTombstone, std::to_string(latest) + "\n")) {
     return *std::move(error);
   }
   {

@@ -472,13 +472,13 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
       last_progress = now;
       job->update([&](JobSnapshot& s) { s.progress = stats; });
     });
-    startFromCache(*job, planner);
+    const std::uint64_t generation = startFromCache(*job, planner);
     core::PlanResult result =
         planner.solve(ompl::base::PlannerTerminationCondition([&] { return job->cancelRequested(); }));
     const bool cancelled = result.termination == core::Termination::kCancelled;
     result.tree.reset();  // the snapshot keeps it as `best`
     // Before the final: a client that sees the job end and plans again finds its roadmap.
-    offerToCache(*job, planner);
+    offerToCache(*job, planner, generation);
     job->update([&](JobSnapshot& s) {
       s.progress = result.stats;
       s.state = cancelled ? JobState::kCancelled : JobState::kDone;
@@ -494,22 +494,26 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
   }
 }
 
-void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
+std::uint64_t JobManager::startFromCache(const Job& job, core::Planner& planner) const {
   const std::string& key = job.roadmap_key_;
-  if (options_.roadmap_cache == nullptr || key.empty()) return;
+  if (options_.roadmap_cache == nullptr || key.empty()) return 0;
   const RoadmapCache::Start start = options_.roadmap_cache->start(key);
-  if (start.snapshot == nullptr) return;
+  if (start.snapshot == nullptr) return 0;
   if (!start.changed) {
     planner.startFrom(*start.snapshot, /*replay=*/true);
+    // What other jobs merged into the entry: inserted, checked, after the replay.
+    planner.insertAfterReplay(*start.extra);
     core::log::info("event=roadmap_cache_hit job=" + job.id() +
-                    " vertices=" + std::to_string(start.snapshot->vertices.size()));
-    return;
+                    " vertices=" + std::to_string(start.snapshot->vertices.size()) +
+                    " extra=" + std::to_string(start.extra->size()));
+    return start.generation;
   }
   // An earlier version's roadmap: rebased onto this version on a planner of its own (what the
   // changed solids can reach checked again), then replayed like a cached one.
   core::Planner rebaser(job.problem());
   const core::RebaseStats r = rebaser.rebaseFrom(*start.snapshot, *start.changed);
   planner.startFrom(*rebaser.roadmapSnapshot(), /*replay=*/true);
+  planner.insertAfterReplay(*start.extra);
   options_.roadmap_cache->noteRebase(r.motions_rechecked, r.motions);
   core::log::info("event=roadmap_cache_rebase job=" + job.id() +
                   " vertices=" + std::to_string(r.vertices) +
@@ -517,14 +521,22 @@ void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
                   " motions=" + std::to_string(r.motions) +
                   " motions_rechecked=" + std::to_string(r.motions_rechecked) +
                   " seconds=" + std::to_string(r.seconds));
+  return start.generation;
 }
 
-void JobManager::offerToCache(const Job& job, const core::Planner& planner) const {
+void JobManager::offerToCache(const Job& job, const core::Planner& planner,
+                              std::uint64_t generation) const {
   const std::string& key = job.roadmap_key_;
-  if (options_.roadmap_cache == nullptr || key.empty()) return;
-  const auto vertices = static_cast<std::size_t>(planner.roadmap().vertexCount());
-  if (!options_.roadmap_cache->wants(key, vertices)) return;
-  options_.roadmap_cache->offer(key, planner.roadmapSnapshot());
+  RoadmapCache* cache = options_.roadmap_cache.get();
+  if (cache == nullptr || key.empty()) return;
+  // Its whole roadmap replaces the entry it started from when it holds all of it; otherwise
+  // (another job changed the entry meanwhile, or this one stopped before adding everything it
+  // inherited) its own vertices are merged into the entry.
+  if (cache->wants(key, generation, planner.inheritedAll()) &&
+      cache->offer(key, planner.roadmapSnapshot(), generation)) {
+    return;
+  }
+  cache->extend(key, planner.ownConfigurations());
 }
 
 }  // namespace pto::server

@@ -214,10 +214,13 @@ class JobManager {
   static void timeOut(Job& job, const std::string& why);
   /// The planner's time budget for a job starting now; false when its deadline leaves too little.
   static bool fitToDeadline(Job& job, core::Planner& planner);
-  /// The roadmap cache's entry for the job, if it has one: the planner starts from it.
-  void startFromCache(const Job& job, core::Planner& planner) const;
-  /// Offers the planner's roadmap to the cache when it is larger than the entry there.
-  void offerToCache(const Job& job, const core::Planner& planner) const;
+  /// The roadmap cache's entry for the job, if it has one: the planner starts from it (and
+  /// inserts the entry's extra configurations after it). Returns the entry's generation
+  /// (RoadmapCache::Start), for offerToCache.
+  std::uint64_t startFromCache(const Job& job, core::Planner& planner) const;
+  /// Gives the planner's roadmap to the cache (RoadmapCache::offer), or merges its own vertices
+  /// into the entry (RoadmapCache::extend) when it may not replace it.
+  void offerToCache(const Job& job, const core::Planner& planner, std::uint64_t generation) const;
 
   const Options options_;
   mutable std::mutex mutex_;

@@ -1674,6 +1674,26 @@ TEST(PlannerService, ANewSceneVersionStartsFromTheOldVersionsRoadmapOnlyRebased)
   EXPECT_GT(on_v1.final().progress().vertices(), first.final().progress().vertices());
 }
 
+// The value of an unlabelled metric in Prometheus text (0 when absent).
+std::uint64_t metricValue(const std::string& text, const std::string& name) {
+  const std::size_t at = text.find("\n" + name + " ");
+  if (at == std::string::npos) return 0;
+  return std::stoull(text.substr(at + name.size() + 2));
+}
+
+// A job on stored doors version 1 of `iterations` samples with time to replay the cached
+// roadmap even under TSan; the finished job.
+pto::v1::Job warmDoorsJob(Fixture& f, std::uint64_t iterations,
+                          const std::map<std::string, std::string>& parameters = {}) {
+  pto::v1::PlanRequest request;
+  request.mutable_stored()->set_scene_id("doors");
+  request.mutable_stored()->set_version(1);
+  request.mutable_overrides()->set_max_iterations(iterations);
+  request.mutable_overrides()->set_time_budget(25.0);
+  for (const auto& [key, value] : parameters) (*request.mutable_parameters())[key] = value;
+  return runToEnd(f, request);
+}
+
 TEST(PlannerService, TwoConcurrentJobsOnOneSceneBothExtendItsRoadmap) {
   Fixture f;
   const pto::v1::Job first = finishedDoorsJob(f);
@@ -1681,6 +1701,7 @@ TEST(PlannerService, TwoConcurrentJobsOnOneSceneBothExtendItsRoadmap) {
   pto::v1::PlanRequest request;
   request.mutable_stored()->set_scene_id("doors");
   request.mutable_overrides()->set_max_iterations(300);
+  request.mutable_overrides()->set_time_budget(25.0);
   pto::v1::Job a, b;
   ASSERT_TRUE(f.submit(request, a).ok());
   request.mutable_overrides()->set_seed(11);
@@ -1692,13 +1713,68 @@ TEST(PlannerService, TwoConcurrentJobsOnOneSceneBothExtendItsRoadmap) {
     EXPECT_GT(job->final().progress().vertices(), built);
     expectTreeValid(job->final().tree());
   }
-  // The larger of the two roadmaps stays: a next job starts from at least that. It replays it
-  // within its time budget (its start comes first); under TSan the budget can end before the
-  // last cached vertex is replayed (seen: 897 of 1 + 897), hence >=.
-  const std::uint64_t larger =
-      std::max(a.final().progress().vertices(), b.final().progress().vertices());
-  const pto::v1::Job next = storedDoorsJob(f, 1, 10);
-  EXPECT_GE(next.final().progress().vertices(), larger);
+  // Both started from the first job's roadmap (`built` vertices) and added their own; the one
+  // that ended second could not replace the entry and merged its own vertices into it. A next
+  // job replays the entry and inserts those (checked): it holds what both added.
+  const std::uint64_t own_a = a.final().progress().vertices() - built;
+  const std::uint64_t own_b = b.final().progress().vertices() - built;
+  const pto::v1::Job next = warmDoorsJob(f, 10);
+  ASSERT_EQ(next.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << next.final().message();
+  EXPECT_GE(next.final().progress().vertices(), built + own_a + own_b);
+  EXPECT_LE(next.final().progress().vertices(), built + own_a + own_b + 14);
+  expectTreeValid(next.final().tree());
+  const std::uint64_t merged =
+      metricValue(f.server().metrics().renderPrometheus(), "pto_roadmap_cache_vertices_merged_total");
+  EXPECT_TRUE(merged == own_a || merged == own_b) << merged;
+  // It replaced the entry (it started from it and added all of it): a fourth job holds all that.
+  const pto::v1::Job fourth = warmDoorsJob(f, 10);
+  EXPECT_GE(fourth.final().progress().vertices(), next.final().progress().vertices());
+}
+
+TEST(PlannerService, ARestartedServerOnTheSameDataDirStartsWarm) {
+  ServerOptions o = localOptions();
+  o.data_dir = tempDir("roadmaps");
+  std::uint64_t built = 0;
+  {
+    Fixture f(o);
+    built = finishedDoorsJob(f).final().progress().vertices();
+    ASSERT_GT(built, 100u);
+  }  // shut down: the entry is written before the server stops
+  const std::string files = o.data_dir + "/roadmaps";
+  ASSERT_EQ(std::distance(fs::directory_iterator(files), fs::directory_iterator()), 1);
+  {
+    Fixture f(o);
+    // The first job on the stored version after the restart is a cache hit: the whole roadmap,
+    // and its tree is valid.
+    const pto::v1::Job warm = warmDoorsJob(f, 10);
+    ASSERT_EQ(warm.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << warm.final().message();
+    EXPECT_GE(warm.final().progress().vertices(), built + 1);
+    EXPECT_LE(warm.final().progress().vertices(), built + 14);
+    expectTreeValid(warm.final().tree());
+    // Other roadmap options: another key, no file: cold.
+    EXPECT_LE(warmDoorsJob(f, 10, {{"collision_resolution", "0.02"}}).final().progress().vertices(),
+              14u);
+    const std::string metrics = f.server().metrics().renderPrometheus();
+    EXPECT_EQ(metricValue(metrics, "pto_roadmap_cache_loads_total"), 1u) << metrics;
+    EXPECT_EQ(metricValue(metrics, "pto_roadmap_cache_hits_total"), 1u) << metrics;
+  }
+  // Every file corrupted in its content (its header intact): refused at the first miss, removed,
+  // and the job runs cold; the server keeps serving.
+  for (const auto& e : fs::directory_iterator(files)) {
+    std::string bytes = readFile(e.path().string());
+    bytes[bytes.size() - 100] = static_cast<char>(bytes[bytes.size() - 100] ^ 0x04);
+    writeFile(e.path().string(), bytes);
+  }
+  {
+    Fixture f(o);
+    EXPECT_LE(warmDoorsJob(f, 10).final().progress().vertices(), 14u);
+    EXPECT_EQ(metricValue(f.server().metrics().renderPrometheus(),
+                          "pto_roadmap_cache_load_failures_total"), 1u);
+  }
+  // --roadmap-cache-persist=false: nothing is read (the file the last run left stays unused).
+  o.roadmap_cache_persist = false;
+  Fixture off(o);
+  EXPECT_LE(warmDoorsJob(off, 10).final().progress().vertices(), 14u);
 }
 
 }  // namespace

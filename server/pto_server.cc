@@ -210,6 +210,31 @@ void PtoServer::loadTokens(const ServerOptions& options) {
   }
 }
 
+std::shared_ptr<RoadmapStore> PtoServer::openRoadmapStore(const ServerOptions& options) {
+  if (options.data_dir.empty() || !options.roadmap_cache_persist) return nullptr;
+  RoadmapStore::Options store;
+  store.dir = options.data_dir + "/roadmaps";
+  store.max_bytes = options.roadmap_cache_disk_mb << 20;
+  store.build = PTO_VERSION;
+  const SceneRegistry* registry = registry_.get();  // outlives the cache (member order)
+  store.digest = [registry](const std::string& id,
+                            std::int64_t version) -> std::optional<std::string> {
+    const RegistryResult<StoredScene> scene = registry->get(id, version);
+    if (!scene) return std::nullopt;
+    return scene.value().record.digest;
+  };
+  try {
+    std::shared_ptr<RoadmapStore> opened = RoadmapStore::open(std::move(store));
+    const RoadmapStore::Stats s = opened->stats();
+    core::log::info("event=roadmap_files_found files=" + std::to_string(s.files) +
+                    " bytes=" + std::to_string(s.disk_bytes) +
+                    " refused=" + std::to_string(s.load_failures));
+    return opened;
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("--data-dir: ") + e.what());
+  }
+}
+
 int PtoServer::startJobs(const ServerOptions& options) {
   JobManager::Options jobs;
   jobs.workers = options.workers > 0 ? options.workers
@@ -218,7 +243,8 @@ int PtoServer::startJobs(const ServerOptions& options) {
   jobs.max_finished = options.job_history;
   jobs.max_finished_tree_bytes = options.job_history_mb << 20;
   if (options.roadmap_cache_mb > 0) {
-    roadmap_cache_ = std::make_shared<RoadmapCache>(options.roadmap_cache_mb << 20);
+    roadmap_cache_ = std::make_shared<RoadmapCache>(options.roadmap_cache_mb << 20,
+                                                    openRoadmapStore(options));
     jobs.roadmap_cache = roadmap_cache_;
   }
   Metrics* metrics = &metrics_;
@@ -335,6 +361,8 @@ void PtoServer::shutdown(std::chrono::milliseconds grace) {
   if (jobs_) jobs_->shutdown(grace);
   // The jobs the grace period did not see finish go back to the queue for another replica.
   if (job_store_) job_store_->stop();
+  // The roadmaps the jobs left, on disk before the server says it stopped.
+  if (roadmap_cache_) roadmap_cache_->flush();
   if (server_) {
     // Then the server: the streams send their final messages and finish (given up to
     // kDrainTime), then calls still open are cancelled and new ones refused.

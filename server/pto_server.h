@@ -62,6 +62,8 @@ class PtoServer {
   void loadTokens(const ServerOptions& options);
   /// Returns the number of workers.
   int startJobs(const ServerOptions& options);
+  /// The roadmap cache's files (--data-dir, --roadmap-cache-persist); null when off.
+  std::shared_ptr<RoadmapStore> openRoadmapStore(const ServerOptions& options);
   /// With --database-url: the job rows replicas share (after startJobs).
   void openJobStore(const ServerOptions& options, int workers);
   /// The registry's retention (--keep-versions), pinning the versions of unfinished jobs.

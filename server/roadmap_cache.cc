@@ -1,8 +1,42 @@
 #include "pto/server/roadmap_cache.h"
 
+#include <algorithm>
 #include <exception>
 
 namespace pto::server {
+namespace {
+
+std::size_t extraBytes(const RoadmapCache::Configurations& extra) {
+  std::size_t bytes = sizeof(extra);
+  for (const core::Configuration& q : extra) bytes += sizeof(q) + q.size() * sizeof(double);
+  return bytes;
+}
+
+const std::shared_ptr<const RoadmapCache::Configurations>& noExtra() {
+  static const auto none = std::make_shared<const RoadmapCache::Configurations>();
+  return none;
+}
+
+}  // namespace
+
+std::optional<RoadmapKeyParts> parseRoadmapKey(const std::string& key) {
+  // roadmapKey: scene id '\n' version '\n' options (scene ids have no line breaks).
+  const std::size_t a = key.find('\n');
+  const std::size_t b = a == std::string::npos ? a : key.find('\n', a + 1);
+  if (b == std::string::npos) return std::nullopt;
+  RoadmapKeyParts parts;
+  parts.scene_id = key.substr(0, a);
+  parts.options = key.substr(b + 1);
+  try {
+    std::size_t used = 0;
+    const std::string version = key.substr(a + 1, b - a - 1);
+    parts.version = std::stoll(version, &used);
+    if (used != version.size()) return std::nullopt;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  return parts;
+}
 
 std::shared_ptr<const core::RoadmapSnapshot> RoadmapCache::find(const std::string& key) {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -11,20 +45,28 @@ std::shared_ptr<const core::RoadmapSnapshot> RoadmapCache::find(const std::strin
     ++stats_.misses;
     return nullptr;
   }
-  return hit(it->second);
+  return hit(it->second).snapshot;
 }
 
-std::shared_ptr<const core::RoadmapSnapshot> RoadmapCache::hit(Entry& entry) {
+RoadmapCache::Start RoadmapCache::hit(Entry& entry) {
   ++stats_.hits;
-  stats_.vertices_reused += entry.snapshot->vertices.size();
+  stats_.vertices_reused += entry.snapshot->vertices.size() + entry.extra->size();
   lru_.splice(lru_.begin(), lru_, entry.lru);
-  return entry.snapshot;
+  return {entry.snapshot, std::nullopt, entry.extra, entry.generation};
 }
 
 RoadmapCache::Start RoadmapCache::start(const std::string& key) {
+  if (store_ != nullptr) {
+    bool found = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      found = entries_.count(key) != 0;
+    }
+    if (!found) loadFromStore(key);
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = entries_.find(key);
-  if (it != entries_.end()) return {hit(it->second), std::nullopt};
+  if (it != entries_.end()) return hit(it->second);
   Start s = rebaseStart(key);
   if (s.snapshot != nullptr) {
     ++stats_.rebases;
@@ -34,29 +76,31 @@ RoadmapCache::Start RoadmapCache::start(const std::string& key) {
   return s;
 }
 
+void RoadmapCache::loadFromStore(const std::string& key) {
+  std::optional<RoadmapStore::Entry> loaded = store_->load(key);  // disk I/O: no lock held
+  if (!loaded) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (entries_.count(key) != 0) return;  // another job got there first
+  if (loaded->snapshot->bytes() + extraBytes(*loaded->extra) > max_bytes_) return;
+  put(key, std::move(loaded->snapshot), std::move(loaded->extra), /*persist=*/false);
+}
+
 RoadmapCache::Start RoadmapCache::rebaseStart(const std::string& key) {
-  // roadmapKey: scene id '\n' version '\n' options (scene ids have no line breaks).
-  const std::size_t a = key.find('\n');
-  const std::size_t b = a == std::string::npos ? a : key.find('\n', a + 1);
-  if (b == std::string::npos) return {};
-  const std::string id = key.substr(0, a);
-  const std::string options = key.substr(b);
-  std::int64_t version = 0;
-  try {
-    version = std::stoll(key.substr(a + 1, b - a - 1));
-  } catch (const std::exception&) {
-    return {};
-  }
+  std::optional<RoadmapKeyParts> parts = parseRoadmapKey(key);
+  if (!parts) return {};
+  std::int64_t version = parts->version;
   std::vector<core::Solid> changed;
   for (int step = 0; step < kMaxDerivationChain; ++step) {
-    const auto d = derivations_.find({id, version});
+    const auto d = derivations_.find({parts->scene_id, version});
     if (d == derivations_.end() || !d->second.changed) return {};
     changed.insert(changed.end(), d->second.changed->begin(), d->second.changed->end());
     version = d->second.from;
-    const auto it = entries_.find(id + '\n' + std::to_string(version) + options);
+    const auto it =
+        entries_.find(parts->scene_id + '\n' + std::to_string(version) + '\n' + parts->options);
     if (it == entries_.end()) continue;
     lru_.splice(lru_.begin(), lru_, it->second.lru);
-    return {it->second.snapshot, std::move(changed)};
+    // Generation 0: the job's own key has no entry.
+    return {it->second.snapshot, std::move(changed), it->second.extra, 0};
   }
   return {};
 }
@@ -80,37 +124,67 @@ void RoadmapCache::noteRebase(std::uint64_t motions_rechecked, std::uint64_t mot
   stats_.motions_reused += motions - motions_rechecked;
 }
 
-bool RoadmapCache::wants(const std::string& key, std::size_t vertices) const {
+bool RoadmapCache::wants(const std::string& key, std::uint64_t generation, bool whole) const {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = entries_.find(key);
-  return it == entries_.end() || vertices > it->second.snapshot->vertices.size();
+  return it == entries_.end() || (whole && it->second.generation == generation);
 }
 
-void RoadmapCache::offer(const std::string& key,
-                         std::shared_ptr<const core::RoadmapSnapshot> snapshot) {
-  if (snapshot == nullptr) return;
-  const std::size_t bytes = snapshot->bytes();
+bool RoadmapCache::offer(const std::string& key,
+                         std::shared_ptr<const core::RoadmapSnapshot> snapshot,
+                         std::uint64_t generation) {
+  if (snapshot == nullptr) return false;
   std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = entries_.find(key);
+  if (it != entries_.end() && it->second.generation != generation) return false;
+  if (snapshot->bytes() + extraBytes(*noExtra()) > max_bytes_) return false;
+  put(key, std::move(snapshot), noExtra());
+  ++stats_.stores;
+  return entries_.count(key) != 0;
+}
+
+void RoadmapCache::extend(const std::string& key, Configurations configurations) {
+  if (configurations.empty()) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = entries_.find(key);
+  if (it == entries_.end()) return;
+  auto extra = std::make_shared<Configurations>(*it->second.extra);
+  const std::size_t room = kMaxExtraVertices - std::min(kMaxExtraVertices, extra->size());
+  const std::size_t taken = std::min(room, configurations.size());
+  extra->insert(extra->end(), std::make_move_iterator(configurations.begin()),
+                std::make_move_iterator(configurations.begin() + static_cast<long>(taken)));
+  stats_.vertices_merged += taken;
+  stats_.merges_dropped += configurations.size() - taken;
+  if (taken == 0) return;
+  put(key, it->second.snapshot, std::move(extra));
+}
+
+void RoadmapCache::put(const std::string& key,
+                       std::shared_ptr<const core::RoadmapSnapshot> snapshot,
+                       std::shared_ptr<const Configurations> extra, bool persist) {
+  const std::size_t bytes = snapshot->bytes() + extraBytes(*extra);
   auto it = entries_.find(key);
-  if (it != entries_.end() && snapshot->vertices.size() <= it->second.snapshot->vertices.size()) {
-    return;
-  }
-  if (bytes > max_bytes_) return;
   if (it == entries_.end()) {
     lru_.push_front(key);
-    it = entries_.emplace(key, Entry{nullptr, 0, lru_.begin()}).first;
+    it = entries_.emplace(key, Entry{}).first;
+    it->second.lru = lru_.begin();
   } else {
     lru_.splice(lru_.begin(), lru_, it->second.lru);
     stats_.bytes -= it->second.bytes;
   }
-  it->second.snapshot = std::move(snapshot);
-  it->second.bytes = bytes;
+  Entry& entry = it->second;
+  entry.snapshot = std::move(snapshot);
+  entry.extra = std::move(extra);
+  entry.generation = next_generation_++;
+  entry.bytes = bytes;
   stats_.bytes += bytes;
-  ++stats_.stores;
+  // Queued under the lock, so that the store sees an entry's changes in their order.
+  if (persist && store_ != nullptr) store_->save(key, {entry.snapshot, entry.extra});
   evict();
 }
 
 void RoadmapCache::evict() {
+  // Memory only: an evicted entry's file stays, and a later miss loads it again.
   while (stats_.bytes > max_bytes_ && !lru_.empty()) {
     const auto it = entries_.find(lru_.back());
     stats_.bytes -= it->second.bytes;
@@ -120,10 +194,18 @@ void RoadmapCache::evict() {
   }
 }
 
+void RoadmapCache::flush() {
+  if (store_ != nullptr) store_->flush();
+}
+
 RoadmapCache::Stats RoadmapCache::stats() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  Stats s = stats_;
-  s.entries = entries_.size();
+  Stats s;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    s = stats_;
+    s.entries = entries_.size();
+  }
+  if (store_ != nullptr) s.store = store_->stats();
   return s;
 }
 

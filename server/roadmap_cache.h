@@ -16,6 +16,8 @@
 #include "pto/core/world/scene.h"
 
 #include "pto/core/planning/roadmap_snapshot.h"
+#include "pto/core/world/configuration.h"
+#include "pto/server/roadmap_store.h"
 
 namespace pto::server {
 
@@ -23,17 +25,27 @@ namespace pto::server {
 /// later job on the same version starts from it instead of from nothing (docs/service.md,
 /// "Roadmap cache").
 ///
-/// Concurrency: entries are immutable snapshots (std::shared_ptr<const core::RoadmapSnapshot>).
-/// A job takes the current one (find), copies it into its own planner's roadmap and extends that
-/// copy alone; when it ends it offers its roadmap back, which replaces the entry only when it has
-/// more vertices. Two concurrent jobs on one version thus never share a mutable roadmap; the
-/// larger of their roadmaps wins, and what the other added is not merged (it is lost, not
-/// corrupted). One mutex guards the map and the LRU order; no planner work is done under it.
+/// Concurrency: an entry is an immutable snapshot (std::shared_ptr<const core::RoadmapSnapshot>)
+/// plus the configurations other jobs added after it (`extra`, immutable too), and a generation
+/// that changes with every change of the entry. A job takes both (start), replays the snapshot
+/// into its own planner's roadmap, inserts the extra configurations after it through the
+/// planner's checked insertion (Planner::insertAfterReplay) and extends that copy alone. When it
+/// ends it offers its roadmap back (offer): it replaces the entry when the entry is still the
+/// generation it started from and it added everything it inherited; otherwise (another job
+/// changed the entry meanwhile, or it stopped before adding all it inherited) the
+/// configurations of its own vertices are merged into the entry's extra ones (extend). So two
+/// concurrent jobs never share a mutable roadmap and neither's additions are lost: the next job
+/// holds both. One mutex guards the map and the LRU order; no planner work is done under it.
 ///
 /// Keys: the scene id, its version and every planner option the roadmap depends on
 /// (roadmapKey in plan_request.cc); a job never sees another version's or option set's roadmap.
-/// Bounded: past `max_bytes` (RoadmapSnapshot::bytes) the least recently used entries go; a
-/// snapshot larger than the bound is not kept. Thread safe.
+/// Bounded: past `max_bytes` (RoadmapSnapshot::bytes and the extra configurations) the least
+/// recently used entries go; an entry larger than the bound is not kept; an entry holds at most
+/// kMaxExtraVertices extra configurations (more are dropped, counted). Thread safe.
+///
+/// Persistence (a RoadmapStore, with --data-dir): every change of an entry is handed to the
+/// store, which writes it to a file in the background; a miss first looks for the key's file
+/// (RoadmapStore::load) and, when it is good, loads it as the entry (memory bound as above).
 ///
 /// Scene diffs: PutScene notes how each new version differs from the one before (derive, with
 /// scene_diff's changed solids). A job on a version with no entry of its own starts from the
@@ -45,35 +57,49 @@ class RoadmapCache {
   struct Stats {
     std::uint64_t hits = 0;
     std::uint64_t misses = 0;
-    std::uint64_t vertices_reused = 0;  ///< the vertices of every snapshot handed out
+    std::uint64_t vertices_reused = 0;  ///< the vertices (and extra ones) of every entry handed out
     std::uint64_t stores = 0;           ///< offers that replaced or added an entry
     std::uint64_t evictions = 0;
     std::uint64_t rebases = 0;            ///< jobs started from an earlier version's roadmap
     std::uint64_t motions_rechecked = 0;  ///< by those rebases (RebaseStats)
     std::uint64_t motions_reused = 0;
+    std::uint64_t vertices_merged = 0;    ///< configurations extend() added to entries
+    std::uint64_t merges_dropped = 0;     ///< configurations extend() dropped (kMaxExtraVertices)
     std::size_t bytes = 0;
     std::size_t entries = 0;
+    RoadmapStore::Stats store;  ///< all zero without a store
   };
 
   /// How many versions back a job looks for a roadmap to rebase, and how many diffs are kept.
   static constexpr int kMaxDerivationChain = 16;
   static constexpr std::size_t kMaxDerivations = 4096;
+  /// Extra (merged) configurations an entry holds at most.
+  static constexpr std::size_t kMaxExtraVertices = 65536;
+
+  using Configurations = std::vector<core::Configuration>;
 
   /// Where a job starts: nothing (cold), the entry of its own key, or (`changed` set) an
   /// earlier version's entry to rebase with those changed solids.
   struct Start {
     std::shared_ptr<const core::RoadmapSnapshot> snapshot;
     std::optional<std::vector<core::Solid>> changed;
+    /// Configurations other jobs added to the entry after its snapshot (never null when
+    /// `snapshot` is set): to insert after the replay (Planner::insertAfterReplay).
+    std::shared_ptr<const Configurations> extra;
+    /// The generation of the entry under the job's own key (0: there was none), for offer().
+    std::uint64_t generation = 0;
   };
 
-  explicit RoadmapCache(std::size_t max_bytes) : max_bytes_(max_bytes) {}
+  /// `store`: where entries persist (null: memory only).
+  explicit RoadmapCache(std::size_t max_bytes, std::shared_ptr<RoadmapStore> store = nullptr)
+      : max_bytes_(max_bytes), store_(std::move(store)) {}
   RoadmapCache(const RoadmapCache&) = delete;
   RoadmapCache& operator=(const RoadmapCache&) = delete;
 
-  /// The roadmap stored under `key`, or null; counts a hit or a miss.
+  /// The roadmap stored under `key`, or null; counts a hit or a miss (memory only).
   [[nodiscard]] std::shared_ptr<const core::RoadmapSnapshot> find(const std::string& key);
   /// Where a job on `key` (roadmapKey: scene id, version, options) starts; counts a hit, a
-  /// rebase or a miss.
+  /// rebase or a miss. A key without an entry in memory is looked up in the store first.
   [[nodiscard]] Start start(const std::string& key);
   /// Notes that version `to` of scene `scene_id` differs from version `from` in `changed`
   /// (changedSolids), or not rebasably (nullopt). The oldest notes go past kMaxDerivations.
@@ -81,17 +107,28 @@ class RoadmapCache {
               std::optional<std::vector<core::Solid>> changed);
   /// Counts a rebase's rechecked and reused motions (for the metrics).
   void noteRebase(std::uint64_t motions_rechecked, std::uint64_t motions);
-  /// Would a roadmap of `vertices` vertices replace what `key` holds (more vertices than it)?
-  [[nodiscard]] bool wants(const std::string& key, std::size_t vertices) const;
-  /// Keeps `snapshot` under `key` when it has more vertices than the entry there, then evicts
-  /// least recently used entries past the bound.
-  void offer(const std::string& key, std::shared_ptr<const core::RoadmapSnapshot> snapshot);
+  /// Would offer() keep the roadmap of a job that started from `generation` (Start::generation)
+  /// and, `whole`, added everything it inherited: is there no entry under `key`, or is it that
+  /// generation and the roadmap whole?
+  [[nodiscard]] bool wants(const std::string& key, std::uint64_t generation, bool whole) const;
+  /// Keeps `snapshot` as the entry under `key` (with no extra configurations) when there is
+  /// none or it is still `generation`, then evicts least recently used entries past the bound.
+  /// Returns whether it was kept.
+  bool offer(const std::string& key, std::shared_ptr<const core::RoadmapSnapshot> snapshot,
+             std::uint64_t generation = 0);
+  /// Merges `configurations` (a job's own vertices) into the extra configurations of the entry
+  /// under `key`; nothing when there is no entry.
+  void extend(const std::string& key, Configurations configurations);
+  /// Waits until the store has written every change so far (shutdown; tests).
+  void flush();
   [[nodiscard]] Stats stats() const;
   [[nodiscard]] std::size_t maxBytes() const { return max_bytes_; }
 
  private:
   struct Entry {
     std::shared_ptr<const core::RoadmapSnapshot> snapshot;
+    std::shared_ptr<const Configurations> extra;
+    std::uint64_t generation = 0;
     std::size_t bytes = 0;
     std::list<std::string>::iterator lru;  ///< position in lru_ (front: most recent)
   };
@@ -101,16 +138,32 @@ class RoadmapCache {
   };
   using Version = std::pair<std::string, std::int64_t>;  // scene id, version
   void evict();  // mutex_ held
-  std::shared_ptr<const core::RoadmapSnapshot> hit(Entry& entry);  // mutex_ held; counts it
+  Start hit(Entry& entry);  // mutex_ held; counts it
   Start rebaseStart(const std::string& key);  // mutex_ held; a miss leaves it empty
+  /// Sets the entry under `key` (added when new), hands it to the store when `persist`, and
+  /// evicts past the bound; mutex_ held.
+  void put(const std::string& key, std::shared_ptr<const core::RoadmapSnapshot> snapshot,
+           std::shared_ptr<const Configurations> extra, bool persist = true);
+  /// The store's entry for `key`, when it has one, as the entry (no lock held on entry).
+  void loadFromStore(const std::string& key);
 
   const std::size_t max_bytes_;
+  const std::shared_ptr<RoadmapStore> store_;
   mutable std::mutex mutex_;
   std::unordered_map<std::string, Entry> entries_;
   std::list<std::string> lru_;
   std::map<Version, Derivation> derivations_;
   std::deque<Version> derivation_order_;  // oldest first
   Stats stats_;
+  std::uint64_t next_generation_ = 1;
 };
+
+/// The parts of a roadmapKey: scene id '\n' version '\n' options. Nullopt when it is not one.
+struct RoadmapKeyParts {
+  std::string scene_id;
+  std::int64_t version = 0;
+  std::string options;
+};
+[[nodiscard]] std::optional<RoadmapKeyParts> parseRoadmapKey(const std::string& key);
 
 }  // namespace pto::server

@@ -1,7 +1,13 @@
-// RoadmapCache on its own: hits and misses, replace-if-larger, the LRU bound, concurrent use.
+// RoadmapCache on its own: hits and misses, replace-or-merge, the LRU bound, concurrent use,
+// entries persisted in a RoadmapStore and loaded by a new cache.
 
 #include "pto/server/roadmap_cache.h"
 
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -18,32 +24,76 @@ std::shared_ptr<const core::RoadmapSnapshot> snapshotOf(std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     core::RoadmapSnapshot::Vertex v;
     v.configuration = {static_cast<double>(i), 0.0};
+    v.valid = core::HypothesisSet(1, true);
+    v.goal = core::HypothesisSet(1);
     s->vertices.push_back(v);
   }
   return s;
 }
 
-TEST(RoadmapCache, HitsMissesAndReplaceIfLarger) {
+TEST(RoadmapCache, HitsMissesAndReplaceFromTheSameGeneration) {
   RoadmapCache cache(std::size_t{64} << 20);
   EXPECT_EQ(cache.find("a"), nullptr);
-  cache.offer("a", snapshotOf(10));
+  EXPECT_TRUE(cache.wants("a", 0, false));  // no entry: anything is kept
+  EXPECT_TRUE(cache.offer("a", snapshotOf(10)));
   ASSERT_NE(cache.find("a"), nullptr);
-  EXPECT_EQ(cache.find("a")->vertices.size(), 10u);
-  EXPECT_FALSE(cache.wants("a", 10));
-  EXPECT_TRUE(cache.wants("a", 11));
-  EXPECT_TRUE(cache.wants("b", 1));
-  cache.offer("a", snapshotOf(5));  // smaller: kept the larger one
-  EXPECT_EQ(cache.find("a")->vertices.size(), 10u);
-  cache.offer("a", snapshotOf(20));
+  const RoadmapCache::Start first = cache.start("a");
+  ASSERT_NE(first.snapshot, nullptr);
+  EXPECT_EQ(first.snapshot->vertices.size(), 10u);
+  ASSERT_NE(first.extra, nullptr);
+  EXPECT_TRUE(first.extra->empty());
+  EXPECT_GT(first.generation, 0u);
+  // A job that started from this generation and added all it inherited replaces it; one that
+  // stopped early, or started from another generation, may not.
+  EXPECT_TRUE(cache.wants("a", first.generation, true));
+  EXPECT_FALSE(cache.wants("a", first.generation, false));
+  EXPECT_FALSE(cache.wants("a", first.generation + 7, true));
+  EXPECT_FALSE(cache.offer("a", snapshotOf(50), first.generation + 7));
+  EXPECT_TRUE(cache.offer("a", snapshotOf(20), first.generation));
   EXPECT_EQ(cache.find("a")->vertices.size(), 20u);
+  EXPECT_FALSE(cache.offer("a", snapshotOf(30), first.generation));  // that generation is gone
   EXPECT_EQ(cache.find("b"), nullptr);  // another key never sees a's roadmap
   const RoadmapCache::Stats s = cache.stats();
-  EXPECT_EQ(s.hits, 4u);
+  EXPECT_EQ(s.hits, 3u);
   EXPECT_EQ(s.misses, 2u);
-  EXPECT_EQ(s.vertices_reused, 10u + 10u + 10u + 20u);
+  EXPECT_EQ(s.vertices_reused, 10u + 10u + 20u);
   EXPECT_EQ(s.stores, 2u);
   EXPECT_EQ(s.entries, 1u);
-  EXPECT_EQ(s.bytes, snapshotOf(20)->bytes());
+}
+
+TEST(RoadmapCache, AJobThatMayNotReplaceTheEntryMergesItsOwnVertices) {
+  RoadmapCache cache(std::size_t{64} << 20);
+  ASSERT_TRUE(cache.offer("a", snapshotOf(10)));
+  const RoadmapCache::Start a = cache.start("a");
+  const RoadmapCache::Start b = cache.start("a");  // concurrent with a
+  ASSERT_EQ(a.generation, b.generation);
+  ASSERT_TRUE(cache.offer("a", snapshotOf(15), a.generation));  // a ends first
+  EXPECT_FALSE(cache.wants("a", b.generation, true));
+  cache.extend("a", {{100.0, 1.0}, {101.0, 1.0}});  // b's own vertices
+  const RoadmapCache::Start c = cache.start("a");
+  EXPECT_EQ(c.snapshot->vertices.size(), 15u);
+  ASSERT_EQ(c.extra->size(), 2u);
+  EXPECT_EQ((*c.extra)[1], (core::Configuration{101.0, 1.0}));
+  EXPECT_NE(c.generation, a.generation);
+  cache.extend("a", {});  // nothing to merge: the entry stays as it is
+  EXPECT_EQ(cache.start("a").generation, c.generation);
+  // c holds everything (15 + 2 and its own): it replaces the entry, which has no extra then.
+  ASSERT_TRUE(cache.offer("a", snapshotOf(18), c.generation));
+  EXPECT_TRUE(cache.start("a").extra->empty());
+  EXPECT_EQ(cache.stats().vertices_merged, 2u);
+  // Without an entry (evicted) there is nothing to merge into.
+  cache.extend("gone", {{1.0, 2.0}});
+  EXPECT_EQ(cache.find("gone"), nullptr);
+}
+
+TEST(RoadmapCache, AnEntryHoldsABoundedNumberOfExtraVertices) {
+  RoadmapCache cache(std::size_t{256} << 20);
+  ASSERT_TRUE(cache.offer("a", snapshotOf(1)));
+  cache.extend("a", RoadmapCache::Configurations(RoadmapCache::kMaxExtraVertices - 1, {0.0, 0.0}));
+  cache.extend("a", RoadmapCache::Configurations(3, {1.0, 1.0}));
+  EXPECT_EQ(cache.start("a").extra->size(), RoadmapCache::kMaxExtraVertices);
+  EXPECT_EQ(cache.stats().merges_dropped, 2u);
+  EXPECT_GT(cache.stats().bytes, RoadmapCache::kMaxExtraVertices * 16);  // counted in the bound
 }
 
 core::Solid solidNamed(const std::string& name) {
@@ -116,22 +166,40 @@ TEST(RoadmapCache, EvictsTheLeastRecentlyUsedPastItsBound) {
   EXPECT_EQ(cache.stats().entries, 2u);
 }
 
-TEST(RoadmapCache, ConcurrentFindsAndOffersKeepTheLargest) {
+TEST(RoadmapCache, ConcurrentJobsLoseNoVertex) {
+  // Four threads as jobs on one key: start, "plan" (the entry's vertices and extra ones and one
+  // new vertex of their own), offer or merge, 50 times each (run under TSan: docs/service.md).
   RoadmapCache cache(std::size_t{64} << 20);
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&cache, t] {
-      for (std::size_t i = 1; i <= 50; ++i) {
-        const auto found = cache.find("scene");
-        if (found != nullptr) {
-          EXPECT_GE(found->vertices.size(), 1u);
+      for (int i = 0; i < 50; ++i) {
+        const RoadmapCache::Start start = cache.start("scene");
+        auto mine = std::make_shared<core::RoadmapSnapshot>();
+        mine->hypothesis_count = 1;
+        mine->dimension = 2;
+        if (start.snapshot != nullptr) {
+          mine->vertices = start.snapshot->vertices;
+          for (const core::Configuration& q : *start.extra) {
+            mine->vertices.push_back({q, {}, {}, -1, {}});
+          }
         }
-        cache.offer("scene", snapshotOf(i * 4 + static_cast<std::size_t>(t)));
+        const core::Configuration own{static_cast<double>(t), static_cast<double>(i)};
+        mine->vertices.push_back({own, {}, {}, -1, {}});
+        if (cache.wants("scene", start.generation, true) &&
+            cache.offer("scene", mine, start.generation)) {
+          continue;
+        }
+        cache.extend("scene", {own});
       }
     });
   }
   for (auto& th : threads) th.join();
-  EXPECT_EQ(cache.find("scene")->vertices.size(), 50u * 4u + 3u);
+  const RoadmapCache::Start end = cache.start("scene");
+  std::set<core::Configuration> all(end.extra->begin(), end.extra->end());
+  for (const auto& v : end.snapshot->vertices) all.insert(v.configuration);
+  EXPECT_EQ(all.size(), 200u);
+  EXPECT_EQ(end.snapshot->vertices.size() + end.extra->size(), 200u);
   EXPECT_EQ(cache.stats().entries, 1u);
 }
 
@@ -151,15 +219,52 @@ TEST(RoadmapCache, ConcurrentStartsDerivesAndOffersAcrossVersions) {
           EXPECT_GE(start.snapshot->vertices.size(), 5u);
           if (start.changed) cache.noteRebase(start.changed->size(), 10);
         }
-        cache.offer("s\n" + std::to_string(version) + "\no",
-                    snapshotOf(5 + static_cast<std::size_t>(i)));
+        (void)cache.offer("s\n" + std::to_string(version) + "\no",
+                          snapshotOf(5 + static_cast<std::size_t>(i)), start.generation);
       }
     });
   }
   for (auto& th : threads) th.join();
   const RoadmapCache::Stats s = cache.stats();
   EXPECT_EQ(s.hits + s.rebases + s.misses, 160u);
-  EXPECT_EQ(cache.start("s\n1\no").snapshot->vertices.size(), 45u);
+  EXPECT_GE(cache.start("s\n1\no").snapshot->vertices.size(), 5u);
+}
+
+std::shared_ptr<RoadmapStore> storeIn(const std::string& dir) {
+  RoadmapStore::Options o;
+  o.dir = dir;
+  o.build = "test";
+  o.digest = [](const std::string&, std::int64_t) { return std::optional<std::string>("d"); };
+  return RoadmapStore::open(std::move(o));
+}
+
+TEST(RoadmapCache, ANewCacheOnTheSameStoreStartsFromThePersistedEntry) {
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("pto-cache-" + std::to_string(::getpid()) + "-" +
+                            std::to_string(std::chrono::steady_clock::now().time_since_epoch().count())))
+                              .string();
+  const std::string key = "s\n1\no";
+  {
+    RoadmapCache cache(std::size_t{64} << 20, storeIn(dir));
+    ASSERT_TRUE(cache.offer(key, snapshotOf(30)));
+    cache.extend(key, {{7.0, 7.0}});
+    cache.flush();
+    EXPECT_GE(cache.stats().store.writes, 1u);
+  }
+  {
+    RoadmapCache cache(std::size_t{64} << 20, storeIn(dir));
+    const RoadmapCache::Start start = cache.start(key);
+    ASSERT_NE(start.snapshot, nullptr);
+    EXPECT_EQ(start.snapshot->vertices.size(), 30u);
+    ASSERT_EQ(start.extra->size(), 1u);
+    EXPECT_EQ(cache.stats().store.loads, 1u);
+    EXPECT_EQ(cache.stats().hits, 1u);
+    EXPECT_EQ(cache.start("s\n1\nother").snapshot, nullptr);  // other options: no file
+  }
+  // The memory bound applies to what is loaded.
+  RoadmapCache small(snapshotOf(30)->bytes() / 2, storeIn(dir));
+  EXPECT_EQ(small.start(key).snapshot, nullptr);
+  EXPECT_EQ(small.stats().entries, 0u);
 }
 
 }  // namespace

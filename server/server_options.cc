@@ -139,6 +139,18 @@ Setting seconds(std::string flag, std::string description, double ServerOptions:
           formatNumber(defaults.*field)};
 }
 
+Setting boolean(std::string flag, std::string description, bool ServerOptions::*field) {
+  const ServerOptions defaults;
+  return {std::move(flag), "BOOL", description + ": true|false",
+          [field](const Source& source, ServerOptions& options) {
+            if (source.value != "true" && source.value != "false") {
+              throw UsageError(source.name, "must be true or false, not '" + source.value + "'");
+            }
+            options.*field = source.value == "true";
+          },
+          defaults.*field ? "true" : "false"};
+}
+
 Setting text(std::string flag, std::string type_name, std::string description,
              std::string ServerOptions::*field,
              std::function<void(const Source&)> check = nullptr) {
@@ -220,6 +232,12 @@ std::vector<Setting> settings() {
               "memory of the roadmaps kept for later jobs on the same stored scene version, MiB "
               "(0: no roadmap cache)",
               &O::roadmap_cache_mb, 0, kMaxJobMemoryMb),
+      boolean("roadmap-cache-persist",
+              "with --data-dir, keep the cached roadmaps in DIR/roadmaps across restarts",
+              &O::roadmap_cache_persist),
+      integer("roadmap-cache-disk-mb",
+              "disk the persisted roadmaps may take, MiB (0: no bound); oldest written first out",
+              &O::roadmap_cache_disk_mb, 0, kMaxJobMemoryMb),
       seconds("lease-seconds",
               "with --database-url: how long a replica's claim on a job holds without a "
               "heartbeat before another replica takes the job over",

@@ -70,6 +70,12 @@ struct ServerOptions {
   /// Memory of the roadmaps kept for later jobs on the same stored scene version, MiB (0: no
   /// roadmap cache). --roadmap-cache-mb.
   std::size_t roadmap_cache_mb = 512;
+  /// With data_dir: the roadmap cache's entries are written to data_dir/roadmaps and a restarted
+  /// server loads them (RoadmapStore). --roadmap-cache-persist (true|false).
+  bool roadmap_cache_persist = true;
+  /// Disk those files may take, MiB (0: no bound); past it the oldest written go.
+  /// --roadmap-cache-disk-mb.
+  std::size_t roadmap_cache_disk_mb = 2048;
   /// With database_url: how long a replica's claim on a job holds without a heartbeat (renewed
   /// every third of it), seconds, 0.5..60; after it another replica runs the job again.
   /// --lease-seconds.

@@ -141,6 +141,25 @@ TEST(ServerOptionsTest, FlagsWithEqualsSign) {
   EXPECT_EQ(parsed.options.listen, "unix:/run/pto.sock");
 }
 
+TEST(ServerOptionsTest, RoadmapPersistenceFlags) {
+  EXPECT_TRUE(parse({}).options.roadmap_cache_persist);
+  EXPECT_EQ(parse({}).options.roadmap_cache_disk_mb, 2048u);
+  const ParsedOptions parsed =
+      parse({"--roadmap-cache-persist=false", "--roadmap-cache-disk-mb", "64"});
+  ASSERT_EQ(parsed.exit_code, -1) << parsed.output;
+  EXPECT_FALSE(parsed.options.roadmap_cache_persist);
+  EXPECT_EQ(parsed.options.roadmap_cache_disk_mb, 64u);
+  EXPECT_TRUE(parse({"--roadmap-cache-persist", "true"}).options.roadmap_cache_persist);
+  const ParsedOptions bad = parse({"--roadmap-cache-persist=no"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("--roadmap-cache-persist: must be true or false, not 'no'"),
+            std::string::npos) << bad.output;
+  const ParsedOptions negative = parse({"--roadmap-cache-disk-mb=-1"});
+  EXPECT_EQ(negative.exit_code, 2);
+  EXPECT_NE(negative.output.find("--roadmap-cache-disk-mb: must be between 0 and 16777216"),
+            std::string::npos) << negative.output;
+}
+
 TEST(ServerOptionsTest, EnvironmentVariables) {
   Env env;
   for (const auto& [flag, value] : customValues()) env[envName(flag)] = value;

@@ -290,6 +290,22 @@ struct Planner::Impl {
     }
   }
 
+  /// insertAfterReplay: are configurations still to be inserted (after the replay)?
+  bool inserting() const { return inserted < insert_after_replay.size(); }
+
+  /// Inserts the next insertAfterReplay configuration as a sample is (addVertex, checked), and
+  /// marks its vertex inherited (2 in from_snapshot: not the run's own).
+  void insertNext(ConfigurationSpace::State* scratch, PlannerStats& stats) {
+    const Configuration& q = insert_after_replay[inserted++];
+    if (static_cast<int>(q.size()) != space.dimension()) return;
+    space.fromConfiguration(q, scratch);
+    if (!space.inBounds(scratch)) return;
+    const int id = addVertex(scratch, stats);
+    if (id < 0) return;
+    from_snapshot.resize(static_cast<std::size_t>(id) + 1, 0);
+    from_snapshot[static_cast<std::size_t>(id)] = 2;
+  }
+
   const Problem& problem;
   const PlannerOptions& options;
   ConfigurationSpace space;
@@ -306,7 +322,9 @@ struct Planner::Impl {
   std::size_t replayed = 0;
   std::vector<std::vector<int>> replay_edges;
   std::vector<int> replayed_ids;
-  std::vector<char> from_snapshot;
+  std::vector<char> from_snapshot;  // 1: a snapshot's vertex, 2: insertAfterReplay's
+  std::vector<Configuration> insert_after_replay;  ///< Planner::insertAfterReplay
+  std::size_t inserted = 0;                         ///< of those, how many solve() took
   std::vector<double> body_values;                    ///< scratch: one configuration
   std::vector<Eigen::Isometry3d> link_poses;          ///< scratch: the robot's link poses
   double gamma = 1.0;
@@ -425,6 +443,8 @@ class Planner::Run {
       }
       if (m_.replaying()) {
         m_.replayNext(scratch_, stats());
+      } else if (m_.inserting()) {
+        m_.insertNext(scratch_, stats());
       } else {
         ++stats().iterations;
         {
@@ -629,6 +649,8 @@ void Planner::continueSampling(std::size_t warm_vertices) {
   // replayed snapshot's, as they are added: addSnapshotEdge).
   if (impl_->options.edge_evaluation == EdgeEvaluation::kEager) impl_->checkAllEdges();
   warm_vertices_ = warm_vertices;
+  // Vertices restored or rebased at once are inherited, not the run's own (ownConfigurations).
+  impl_->from_snapshot.assign(static_cast<std::size_t>(impl_->roadmap.vertexCount()), 1);
   // A different sample stream from the one that built the snapshot (same seed, same samples).
   impl_->sampler.rng().seed(impl_->options.seed + 0x9e3779b97f4a7c15ULL * (warm_vertices_ + 1));
 }
@@ -748,6 +770,24 @@ RebaseStats Planner::rebaseFrom(const RoadmapSnapshot& snapshot, const std::vect
   const RebaseStats stats = Rebase(*impl_, snapshot, region, everything).run();
   continueSampling(snapshot.vertices.size());
   return stats;
+}
+
+void Planner::insertAfterReplay(std::vector<Configuration> configurations) {
+  impl_->insert_after_replay = std::move(configurations);
+  impl_->inserted = 0;
+}
+
+bool Planner::inheritedAll() const { return !impl_->replaying() && !impl_->inserting(); }
+
+std::vector<Configuration> Planner::ownConfigurations() const {
+  const Impl& m = *impl_;
+  std::vector<Configuration> own;
+  for (int v = 0; v < m.roadmap.vertexCount(); ++v) {
+    const auto i = static_cast<std::size_t>(v);
+    if (i < m.from_snapshot.size() && m.from_snapshot[i] != 0) continue;
+    own.push_back(m.space.toConfiguration(m.roadmap.vertex(v).state));
+  }
+  return own;
 }
 
 std::shared_ptr<const RoadmapSnapshot> Planner::roadmapSnapshot() const {

@@ -148,6 +148,19 @@ class Planner {
   /// snapshot's. Call before solve(), at most once, instead of startFrom.
   RebaseStats rebaseFrom(const RoadmapSnapshot& snapshot, const std::vector<Solid>& changed,
                          bool everything = false);
+  /// After startFrom(snapshot, replay=true): configurations solve() inserts after the replay,
+  /// before its first sample, each as a sample is (its masks, partition and clearance computed,
+  /// its connections checked; dropped when out of bounds, of another dimension or free in no
+  /// hypothesis), e.g. the vertices other jobs added to a cached roadmap after its snapshot
+  /// (server RoadmapCache). They are not samples (not iterations); a run that stops early
+  /// leaves the rest out. Call before solve().
+  void insertAfterReplay(std::vector<Configuration> configurations);
+  /// After solve(): did the run add every vertex it inherited (the snapshot's, and those of
+  /// insertAfterReplay)? False when it stopped before.
+  [[nodiscard]] bool inheritedAll() const;
+  /// The configurations of the vertices the run added itself (its start, start views and
+  /// samples; not a snapshot's or insertAfterReplay's), in roadmap order.
+  [[nodiscard]] std::vector<Configuration> ownConfigurations() const;
   /// The roadmap as it is now (after solve(): everything it built), for later planners.
   [[nodiscard]] std::shared_ptr<const RoadmapSnapshot> roadmapSnapshot() const;
 

@@ -4,6 +4,8 @@
 
 #include "pto/core/planning/roadmap_snapshot.h"
 
+#include <set>
+
 #include <gtest/gtest.h>
 
 #include "pto/core/planning/planner.h"
@@ -78,6 +80,50 @@ TEST(RoadmapSnapshot, AReplayedStartEndsWithTheWholeSnapshotAndIsNeverWorse) {
   EXPECT_LE(second.dp_cost, first.dp_cost + 1e-9);
   EXPECT_NEAR(second.tree->expected_cost, second.dp_cost, 1e-9);
   expectValid(problem_one, *second.tree);
+}
+
+TEST(RoadmapSnapshot, ConfigurationsInsertedAfterTheReplayJoinTheRoadmapChecked) {
+  // Two cold runs of other seeds (two concurrent jobs); a third replays the first's roadmap and
+  // then inserts the second's own vertices (Planner::insertAfterReplay): its roadmap holds both.
+  const auto problem = Problem::create(doors(150));
+  Planner a(problem);
+  (void)a.solve();
+  Scene other = doors(150);
+  other.planner.seed = 77;
+  Planner b(Problem::create(other));
+  (void)b.solve();
+  const auto snapshot = a.roadmapSnapshot();
+  const std::vector<Configuration> added = b.ownConfigurations();
+  ASSERT_EQ(added.size(), static_cast<std::size_t>(b.roadmap().vertexCount()));  // all its own
+  const auto problem_one = Problem::create(doors(1));
+  Planner c(problem_one);
+  c.startFrom(*snapshot, /*replay=*/true);
+  c.insertAfterReplay(added);
+  const PlanResult r = c.solve();
+  ASSERT_TRUE(r.tree);
+  EXPECT_TRUE(c.inheritedAll());
+  EXPECT_EQ(r.stats.iterations, 1u);
+  // The start, the snapshot, b's vertices (each free somewhere: they were b's vertices), and one
+  // sample when it is free somewhere.
+  EXPECT_GE(r.stats.vertices, snapshot->vertices.size() + added.size() + 1);
+  EXPECT_LE(r.stats.vertices, snapshot->vertices.size() + added.size() + 2);
+  const auto grown = c.roadmapSnapshot();
+  std::set<Configuration> held;
+  for (const auto& v : grown->vertices) held.insert(v.configuration);
+  for (const auto& v : snapshot->vertices) EXPECT_EQ(held.count(v.configuration), 1u);
+  for (const Configuration& q : added) EXPECT_EQ(held.count(q), 1u);
+  // Its own vertices are the start and the sample only.
+  EXPECT_EQ(c.ownConfigurations().size(),
+            r.stats.vertices - snapshot->vertices.size() - added.size());
+  expectValid(problem_one, *r.tree);
+  // A run that stops before it has added everything says so.
+  Scene first_complete = doors(1000);
+  first_complete.planner.stop_at_first_complete = true;
+  Planner d(Problem::create(first_complete));
+  d.startFrom(*grown, /*replay=*/true);
+  d.insertAfterReplay(added);
+  (void)d.solve();
+  EXPECT_FALSE(d.inheritedAll());
 }
 
 TEST(RoadmapSnapshot, AWarmSolveIsNeverWorseThanTheRoadmapItStartsFrom) {
