@@ -1716,16 +1716,21 @@ TEST(PlannerService, TwoConcurrentJobsOnOneSceneBothExtendItsRoadmap) {
   // Both started from the first job's roadmap (`built` vertices) and added their own; the one
   // that ended second could not replace the entry and merged its own vertices into it. A next
   // job replays the entry and inserts those (checked): it holds what both added.
+  // Not merged again: what the entry holds already, i.e. the second's start and start views,
+  // the same configurations as the first's (at most 1 + 3 doors).
+  constexpr std::uint64_t kRepeats = 4;
   const std::uint64_t own_a = a.final().progress().vertices() - built;
   const std::uint64_t own_b = b.final().progress().vertices() - built;
-  const pto::v1::Job next = warmDoorsJob(f, 10);
-  ASSERT_EQ(next.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << next.final().message();
-  EXPECT_GE(next.final().progress().vertices(), built + own_a + own_b);
-  EXPECT_LE(next.final().progress().vertices(), built + own_a + own_b + 14);
-  expectTreeValid(next.final().tree());
   const std::uint64_t merged =
       metricValue(f.server().metrics().renderPrometheus(), "pto_roadmap_cache_vertices_merged_total");
-  EXPECT_TRUE(merged == own_a || merged == own_b) << merged;
+  EXPECT_GE(merged + kRepeats, std::min(own_a, own_b));
+  EXPECT_LE(merged, std::max(own_a, own_b));
+  EXPECT_GT(merged, 100u);  // 300 samples' worth
+  const pto::v1::Job next = warmDoorsJob(f, 10);
+  ASSERT_EQ(next.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << next.final().message();
+  EXPECT_GE(next.final().progress().vertices() + kRepeats, built + own_a + own_b + 1);
+  EXPECT_LE(next.final().progress().vertices(), built + own_a + own_b + 14);
+  expectTreeValid(next.final().tree());
   // It replaced the entry (it started from it and added all of it): a fourth job holds all that.
   const pto::v1::Job fourth = warmDoorsJob(f, 10);
   EXPECT_GE(fourth.final().progress().vertices(), next.final().progress().vertices());

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <exception>
+#include <functional>
+#include <unordered_set>
 
 namespace pto::server {
 namespace {
@@ -10,6 +12,29 @@ std::size_t extraBytes(const RoadmapCache::Configurations& extra) {
   std::size_t bytes = sizeof(extra);
   for (const core::Configuration& q : extra) bytes += sizeof(q) + q.size() * sizeof(double);
   return bytes;
+}
+
+struct ConfigurationHash {
+  std::size_t operator()(const core::Configuration& q) const {
+    std::size_t h = q.size();
+    for (const double v : q) h = h * 1000003U ^ std::hash<double>()(v);
+    return h;
+  }
+};
+
+/// `configurations` without those the entry holds already (as a vertex or an extra one) and
+/// without repeats: a job that re-plans from the scene's start adds that start and its views
+/// again, which the entry has.
+RoadmapCache::Configurations newOnes(const core::RoadmapSnapshot& snapshot,
+                                     const RoadmapCache::Configurations& extra,
+                                     RoadmapCache::Configurations configurations) {
+  std::unordered_set<core::Configuration, ConfigurationHash> held(extra.begin(), extra.end());
+  for (const core::RoadmapSnapshot::Vertex& v : snapshot.vertices) held.insert(v.configuration);
+  RoadmapCache::Configurations out;
+  for (core::Configuration& q : configurations) {
+    if (held.insert(q).second) out.push_back(std::move(q));
+  }
+  return out;
 }
 
 const std::shared_ptr<const RoadmapCache::Configurations>& noExtra() {
@@ -148,6 +173,8 @@ void RoadmapCache::extend(const std::string& key, Configurations configurations)
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = entries_.find(key);
   if (it == entries_.end()) return;
+  configurations = newOnes(*it->second.snapshot, *it->second.extra, std::move(configurations));
+  if (configurations.empty()) return;
   auto extra = std::make_shared<Configurations>(*it->second.extra);
   const std::size_t room = kMaxExtraVertices - std::min(kMaxExtraVertices, extra->size());
   const std::size_t taken = std::min(room, configurations.size());

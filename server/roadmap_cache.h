@@ -117,7 +117,8 @@ class RoadmapCache {
   bool offer(const std::string& key, std::shared_ptr<const core::RoadmapSnapshot> snapshot,
              std::uint64_t generation = 0);
   /// Merges `configurations` (a job's own vertices) into the extra configurations of the entry
-  /// under `key`; nothing when there is no entry.
+  /// under `key`, but for those the entry holds already (as a vertex or an extra one) and
+  /// repeats; nothing when there is no entry.
   void extend(const std::string& key, Configurations configurations);
   /// Waits until the store has written every change so far (shutdown; tests).
   void flush();

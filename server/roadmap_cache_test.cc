@@ -31,6 +31,21 @@ std::shared_ptr<const core::RoadmapSnapshot> snapshotOf(std::size_t n) {
   return s;
 }
 
+std::shared_ptr<RoadmapStore> storeIn(const std::string& dir) {
+  RoadmapStore::Options o;
+  o.dir = dir;
+  o.build = "test";
+  o.digest = [](const std::string&, std::int64_t) { return std::optional<std::string>("d"); };
+  return RoadmapStore::open(std::move(o));
+}
+
+std::string tempPath() {
+  return (std::filesystem::temp_directory_path() /
+          ("pto-cache-" + std::to_string(::getpid()) + "-" +
+           std::to_string(std::chrono::steady_clock::now().time_since_epoch().count())))
+      .string();
+}
+
 TEST(RoadmapCache, HitsMissesAndReplaceFromTheSameGeneration) {
   RoadmapCache cache(std::size_t{64} << 20);
   EXPECT_EQ(cache.find("a"), nullptr);
@@ -70,17 +85,23 @@ TEST(RoadmapCache, AJobThatMayNotReplaceTheEntryMergesItsOwnVertices) {
   ASSERT_TRUE(cache.offer("a", snapshotOf(15), a.generation));  // a ends first
   EXPECT_FALSE(cache.wants("a", b.generation, true));
   cache.extend("a", {{100.0, 1.0}, {101.0, 1.0}});  // b's own vertices
-  const RoadmapCache::Start c = cache.start("a");
+  RoadmapCache::Start c = cache.start("a");
   EXPECT_EQ(c.snapshot->vertices.size(), 15u);
   ASSERT_EQ(c.extra->size(), 2u);
   EXPECT_EQ((*c.extra)[1], (core::Configuration{101.0, 1.0}));
   EXPECT_NE(c.generation, a.generation);
   cache.extend("a", {});  // nothing to merge: the entry stays as it is
   EXPECT_EQ(cache.start("a").generation, c.generation);
+  // What the entry holds already (a vertex, an extra one, a repeat) is not merged again.
+  cache.extend("a", {{3.0, 0.0}, {101.0, 1.0}, {5.0, 5.0}, {5.0, 5.0}});
+  const RoadmapCache::Start d = cache.start("a");
+  ASSERT_EQ(d.extra->size(), 3u);
+  EXPECT_EQ((*d.extra)[2], (core::Configuration{5.0, 5.0}));
+  c = d;
   // c holds everything (15 + 2 and its own): it replaces the entry, which has no extra then.
   ASSERT_TRUE(cache.offer("a", snapshotOf(18), c.generation));
   EXPECT_TRUE(cache.start("a").extra->empty());
-  EXPECT_EQ(cache.stats().vertices_merged, 2u);
+  EXPECT_EQ(cache.stats().vertices_merged, 3u);
   // Without an entry (evicted) there is nothing to merge into.
   cache.extend("gone", {{1.0, 2.0}});
   EXPECT_EQ(cache.find("gone"), nullptr);
@@ -89,8 +110,12 @@ TEST(RoadmapCache, AJobThatMayNotReplaceTheEntryMergesItsOwnVertices) {
 TEST(RoadmapCache, AnEntryHoldsABoundedNumberOfExtraVertices) {
   RoadmapCache cache(std::size_t{256} << 20);
   ASSERT_TRUE(cache.offer("a", snapshotOf(1)));
-  cache.extend("a", RoadmapCache::Configurations(RoadmapCache::kMaxExtraVertices - 1, {0.0, 0.0}));
-  cache.extend("a", RoadmapCache::Configurations(3, {1.0, 1.0}));
+  RoadmapCache::Configurations many;
+  for (std::size_t i = 0; i + 1 < RoadmapCache::kMaxExtraVertices; ++i) {
+    many.push_back({static_cast<double>(i), 1.0});
+  }
+  cache.extend("a", std::move(many));
+  cache.extend("a", {{-1.0, 2.0}, {-2.0, 2.0}, {-3.0, 2.0}});
   EXPECT_EQ(cache.start("a").extra->size(), RoadmapCache::kMaxExtraVertices);
   EXPECT_EQ(cache.stats().merges_dropped, 2u);
   EXPECT_GT(cache.stats().bytes, RoadmapCache::kMaxExtraVertices * 16);  // counted in the bound
@@ -168,13 +193,15 @@ TEST(RoadmapCache, EvictsTheLeastRecentlyUsedPastItsBound) {
 
 TEST(RoadmapCache, ConcurrentJobsLoseNoVertex) {
   // Four threads as jobs on one key: start, "plan" (the entry's vertices and extra ones and one
-  // new vertex of their own), offer or merge, 50 times each (run under TSan: docs/service.md).
-  RoadmapCache cache(std::size_t{64} << 20);
+  // new vertex of their own), offer or merge, 50 times each, every change written by the store's
+  // writer thread meanwhile (run under TSan: docs/service.md).
+  RoadmapCache cache(std::size_t{64} << 20, storeIn(tempPath()));
+  const std::string key = "scene\n1\no";  // a roadmapKey: the store writes it
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {
-    threads.emplace_back([&cache, t] {
+    threads.emplace_back([&cache, &key, t] {
       for (int i = 0; i < 50; ++i) {
-        const RoadmapCache::Start start = cache.start("scene");
+        const RoadmapCache::Start start = cache.start(key);
         auto mine = std::make_shared<core::RoadmapSnapshot>();
         mine->hypothesis_count = 1;
         mine->dimension = 2;
@@ -186,21 +213,24 @@ TEST(RoadmapCache, ConcurrentJobsLoseNoVertex) {
         }
         const core::Configuration own{static_cast<double>(t), static_cast<double>(i)};
         mine->vertices.push_back({own, {}, {}, -1, {}});
-        if (cache.wants("scene", start.generation, true) &&
-            cache.offer("scene", mine, start.generation)) {
+        if (cache.wants(key, start.generation, true) &&
+            cache.offer(key, mine, start.generation)) {
           continue;
         }
-        cache.extend("scene", {own});
+        cache.extend(key, {own});
       }
     });
   }
   for (auto& th : threads) th.join();
-  const RoadmapCache::Start end = cache.start("scene");
+  const RoadmapCache::Start end = cache.start(key);
   std::set<core::Configuration> all(end.extra->begin(), end.extra->end());
   for (const auto& v : end.snapshot->vertices) all.insert(v.configuration);
   EXPECT_EQ(all.size(), 200u);
   EXPECT_EQ(end.snapshot->vertices.size() + end.extra->size(), 200u);
   EXPECT_EQ(cache.stats().entries, 1u);
+  cache.flush();
+  EXPECT_GE(cache.stats().store.writes, 1u);
+  EXPECT_EQ(cache.stats().store.files, 1u);
 }
 
 TEST(RoadmapCache, ConcurrentStartsDerivesAndOffersAcrossVersions) {
@@ -230,19 +260,8 @@ TEST(RoadmapCache, ConcurrentStartsDerivesAndOffersAcrossVersions) {
   EXPECT_GE(cache.start("s\n1\no").snapshot->vertices.size(), 5u);
 }
 
-std::shared_ptr<RoadmapStore> storeIn(const std::string& dir) {
-  RoadmapStore::Options o;
-  o.dir = dir;
-  o.build = "test";
-  o.digest = [](const std::string&, std::int64_t) { return std::optional<std::string>("d"); };
-  return RoadmapStore::open(std::move(o));
-}
-
 TEST(RoadmapCache, ANewCacheOnTheSameStoreStartsFromThePersistedEntry) {
-  const std::string dir = (std::filesystem::temp_directory_path() /
-                           ("pto-cache-" + std::to_string(::getpid()) + "-" +
-                            std::to_string(std::chrono::steady_clock::now().time_since_epoch().count())))
-                              .string();
+  const std::string dir = tempPath();
   const std::string key = "s\n1\no";
   {
     RoadmapCache cache(std::size_t{64} << 20, storeIn(dir));
