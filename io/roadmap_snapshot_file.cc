@@ -61,17 +61,33 @@ class Writer {
   std::string out_;
 };
 
+/// A field's name, made into a string only when a read fails (a file has millions of fields):
+/// `name`, then `[index]` when set, then `member`.
+struct Field {
+  Field(const char* n) : name(n) {}  // NOLINT: implicit, for plain names
+  Field(const char* n, std::size_t i, const char* m = "") : name(n), index(i), member(m) {}
+  [[nodiscard]] std::string str() const {
+    std::string s = name;
+    if (index != kNone) s += "[" + std::to_string(index) + "]";
+    return s + member;
+  }
+  static constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  const char* name;
+  std::size_t index = kNone;
+  const char* member = "";
+};
+
 /// Bounds-checked reads; every failure names the field.
 class Reader {
  public:
   explicit Reader(std::string_view bytes) : bytes_(bytes) {}
 
-  [[noreturn]] static void fail(const std::string& field, const std::string& message) {
-    throw core::InvalidInputError(std::string(kField) + (field.empty() ? "" : "." + field),
-                                  message);
+  [[noreturn]] static void fail(const Field& field, const std::string& message) {
+    const std::string name = field.str();
+    throw core::InvalidInputError(std::string(kField) + (name.empty() ? "" : "." + name), message);
   }
   template <typename T>
-  T get(const std::string& field) {
+  T get(const Field& field) {
     if (bytes_.size() - pos_ < sizeof(T)) fail(field, "the file ends early (truncated)");
     T value;
     std::memcpy(&value, bytes_.data() + pos_, sizeof(T));
@@ -79,14 +95,14 @@ class Reader {
     return value;
   }
   /// A count of elements of at least `min_bytes` each that the bytes left can hold.
-  std::size_t count(const std::string& field, std::size_t min_bytes) {
+  std::size_t count(const Field& field, std::size_t min_bytes) {
     const auto n = get<std::uint64_t>(field);
     if (n > (bytes_.size() - pos_) / min_bytes) {
       fail(field, "count " + std::to_string(n) + " exceeds what the file holds (truncated)");
     }
     return static_cast<std::size_t>(n);
   }
-  std::string string(const std::string& field) {
+  std::string string(const Field& field) {
     const auto n = get<std::uint32_t>(field);
     if (n > kMaxRoadmapFileString) {
       fail(field, "must be at most " + std::to_string(kMaxRoadmapFileString) + " bytes");
@@ -96,14 +112,14 @@ class Reader {
     pos_ += n;
     return s;
   }
-  core::HypothesisSet set(const std::string& field, int hypotheses) {
+  core::HypothesisSet set(const Field& field, int hypotheses) {
     std::vector<std::uint64_t> words(wordsOf(hypotheses));
     for (auto& w : words) w = get<std::uint64_t>(field);
     const int tail = hypotheses % 64;
     if (tail != 0 && (words.back() >> tail) != 0) fail(field, "has bits past hypothesis_count");
     return core::HypothesisSet::fromWords(hypotheses, words.data());
   }
-  core::Configuration configuration(const std::string& field, int dimension) {
+  core::Configuration configuration(const Field& field, int dimension) {
     core::Configuration q(static_cast<std::size_t>(dimension));
     for (double& v : q) {
       v = get<double>(field);
@@ -111,7 +127,7 @@ class Reader {
     }
     return q;
   }
-  std::vector<float> floats(const std::string& field) {
+  std::vector<float> floats(const Field& field) {
     std::vector<float> values(count(field, sizeof(float)));
     for (float& v : values) v = get<float>(field);
     return values;
@@ -123,10 +139,6 @@ class Reader {
   std::string_view bytes_;
   std::size_t pos_ = 0;
 };
-
-std::string at(const char* name, std::size_t i) {
-  return std::string(name) + "[" + std::to_string(i) + "]";
-}
 
 RoadmapFileHeader readHeader(Reader& r) {
   for (std::size_t i = 0; i < kMagicBytes; ++i) {
@@ -164,19 +176,19 @@ void readShape(Reader& r, core::RoadmapSnapshot& s) {
 void readPartitions(Reader& r, core::RoadmapSnapshot& s) {
   const std::size_t set_bytes = wordsOf(s.hypothesis_count) * 8;
   const std::size_t masks = r.count("masks", set_bytes);
-  for (std::size_t m = 0; m < masks; ++m) s.masks.push_back(r.set(at("masks", m), s.hypothesis_count));
+  for (std::size_t m = 0; m < masks; ++m) s.masks.push_back(r.set({"masks", m}, s.hypothesis_count));
   const std::size_t partitions = r.count("partitions", 8);
   s.partitions.resize(partitions);
   for (std::size_t p = 0; p < partitions; ++p) {
-    const std::string field = at("partitions", p);
-    s.partitions[p].resize(r.count(field, set_bytes + 8));
+    s.partitions[p].resize(r.count({"partitions", p}, set_bytes + 8));
     for (core::OutcomeClass& c : s.partitions[p]) {
-      c.hypotheses = r.set(field, s.hypothesis_count);
-      c.seen.resize(r.count(field + ".seen", 8));
+      c.hypotheses = r.set({"partitions", p}, s.hypothesis_count);
+      const Field seen{"partitions", p, ".seen"};
+      c.seen.resize(r.count(seen, 8));
       for (auto& [object, state] : c.seen) {
-        object = r.get<std::int32_t>(field + ".seen");
-        state = r.get<std::int32_t>(field + ".seen");
-        if (object < 0 || state < 0) Reader::fail(field + ".seen", "must not be negative");
+        object = r.get<std::int32_t>(seen);
+        state = r.get<std::int32_t>(seen);
+        if (object < 0 || state < 0) Reader::fail(seen, "must not be negative");
       }
     }
   }
@@ -187,18 +199,17 @@ void readVertices(Reader& r, core::RoadmapSnapshot& s) {
   const std::size_t min_bytes = static_cast<std::size_t>(s.dimension) * 8 + 2 * set_bytes + 24;
   s.vertices.resize(r.count("vertices", min_bytes));
   for (std::size_t i = 0; i < s.vertices.size(); ++i) {
-    const std::string field = at("vertices", i);
     core::RoadmapSnapshot::Vertex& v = s.vertices[i];
-    v.configuration = r.configuration(field + ".configuration", s.dimension);
-    v.valid = r.set(field + ".valid", s.hypothesis_count);
-    v.goal = r.set(field + ".goal", s.hypothesis_count);
-    v.partition = r.get<std::int32_t>(field + ".partition");
+    v.configuration = r.configuration({"vertices", i, ".configuration"}, s.dimension);
+    v.valid = r.set({"vertices", i, ".valid"}, s.hypothesis_count);
+    v.goal = r.set({"vertices", i, ".goal"}, s.hypothesis_count);
+    v.partition = r.get<std::int32_t>({"vertices", i, ".partition"});
     if (v.partition < -1 || v.partition >= static_cast<int>(s.partitions.size())) {
-      Reader::fail(field + ".partition", "must be -1 or an index of partitions");
+      Reader::fail({"vertices", i, ".partition"}, "must be -1 or an index of partitions");
     }
-    v.clearance.static_distance = r.get<float>(field + ".clearance");
-    v.clearance.solids = r.floats(field + ".clearance.solids");
-    v.clearance.parts = r.floats(field + ".clearance.parts");
+    v.clearance.static_distance = r.get<float>({"vertices", i, ".clearance"});
+    v.clearance.solids = r.floats({"vertices", i, ".clearance.solids"});
+    v.clearance.parts = r.floats({"vertices", i, ".clearance.parts"});
   }
 }
 
@@ -206,20 +217,22 @@ void readEdges(Reader& r, core::RoadmapSnapshot& s) {
   s.edges.resize(r.count("edges", 21));
   const auto vertices = static_cast<int>(s.vertices.size());
   for (std::size_t i = 0; i < s.edges.size(); ++i) {
-    const std::string field = at("edges", i);
+    const Field edge{"edges", i};
     core::RoadmapSnapshot::Edge& e = s.edges[i];
-    e.from = r.get<std::int32_t>(field + ".from");
-    e.to = r.get<std::int32_t>(field + ".to");
-    e.cost = r.get<double>(field + ".cost");
-    e.mask = r.get<std::int32_t>(field + ".mask");
-    e.checked = r.get<std::uint8_t>(field + ".checked") != 0;
-    if (e.from < 0 || e.from >= vertices) Reader::fail(field + ".from", "must index a vertex");
+    e.from = r.get<std::int32_t>(edge);
+    e.to = r.get<std::int32_t>(edge);
+    e.cost = r.get<double>(edge);
+    e.mask = r.get<std::int32_t>(edge);
+    e.checked = r.get<std::uint8_t>(edge) != 0;
+    if (e.from < 0 || e.from >= vertices) Reader::fail({"edges", i, ".from"}, "must index a vertex");
     if (e.to < 0 || e.to >= vertices || e.to == e.from) {
-      Reader::fail(field + ".to", "must index a vertex other than from");
+      Reader::fail({"edges", i, ".to"}, "must index a vertex other than from");
     }
-    if (!std::isfinite(e.cost) || e.cost < 0.0) Reader::fail(field + ".cost", "must be finite, >= 0");
+    if (!std::isfinite(e.cost) || e.cost < 0.0) {
+      Reader::fail({"edges", i, ".cost"}, "must be finite, >= 0");
+    }
     if (e.mask < 0 || e.mask >= static_cast<int>(s.masks.size())) {
-      Reader::fail(field + ".mask", "must index a mask");
+      Reader::fail({"edges", i, ".mask"}, "must index a mask");
     }
   }
 }
@@ -297,7 +310,7 @@ RoadmapFile decodeRoadmapFile(std::string_view bytes) {
   readEdges(r, s);
   file.extra.resize(r.count("extra", static_cast<std::size_t>(s.dimension) * 8));
   for (std::size_t i = 0; i < file.extra.size(); ++i) {
-    file.extra[i] = r.configuration(at("extra", i), s.dimension);
+    file.extra[i] = r.configuration({"extra", i}, s.dimension);
   }
   if (r.left() != 0) Reader::fail("checksum", "unexpected bytes before it");
   return file;
