@@ -15,7 +15,7 @@ pto_add_test(NAME pto_sphere_agreement_test LABEL integration TIMEOUT 600
 # The pto-server binary as a process: port 0, data directory, SIGTERM, restart.
 pto_add_test(NAME pto_server_process_test LABEL integration TIMEOUT 300
   SOURCES server_process_test.cc server_process.cc
-  LIBS pto::server)
+  LIBS pto::server pto::core_testing)
 target_compile_definitions(pto_server_process_test PRIVATE
   PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>")
 add_dependencies(pto_server_process_test pto-server)

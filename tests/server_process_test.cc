@@ -19,6 +19,9 @@
 #include <gtest/gtest.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "pto/core/testing/tree_checker.h"
+#include "pto/io/path_tree_conversion.h"
+#include "pto/io/scene_conversion.h"
 #include "pto/io/scene_proto_file.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 #include "pto/v1/scene_service.grpc.pb.h"
@@ -193,6 +196,64 @@ TEST_F(ServerProcessTest, ServesStopsCleanlyOnSigtermAndKeepsItsScenes) {
   ASSERT_TRUE(health->Check(&hc, grpc::health::v1::HealthCheckRequest{}, &hr).ok());
   EXPECT_EQ(hr.status(), grpc::health::v1::HealthCheckResponse::SERVING);
   EXPECT_EQ(again.stop(SIGINT, milliseconds(10000)), 0);
+}
+
+// The final message of a Plan call on stored doors version 1 with `iterations` samples.
+pto::v1::PlanUpdate planStoredDoors(pto::v1::PlannerService::Stub& planner, std::uint64_t iterations) {
+  grpc::ClientContext context;
+  deadline(context, milliseconds(60000));
+  pto::v1::PlanRequest request;
+  request.mutable_stored()->set_scene_id("doors");
+  request.mutable_stored()->set_version(1);
+  request.mutable_overrides()->set_max_iterations(iterations);
+  request.mutable_overrides()->set_time_budget(25.0);
+  auto reader = planner.Plan(&context, request);
+  pto::v1::PlanUpdate update, last;
+  while (reader->Read(&update)) last = update;
+  EXPECT_TRUE(reader->Finish().ok());
+  return last;
+}
+
+TEST_F(ServerProcessTest, ARestartedProcessStartsTheFirstJobFromItsPersistedRoadmap) {
+  std::uint64_t built = 0;
+  {
+    ServerProcess server(flags(), log_);
+    const int port = server.readPort();
+    ASSERT_GT(port, 0);
+    auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
+                                       grpc::InsecureChannelCredentials());
+    grpc::ClientContext context;
+    deadline(context);
+    pto::v1::PutSceneRequest put;
+    put.set_scene_id("doors");
+    *put.mutable_scene() = doors();
+    pto::v1::SceneInfo info;
+    ASSERT_TRUE(pto::v1::SceneService::NewStub(channel)->PutScene(&context, put, &info).ok());
+    const pto::v1::PlanUpdate first = planStoredDoors(*pto::v1::PlannerService::NewStub(channel), 1500);
+    ASSERT_TRUE(first.has_final());
+    built = first.final().progress().vertices();
+    ASSERT_GT(built, 100u);
+    EXPECT_EQ(server.stop(SIGTERM, milliseconds(10000)), 0);
+  }
+  ASSERT_EQ(std::distance(fs::directory_iterator(data_ + "/roadmaps"), fs::directory_iterator()), 1);
+  ServerProcess again(flags(), log_);
+  const int port = again.readPort();
+  ASSERT_GT(port, 0);
+  auto planner = pto::v1::PlannerService::NewStub(grpc::CreateChannel(
+      "127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials()));
+  // The first job after the restart starts from the whole roadmap the last run left (a hit),
+  // and its tree is accepted by the exact tree checker.
+  const pto::v1::PlanUpdate warm = planStoredDoors(*planner, 10);
+  ASSERT_TRUE(warm.has_final());
+  ASSERT_EQ(warm.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << warm.final().message();
+  EXPECT_GE(warm.final().progress().vertices(), built + 1);
+  EXPECT_LE(warm.final().progress().vertices(), built + 14);
+  const auto problem = pto::core::Problem::create(pto::io::sceneFromProto(doors()));
+  for (const auto& p : pto::core::TreeChecker(problem).check(pto::io::pathTreeFromProto(warm.final().tree()))) {
+    ADD_FAILURE() << p;
+  }
+  EXPECT_EQ(again.stop(SIGTERM, milliseconds(10000)), 0);
+  EXPECT_NE(readFile(log_).find("event=roadmap_cache_hit"), std::string::npos);
 }
 
 TEST_F(ServerProcessTest, BadFlagsExitWithUsageErrorsNamingTheFlag) {
