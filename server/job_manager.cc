@@ -472,22 +472,23 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
       last_progress = now;
       job->update([&](JobSnapshot& s) { s.progress = stats; });
     });
-    startFromCache(*job, planner);
+    const CacheStart cache_start = startFromCache(*job, planner);
     core::PlanResult result =
         planner.solve(ompl::base::PlannerTerminationCondition([&] { return job->cancelRequested(); }));
     const bool cancelled = result.termination == core::Termination::kCancelled;
     result.tree.reset();  // the snapshot keeps it as `best`
     // Before the final: a client that sees the job end and plans again finds its roadmap;
-    // unless the job stopped before replaying all of a cached one: then after the final.
-    const bool pending = planner.replayPending();
-    if (!pending) offerToCache(*job, planner);
+    // unless the job stopped before replaying all of a rebased one: then after the final (a
+    // cached one it stopped early in merely gets its own vertices merged: offerToCache).
+    const bool tail = cache_start.rebased && planner.replayPending();
+    if (!tail) offerToCache(*job, planner, cache_start.generation);
     job->update([&](JobSnapshot& s) {
       s.progress = result.stats;
       s.state = cancelled ? JobState::kCancelled : JobState::kDone;
       s.result = std::move(result);
       s.finished = std::chrono::system_clock::now();
     });
-    if (pending) finishReplay(*job, planner);
+    if (tail) finishReplay(*job, planner, cache_start.generation);
     noteRebase(*job, planner);
   } catch (const std::exception& e) {
     job->update([&](JobSnapshot& s) {
@@ -498,29 +499,35 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
   }
 }
 
-void JobManager::startFromCache(const Job& job, core::Planner& planner) const {
+std::uint64_t JobManager::startFromCache(const Job& job, core::Planner& planner) const {
   const std::string& key = job.roadmap_key_;
-  if (options_.roadmap_cache == nullptr || key.empty()) return;
+  if (options_.roadmap_cache == nullptr || key.empty()) return {};
   const RoadmapCache::Start start = options_.roadmap_cache->start(key);
-  if (start.snapshot == nullptr) return;
+  if (start.snapshot == nullptr) return {};
   if (!start.changed) {
     planner.startFrom(start.snapshot);  // replayed
+    // What other jobs merged into the entry: inserted, checked, after the replay.
+    planner.insertAfterReplay(*start.extra);
     core::log::info("event=roadmap_cache_hit job=" + job.id() +
-                    " vertices=" + std::to_string(start.snapshot->vertices.size()));
-    return;
+                    " vertices=" + std::to_string(start.snapshot->vertices.size()) +
+                    " extra=" + std::to_string(start.extra->size()));
+    return {start.generation, false};
   }
   // An earlier version's roadmap: rebased onto this version as the job replays it (what the
   // changed solids can reach checked again when the replay reaches it, under the job's stop
   // rule), so the job's first trees come before most of it is rebased.
   (void)planner.rebaseFrom(start.snapshot, *start.changed, /*everything=*/false, /*replay=*/true);
+  planner.insertAfterReplay(*start.extra);
+  return {start.generation, true};
 }
 
-void JobManager::finishReplay(const Job& job, core::Planner& planner) const {
-  // The job has ended; the rest of the cached roadmap (rebased) and the job's own vertices
-  // become the version's entry, so the next job on it starts from all of it. Shutdown stops it.
+void JobManager::finishReplay(const Job& job, core::Planner& planner,
+                              std::uint64_t generation) const {
+  // The job has ended; the rest of the rebased roadmap and the job's own vertices become the
+  // version's entry, so the next job on it starts from all of it. Shutdown stops it.
   try {
     planner.finishReplay(ompl::base::PlannerTerminationCondition([this] { return !accepting(); }));
-    if (!planner.replayPending()) offerToCache(job, planner);
+    if (!planner.replayPending()) offerToCache(job, planner, generation);
   } catch (const std::exception& e) {
     core::log::warn("event=roadmap_cache_replay_failed job=" + job.id() + " error=" + e.what());
   }
@@ -538,12 +545,19 @@ void JobManager::noteRebase(const Job& job, const core::Planner& planner) const 
                   " seconds=" + std::to_string(r.seconds));
 }
 
-void JobManager::offerToCache(const Job& job, const core::Planner& planner) const {
+void JobManager::offerToCache(const Job& job, const core::Planner& planner,
+                              std::uint64_t generation) const {
   const std::string& key = job.roadmap_key_;
-  if (options_.roadmap_cache == nullptr || key.empty()) return;
-  const auto vertices = static_cast<std::size_t>(planner.roadmap().vertexCount());
-  if (!options_.roadmap_cache->wants(key, vertices)) return;
-  options_.roadmap_cache->offer(key, planner.roadmapSnapshot());
+  RoadmapCache* cache = options_.roadmap_cache.get();
+  if (cache == nullptr || key.empty()) return;
+  // Its whole roadmap replaces the entry it started from when it holds all of it; otherwise
+  // (another job changed the entry meanwhile, or this one stopped before adding everything it
+  // inherited) its own vertices are merged into the entry.
+  if (cache->wants(key, generation, planner.inheritedAll()) &&
+      cache->offer(key, planner.roadmapSnapshot(), generation)) {
+    return;
+  }
+  cache->extend(key, planner.ownConfigurations());
 }
 
 }  // namespace pto::server

@@ -214,14 +214,23 @@ class JobManager {
   static void timeOut(Job& job, const std::string& why);
   /// The planner's time budget for a job starting now; false when its deadline leaves too little.
   static bool fitToDeadline(Job& job, core::Planner& planner);
-  /// The roadmap cache's entry for the job, if it has one: the planner starts from it.
-  void startFromCache(const Job& job, core::Planner& planner) const;
-  /// After a job's final: replays what it left of its cached roadmap, then offers it.
-  void finishReplay(const Job& job, core::Planner& planner) const;
+  /// Where a job's roadmap came from: the cache entry's generation (RoadmapCache::Start, for
+  /// offerToCache) and whether it was an earlier version's, rebased as the job replays it.
+  struct CacheStart {
+    std::uint64_t generation = 0;
+    bool rebased = false;
+  };
+  /// The roadmap cache's entry for the job, if it has one: the planner starts from it (and
+  /// inserts the entry's extra configurations after it).
+  CacheStart startFromCache(const Job& job, core::Planner& planner) const;
+  /// After a job's final: replays (rebases) what it left of an earlier version's roadmap, then
+  /// offers the whole roadmap.
+  void finishReplay(const Job& job, core::Planner& planner, std::uint64_t generation) const;
   /// Counts the job's rebase (if it was rebased) in the cache's stats and logs it.
   void noteRebase(const Job& job, const core::Planner& planner) const;
-  /// Offers the planner's roadmap to the cache when it is larger than the entry there.
-  void offerToCache(const Job& job, const core::Planner& planner) const;
+  /// Gives the planner's roadmap to the cache (RoadmapCache::offer), or merges its own vertices
+  /// into the entry (RoadmapCache::extend) when it may not replace it.
+  void offerToCache(const Job& job, const core::Planner& planner, std::uint64_t generation) const;
 
   const Options options_;
   mutable std::mutex mutex_;
