@@ -499,7 +499,7 @@ void JobManager::run(const std::shared_ptr<Job>& job) {
   }
 }
 
-std::uint64_t JobManager::startFromCache(const Job& job, core::Planner& planner) const {
+JobManager::CacheStart JobManager::startFromCache(const Job& job, core::Planner& planner) const {
   const std::string& key = job.roadmap_key_;
   if (options_.roadmap_cache == nullptr || key.empty()) return {};
   const RoadmapCache::Start start = options_.roadmap_cache->start(key);
