@@ -43,7 +43,8 @@ int gridIndex(const std::vector<double>& grid, double t) {
 
 core::Scene configured(core::Scene scene, const Config& config) {
   scene.planner.sampler.camera = config.camera;
-  scene.planner.sampler.uniform = 1.0 - scene.planner.sampler.goal - config.camera;
+  scene.planner.sampler.uniform =
+      1.0 - scene.planner.sampler.goal - config.camera - scene.planner.sampler.tree;
   if (config.edges) scene.planner.edge_evaluation = *config.edges;
   return scene;
 }

@@ -4,7 +4,8 @@
 // child process, so its peak resident memory (ru_maxrss) is its own.
 //
 //   pto-bench [--seeds 10] [--time 5] [--iterations 0] [--connection radius|k_nearest] [--gamma 1.0]
-//             [--sampler-camera 0,0.5] [--dp bounded,incremental,exhaustive] [--csv out.csv] [--ompl-log out.log]
+//             [--sampler-camera 0,0.5] [--sampler-tree 0.3]
+//             [--dp bounded,incremental,exhaustive] [--csv out.csv] [--ompl-log out.log]
 //             [--plot out/bench]
 //             scenes/doors.json scenes/parking.json
 //
@@ -81,6 +82,7 @@ std::vector<std::string> settings(const pto::core::Scene& s) {
   return {"sampler.goal = " + std::to_string(p.sampler.goal),
           "sampler.uniform = " + std::to_string(p.sampler.uniform),
           "sampler.camera = " + std::to_string(p.sampler.camera),
+          "sampler.tree = " + std::to_string(p.sampler.tree),
           std::string("sampler.start_views = ") + (p.sampler.start_views ? "1" : "0"),
           std::string("connection = ") +
               (p.connection == pto::core::ConnectionRule::kRadius ? "radius" : "k_nearest"),
@@ -238,6 +240,7 @@ struct BenchOptions {
   std::string connection;
   double gamma = -1.0;
   std::vector<double> cameras;
+  double tree = -1.0;
   std::string csv_path, ompl_path, plot_prefix;
   std::string observation;
   std::string collision;
@@ -269,6 +272,10 @@ void declareOptions(CLI::App& app, BenchOptions& o) {
                  "fractions of camera samples, one configuration each, comma separated "
                  "(goal keeps its share, uniform takes the rest; default: the scene's)")
       ->delimiter(',');
+  app.add_option("--sampler-tree", o.tree,
+                 "fraction of samples near the best tree (sampler.tree; uniform gives it up; "
+                 "default: the scene's)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--dp", o.solvers,
                  "belief solvers, comma separated: auto (default: bounded above 16 hypotheses, "
                  "incremental up to 16), bounded, incremental (the whole graph, kept between "
@@ -308,6 +315,10 @@ void applyOptions(const BenchOptions& o, pto::core::PlannerOptions& planner) {
   if (o.collision == "spheres") planner.collision_checker = CollisionCheckerKind::kSpheres;
   if (o.collision == "exact") planner.collision_checker = CollisionCheckerKind::kExact;
   if (o.collision == "footprint") planner.collision_checker = CollisionCheckerKind::kFootprint;
+  if (o.tree >= 0.0) {
+    planner.sampler.uniform += planner.sampler.tree - o.tree;
+    planner.sampler.tree = o.tree;
+  }
   if (o.start_views) planner.sampler.start_views = true;
   if (o.stop_at_first) planner.stop_at_first_complete = true;
 }

@@ -573,6 +573,7 @@ core::PlannerOptions fromProto(const pb::PlannerOptions& p) {
   if (p.sampler().has_goal()) o.sampler.goal = p.sampler().goal();
   if (p.sampler().has_uniform()) o.sampler.uniform = p.sampler().uniform();
   if (p.sampler().has_camera()) o.sampler.camera = p.sampler().camera();
+  if (p.sampler().has_tree()) o.sampler.tree = p.sampler().tree();
   o.sampler.start_views = p.sampler().start_views();
   o.connection = fromProto(p.connection(), "planner.connection");
   if (p.has_gamma_factor()) o.gamma_factor = p.gamma_factor();
@@ -598,6 +599,7 @@ void toProto(const core::PlannerOptions& o, pb::PlannerOptions* out) {
   out->mutable_sampler()->set_goal(o.sampler.goal);
   out->mutable_sampler()->set_uniform(o.sampler.uniform);
   out->mutable_sampler()->set_camera(o.sampler.camera);
+  out->mutable_sampler()->set_tree(o.sampler.tree);
   out->mutable_sampler()->set_start_views(o.sampler.start_views);
   out->set_connection(toProto(o.connection));
   out->set_gamma_factor(o.gamma_factor);

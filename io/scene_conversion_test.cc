@@ -134,7 +134,7 @@ core::Scene fullScene() {
   o.time_budget = 0.0;  // explicitly 0: not the default 5
   o.max_iterations = 1234;
   o.seed = 99;
-  o.sampler = {0.1, 0.3, 0.6, true};
+  o.sampler = {0.1, 0.2, 0.6, true, 0.1};
   o.connection = core::ConnectionRule::kKNearest;
   o.gamma_factor = 2.5;
   o.max_connection_radius = 3.5;
@@ -297,6 +297,7 @@ void expectEq(const core::Scene& a, const core::Scene& b) {
   EXPECT_EQ(oa.sampler.uniform, ob.sampler.uniform);
   EXPECT_EQ(oa.sampler.camera, ob.sampler.camera);
   EXPECT_EQ(oa.sampler.start_views, ob.sampler.start_views);
+  EXPECT_EQ(oa.sampler.tree, ob.sampler.tree);
   EXPECT_EQ(oa.connection, ob.connection);
   EXPECT_EQ(oa.gamma_factor, ob.gamma_factor);
   EXPECT_EQ(oa.max_connection_radius, ob.max_connection_radius);

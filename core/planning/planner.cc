@@ -46,6 +46,11 @@ class ScopedTimer {
 constexpr double kDpGrowth = 0.2;
 constexpr std::size_t kMinDpGrowth = 20;
 
+// sampler.tree: how far a tree sample may lie from the best tree's paths, as a fraction of the
+// connection radius r(n) (docs/benchmarks.md, "Tree samples": 0.15 and 0.25 refine parking alike,
+// 0.5 less).
+constexpr double kTreeSpread = 0.25;
+
 // LAZY edge evaluation: the fractions of a new edge's motion whose states are checked at once
 // (Impl::addEdge).
 constexpr double kLazyProbes[] = {0.5, 0.25, 0.75};
@@ -542,8 +547,19 @@ class Planner::Run {
     stats().best_solved_probability = tree.solved_probability;
     if (tree.complete() && stats().first_complete < 0.0) stats().first_complete = rule_.elapsed();
     result_.tree = std::move(tree);
+    focusSampler();
     stats().elapsed = rule_.elapsed();
     if (planner_.on_improvement_) planner_.on_improvement_(*result_.tree, stats());
+  }
+
+  /// sampler.tree: tree samples refine the new best tree once it is complete, within a quarter
+  /// of the connection radius r(n) of the roadmap now (a sample is a neighbour candidate of the
+  /// tree's vertices). Until the first complete tree they are uniform ones drawn from the same
+  /// random numbers, so the run up to it is the run without tree samples.
+  void focusSampler() {
+    if (opt_.sampler.tree <= 0.0 || !result_.tree->complete()) return;
+    m_.sampler.focusOn(*result_.tree, kTreeSpread * m_.radius(static_cast<std::size_t>(
+                                                        m_.roadmap.vertexCount())));
   }
 
   void refreshStats() {

@@ -227,6 +227,73 @@ TEST(Planner, SolvesWithDirectedDubinsEdges) {
   expectValid(scene, *r.tree);
 }
 
+// ----- Tree sampling (sampler.tree) ------------------------------------------------------------
+
+/// The reference (exhaustive) DP value at the start (vertex 0) of the planner's final roadmap.
+Value referenceValue(const Planner& planner, const Problem& problem);
+
+TEST(Planner, TreeSamplesKeepTreesCheckedAndTheDynamicProgrammeExact) {
+  // Symmetric (corridor, two doors) and directed (Dubins) edges, with and without a uniform
+  // share left to the eager default: trees pass the exact checker, an unshortened tree's cost is
+  // the DP value, and the run's DP value is the exhaustive solve's on its final roadmap.
+  for (Scene scene : {testing::corridorScene(), testing::twoDoorScene(), dubinsScene()}) {
+    scene.planner.max_iterations = 600;
+    scene.planner.time_budget = 0.0;
+    scene.planner.shortcut_rounds = 0;
+    scene.planner.sampler = {0.05, 0.45, 0.0, false, 0.5};
+    const auto problem = Problem::create(scene);
+    Planner planner(problem);
+    const PlanResult r = planner.solve();
+    ASSERT_TRUE(r.tree) << scene.id;
+    expectValid(scene, *r.tree);
+    EXPECT_NEAR(r.tree->expected_cost, r.dp_cost, 1e-9) << scene.id;
+    const Value reference = referenceValue(planner, *problem);
+    EXPECT_NEAR(reference.cost, r.dp_cost, 1e-9) << scene.id;
+    EXPECT_NEAR(reference.unsolved, 1.0 - r.tree->solved_probability, 1e-9) << scene.id;
+    if (scene.id == testing::corridorScene().id) {
+      // Never below the hand-computed optimum (goal tolerance and radius aside).
+      EXPECT_GE(r.tree->expected_cost, kCorridorOptimum - 0.03);
+    }
+    std::printf("%s, tree 0.5: %llu vertices, expected cost %.4f\n", scene.id.c_str(),
+                static_cast<unsigned long long>(r.stats.vertices), r.tree->expected_cost);
+  }
+}
+
+TEST(Planner, TreeSamplesLeaveTheRunUpToTheFirstCompleteTreeAsItWas) {
+  // Until a complete tree exists, tree samples are the uniform ones of the run without them.
+  for (Scene scene : {testing::twoDoorScene(), dubinsScene()}) {
+    scene.planner.max_iterations = 3000;
+    scene.planner.time_budget = 0.0;
+    scene.planner.stop_at_first_complete = true;
+    scene.planner.sampler = {0.05, 0.95, 0.0, false, 0.0};
+    const PlanResult plain = plan(scene);
+    scene.planner.sampler = {0.05, 0.45, 0.0, false, 0.5};
+    const PlanResult tree = plan(scene);
+    ASSERT_TRUE(plain.tree && tree.tree) << scene.id;
+    ASSERT_TRUE(plain.tree->complete()) << scene.id;
+    EXPECT_EQ(tree.termination, Termination::kFirstComplete) << scene.id;
+    EXPECT_EQ(tree.stats.iterations, plain.stats.iterations) << scene.id;
+    EXPECT_EQ(tree.stats.edges, plain.stats.edges) << scene.id;
+    EXPECT_EQ(tree.dp_cost, plain.dp_cost) << scene.id;
+    EXPECT_EQ(tree.tree->expected_cost, plain.tree->expected_cost) << scene.id;
+  }
+}
+
+TEST(Planner, TreeSamplesAreDeterministicForASeed) {
+  Scene scene = testing::twoDoorScene();
+  scene.planner.max_iterations = 500;
+  scene.planner.time_budget = 0.0;
+  const PlanResult plain = plan(scene);
+  scene.planner.sampler = {0.05, 0.45, 0.0, false, 0.5};
+  const PlanResult a = plan(scene);
+  const PlanResult b = plan(scene);
+  ASSERT_TRUE(a.tree && b.tree);
+  EXPECT_EQ(a.stats.edges, b.stats.edges);
+  EXPECT_EQ(a.tree->expected_cost, b.tree->expected_cost);
+  // The tree share draws other samples: another roadmap.
+  EXPECT_NE(a.stats.edges, plain.stats.edges);
+}
+
 // ----- Lazy edge evaluation ----------------------------------------------------------------------
 
 /// The reference (exhaustive) DP value at the start (vertex 0) of the planner's final roadmap.

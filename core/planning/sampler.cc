@@ -69,6 +69,10 @@ Sampler::Kind Sampler::sample(ConfigurationSpace::State* out) {
     sampleCamera(out);
     return Kind::kCamera;
   }
+  if (r < mix_.goal + mix_.camera + mix_.tree) {
+    sampleTree(out);
+    return Kind::kTree;
+  }
   sampleUniform(out);
   return Kind::kUniform;
 }
@@ -133,6 +137,43 @@ std::vector<Configuration> Sampler::startViews() const {
     out.push_back({start[0], start[1], std::remainder(yaw, 2.0 * M_PI)});
   }
   return out;
+}
+
+void Sampler::focusOn(const PathTree& tree, double spread) {
+  PTO_DEMAND(spread > 0.0);
+  tree_segments_.clear();
+  for (const PathTreeNode& node : tree.nodes) {
+    if (node.path.size() == 1) tree_segments_.emplace_back(node.path[0], node.path[0]);
+    for (std::size_t k = 1; k < node.path.size(); ++k) {
+      tree_segments_.emplace_back(node.path[k - 1], node.path[k]);
+    }
+  }
+  tree_spread_ = spread;
+}
+
+void Sampler::sampleTree(ConfigurationSpace::State* out) {
+  if (tree_segments_.empty()) {
+    sampleUniform(out);
+    return;
+  }
+  std::uniform_int_distribution<std::size_t> pick(0, tree_segments_.size() - 1);
+  const auto& [a, b] = tree_segments_[pick(rng_)];
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double t = u01(rng_);
+  Configuration& q = tree_scratch_;
+  q.resize(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) q[i] = a[i] + t * (b[i] - a[i]);
+  const bool has_yaw = space_.model().hasYaw();
+  if (has_yaw) q[2] = a[2] + t * std::remainder(b[2] - a[2], 2.0 * M_PI);
+  const double radius = tree_spread_ * std::sqrt(u01(rng_));
+  const double angle = 2.0 * M_PI * u01(rng_);
+  q[0] += radius * std::cos(angle);
+  q[1] += radius * std::sin(angle);
+  if (has_yaw) {
+    const double turn = std::min(tree_spread_, M_PI) * (2.0 * u01(rng_) - 1.0);
+    q[2] = std::remainder(q[2] + turn, 2.0 * M_PI);
+  }
+  space_.fromConfiguration(q, out);
 }
 
 int Sampler::sampleCamera(ConfigurationSpace::State* out) {

@@ -2,10 +2,12 @@
 
 #include <memory>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "pto/core/planning/path_tree.h"
 #include "pto/core/robot/configuration_space.h"
 #include "pto/core/planning/problem.h"
 #include "pto/core/sensing/ray_caster.h"
@@ -26,10 +28,12 @@ class CameraIk;
 ///   distance in [min_range, max_range] of the object's centre, the robot at a random yaw, and
 ///   the sample is redrawn (a few times) until it is in bounds with a line of sight past the
 ///   occluding static solids;
+/// - tree: near the best path tree so far (focusOn): a random point on one of its paths, moved
+///   by up to a spread in position and yaw (sampleTree); uniform while there is none.
 /// Deterministic for a given seed. Not thread safe (one per planner).
 class Sampler {
  public:
-  enum class Kind { kGoal, kUniform, kCamera };
+  enum class Kind { kGoal, kUniform, kCamera, kTree };
 
   Sampler(const Problem& problem, const ConfigurationSpace& space, std::uint64_t seed);
   ~Sampler();
@@ -46,6 +50,14 @@ class Sampler {
   /// The paper's variant: at the start's position, one pose per object with the camera facing
   /// it (none for disk robots, which cannot turn). Uses no randomness.
   [[nodiscard]] std::vector<Configuration> startViews() const;
+  /// The tree that tree samples refine from now on (the planner's best): each straight
+  /// segment between consecutive waypoints of a node's path (a single waypoint: a point), and
+  /// `spread` (> 0), how far a sample may lie from it: metres in x and y, radians in yaw.
+  void focusOn(const PathTree& tree, double spread);
+  /// A point drawn uniformly on a segment of the focused tree (picked uniformly; positions and
+  /// joints linear, the yaw along the shorter turn), moved uniformly within a disc of radius
+  /// `spread` in (x, y) and by up to `spread` in yaw. Uniform when no tree is focused.
+  void sampleTree(ConfigurationSpace::State* out);
 
   [[nodiscard]] std::mt19937_64& rng() { return rng_; }
   [[nodiscard]] const Eigen::Vector3d& objectCentre(int o) const { return centres_[o]; }
@@ -69,6 +81,9 @@ class Sampler {
   std::vector<Sensor> sensors_;   // robotSensors
   RayCaster sight_;               // the occluding static solids: range samples' line of sight
   std::unique_ptr<CameraIk> ik_;  // mobile manipulators only
+  std::vector<std::pair<Configuration, Configuration>> tree_segments_;  // focusOn
+  double tree_spread_ = 0.0;
+  Configuration tree_scratch_;
 };
 
 /// The centre of an object's probe region (its probe solid, or the centre of the bounding box of

@@ -15,13 +15,13 @@ namespace {
 
 TEST(Sampler, HonoursTheMix) {
   Scene scene = testing::twoDoorScene();
-  scene.planner.sampler = SamplerMix{0.1, 0.6, 0.3, false};
+  scene.planner.sampler = SamplerMix{0.1, 0.4, 0.3, false, 0.2};
   const auto problem = Problem::create(scene);
   ConfigurationSpace space(scene.robot, scene.planner.cost);
   Sampler sampler(*problem, space, 11);
   auto* s = space.allocState();
   const int n = 20000;
-  int goal = 0, uniform = 0, camera = 0;
+  int goal = 0, uniform = 0, camera = 0, tree = 0;
   for (int i = 0; i < n; ++i) {
     switch (sampler.sample(s)) {
       case Sampler::Kind::kGoal:
@@ -33,12 +33,65 @@ TEST(Sampler, HonoursTheMix) {
       case Sampler::Kind::kCamera:
         ++camera;
         break;
+      case Sampler::Kind::kTree:
+        ++tree;
+        break;
     }
   }
   space.freeState(s);
   EXPECT_NEAR(goal / static_cast<double>(n), 0.1, 0.015);
-  EXPECT_NEAR(uniform / static_cast<double>(n), 0.6, 0.015);
+  EXPECT_NEAR(uniform / static_cast<double>(n), 0.4, 0.015);
   EXPECT_NEAR(camera / static_cast<double>(n), 0.3, 0.015);
+  EXPECT_NEAR(tree / static_cast<double>(n), 0.2, 0.015);
+}
+
+TEST(Sampler, TreeSamplesLieWithinTheSpreadOfTheFocusedTreesPaths) {
+  Scene scene = testing::emptyScene(RobotKind::kSE2);
+  const auto problem = Problem::create(scene);
+  ConfigurationSpace space(scene.robot, scene.planner.cost);
+  Sampler sampler(*problem, space, 3);
+  auto* s = space.allocState();
+  // No tree yet: uniform samples, spread over the whole [-5, 5]^2.
+  double far = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    sampler.sampleTree(s);
+    double x, y, yaw;
+    space.pose2(s, x, y, yaw);
+    far = std::max(far, std::hypot(x, y - 2.0));
+  }
+  EXPECT_GT(far, 3.0);
+  // A tree of one path (-2, 2, 3.0) -> (2, 2, -3.0) (the yaw's shorter turn passes pi) and an
+  // observation node at (0, -3, 0.5) (a single waypoint).
+  PathTree tree;
+  tree.nodes.resize(2);
+  tree.nodes[0].path = {{-2.0, 2.0, 3.0}, {2.0, 2.0, -3.0}};
+  tree.nodes[1].path = {{0.0, -3.0, 0.5}};
+  const double spread = 0.3;
+  sampler.focusOn(tree, spread);
+  int on_path = 0, at_point = 0;
+  double x_min = 10.0, x_max = -10.0;
+  for (int i = 0; i < 4000; ++i) {
+    sampler.sampleTree(s);
+    double x, y, yaw;
+    space.pose2(s, x, y, yaw);
+    if (std::abs(y - 2.0) <= spread + 1e-12 && std::abs(x) <= 2.0 + spread + 1e-12) {
+      ++on_path;
+      x_min = std::min(x_min, x);
+      x_max = std::max(x_max, x);
+      // Along the turn through pi: the yaw stays within the spread of [3.0, pi] u [-pi, -3.0].
+      EXPECT_LE(angleDistance(yaw, M_PI), M_PI - 3.0 + spread + 1e-9) << x << " " << yaw;
+    } else {
+      ++at_point;
+      EXPECT_LE(std::hypot(x, y + 3.0), spread + 1e-12) << x << " " << y;
+      EXPECT_LE(angleDistance(yaw, 0.5), spread + 1e-9) << yaw;
+    }
+  }
+  space.freeState(s);
+  // Segments are picked uniformly: half the samples each; the path is covered end to end.
+  EXPECT_NEAR(on_path / 4000.0, 0.5, 0.04);
+  EXPECT_NEAR(at_point / 4000.0, 0.5, 0.04);
+  EXPECT_LT(x_min, -2.0 + spread);
+  EXPECT_GT(x_max, 2.0 - spread);
 }
 
 TEST(Sampler, GoalSamplesLieInGoalRegions) {

@@ -769,9 +769,10 @@ class SceneChecker {
     fraction(s.goal, "planner.sampler.goal");
     fraction(s.uniform, "planner.sampler.uniform");
     fraction(s.camera, "planner.sampler.camera");
-    const double sum = s.goal + s.uniform + s.camera;
+    fraction(s.tree, "planner.sampler.tree");
+    const double sum = s.goal + s.uniform + s.camera + s.tree;
     if (std::abs(sum - 1.0) > kSumTolerance) {
-      fail("planner.sampler", "goal + uniform + camera must be 1, got " + num(sum));
+      fail("planner.sampler", "goal + uniform + camera + tree must be 1, got " + num(sum));
     }
     if (s.uniform < limits::kMinUniformSamplerFraction) {
       fail("planner.sampler.uniform",

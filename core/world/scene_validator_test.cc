@@ -739,6 +739,22 @@ TEST(SceneValidator, RejectsSamplerFractionsNotSummingToOne) {
   EXPECT_TRUE(failsAt(scene, "planner.sampler"));
 }
 
+TEST(SceneValidator, TreeSamplerFractionCountsInTheSumAndKeepsItsRange) {
+  Scene scene = validScene();
+  scene.planner.sampler = {0.05, 0.45, 0.0, false, 0.5};
+  EXPECT_NO_THROW(validateScene(scene));
+  scene.planner.sampler = {0.05, 0.95, 0.0, false, 0.5};  // sums to 1.5
+  EXPECT_TRUE(failsAt(scene, "planner.sampler"));
+  scene.planner.sampler = {0.05, 0.95, 0.1, false, -0.1};  // sums to 1, one share negative
+  EXPECT_TRUE(failsAt(scene, "planner.sampler.tree"));
+  scene.planner.sampler = {0.0, 0.05, 0.0, false, 1.5};
+  EXPECT_TRUE(failsAt(scene, "planner.sampler.tree"));
+  scene.planner.sampler.tree = kNan;
+  EXPECT_TRUE(failsAt(scene, "planner.sampler.tree"));
+  scene.planner.sampler = {0.05, 0.04, 0.0, false, 0.91};  // below the uniform floor
+  EXPECT_TRUE(failsAt(scene, "planner.sampler.uniform"));
+}
+
 TEST(SceneValidator, RejectsUniformFractionBelowFloor) {
   Scene scene = validScene();
   scene.planner.sampler = {0.06, 0.04, 0.9};
