@@ -237,9 +237,10 @@ struct SamplerMix {
   /// Before sampling, one configuration at the start's position per uncertain object, turned to
   /// face it (mobile robots and cars; a disk robot cannot turn, so it gets none).
   bool start_views = false;
-  /// Samples near the best tree so far (Sampler::sampleTree): a random point on one of its
-  /// paths, moved by up to the connection radius; uniform ones while there is no tree. Keeps
-  /// asymptotic optimality while `uniform` stays >= limits::kMinUniformSamplerFraction.
+  /// Samples near the best complete tree so far (Sampler::sampleTree): a random point on one of
+  /// its paths, moved by up to a quarter of the connection radius; uniform ones until the first
+  /// complete tree. The planner stays asymptotically optimal while `uniform` stays >=
+  /// limits::kMinUniformSamplerFraction.
   double tree = 0.0;
 };
 
