@@ -380,6 +380,8 @@ def check_replica_job(driver, binary, source_dir):
                  lambda: driver.execute_script("return document.body.dataset.state") == "cancelled")
         state = get_job(binary["cli"], a, job_id)["state"]
         assert state == "JOB_STATE_CANCELLED", state
+        wait_for("B's page done with the row (it polls until it reads the final state)",
+                 lambda: driver.execute_script("return document.body.dataset.follow") == "ended")
         errors = [e for e in driver.get_log("browser") if e["level"] in ("SEVERE", "WARNING")
                   and not ("/events" in e["message"] and " 404 " in e["message"])]
         assert not errors, f"console errors on the replica's page: {errors}"

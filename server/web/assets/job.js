@@ -188,6 +188,7 @@ async function poll() {
     }
     if (!page.final) await new Promise((r) => setTimeout(r, 1000));
   }
+  document.body.dataset.follow = 'ended';
 }
 
 async function cancelJob() {
