@@ -504,6 +504,11 @@ JobManager::CacheStart JobManager::startFromCache(const Job& job, core::Planner&
   if (options_.roadmap_cache == nullptr || key.empty()) return {};
   const RoadmapCache::Start start = options_.roadmap_cache->start(key);
   if (start.snapshot == nullptr) return {};
+  if (!planner.fits(*start.snapshot)) {
+    // Only a roadmap file that passed its checks but was made for another problem gets here.
+    core::log::warn("event=roadmap_cache_unfit job=" + job.id() + " (starting cold)");
+    return {};
+  }
   if (!start.changed) {
     planner.startFrom(start.snapshot);  // replayed
     // What other jobs merged into the entry: inserted, checked, after the replay.

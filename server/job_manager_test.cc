@@ -42,6 +42,31 @@ TEST(JobManager, RunsAJobToACompleteTree) {
   EXPECT_EQ(manager.find("job-unknown"), nullptr);
 }
 
+// A cached roadmap made for another problem (only a crafted roadmap file could hold one) is not
+// started from: the job plans cold and completes, never tripping the planner's demands.
+TEST(JobManager, ACachedRoadmapOfAnotherProblemIsNotStartedFrom) {
+  JobManager::Options options;
+  options.roadmap_cache = std::make_shared<RoadmapCache>(64u << 20);
+  const auto problem = sceneProblem("corridor.json", 0.0, 300);
+  core::RoadmapSnapshot foreign;
+  foreign.hypothesis_count = static_cast<int>(problem->hypotheses().size()) + 1;
+  foreign.dimension = 3;
+  foreign.vertices.resize(1);
+  foreign.vertices[0].configuration = {1.0, 1.0, 0.0};
+  options.roadmap_cache->offer("corridor\n1\n", std::make_shared<const core::RoadmapSnapshot>(foreign));
+  JobManager manager(options);
+  JobMetadata meta;
+  meta.roadmap_key = "corridor\n1\n";
+  auto job = manager.submit(problem, std::move(meta));
+  ASSERT_TRUE(job);
+  ASSERT_TRUE(job->waitFinished(milliseconds(60000)));
+  const JobSnapshot s = job->snapshot();
+  EXPECT_EQ(s.state, JobState::kDone) << s.message;
+  ASSERT_TRUE(s.result);
+  EXPECT_EQ(s.result->status, core::PlanStatus::kComplete);
+  EXPECT_EQ(options.roadmap_cache->stats().vertices_reused, 1u);  // handed out, then refused
+}
+
 TEST(JobManager, CancellingARunningJobStopsItsPlanner) {
   JobManager manager(JobManager::Options{});
   auto job = manager.submit(endlessProblem());

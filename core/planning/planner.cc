@@ -716,12 +716,16 @@ void Planner::startFrom(const RoadmapSnapshot& snapshot, bool replay) {
 
 void Planner::startFrom(std::shared_ptr<const RoadmapSnapshot> snapshot) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
-  PTO_DEMAND(snapshot->hypothesis_count == 0 ||
-             snapshot->hypothesis_count == problem_->hypotheses().size());
-  PTO_DEMAND(snapshot->dimension == impl_->space.dimension() &&
-             snapshot->symmetric == impl_->space.symmetric());
+  PTO_DEMAND(fits(*snapshot));
   continueSampling(snapshot->vertices.size());
   impl_->replay = std::make_unique<Replay>(*impl_, std::move(snapshot), std::nullopt, false);
+}
+
+bool Planner::fits(const RoadmapSnapshot& snapshot) const {
+  return (snapshot.hypothesis_count == 0 ||
+          snapshot.hypothesis_count == problem_->hypotheses().size()) &&
+         snapshot.dimension == impl_->space.dimension() &&
+         snapshot.symmetric == impl_->space.symmetric();
 }
 
 void Planner::continueSampling(std::size_t warm_vertices) {
@@ -909,10 +913,7 @@ RebaseStats Planner::rebaseFrom(const RoadmapSnapshot& snapshot, const std::vect
 RebaseStats Planner::rebaseFrom(std::shared_ptr<const RoadmapSnapshot> snapshot,
                                 const std::vector<Solid>& changed, bool everything, bool replay) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
-  PTO_DEMAND(snapshot->hypothesis_count == 0 ||
-             snapshot->hypothesis_count == problem_->hypotheses().size());
-  PTO_DEMAND(snapshot->dimension == impl_->space.dimension() &&
-             snapshot->symmetric == impl_->space.symmetric());
+  PTO_DEMAND(fits(*snapshot));
   ChangeRegion region(changed, problem_->scene().robot, impl_->space.footprintRadius());
   // Answers made with another error allowance are not reused.
   everything = everything || snapshot->collision_precision != impl_->collision->precision();

@@ -140,6 +140,9 @@ class Planner {
   void startFrom(const RoadmapSnapshot& snapshot, bool replay = false);
   /// startFrom(*snapshot, true) without copying it (the planner keeps it while it replays).
   void startFrom(std::shared_ptr<const RoadmapSnapshot> snapshot);
+  /// Can this planner start from (or rebase) `snapshot`: its hypothesis count, dimension and
+  /// symmetry are this problem's? (startFrom and rebaseFrom demand it.)
+  [[nodiscard]] bool fits(const RoadmapSnapshot& snapshot) const;
   /// Starts from `snapshot`, the roadmap of an earlier version of this scene that differs from
   /// it only in the solids `changed` (obstacles, objects' state solids or probes; each moved
   /// one where it was and where it is): same robot, hypotheses, objects and states, and roadmap
