@@ -24,6 +24,10 @@ constexpr std::chrono::milliseconds kWebCancelWait{1000};
 
 WebError badRequest(const std::string& message) { return {400, "INVALID_ARGUMENT", message}; }
 
+WebError noTreeYet(const std::string& job_id) {
+  return {404, "NOT_FOUND", "job_id: job '" + job_id + "' has no tree yet"};
+}
+
 WebError fromStatus(const grpc::Status& status) {
   switch (status.error_code()) {
     case grpc::StatusCode::NOT_FOUND:
@@ -153,12 +157,18 @@ WebReply WebApi::scene(const std::string& scene_id, const WebQuery& query) const
     throw badRequest("scene_id: longer than " + std::to_string(kMaxSceneIdLength) + " characters");
   }
   const std::int64_t version = q.integer("version", 0, INT64_MAX, 0);
+  return {200, toWebJson(storedScene(scene_id, version))};
+}
+
+// A stored scene version (0: the latest) as GetScene answers it.
+pto::v1::GetSceneResponse WebApi::storedScene(const std::string& scene_id,
+                                              std::int64_t version) const {
   auto stored = registry_.get(scene_id, version == 0 ? std::nullopt : std::optional(version));
   if (!stored) throw fromRegistry(stored.error());
   pto::v1::GetSceneResponse response;
   fillSceneInfo(stored.value().record, *response.mutable_info());
   *response.mutable_scene() = *stored.value().scene;
-  return {200, toWebJson(response)};
+  return response;
 }
 
 WebReply WebApi::jobs(const WebQuery& query) const {
@@ -191,12 +201,17 @@ WebReply WebApi::storedJobs(const JobFilter& filter, int limit) const {
   return {200, toWebJson(response)};
 }
 
-std::shared_ptr<Job> WebApi::findJob(const std::string& job_id) const {
+// The job this server (with a store: this replica) runs or has kept, or null; the id checked.
+std::shared_ptr<Job> WebApi::localJob(const std::string& job_id) const {
   if (job_id.empty()) throw badRequest("job_id: is required");
   if (job_id.size() > kMaxWebJobIdLength) {
     throw badRequest("job_id: longer than " + std::to_string(kMaxWebJobIdLength) + " characters");
   }
-  auto job = options_.store != nullptr ? options_.store->local(job_id) : jobs_.find(job_id);
+  return options_.store != nullptr ? options_.store->local(job_id) : jobs_.find(job_id);
+}
+
+std::shared_ptr<Job> WebApi::findJob(const std::string& job_id) const {
+  auto job = localJob(job_id);
   if (!job) {
     const std::string where = options_.store != nullptr ? " on this replica" : "";
     throw WebError(404, "NOT_FOUND", "job_id: no job '" + job_id + "'" + where);
@@ -206,11 +221,7 @@ std::shared_ptr<Job> WebApi::findJob(const std::string& job_id) const {
 
 std::shared_ptr<Job> WebApi::findJobOrRow(const std::string& job_id, StoredJob& row) const {
   if (options_.store == nullptr) return findJob(job_id);
-  try {
-    return findJob(job_id);
-  } catch (const WebError& e) {
-    if (e.httpStatus() != 404) throw;
-  }
+  if (auto job = localJob(job_id)) return job;
   const grpc::Status status = options_.store->get(job_id, row);
   if (!status.ok()) throw fromStatus(status);
   return nullptr;
@@ -227,13 +238,11 @@ WebReply WebApi::jobTree(const std::string& job_id) const {
   StoredJob row;
   const auto job = findJobOrRow(job_id, row);
   if (job == nullptr) {
-    if (!row.job.has_best()) {
-      throw WebError(404, "NOT_FOUND", "job_id: job '" + job_id + "' has no tree yet");
-    }
+    if (!row.job.has_best()) throw noTreeYet(job_id);
     return {200, toWebJson(row.job.best())};
   }
   const JobSnapshot s = job->snapshot();
-  if (!s.best) throw WebError(404, "NOT_FOUND", "job_id: job '" + job_id + "' has no tree yet");
+  if (!s.best) throw noTreeYet(job_id);
   return {200, toWebJson(improvementToProto(s))};
 }
 
@@ -264,11 +273,7 @@ WebReply WebApi::storedJobScene(const StoredJob& row) const {
                    "job_id: job '" + row.job.job_id() +
                        "' plans an inline scene, which only the replica running it holds");
   }
-  auto stored = registry_.get(ref.scene_id(), ref.version());
-  if (!stored) throw fromRegistry(stored.error());
-  pto::v1::GetSceneResponse response;
-  fillSceneInfo(stored.value().record, *response.mutable_info());
-  *response.mutable_scene() = *stored.value().scene;
+  pto::v1::GetSceneResponse response = storedScene(ref.scene_id(), ref.version());
   response.mutable_scene()->mutable_robot()->mutable_arm()->clear_urdf();
   return {200, toWebJson(response)};
 }

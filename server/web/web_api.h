@@ -30,6 +30,7 @@
 #include "pto/server/plan_request.h"
 #include "pto/server/postgres_job_store.h"
 #include "pto/server/scene_registry.h"
+#include "pto/v1/scene_service.pb.h"
 
 namespace pto::server {
 
@@ -108,6 +109,9 @@ class WebApi {
   [[nodiscard]] std::shared_ptr<Job> findJob(const std::string& job_id) const;
 
  private:
+  [[nodiscard]] std::shared_ptr<Job> localJob(const std::string& job_id) const;
+  [[nodiscard]] pto::v1::GetSceneResponse storedScene(const std::string& scene_id,
+                                                      std::int64_t version) const;
   /// The job if this replica has it; else (with a store) its row in `row`; else WebError 404.
   [[nodiscard]] std::shared_ptr<Job> findJobOrRow(const std::string& job_id, StoredJob& row) const;
   [[nodiscard]] WebReply storedJobs(const JobFilter& filter, int limit) const;
