@@ -237,6 +237,18 @@ void readEdges(Reader& r, core::RoadmapSnapshot& s) {
   }
 }
 
+void readTreeVertices(Reader& r, core::RoadmapSnapshot& s) {
+  s.tree_vertices.resize(r.count("tree_vertices", 4));
+  for (std::size_t i = 0; i < s.tree_vertices.size(); ++i) {
+    const int v = r.get<std::int32_t>(Field{"tree_vertices", i});
+    const int before = i == 0 ? -1 : s.tree_vertices[i - 1];
+    if (v <= before || v >= static_cast<int>(s.vertices.size())) {
+      Reader::fail({"tree_vertices", i}, "must index a vertex, in increasing order");
+    }
+    s.tree_vertices[i] = v;
+  }
+}
+
 }  // namespace
 
 std::string encodeRoadmapFile(const RoadmapFileHeader& header, const core::RoadmapSnapshot& s,
@@ -283,6 +295,8 @@ std::string encodeRoadmapFile(const RoadmapFileHeader& header, const core::Roadm
     w.put(static_cast<std::int32_t>(e.mask));
     w.put(static_cast<std::uint8_t>(e.checked ? 1 : 0));
   }
+  w.put(static_cast<std::uint64_t>(s.tree_vertices.size()));
+  for (const int v : s.tree_vertices) w.put(static_cast<std::int32_t>(v));
   w.put(static_cast<std::uint64_t>(extra.size()));
   for (const core::Configuration& q : extra) w.doubles(q);
   return w.finish();
@@ -308,6 +322,7 @@ RoadmapFile decodeRoadmapFile(std::string_view bytes) {
   readPartitions(r, s);
   readVertices(r, s);
   readEdges(r, s);
+  readTreeVertices(r, s);
   file.extra.resize(r.count("extra", static_cast<std::size_t>(s.dimension) * 8));
   for (std::size_t i = 0; i < file.extra.size(); ++i) {
     file.extra[i] = r.configuration({"extra", i}, s.dimension);

@@ -15,11 +15,13 @@
 //   u64 vertices,   each: dimension f64, set valid, set goal, i32 partition,
 //                         f32 static_distance, u64 n + n f32 solids, u64 n + n f32 parts
 //   u64 edges,      each: i32 from, i32 to, f64 cost, i32 mask, u8 checked
+//   u64 tree_vertices, each: i32 vertex (increasing)        (format 2)
 //   u64 extra,      each: dimension f64
 //   u64 checksum                        FNV-1a 64 of every byte before it
 // Decoding checks the magic, the format, every count against the bytes left (no allocation
 // beyond the file's size), every index (an edge's ends and mask, a vertex's partition), values
-// (finite configurations and costs, clear bits past hypothesis_count), the checksum and that
+// (finite configurations and costs, clear bits past hypothesis_count, tree vertices increasing
+// indices of vertices), the checksum and that
 // nothing follows it; anything else throws core::InvalidInputError naming the field
 // ("roadmap_file.edges[3].to: ..."), never reads out of bounds.
 
@@ -34,7 +36,7 @@
 namespace pto::io {
 
 inline constexpr char kRoadmapFileMagic[] = "PTOROADM";  // 8 bytes, without the NUL
-inline constexpr std::uint32_t kRoadmapFileFormat = 1;
+inline constexpr std::uint32_t kRoadmapFileFormat = 2;  // 2: tree_vertices
 inline constexpr std::size_t kMaxRoadmapFileString = std::size_t{1} << 20;
 /// Configurations of more coordinates than this are refused (the arm has 10).
 inline constexpr int kMaxRoadmapFileDimension = 64;

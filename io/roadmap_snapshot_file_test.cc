@@ -54,6 +54,7 @@ void expectEqual(const core::RoadmapSnapshot& a, const core::RoadmapSnapshot& b)
     EXPECT_TRUE(e.from == f.from && e.to == f.to && e.cost == f.cost && e.mask == f.mask &&
                 e.checked == f.checked) << i;
   }
+  EXPECT_EQ(a.tree_vertices, b.tree_vertices);
   ASSERT_EQ(a.masks.size(), b.masks.size());
   for (std::size_t i = 0; i < a.masks.size(); ++i) EXPECT_TRUE(a.masks[i] == b.masks[i]) << i;
   ASSERT_EQ(a.partitions.size(), b.partitions.size());
@@ -80,6 +81,7 @@ TEST(RoadmapFile, RoundTripsAPlannersRoadmapAndMergedConfigurations) {
   const core::RoadmapSnapshot s = plannerSnapshot();
   ASSERT_GT(s.vertices.size(), 50u);
   ASSERT_FALSE(s.partitions.empty());
+  ASSERT_GT(s.tree_vertices.size(), 2u);  // the planner's best tree
   const std::string bytes = encodeRoadmapFile(header(), s, kExtra);
   const RoadmapFile file = decodeRoadmapFile(bytes);
   EXPECT_EQ(file.header.build, "1.2.3");
@@ -129,6 +131,13 @@ TEST(RoadmapFile, OutOfRangeContentIsRefusedEvenWithAGoodChecksum) {
   s.vertices[1].configuration[0] = std::nan("");
   EXPECT_EQ(failure(encodeRoadmapFile(header(), s, {})),
             "roadmap_file.vertices[1].configuration");
+  s = plannerSnapshot();
+  s.tree_vertices.back() = static_cast<int>(s.vertices.size());
+  EXPECT_EQ(failure(encodeRoadmapFile(header(), s, {})),
+            "roadmap_file.tree_vertices[" + std::to_string(s.tree_vertices.size() - 1) + "]");
+  s = plannerSnapshot();
+  s.tree_vertices[1] = s.tree_vertices[0];  // not increasing
+  EXPECT_EQ(failure(encodeRoadmapFile(header(), s, {})), "roadmap_file.tree_vertices[1]");
   s = plannerSnapshot();
   s.dimension = 0;
   EXPECT_EQ(failure(encodeRoadmapFile(header(), s, {})), "roadmap_file.dimension");

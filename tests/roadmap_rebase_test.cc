@@ -7,7 +7,9 @@
 // ends with the same roadmap once replayed, its own vertices aside, and a valid tree; a stop
 // during it ends the run between two vertices, and finishReplay rebases the rest.
 
+#include <algorithm>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <random>
 #include <string>
@@ -75,13 +77,31 @@ void expectSame(const RoadmapSnapshot& a, const RoadmapSnapshot& b, const std::s
   }
 }
 
-/// The part of `all` (a replayed run's roadmap) that replayed `snapshot`: its vertices, found
-/// where their configurations line up, and the edges among them, renumbered from 0, in order.
+/// `s` with its edges sorted by their ends (a replay adds them in another order than a build).
+RoadmapSnapshot byEnds(RoadmapSnapshot s) {
+  std::sort(s.edges.begin(), s.edges.end(), [](const auto& x, const auto& y) {
+    return std::make_pair(x.from, x.to) < std::make_pair(y.from, y.to);
+  });
+  return s;
+}
+
+/// The part of `all` (a replayed run's roadmap) that replayed `snapshot`: its vertices (a block
+/// of `all` holding the snapshot's configurations, in the replay's order: the snapshot's tree
+/// vertices first), renumbered to the snapshot's order, and the edges among them, byEnds.
 RoadmapSnapshot replayedPart(const RoadmapSnapshot& all, const RoadmapSnapshot& snapshot) {
   const std::size_t n = snapshot.vertices.size();
+  std::map<core::Configuration, int> where;
+  for (std::size_t i = 0; i < n; ++i) where[snapshot.vertices[i].configuration] = static_cast<int>(i);
+  // index[k]: the snapshot index of all's vertex at + k, when the block starting at `at` holds
+  // each of the snapshot's configurations once.
+  std::vector<int> index(n);
   auto line_up = [&](std::size_t at) {
-    for (std::size_t i = 0; i < n; ++i) {
-      if (all.vertices[at + i].configuration != snapshot.vertices[i].configuration) return false;
+    std::vector<char> seen(n, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto found = where.find(all.vertices[at + k].configuration);
+      if (found == where.end() || seen[static_cast<std::size_t>(found->second)]) return false;
+      seen[static_cast<std::size_t>(found->second)] = 1;
+      index[k] = found->second;
     }
     return true;
   };
@@ -94,16 +114,16 @@ RoadmapSnapshot replayedPart(const RoadmapSnapshot& all, const RoadmapSnapshot& 
     ADD_FAILURE() << "the snapshot's vertices are not in the replayed roadmap";
     return part;
   }
-  part.vertices.assign(all.vertices.begin() + static_cast<std::ptrdiff_t>(at),
-                       all.vertices.begin() + static_cast<std::ptrdiff_t>(at + n));
+  part.vertices.resize(n);
+  for (std::size_t k = 0; k < n; ++k) part.vertices[static_cast<std::size_t>(index[k])] = all.vertices[at + k];
   const auto inside = [&](int v) { return v >= static_cast<int>(at) && v < static_cast<int>(at + n); };
   for (RoadmapSnapshot::Edge e : all.edges) {
     if (!inside(e.from) || !inside(e.to)) continue;
-    e.from -= static_cast<int>(at);
-    e.to -= static_cast<int>(at);
+    e.from = index[static_cast<std::size_t>(e.from) - at];
+    e.to = index[static_cast<std::size_t>(e.to) - at];
     part.edges.push_back(e);
   }
-  return part;
+  return byEnds(std::move(part));
 }
 
 /// The server's path: rebased while replayed by a run (one sample after it); the replayed
@@ -119,7 +139,7 @@ void expectReplayedRebase(const std::shared_ptr<const core::Problem>& problem,
   if (r.termination == core::Termination::kNotStarted) replayed.finishReplay();
   EXPECT_FALSE(replayed.replayPending()) << what << ": " << r.message;
   EXPECT_EQ(replayed.rebaseStats().vertices, snapshot.vertices.size()) << what;
-  expectSame(cold, replayedPart(*replayed.roadmapSnapshot(), snapshot), what + " (replayed)");
+  expectSame(byEnds(cold), replayedPart(*replayed.roadmapSnapshot(), snapshot), what + " (replayed)");
   if (r.tree) {
     for (const auto& p : core::TreeChecker(problem).check(*r.tree)) ADD_FAILURE() << what << ": " << p;
   }
@@ -240,7 +260,7 @@ TEST(RoadmapRebase, AStopDuringTheReplayedRebaseEndsTheRunAndFinishReplayRebases
   EXPECT_EQ(planner.rebaseStats().vertices, snapshot->vertices.size());
   core::Planner cold(problem);
   (void)cold.rebaseFrom(*snapshot, {}, true);
-  expectSame(*cold.roadmapSnapshot(), replayedPart(*planner.roadmapSnapshot(), *snapshot),
+  expectSame(byEnds(*cold.roadmapSnapshot()), replayedPart(*planner.roadmapSnapshot(), *snapshot),
              "doors " + what + " (stopped, then finished)");
 }
 

@@ -61,19 +61,27 @@ constexpr double kLazyProbes[] = {0.5, 0.25, 0.75};
 }  // namespace
 
 /// Planner::startFrom with `replay` and Planner::rebaseFrom: a snapshot's vertices added to the
-/// roadmap one at a time in the snapshot's order (next()), each with its edges to the snapshot
-/// vertices before it (the snapshot's; rebased: those a cold build of the snapshot's vertices
-/// on this scene gives, checked again only where a changed solid can reach them) and checked
-/// connections to the run's own vertices (start, start views, samples) the connection rule
-/// gives. Snapshot and roadmap indices differ by the own vertices added before (ids_, index_).
+/// roadmap one at a time (next()), each with its edges to the snapshot vertices added before it
+/// (the snapshot's; rebased: those a cold build of the snapshot's vertices on this scene gives,
+/// checked again only where a changed solid can reach them) and checked connections to the
+/// run's own vertices (start, start views, samples) the connection rule gives. `ordered`: the
+/// snapshot's tree vertices first (RoadmapSnapshot::tree_vertices), then the rest, each part
+/// in the snapshot's order; otherwise (and for a rebase under the k-nearest rule, whose pairs
+/// depend on the order) all in the snapshot's order. The edges are the same either way: a pair
+/// of snapshot vertices i < j is one under the radius rule r(j + 1) of the snapshot's build.
+/// Snapshot and roadmap indices differ (ids_, index_).
 class Planner::Replay {
  public:
   /// `region`: rebase onto this scene (rebaseFrom); none: the snapshot is of this scene.
   Replay(Impl& m, std::shared_ptr<const RoadmapSnapshot> snapshot,
-         std::optional<ChangeRegion> region, bool everything);
+         std::optional<ChangeRegion> region, bool everything, bool ordered);
   [[nodiscard]] bool done() const { return next_ == size_; }
   /// Adds the next snapshot vertex. `scratch`: a state to use.
   void next(ConfigurationSpace::State* scratch, PlannerStats& stats);
+  /// Are the snapshot's tree vertices still being added?
+  [[nodiscard]] bool inTree() const { return next_ < tree_count_; }
+  /// Has the last next() added the last of the snapshot's tree vertices? (True once.)
+  [[nodiscard]] bool takeTreeEnd() { return std::exchange(tree_end_, false); }
   [[nodiscard]] const RebaseStats& stats() const { return stats_; }
 
  private:
@@ -83,13 +91,20 @@ class Planner::Replay {
     std::vector<OutcomeClass> partition;
     CollisionClearance clearance;
   };
+  std::vector<int> replayOrder(bool ordered);  // sets tree_count_
   Annotations annotate(std::size_t i, ConfigurationSpace::State* state, PlannerStats& stats);
   [[nodiscard]] std::vector<int> snapshotNeighbours(const ConfigurationSpace::State* state,
                                                     std::size_t i) const;
+  /// The radius rule's r(max(i, j) + 1): snapshot vertices i and j are paired within it.
+  [[nodiscard]] double pairRadius(std::size_t i, std::size_t j) const;
   void addSnapshotEdges(std::size_t i);
   void connectRebased(std::size_t i, const std::vector<int>& pairs);
   [[nodiscard]] bool affected(std::size_t j, std::size_t i) const;
   void reuse(std::size_t from, std::size_t to);
+  /// Of snapshot vertices a and b, the one replayed later (which holds their edges in edges_).
+  [[nodiscard]] std::size_t later(std::size_t a, std::size_t b) const {
+    return position_[a] > position_[b] ? a : b;
+  }
   [[nodiscard]] int snapshotIndex(int v) const {
     return static_cast<std::size_t>(v) < index_.size() ? index_[static_cast<std::size_t>(v)] : -1;
   }
@@ -99,11 +114,15 @@ class Planner::Replay {
   const std::size_t size_;
   const std::optional<ChangeRegion> region_;
   const bool everything_;
-  std::size_t next_ = 0;
-  std::vector<std::vector<int>> edges_;  ///< per snapshot vertex: its edges to earlier ones
-  std::vector<int> ids_;                 ///< per replayed snapshot vertex: its roadmap index
+  std::vector<int> order_;        ///< snapshot indices in replay order
+  std::vector<int> position_;     ///< per snapshot vertex: its place in order_
+  std::size_t tree_count_ = 0;    ///< the tree vertices at the front of order_
+  bool tree_end_ = false;         ///< takeTreeEnd
+  std::size_t next_ = 0;          ///< the next place in order_
+  std::vector<std::vector<int>> edges_;  ///< per snapshot vertex: its edges to ones replayed before
+  std::vector<int> ids_;          ///< per snapshot vertex: its roadmap index once replayed, else -1
   std::vector<int> index_;  ///< per roadmap vertex (to the last replayed): snapshot index, -1 own
-  std::vector<double> distance_;  ///< rebased, per replayed vertex: lower bound to the change
+  std::vector<double> distance_;  ///< rebased, per replayed snapshot vertex: lower bound to the change
   std::vector<char> changed_;     ///< rebased: its mask or clearance differs from the snapshot's
   RebaseStats stats_;
 };
@@ -375,6 +394,7 @@ struct Planner::Impl {
   std::vector<CollisionChecker::Clearance> clearances;  ///< per roadmap vertex
   std::unique_ptr<Replay> replay;  ///< startFrom with replay, rebaseFrom
   std::vector<char> from_snapshot;  // 1: a snapshot's vertex, 2: insertAfterReplay's
+  std::vector<int> best_tree_vertices;  ///< Run::keepTreeVertices
   std::vector<Configuration> insert_after_replay;  ///< Planner::insertAfterReplay
   std::size_t inserted = 0;                         ///< of those, how many solve() took
   std::vector<double> body_values;                    ///< scratch: one configuration
@@ -507,7 +527,11 @@ class Planner::Run {
         m_.addVertex(scratch_, stats());
       }
       const auto n = static_cast<std::size_t>(m_.roadmap.vertexCount());
-      if (n < next_dp_) continue;
+      // A snapshot's tree vertices are solved once they are all in (the snapshot's best tree
+      // is then there to find, or what a rebase left of it).
+      if (m_.replay && m_.replay->inTree()) continue;
+      const bool tree_replayed = m_.replay && m_.replay->takeTreeEnd();
+      if (n < next_dp_ && !tree_replayed) continue;
       if (m_.replaying() && !replaySolveMayImprove()) {
         next_dp_ = n + kReplayReachStep;
         continue;
@@ -547,6 +571,7 @@ class Planner::Run {
     const auto dp_start = Clock::now();
     const bool lazy = opt_.edge_evaluation == EdgeEvaluation::kLazy;
     std::optional<PathTree> tree;
+    std::vector<PathTreeExtractor::PolicyMotion> policy;
     Value v;
     bool better = false;
     while (true) {
@@ -561,7 +586,7 @@ class Planner::Run {
       v = m_.solver.value(BeliefSolver::initialBelief(), start_);
       better = v.unsolved < 1.0 - Value::kMassTolerance && v < best_dp_;
       if (!better || !lazy) break;
-      tree = policyOnCheckedEdges();
+      tree = policyOnCheckedEdges(policy);
       if (tree) break;
       if (rule_.interrupted()) return;
     }
@@ -570,7 +595,8 @@ class Planner::Run {
     refreshStats();
     if (better) {
       best_dp_ = v;
-      report(tree ? shortened(std::move(*tree)) : extractTree(), v);
+      if (!tree) tree = extractTree(policy);
+      report(shortened(std::move(*tree)), v, policy);
     }
     if (planner_.on_progress_) planner_.on_progress_(stats());
   }
@@ -578,8 +604,9 @@ class Planner::Run {
   /// LAZY: the optimal policy's tree, after checking the unchecked edges it takes, when each of
   /// them is valid in the belief that takes it; nothing otherwise. Tells the solver when a mask
   /// shrank.
-  std::optional<PathTree> policyOnCheckedEdges() {
-    std::vector<PathTreeExtractor::PolicyMotion> motions;
+  std::optional<PathTree> policyOnCheckedEdges(
+      std::vector<PathTreeExtractor::PolicyMotion>& motions) {
+    motions.clear();
     std::optional<PathTree> tree;
     {
       ScopedTimer t(stats().time_extraction);
@@ -601,13 +628,11 @@ class Planner::Run {
     return tree;
   }
 
-  PathTree extractTree() {
-    PathTree tree;
-    {
-      ScopedTimer t(stats().time_extraction);
-      tree = extractor_.extract(start_);
-    }
-    return shortened(std::move(tree));
+  /// The optimal policy's tree (not shortcut yet) and, in `motions`, its roadmap motions.
+  PathTree extractTree(std::vector<PathTreeExtractor::PolicyMotion>& motions) {
+    ScopedTimer t(stats().time_extraction);
+    motions.clear();
+    return extractor_.extract(start_, &motions);
   }
 
   /// The tree, shortcut (shortcut_rounds).
@@ -620,11 +645,14 @@ class Planner::Run {
     return tree;
   }
 
-  /// Keeps `tree` when it is strictly better than the best so far and tells the callback.
-  void report(PathTree tree, const Value& dp) {
+  /// Keeps `tree` (of the policy `motions`) when it is strictly better than the best so far and
+  /// tells the callback.
+  void report(PathTree tree, const Value& dp,
+              const std::vector<PathTreeExtractor::PolicyMotion>& motions) {
     const Value tv{1.0 - tree.solved_probability, tree.expected_cost};
     if (!(tv < best_tree_)) return;
     best_tree_ = tv;
+    keepTreeVertices(motions);
     result_.dp_cost = dp.cost;
     stats().best_cost = tree.expected_cost;
     stats().best_solved_probability = tree.solved_probability;
@@ -633,6 +661,19 @@ class Planner::Run {
     focusSampler();
     stats().elapsed = rule_.elapsed();
     if (planner_.on_improvement_) planner_.on_improvement_(*result_.tree, stats());
+  }
+
+  /// The best tree's roadmap vertices (its policy's, before shortcutting), for the roadmap's
+  /// snapshot (RoadmapSnapshot::tree_vertices): a later run replays them first.
+  void keepTreeVertices(const std::vector<PathTreeExtractor::PolicyMotion>& motions) {
+    std::vector<int>& kept = m_.best_tree_vertices;
+    kept.assign(1, start_);
+    for (const auto& motion : motions) {
+      kept.push_back(motion.from);
+      kept.push_back(motion.to);
+    }
+    std::sort(kept.begin(), kept.end());
+    kept.erase(std::unique(kept.begin(), kept.end()), kept.end());
   }
 
   /// sampler.tree: tree samples refine the new best tree once it is complete, within a quarter
@@ -711,6 +752,7 @@ void Planner::startFrom(const RoadmapSnapshot& snapshot, bool replay) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
   PTO_DEMAND(snapshot.hypothesis_count == 0 || snapshot.hypothesis_count == problem_->hypotheses().size());
   snapshot.restore(impl_->roadmap, impl_->clearances);
+  impl_->best_tree_vertices = snapshot.tree_vertices;  // same indices
   continueSampling(snapshot.vertices.size());
 }
 
@@ -718,7 +760,7 @@ void Planner::startFrom(std::shared_ptr<const RoadmapSnapshot> snapshot) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
   PTO_DEMAND(fits(*snapshot));
   continueSampling(snapshot->vertices.size());
-  impl_->replay = std::make_unique<Replay>(*impl_, std::move(snapshot), std::nullopt, false);
+  impl_->replay = std::make_unique<Replay>(*impl_, std::move(snapshot), std::nullopt, false, true);
 }
 
 bool Planner::fits(const RoadmapSnapshot& snapshot) const {
@@ -740,23 +782,55 @@ void Planner::continueSampling(std::size_t warm_vertices) {
 }
 
 Planner::Replay::Replay(Impl& m, std::shared_ptr<const RoadmapSnapshot> snapshot,
-                        std::optional<ChangeRegion> region, bool everything)
+                        std::optional<ChangeRegion> region, bool everything, bool ordered)
     : m_(m),
       s_(std::move(snapshot)),
       size_(s_->vertices.size()),
       region_(std::move(region)),
       everything_(everything) {
+  order_ = replayOrder(ordered);
+  position_.assign(size_, 0);
+  for (std::size_t p = 0; p < size_; ++p) position_[static_cast<std::size_t>(order_[p])] = static_cast<int>(p);
   edges_.assign(size_, {});
   for (std::size_t e = 0; e < s_->edges.size(); ++e) {
     const RoadmapSnapshot::Edge& edge = s_->edges[e];
-    edges_[static_cast<std::size_t>(std::max(edge.from, edge.to))].push_back(static_cast<int>(e));
+    edges_[later(static_cast<std::size_t>(edge.from), static_cast<std::size_t>(edge.to))].push_back(
+        static_cast<int>(e));
   }
-  ids_.reserve(size_);
+  ids_.assign(size_, -1);
+  if (region_) {
+    distance_.assign(size_, 0.0);
+    changed_.assign(size_, 0);
+  }
+}
+
+double Planner::Replay::pairRadius(std::size_t i, std::size_t j) const {
+  return m_.radius(std::max(i, j) + 1);
+}
+
+/// The snapshot's tree vertices (valid indices) first when `ordered`, then the others.
+std::vector<int> Planner::Replay::replayOrder(bool ordered) {
+  std::vector<int> order;
+  order.reserve(size_);
+  std::vector<char> first(size_, 0);
+  const bool k_nearest_rebase = region_ && m_.options.connection != ConnectionRule::kRadius;
+  if (ordered && !k_nearest_rebase) {
+    for (const int v : s_->tree_vertices) {
+      if (v < 0 || static_cast<std::size_t>(v) >= size_ || first[static_cast<std::size_t>(v)]) continue;
+      first[static_cast<std::size_t>(v)] = 1;
+      order.push_back(v);
+    }
+  }
+  tree_count_ = order.size();
+  for (std::size_t v = 0; v < size_; ++v) {
+    if (!first[v]) order.push_back(static_cast<int>(v));
+  }
+  return order;
 }
 
 void Planner::Replay::next(ConfigurationSpace::State* scratch, PlannerStats& stats) {
   const auto start = Clock::now();
-  const std::size_t i = next_++;
+  const auto i = static_cast<std::size_t>(order_[next_++]);
   m_.space.fromConfiguration(s_->vertices[i].configuration, scratch);
   Annotations a = annotate(i, scratch, stats);
   // Rebased: the pairs a cold build of the snapshot's vertices gives (found before the vertex
@@ -766,7 +840,7 @@ void Planner::Replay::next(ConfigurationSpace::State* scratch, PlannerStats& sta
                            std::move(a.clearance), stats, [this](int u, int v) {
                              if (snapshotIndex(u) < 0) m_.connect(u, v);  // the run's own
                            });
-  ids_.push_back(id);
+  ids_[i] = id;
   index_.resize(static_cast<std::size_t>(id) + 1, -1);
   index_[static_cast<std::size_t>(id)] = static_cast<int>(i);
   m_.from_snapshot.resize(static_cast<std::size_t>(id) + 1, 0);
@@ -777,6 +851,14 @@ void Planner::Replay::next(ConfigurationSpace::State* scratch, PlannerStats& sta
     stats_.seconds += seconds(start);
   } else {
     addSnapshotEdges(i);
+  }
+  tree_end_ = tree_count_ > 0 && next_ == tree_count_;
+  if (tree_end_ && m_.best_tree_vertices.empty()) {
+    // Until the run finds a tree of its own, its snapshot keeps this one's (renumbered).
+    for (std::size_t p = 0; p < tree_count_; ++p) {
+      m_.best_tree_vertices.push_back(ids_[static_cast<std::size_t>(order_[p])]);
+    }
+    std::sort(m_.best_tree_vertices.begin(), m_.best_tree_vertices.end());
   }
   if (done()) {
     s_.reset();
@@ -818,21 +900,29 @@ Planner::Replay::Annotations Planner::Replay::annotate(std::size_t i,
     changed = changed || !(a.valid == v.valid) || a.clearance.static_distance != c.static_distance ||
               a.clearance.solids != c.solids || a.clearance.parts != c.parts;
   }
-  distance_.push_back(d);
-  changed_.push_back(changed ? 1 : 0);
+  distance_[i] = d;
+  changed_[i] = changed ? 1 : 0;
   a.goal = m_.goalAt(state, a.valid);  // goals are the problem's: always computed
   return a;
 }
 
-/// The snapshot vertices before snapshot vertex i that the connection rule gives it in a build
-/// of the snapshot's vertices alone (radius r(i + 1), or its k(i + 1) nearest), by index.
+/// The snapshot vertices replayed before snapshot vertex i that the connection rule of a build
+/// of the snapshot's vertices alone pairs with it (under the radius rule, j within r(max(i, j)
+/// + 1); under the k-nearest rule, replayed in the snapshot's order, i's k(i + 1) nearest of the
+/// vertices before it), by roadmap index.
 std::vector<int> Planner::Replay::snapshotNeighbours(const ConfigurationSpace::State* state,
                                                      std::size_t i) const {
   std::vector<int> out;
   const Roadmap& roadmap = m_.roadmap;
   if (m_.options.connection == ConnectionRule::kRadius) {
-    for (const int u : roadmap.near(state, m_.radius(i + 1))) {
-      if (snapshotIndex(u) >= 0) out.push_back(u);
+    // r(n) falls for n >= 3 (log n / n does), so r(i + 1), or r(3) below it, bounds every pair's.
+    const double query = std::max(m_.radius(i + 1), i + 1 < 3 ? m_.radius(3) : 0.0);
+    for (const int u : roadmap.near(state, query)) {
+      const int j = snapshotIndex(u);
+      if (j < 0) continue;
+      const double limit = pairRadius(i, static_cast<std::size_t>(j));
+      if (limit < query && m_.space.proxyDistance(state, roadmap.vertex(u).state) > limit) continue;
+      out.push_back(u);
     }
     return out;
   }
@@ -863,22 +953,22 @@ void Planner::Replay::addSnapshotEdges(std::size_t i) {
 }
 
 /// Rebased: each pair (u, snapshot vertex i) checked again when an end changed or a changed
-/// solid is within the checker's reach of the motion (within the snapshot build's radius
-/// r(i + 1)); otherwise the snapshot's edges (none where it has none: the same inputs gave none).
+/// solid is within the checker's reach of the motion (within the pair's radius in the snapshot
+/// build, from the earlier of the two in the snapshot's order, as that build connects them);
+/// otherwise the snapshot's edges (none where it has none: the same inputs gave none).
 void Planner::Replay::connectRebased(std::size_t i, const std::vector<int>& pairs) {
-  const double limit = m_.options.connection == ConnectionRule::kRadius
-                           ? m_.radius(i + 1)
-                           : std::numeric_limits<double>::infinity();
+  const bool radius_rule = m_.options.connection == ConnectionRule::kRadius;
   for (const int u : pairs) {
     const auto j = static_cast<std::size_t>(index_[static_cast<std::size_t>(u)]);
     ++stats_.motions;
     if (affected(j, i)) {
       ++stats_.motions_rechecked;
-      m_.connect(u, ids_[i], limit);
+      m_.connect(ids_[std::min(i, j)], ids_[std::max(i, j)],
+                 radius_rule ? pairRadius(i, j) : std::numeric_limits<double>::infinity());
       continue;
     }
-    reuse(j, i);
-    if (!m_.space.symmetric()) reuse(i, j);
+    reuse(std::min(i, j), std::max(i, j));
+    if (!m_.space.symmetric()) reuse(std::max(i, j), std::min(i, j));
   }
 }
 
@@ -895,7 +985,7 @@ bool Planner::Replay::affected(std::size_t j, std::size_t i) const {
 
 /// The snapshot's edge from -> to (snapshot indices), if it has one.
 void Planner::Replay::reuse(std::size_t from, std::size_t to) {
-  for (const int e : edges_[std::max(from, to)]) {
+  for (const int e : edges_[later(from, to)]) {
     const RoadmapSnapshot::Edge& edge = s_->edges[static_cast<std::size_t>(e)];
     if (edge.from != static_cast<int>(from) || edge.to != static_cast<int>(to)) continue;
     // An unchecked (lazy) edge's mask is its ends' and inner probes' masks, unchanged here
@@ -918,7 +1008,8 @@ RebaseStats Planner::rebaseFrom(std::shared_ptr<const RoadmapSnapshot> snapshot,
   // Answers made with another error allowance are not reused.
   everything = everything || snapshot->collision_precision != impl_->collision->precision();
   const std::size_t vertices = snapshot->vertices.size();
-  impl_->replay = std::make_unique<Replay>(*impl_, std::move(snapshot), std::move(region), everything);
+  impl_->replay =
+      std::make_unique<Replay>(*impl_, std::move(snapshot), std::move(region), everything, replay);
   continueSampling(vertices);
   if (!replay) finishReplay();
   return rebaseStats();
@@ -959,6 +1050,7 @@ std::vector<Configuration> Planner::ownConfigurations() const {
 std::shared_ptr<const RoadmapSnapshot> Planner::roadmapSnapshot() const {
   RoadmapSnapshot snapshot = RoadmapSnapshot::of(impl_->roadmap, impl_->clearances);
   snapshot.collision_precision = impl_->collision->precision();
+  snapshot.tree_vertices = impl_->best_tree_vertices;
   return std::make_shared<const RoadmapSnapshot>(std::move(snapshot));
 }
 

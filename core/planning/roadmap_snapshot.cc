@@ -7,7 +7,8 @@ namespace pto::core {
 std::size_t RoadmapSnapshot::bytes() const {
   const std::size_t set_bytes =
       sizeof(HypothesisSet) + static_cast<std::size_t>((hypothesis_count + 63) / 64) * 8;
-  std::size_t total = sizeof(*this) + edges.size() * sizeof(Edge) + masks.size() * set_bytes;
+  std::size_t total = sizeof(*this) + edges.size() * sizeof(Edge) + masks.size() * set_bytes +
+                      tree_vertices.size() * sizeof(int);
   for (const Vertex& v : vertices) {
     total += sizeof(Vertex) + v.configuration.size() * sizeof(double) + 2 * set_bytes +
              v.clearance.solids.size() * sizeof(float);

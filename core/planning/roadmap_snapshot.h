@@ -44,6 +44,11 @@ struct RoadmapSnapshot {
   std::vector<Edge> edges;
   std::vector<HypothesisSet> masks;
   std::vector<std::vector<OutcomeClass>> partitions;
+  /// The vertices of the best tree of the run that made the snapshot (its optimal policy's
+  /// roadmap vertices, before shortcutting), by increasing index; empty when it found none.
+  /// A replay adds them first (Planner::startFrom), so a run from a start on or near that tree
+  /// (the same start, a node of that tree) finds a complete tree right after them.
+  std::vector<int> tree_vertices;
 
   /// Approximate heap bytes (for the server's cache bound).
   [[nodiscard]] std::size_t bytes() const;

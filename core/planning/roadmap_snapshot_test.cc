@@ -4,6 +4,7 @@
 
 #include "pto/core/planning/roadmap_snapshot.h"
 
+#include <algorithm>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -71,8 +72,8 @@ TEST(RoadmapSnapshot, AReplayedStartEndsWithTheWholeSnapshotAndIsNeverWorse) {
   EXPECT_EQ(warm.roadmap().vertexCount(), 0);  // replayed by solve()
   const PlanResult second = warm.solve();
   ASSERT_TRUE(second.tree);
-  // Every snapshot vertex and edge is there (the replay's order and edges are the snapshot's),
-  // plus the start and one sample.
+  // Every snapshot vertex and edge is there (the snapshot's edges, in whatever order the replay
+  // adds the vertices), plus the start and one sample.
   EXPECT_EQ(second.stats.vertices, first.stats.vertices + 2);
   EXPECT_GE(warm.roadmap().edgeCount(), cold.roadmap().edgeCount());
   EXPECT_EQ(second.stats.iterations, 1u);
@@ -80,6 +81,60 @@ TEST(RoadmapSnapshot, AReplayedStartEndsWithTheWholeSnapshotAndIsNeverWorse) {
   EXPECT_LE(second.dp_cost, first.dp_cost + 1e-9);
   EXPECT_NEAR(second.tree->expected_cost, second.dp_cost, 1e-9);
   expectValid(problem_one, *second.tree);
+}
+
+Scene firstComplete(const Scene& scene) {
+  Scene s = scene;
+  s.planner.max_iterations = 1000;
+  s.planner.stop_at_first_complete = true;
+  return s;
+}
+
+TEST(RoadmapSnapshot, AReplayFromTheStartOrANodeOfTheSnapshotsTreeCompletesAfterItsTreeVertices) {
+  const auto problem = Problem::create(doors(600));
+  Planner cold(problem);
+  const PlanResult first = cold.solve();
+  ASSERT_EQ(first.status, PlanStatus::kComplete);
+  const auto snapshot = cold.roadmapSnapshot();
+  const std::vector<int>& tree = snapshot->tree_vertices;
+  ASSERT_GT(tree.size(), 2u);
+  EXPECT_LT(tree.size(), snapshot->vertices.size() / 4);
+  EXPECT_TRUE(std::is_sorted(tree.begin(), tree.end()));
+  // The same start: complete right after the tree vertices (no sample, the rest not replayed),
+  // at the cold run's optimum: the subgraph holds its optimal policy, and it is a subgraph.
+  const auto again = Problem::create(firstComplete(doors(1)));
+  Planner warm(again);
+  warm.startFrom(snapshot);
+  const PlanResult r = warm.solve();
+  ASSERT_EQ(r.status, PlanStatus::kComplete) << r.message;
+  EXPECT_EQ(r.termination, Termination::kFirstComplete);
+  EXPECT_EQ(r.stats.iterations, 0u);
+  EXPECT_EQ(r.stats.vertices, tree.size() + warm.ownConfigurations().size());
+  EXPECT_TRUE(warm.replayPending());
+  EXPECT_NEAR(r.dp_cost, first.dp_cost, 1e-9);
+  expectValid(again, *r.tree);
+  // At the tree's first observation, with what the robot knows after it (one outcome's belief):
+  // the subtree's vertices are among the tree vertices replayed first too.
+  int look = -1;
+  for (std::size_t n = 0; n < first.tree->nodes.size() && look < 0; ++n) {
+    const PathTreeNode& node = first.tree->nodes[n];
+    if (node.kind == PathTreeNodeKind::kObservation && !node.children.empty()) look = static_cast<int>(n);
+  }
+  ASSERT_GE(look, 0);
+  const PathTreeNode& at = first.tree->nodes[static_cast<std::size_t>(look)];
+  StartKnowledge k;
+  k.start = at.configuration;
+  for (const int h : first.tree->nodes[static_cast<std::size_t>(at.children[0])].belief) {
+    k.possible_hypotheses.push_back(first.tree->hypothesis_names[static_cast<std::size_t>(h)]);
+  }
+  const auto replan = Problem::create(firstComplete(doors(1)), k);
+  Planner from_node(replan);
+  from_node.startFrom(snapshot);
+  const PlanResult n = from_node.solve();
+  ASSERT_EQ(n.status, PlanStatus::kComplete) << n.message;
+  EXPECT_EQ(n.stats.vertices, tree.size() + from_node.ownConfigurations().size());
+  EXPECT_EQ(n.tree->nodes[0].configuration, *k.start);
+  expectValid(replan, *n.tree);
 }
 
 TEST(RoadmapSnapshot, ConfigurationsInsertedAfterTheReplayJoinTheRoadmapChecked) {
