@@ -1,6 +1,7 @@
 #include "pto/core/planning/planner.h"
 
 #include <algorithm>
+#include <iterator>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -48,6 +49,10 @@ constexpr std::size_t kMinDpGrowth = 20;
 // While a snapshot is replayed and some possible hypothesis reaches no goal yet, reachability is
 // looked at again every this many vertices (Run::replaySolveMayImprove).
 constexpr std::size_t kReplayReachStep = 10;
+// A snapshot's tree vertices: the run's best tree and those it inherited, while together they
+// are at most this many (a replay solves only once it has added them all); the run's alone
+// beyond.
+constexpr std::size_t kMaxTreeVertices = 256;
 
 // sampler.tree: how far a tree sample may lie from the best tree's paths, as a fraction of the
 // connection radius r(n) (docs/benchmarks.md, "Tree samples": 0.15 and 0.25 refine parking alike,
@@ -101,7 +106,7 @@ class Planner::Replay {
   void connectRebased(std::size_t i, const std::vector<int>& pairs);
   [[nodiscard]] bool affected(std::size_t j, std::size_t i) const;
   void reuse(std::size_t from, std::size_t to);
-  /// Of snapshot vertices a and b, the one replayed later (which holds their edges in edges_).
+  /// Of snapshot vertices a and b, the one replayed later (which holds their edges: edgesOf).
   [[nodiscard]] std::size_t later(std::size_t a, std::size_t b) const {
     return position_[a] > position_[b] ? a : b;
   }
@@ -119,7 +124,20 @@ class Planner::Replay {
   std::size_t tree_count_ = 0;    ///< the tree vertices at the front of order_
   bool tree_end_ = false;         ///< takeTreeEnd
   std::size_t next_ = 0;          ///< the next place in order_
-  std::vector<std::vector<int>> edges_;  ///< per snapshot vertex: its edges to ones replayed before
+  /// Snapshot vertex i's edges to the ones replayed before it are the snapshot edges
+  /// edges_[edge_start_[i]] to edges_[edge_start_[i + 1] - 1] (one array: a replay starts in
+  /// the time of a few vertices, not of an allocation per vertex).
+  std::vector<int> edge_start_;
+  std::vector<int> edges_;
+  struct EdgeRange {
+    const int* first;
+    const int* last;
+    [[nodiscard]] const int* begin() const { return first; }
+    [[nodiscard]] const int* end() const { return last; }
+  };
+  [[nodiscard]] EdgeRange edgesOf(std::size_t i) const {
+    return {edges_.data() + edge_start_[i], edges_.data() + edge_start_[i + 1]};
+  }
   std::vector<int> ids_;          ///< per snapshot vertex: its roadmap index once replayed, else -1
   std::vector<int> index_;  ///< per roadmap vertex (to the last replayed): snapshot index, -1 own
   std::vector<double> distance_;  ///< rebased, per replayed snapshot vertex: lower bound to the change
@@ -364,6 +382,16 @@ struct Planner::Impl {
     return HypothesisSet::fromWords(possible.size(), reached.data());
   }
 
+  /// The roadmap snapshot's tree vertices (RoadmapSnapshot::tree_vertices): the best tree's
+  /// and the inherited ones (kMaxTreeVertices), by increasing index.
+  std::vector<int> treeVertices() const {
+    std::vector<int> all;
+    std::set_union(best_tree_vertices.begin(), best_tree_vertices.end(),
+                   inherited_tree_vertices.begin(), inherited_tree_vertices.end(),
+                   std::back_inserter(all));
+    return all.size() <= kMaxTreeVertices || best_tree_vertices.empty() ? all : best_tree_vertices;
+  }
+
   /// Planner::startFrom with `replay`, rebaseFrom: are snapshot vertices still to be added?
   bool replaying() const { return replay && !replay->done(); }
 
@@ -395,6 +423,7 @@ struct Planner::Impl {
   std::unique_ptr<Replay> replay;  ///< startFrom with replay, rebaseFrom
   std::vector<char> from_snapshot;  // 1: a snapshot's vertex, 2: insertAfterReplay's
   std::vector<int> best_tree_vertices;  ///< Run::keepTreeVertices
+  std::vector<int> inherited_tree_vertices;  ///< a snapshot's tree_vertices, as roadmap indices
   std::vector<Configuration> insert_after_replay;  ///< Planner::insertAfterReplay
   std::size_t inserted = 0;                         ///< of those, how many solve() took
   std::vector<double> body_values;                    ///< scratch: one configuration
@@ -752,7 +781,7 @@ void Planner::startFrom(const RoadmapSnapshot& snapshot, bool replay) {
   PTO_DEMAND(impl_->roadmap.vertexCount() == 0);
   PTO_DEMAND(snapshot.hypothesis_count == 0 || snapshot.hypothesis_count == problem_->hypotheses().size());
   snapshot.restore(impl_->roadmap, impl_->clearances);
-  impl_->best_tree_vertices = snapshot.tree_vertices;  // same indices
+  impl_->inherited_tree_vertices = snapshot.tree_vertices;  // same indices
   continueSampling(snapshot.vertices.size());
 }
 
@@ -791,11 +820,17 @@ Planner::Replay::Replay(Impl& m, std::shared_ptr<const RoadmapSnapshot> snapshot
   order_ = replayOrder(ordered);
   position_.assign(size_, 0);
   for (std::size_t p = 0; p < size_; ++p) position_[static_cast<std::size_t>(order_[p])] = static_cast<int>(p);
-  edges_.assign(size_, {});
+  // Counting sort of the edges by the end replayed later.
+  const auto holder = [this](const RoadmapSnapshot::Edge& edge) {
+    return later(static_cast<std::size_t>(edge.from), static_cast<std::size_t>(edge.to));
+  };
+  edge_start_.assign(size_ + 1, 0);
+  for (const RoadmapSnapshot::Edge& edge : s_->edges) ++edge_start_[holder(edge) + 1];
+  for (std::size_t i = 0; i < size_; ++i) edge_start_[i + 1] += edge_start_[i];
+  edges_.resize(s_->edges.size());
+  std::vector<int> fill(edge_start_.begin(), edge_start_.end() - 1);
   for (std::size_t e = 0; e < s_->edges.size(); ++e) {
-    const RoadmapSnapshot::Edge& edge = s_->edges[e];
-    edges_[later(static_cast<std::size_t>(edge.from), static_cast<std::size_t>(edge.to))].push_back(
-        static_cast<int>(e));
+    edges_[static_cast<std::size_t>(fill[holder(s_->edges[e])]++)] = static_cast<int>(e);
   }
   ids_.assign(size_, -1);
   if (region_) {
@@ -853,16 +888,15 @@ void Planner::Replay::next(ConfigurationSpace::State* scratch, PlannerStats& sta
     addSnapshotEdges(i);
   }
   tree_end_ = tree_count_ > 0 && next_ == tree_count_;
-  if (tree_end_ && m_.best_tree_vertices.empty()) {
-    // Until the run finds a tree of its own, its snapshot keeps this one's (renumbered).
-    for (std::size_t p = 0; p < tree_count_; ++p) {
-      m_.best_tree_vertices.push_back(ids_[static_cast<std::size_t>(order_[p])]);
-    }
-    std::sort(m_.best_tree_vertices.begin(), m_.best_tree_vertices.end());
+  if (tree_end_) {
+    std::vector<int>& inherited = m_.inherited_tree_vertices;
+    for (std::size_t p = 0; p < tree_count_; ++p) inherited.push_back(ids_[static_cast<std::size_t>(order_[p])]);
+    std::sort(inherited.begin(), inherited.end());
   }
   if (done()) {
     s_.reset();
     edges_ = {};
+    edge_start_ = {};
   }
 }
 
@@ -944,7 +978,7 @@ std::vector<int> Planner::Replay::snapshotNeighbours(const ConfigurationSpace::S
 
 /// Snapshot vertex i's snapshot edges to the ones before it, as they are (no checks).
 void Planner::Replay::addSnapshotEdges(std::size_t i) {
-  for (const int e : edges_[i]) {
+  for (const int e : edgesOf(i)) {
     const RoadmapSnapshot::Edge& edge = s_->edges[static_cast<std::size_t>(e)];
     m_.addSnapshotEdge(ids_[static_cast<std::size_t>(edge.from)],
                        ids_[static_cast<std::size_t>(edge.to)], edge,
@@ -985,7 +1019,7 @@ bool Planner::Replay::affected(std::size_t j, std::size_t i) const {
 
 /// The snapshot's edge from -> to (snapshot indices), if it has one.
 void Planner::Replay::reuse(std::size_t from, std::size_t to) {
-  for (const int e : edges_[later(from, to)]) {
+  for (const int e : edgesOf(later(from, to))) {
     const RoadmapSnapshot::Edge& edge = s_->edges[static_cast<std::size_t>(e)];
     if (edge.from != static_cast<int>(from) || edge.to != static_cast<int>(to)) continue;
     // An unchecked (lazy) edge's mask is its ends' and inner probes' masks, unchanged here
@@ -1050,7 +1084,7 @@ std::vector<Configuration> Planner::ownConfigurations() const {
 std::shared_ptr<const RoadmapSnapshot> Planner::roadmapSnapshot() const {
   RoadmapSnapshot snapshot = RoadmapSnapshot::of(impl_->roadmap, impl_->clearances);
   snapshot.collision_precision = impl_->collision->precision();
-  snapshot.tree_vertices = impl_->best_tree_vertices;
+  snapshot.tree_vertices = impl_->treeVertices();
   return std::make_shared<const RoadmapSnapshot>(std::move(snapshot));
 }
 

@@ -45,9 +45,10 @@ struct RoadmapSnapshot {
   std::vector<HypothesisSet> masks;
   std::vector<std::vector<OutcomeClass>> partitions;
   /// The vertices of the best tree of the run that made the snapshot (its optimal policy's
-  /// roadmap vertices, before shortcutting), by increasing index; empty when it found none.
-  /// A replay adds them first (Planner::startFrom), so a run from a start on or near that tree
-  /// (the same start, a node of that tree) finds a complete tree right after them.
+  /// roadmap vertices, before shortcutting) and of the trees its own start inherited (while
+  /// together at most 256: Planner::roadmapSnapshot), by increasing index; empty when none.
+  /// A replay adds them first (Planner::startFrom), so a run from a start on or near one of
+  /// those trees (the same start, a node of the tree) finds a complete tree right after them.
   std::vector<int> tree_vertices;
 
   /// Approximate heap bytes (for the server's cache bound).

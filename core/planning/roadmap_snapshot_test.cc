@@ -137,6 +137,41 @@ TEST(RoadmapSnapshot, AReplayFromTheStartOrANodeOfTheSnapshotsTreeCompletesAfter
   expectValid(replan, *n.tree);
 }
 
+TEST(RoadmapSnapshot, ARunsSnapshotKeepsTheTreesItInheritedWithItsOwn) {
+  // A plan from the scene's start, then a whole re-plan from elsewhere on its roadmap: the
+  // re-plan's snapshot holds both trees' vertices, so a third plan from the scene's start again
+  // completes right after them, at no more than the first plan's optimum.
+  const auto problem = Problem::create(doors(600));
+  Planner a(problem);
+  const PlanResult first = a.solve();
+  ASSERT_EQ(first.status, PlanStatus::kComplete);
+  const auto from_a = a.roadmapSnapshot();
+  StartKnowledge k;
+  k.start = Configuration{1.0, -1.0, 0.0};
+  k.known_states = {{"east", "closed"}};
+  const auto elsewhere = Problem::create(doors(100), k);
+  Planner b(elsewhere);
+  b.startFrom(from_a);
+  const PlanResult second = b.solve();
+  ASSERT_EQ(second.status, PlanStatus::kComplete) << second.message;
+  ASSERT_TRUE(b.inheritedAll());
+  const auto from_b = b.roadmapSnapshot();
+  std::set<Configuration> kept;
+  for (const int v : from_b->tree_vertices) kept.insert(from_b->vertices[static_cast<std::size_t>(v)].configuration);
+  for (const int v : from_a->tree_vertices) {
+    EXPECT_EQ(kept.count(from_a->vertices[static_cast<std::size_t>(v)].configuration), 1u) << v;
+  }
+  EXPECT_GT(kept.count(*k.start), 0u);  // b's own start is in its own tree
+  const auto again = Problem::create(firstComplete(doors(1)));
+  Planner c(again);
+  c.startFrom(from_b);
+  const PlanResult third = c.solve();
+  ASSERT_EQ(third.status, PlanStatus::kComplete) << third.message;
+  EXPECT_EQ(third.stats.vertices, from_b->tree_vertices.size() + c.ownConfigurations().size());
+  EXPECT_LE(third.dp_cost, first.dp_cost + 1e-9);
+  expectValid(again, *third.tree);
+}
+
 TEST(RoadmapSnapshot, ConfigurationsInsertedAfterTheReplayJoinTheRoadmapChecked) {
   // Two cold runs of other seeds (two concurrent jobs); a third replays the first's roadmap and
   // then inserts the second's own vertices (Planner::insertAfterReplay): its roadmap holds both.
