@@ -1,9 +1,9 @@
 #include "pto/core/planning/planner.h"
 
 #include <algorithm>
-#include <iterator>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 #include <optional>
 
 #include "pto/core/planning/belief_solver.h"
