@@ -1,7 +1,8 @@
 // pto-warm-bench: the roadmap cache and re-planning through the service (issue 15). The real
 // PtoServer runs in this process on a loopback port; every figure is the server side's planner
-// time at the first complete tree (PlanImprovement.elapsed), and cold and warm runs alternate in
-// the same process, repetition by repetition:
+// time at the first complete tree (PlanImprovement.elapsed), with the client's wall time from the
+// call to that tree beside it, and cold and warm runs alternate in the same process, repetition
+// by repetition:
 //
 //   1. warehouse: a stored scene, a first plan (cold: the cache has nothing for it) and a second
 //      plan on the same version (warm: it starts from the first plan's roadmap), each stopping
@@ -13,10 +14,9 @@
 //      (by 0.2 m in x; obstacle r mod n in repetition r) and a job on it, cold (roadmap_cache off)
 //      and warm (from version 1's roadmap rebased onto version 2 as the job replays it:
 //      Planner::rebaseFrom with replay), each stopping at its first complete tree. Reported too:
-//      the client's wall time to the first complete tree, and the fraction of motions the
-//      rebase checked again (the server's metrics, counted once the job has rebased the whole
-//      roadmap: the part its replay did not reach is rebased after its final; the bench waits
-//      for that before the next job, so it does not delay it).
+//      the fraction of motions the rebase checked again (the server's metrics, counted once the
+//      job has rebased the whole roadmap: the part its replay did not reach is rebased after its
+//      final; the bench waits for that before the next job, so it does not delay it).
 //
 //   pto-warm-bench [--scenes DIR] [--reps 10] [--time 30]
 //
@@ -134,7 +134,7 @@ void report(const char* what, std::vector<double> cold, std::vector<double> warm
 }
 
 void warehouse(Stubs& s, const v1::Scene& scene, int reps, double budget) {
-  std::vector<double> cold, warm;
+  std::vector<double> cold, warm, cold_wall, warm_wall;
   for (int r = 1; r <= reps; ++r) {
     const std::string id = "warehouse-" + std::to_string(r);
     putScene(s, id, scene);
@@ -145,8 +145,11 @@ void warehouse(Stubs& s, const v1::Scene& scene, int reps, double budget) {
                 second.first_complete, static_cast<unsigned long long>(second.vertices));
     cold.push_back(first.first_complete);
     warm.push_back(second.first_complete);
+    cold_wall.push_back(first.wall_first_complete);
+    warm_wall.push_back(second.wall_first_complete);
   }
   report("warehouse, first plan (cold) / second plan (warm)", cold, warm);
+  report("warehouse, first plan (cold) / second plan (warm), client wall time", cold_wall, warm_wall);
 }
 
 /// `request` cold (roadmap_cache off) and as it is (warm), in repetition r's order: odd
@@ -177,7 +180,7 @@ int firstObservation(const v1::PathTree& tree) {
 }
 
 void doorsReplan(Stubs& s, const v1::Scene& scene, int reps, double budget) {
-  std::vector<double> cold, warm;
+  std::vector<double> cold, warm, cold_wall, warm_wall;
   for (int r = 1; r <= reps; ++r) {
     const std::string id = "doors-" + std::to_string(r);
     putScene(s, id, scene);
@@ -205,8 +208,11 @@ void doorsReplan(Stubs& s, const v1::Scene& scene, int reps, double budget) {
                 static_cast<unsigned long long>(w.vertices));
     cold.push_back(c.first_complete);
     warm.push_back(w.first_complete);
+    cold_wall.push_back(c.wall_first_complete);
+    warm_wall.push_back(w.wall_first_complete);
   }
   report("doors re-plan from the first observation, 6 of 8 possible, cold / warm", cold, warm);
+  report("doors re-plan, client wall time", cold_wall, warm_wall);
 }
 
 /// A counter of the server's metrics (0 when absent).
