@@ -86,7 +86,7 @@ SphereChecker::SphereChecker(const Scene& scene, const HypothesisSpace& hypothes
   if (scene.robot.kind == RobotKind::kMobileManipulator) {
     PTO_DEMAND(chain != nullptr);
     PTO_DEMAND(model_.linkCount() == chain->linkCount());
-    self_pairs_ = SelfCollision(*chain).checkedPairs();
+    self_pairs_ = SelfCollision::checkedPairsOf(chain);
     arm_ = std::make_unique<ArmModel>(std::move(chain), scene.robot);
   } else {
     PTO_DEMAND(model_.linkCount() == 1);

@@ -31,8 +31,7 @@ Problem::Problem(Scene scene, StartKnowledge knowledge)
     goal_masks_.push_back(hypotheses_.goalMask(scene_, g));
   }
   if (scene_.robot.kind == RobotKind::kMobileManipulator) {
-    chain_ = std::make_shared<const KinematicChain>(
-        KinematicChain::fromUrdf(scene_.robot.arm.urdf, "robot.arm.urdf"));
+    chain_ = KinematicChain::shared(scene_.robot.arm.urdf, "robot.arm.urdf");
   }
 }
 

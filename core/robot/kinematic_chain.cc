@@ -6,8 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <list>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <set>
 
 #include "pto/core/base/check.h"
@@ -238,6 +240,26 @@ std::vector<urdf::LinkConstSharedPtr> childrenByJointName(const urdf::Link& ul) 
 }
 
 }  // namespace
+
+std::shared_ptr<const KinematicChain> KinematicChain::shared(const std::string& xml,
+                                                            const std::string& field) {
+  // Most recent first; a document's text is its key.
+  static std::mutex mutex;
+  static std::list<std::pair<std::string, std::shared_ptr<const KinematicChain>>> kept;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (auto it = kept.begin(); it != kept.end(); ++it) {
+      if (it->first != xml) continue;
+      kept.splice(kept.begin(), kept, it);
+      return kept.front().second;
+    }
+  }
+  auto chain = std::make_shared<const KinematicChain>(fromUrdf(xml, field));  // no lock held
+  const std::lock_guard<std::mutex> lock(mutex);
+  kept.emplace_front(xml, chain);
+  if (kept.size() > kSharedDocuments) kept.pop_back();
+  return chain;
+}
 
 KinematicChain KinematicChain::fromUrdf(const std::string& xml, const std::string& field) {
   const urdf::ModelInterfaceSharedPtr model = parseUrdf(xml, field);

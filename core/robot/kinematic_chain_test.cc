@@ -238,6 +238,33 @@ TEST(KinematicChain, SupportsPrismaticContinuousAndFixedJoints) {
   EXPECT_DOUBLE_EQ(fixed.maxRadius(), 1.5);
 }
 
+TEST(KinematicChain, SharedParsesEachDocumentOnceAndThrowsForABadOneEachTime) {
+  const std::string urdf = testing::pandaUrdf();
+  const auto a = KinematicChain::shared(urdf, "robot.arm.urdf");
+  const auto b = KinematicChain::shared(urdf, "robot.arm.urdf");
+  EXPECT_EQ(a.get(), b.get());  // the same parse
+  EXPECT_EQ(a->linkNames(), panda().linkNames());
+  // Another document (here: one more space) is another chain.
+  const auto c = KinematicChain::shared(urdf + " ", "robot.arm.urdf");
+  EXPECT_NE(c.get(), a.get());
+  EXPECT_EQ(c->linkNames(), a->linkNames());
+  // A bad document throws, naming the caller's field, every time (errors are not kept).
+  const std::string bad = twoLinks("revolute", R"(<limit effort="1" velocity="1"/>)");
+  for (const char* field : {"robot.arm.urdf", "scene.robot.arm.urdf"}) {
+    try {
+      (void)KinematicChain::shared(bad, field);
+      ADD_FAILURE() << "accepted";
+    } catch (const InvalidInputError& e) {
+      EXPECT_EQ(e.field(), field);
+    }
+  }
+  // Bounded: after kSharedDocuments other documents the first one is parsed again.
+  for (std::size_t k = 0; k < KinematicChain::kSharedDocuments; ++k) {
+    (void)KinematicChain::shared(twoLinks("continuous", "", std::string(k + 1, ' ')), "u");
+  }
+  EXPECT_NE(KinematicChain::shared(urdf, "robot.arm.urdf").get(), a.get());
+}
+
 TEST(KinematicChain, RejectsBadUrdf) {
   expectRejected("<robot name='r'><link name='a'>", "malformed XML");
   expectRejected("<notarobot/>", "no <robot>");

@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <limits>
+#include <list>
+#include <mutex>
 #include <random>
 
 #include "pto/core/base/check.h"
@@ -144,6 +146,32 @@ SelfCollision::SelfCollision(const KinematicChain& chain) : impl_(std::make_uniq
   std::sort(checked_link_pairs_.begin(), checked_link_pairs_.end());
   checked_link_pairs_.erase(std::unique(checked_link_pairs_.begin(), checked_link_pairs_.end()),
                             checked_link_pairs_.end());
+}
+
+std::vector<std::pair<int, int>> SelfCollision::checkedPairsOf(
+    const std::shared_ptr<const KinematicChain>& chain) {
+  // Most recent first. An entry is the chain's while its weak pointer leads to it: a chain
+  // freed and another made at its address is not mistaken for it.
+  struct Kept {
+    std::weak_ptr<const KinematicChain> chain;
+    std::vector<std::pair<int, int>> pairs;
+  };
+  static std::mutex mutex;
+  static std::list<Kept> kept;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    for (auto it = kept.begin(); it != kept.end(); ++it) {
+      if (it->chain.lock() != chain) continue;
+      kept.splice(kept.begin(), kept, it);
+      return kept.front().pairs;
+    }
+  }
+  std::vector<std::pair<int, int>> pairs = SelfCollision(*chain).checkedPairs();  // no lock held
+  const std::lock_guard<std::mutex> lock(mutex);
+  kept.remove_if([](const Kept& k) { return k.chain.expired(); });
+  kept.push_front({chain, pairs});
+  if (kept.size() > kKeptChains) kept.pop_back();
+  return pairs;
 }
 
 SelfCollision::~SelfCollision() = default;

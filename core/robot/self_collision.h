@@ -3,6 +3,7 @@
 // Self-collision checking of an articulated robot (KinematicChain) from its link poses.
 
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <utility>
@@ -52,6 +53,13 @@ class SelfCollision {
   [[nodiscard]] const std::vector<std::pair<int, int>>& checkedPairs() const {
     return checked_link_pairs_;
   }
+  /// SelfCollision(*chain).checkedPairs(), sampled once per chain: the pairs of the last
+  /// kKeptChains chains asked for are kept while those chains live (KinematicChain::shared
+  /// hands one chain to every job of a robot), so a checker that needs only the pairs does not
+  /// sample 200 configurations each time. Thread safe.
+  [[nodiscard]] static std::vector<std::pair<int, int>> checkedPairsOf(
+      const std::shared_ptr<const KinematicChain>& chain);
+  static constexpr std::size_t kKeptChains = 8;
   /// Number of rigid bodies (links merged through fixed joints) and of checked body pairs.
   [[nodiscard]] int bodyCount() const;
   [[nodiscard]] int checkedBodyPairCount() const;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
@@ -67,6 +68,17 @@ TEST(SelfCollision, ExcludesAdjacentAndRigidlyAttachedPairs) {
   EXPECT_TRUE(checked(f.sc, link("base_link"), link("panda_hand")));
   EXPECT_TRUE(checked(f.sc, link("panda_link2"), link("panda_hand")));
   EXPECT_TRUE(checked(f.sc, link("panda_link1"), link("camera_link")));
+}
+
+TEST(SelfCollision, CheckedPairsOfAChainEqualAConstructedOnes) {
+  const auto chain = std::make_shared<const KinematicChain>(panda());
+  const auto pairs = SelfCollision::checkedPairsOf(chain);
+  EXPECT_EQ(pairs, SelfCollision(*chain).checkedPairs());
+  EXPECT_FALSE(pairs.empty());
+  EXPECT_EQ(SelfCollision::checkedPairsOf(chain), pairs);
+  // Another chain object (of the same robot) gets its own, equal pairs.
+  const auto other = std::make_shared<const KinematicChain>(panda());
+  EXPECT_EQ(SelfCollision::checkedPairsOf(other), pairs);
 }
 
 TEST(SelfCollision, ReadyPoseIsFree) {

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -350,7 +351,7 @@ class SceneChecker {
            "is required for kind MOBILE_MANIPULATOR: the URDF document (scene files may name a "
            "file in robot.arm.urdf_file instead)");
     }
-    chain_.emplace(KinematicChain::fromUrdf(arm.urdf, "robot.arm.urdf"));
+    chain_ = KinematicChain::shared(arm.urdf, "robot.arm.urdf");
     dimension_ = configurationDimension(RobotKind::kMobileManipulator) + chain_->dof();
 
     if (arm.camera_link.empty()) {
@@ -832,7 +833,7 @@ class SceneChecker {
 
   const Scene& scene_;
   int dimension_;
-  std::optional<KinematicChain> chain_;  // kMobileManipulator: robot.arm.urdf, set by checkArm
+  std::shared_ptr<const KinematicChain> chain_;  // kMobileManipulator: robot.arm.urdf (checkArm)
   // Filled by checkObjects: object index by id, and state index by name per object.
   std::unordered_map<std::string, std::size_t> object_index_;
   std::vector<std::unordered_map<std::string, std::size_t>> state_index_;
