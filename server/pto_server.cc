@@ -20,6 +20,7 @@
 #include "pto/server/file_scene_registry.h"
 #include "pto/server/in_memory_scene_registry.h"
 #include "pto/server/postgres_scene_registry.h"
+#include "pto/server/scene_diff.h"
 
 namespace pto::server {
 namespace {
@@ -244,8 +245,14 @@ int PtoServer::startJobs(const ServerOptions& options) {
   jobs.max_finished = options.job_history;
   jobs.max_finished_tree_bytes = options.job_history_mb << 20;
   if (options.roadmap_cache_mb > 0) {
+    // A miss reads the diffs it was not told of from the registry (another replica's PutScene,
+    // or one before a restart).
+    const SceneRegistry* registry = registry_.get();  // outlives the cache (member order)
+    RoadmapCache::DiffSource diffs = [registry](const std::string& id, std::int64_t version) {
+      return previousVersionDiff(*registry, id, version);
+    };
     roadmap_cache_ = std::make_shared<RoadmapCache>(options.roadmap_cache_mb << 20,
-                                                    openRoadmapStore(options));
+                                                    openRoadmapStore(options), std::move(diffs));
     jobs.roadmap_cache = roadmap_cache_;
   }
   Metrics* metrics = &metrics_;

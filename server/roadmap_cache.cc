@@ -5,6 +5,8 @@
 #include <functional>
 #include <unordered_set>
 
+#include "pto/core/base/log.h"
+
 namespace pto::server {
 namespace {
 
@@ -81,53 +83,91 @@ RoadmapCache::Start RoadmapCache::hit(Entry& entry) {
 }
 
 RoadmapCache::Start RoadmapCache::start(const std::string& key) {
-  if (store_ != nullptr) {
-    bool found = false;
+  if (store_ != nullptr) (void)loadFromStore(key);
+  const std::optional<RoadmapKeyParts> parts = parseRoadmapKey(key);
+  std::set<std::string> tried;  // earlier keys looked for in the store
+  // Each round but the last adds an entry or a derivation to the chain (at most one per
+  // version back); the bound holds should concurrent notes push derivations out meanwhile.
+  for (int round = 0; round <= 2 * kMaxDerivationChain; ++round) {
+    Walk walk;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      found = entries_.count(key) != 0;
+      const auto it = entries_.find(key);
+      if (it != entries_.end()) return hit(it->second);
+      if (!parts) break;
+      walk = rebaseStart(*parts, tried);
+      if (walk.start.snapshot != nullptr) {
+        ++stats_.rebases;
+        return std::move(walk.start);
+      }
     }
-    if (!found) loadFromStore(key);
+    if (!completeChain(*parts, walk, tried)) break;
   }
   std::lock_guard<std::mutex> lock(mutex_);
-  const auto it = entries_.find(key);
-  if (it != entries_.end()) return hit(it->second);
-  Start s = rebaseStart(key);
-  if (s.snapshot != nullptr) {
-    ++stats_.rebases;
-  } else {
-    ++stats_.misses;
-  }
-  return s;
+  ++stats_.misses;
+  return {};
 }
 
-void RoadmapCache::loadFromStore(const std::string& key) {
+bool RoadmapCache::loadFromStore(const std::string& key) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (entries_.count(key) != 0) return true;
+  }
+  if (store_ == nullptr) return false;
   std::optional<RoadmapStore::Entry> loaded = store_->load(key);  // disk I/O: no lock held
-  if (!loaded) return;
+  if (!loaded) return false;
   std::lock_guard<std::mutex> lock(mutex_);
-  if (entries_.count(key) != 0) return;  // another job got there first
-  if (loaded->snapshot->bytes() + extraBytes(*loaded->extra) > max_bytes_) return;
+  if (entries_.count(key) != 0) return true;  // another job got there first
+  if (loaded->snapshot->bytes() + extraBytes(*loaded->extra) > max_bytes_) return false;
   put(key, std::move(loaded->snapshot), std::move(loaded->extra), /*persist=*/false);
+  return entries_.count(key) != 0;
 }
 
-RoadmapCache::Start RoadmapCache::rebaseStart(const std::string& key) {
-  std::optional<RoadmapKeyParts> parts = parseRoadmapKey(key);
-  if (!parts) return {};
-  std::int64_t version = parts->version;
+RoadmapCache::Walk RoadmapCache::rebaseStart(const RoadmapKeyParts& parts,
+                                             const std::set<std::string>& tried) {
+  Walk walk;
+  std::int64_t version = parts.version;
   std::vector<core::Solid> changed;
   for (int step = 0; step < kMaxDerivationChain; ++step) {
-    const auto d = derivations_.find({parts->scene_id, version});
-    if (d == derivations_.end() || !d->second.changed) return {};
+    const auto d = derivations_.find({parts.scene_id, version});
+    if (d == derivations_.end()) {
+      if (version > 1 && diffs_ != nullptr) walk.underived = version;  // 1: nothing before it
+      return walk;
+    }
+    if (!d->second.changed) return walk;
     changed.insert(changed.end(), d->second.changed->begin(), d->second.changed->end());
     version = d->second.from;
-    const auto it =
-        entries_.find(parts->scene_id + '\n' + std::to_string(version) + '\n' + parts->options);
-    if (it == entries_.end()) continue;
+    const std::string earlier =
+        parts.scene_id + '\n' + std::to_string(version) + '\n' + parts.options;
+    const auto it = entries_.find(earlier);
+    if (it == entries_.end()) {
+      if (store_ != nullptr && tried.count(earlier) == 0) walk.unloaded.push_back(earlier);
+      continue;
+    }
     lru_.splice(lru_.begin(), lru_, it->second.lru);
     // Generation 0: the job's own key has no entry.
-    return {it->second.snapshot, std::move(changed), it->second.extra, 0};
+    walk.start = {it->second.snapshot, std::move(changed), it->second.extra, 0};
+    return walk;
   }
-  return {};
+  return walk;
+}
+
+bool RoadmapCache::completeChain(const RoadmapKeyParts& parts, const Walk& walk,
+                                 std::set<std::string>& tried) {
+  for (const std::string& earlier : walk.unloaded) {
+    tried.insert(earlier);
+    if (loadFromStore(earlier)) return true;
+  }
+  if (!walk.underived) return false;
+  const std::int64_t version = *walk.underived;
+  std::optional<Derivation> d = diffs_(parts.scene_id, version);  // registry reads: no lock held
+  if (!d) return false;
+  const std::string changed = d->changed ? std::to_string(d->changed->size()) : "not_rebasable";
+  core::log::info("event=roadmap_cache_derived scene=" + parts.scene_id +
+                  " version=" + std::to_string(version) + " from=" + std::to_string(d->from) +
+                  " changed=" + changed);
+  derive(parts.scene_id, d->from, version, std::move(d->changed));
+  return true;
 }
 
 void RoadmapCache::derive(const std::string& scene_id, std::int64_t from, std::int64_t to,

@@ -3,11 +3,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <list>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -20,6 +22,14 @@
 #include "pto/server/roadmap_store.h"
 
 namespace pto::server {
+
+/// The parts of a roadmapKey: scene id '\n' version '\n' options. Nullopt when it is not one.
+struct RoadmapKeyParts {
+  std::string scene_id;
+  std::int64_t version = 0;
+  std::string options;
+};
+[[nodiscard]] std::optional<RoadmapKeyParts> parseRoadmapKey(const std::string& key);
 
 /// The roadmaps earlier jobs built, one per stored scene version (and roadmap options), so that a
 /// later job on the same version starts from it instead of from nothing (docs/service.md,
@@ -51,7 +61,10 @@ namespace pto::server {
 /// scene_diff's changed solids). A job on a version with no entry of its own starts from the
 /// entry of the nearest earlier version it derives from through rebasable diffs (up to
 /// kMaxDerivationChain back, same options), rebased onto its version (Planner::rebaseFrom with
-/// the union of the changed solids); its roadmap then becomes its version's entry.
+/// the union of the changed solids); its roadmap then becomes its version's entry. A diff the
+/// chain lacks (PutScene went to another replica, or the server restarted since) is read from
+/// the scene registry (`diffs`, a DiffSource) and noted, once per version; an earlier version's
+/// entry not in memory is looked for in the store. Both at start(), outside the mutex.
 class RoadmapCache {
  public:
   struct Stats {
@@ -78,6 +91,18 @@ class RoadmapCache {
 
   using Configurations = std::vector<core::Configuration>;
 
+  /// How a version of a scene differs from version `from` (derive's arguments).
+  struct Derivation {
+    std::int64_t from = 0;
+    std::optional<std::vector<core::Solid>> changed;  ///< nullopt: not rebasable
+  };
+  /// The derivation of version `version` of `scene_id` from the version before it, read from
+  /// the scene registry (scene_diff.h, previousVersionDiff); nullopt when there is none to note
+  /// now (version 1, or the registry failed). Called by start() on a miss, on the caller's
+  /// thread (a job's worker), no lock held; must be thread safe.
+  using DiffSource =
+      std::function<std::optional<Derivation>(const std::string& scene_id, std::int64_t version)>;
+
   /// Where a job starts: nothing (cold), the entry of its own key, or (`changed` set) an
   /// earlier version's entry to rebase with those changed solids.
   struct Start {
@@ -90,16 +115,21 @@ class RoadmapCache {
     std::uint64_t generation = 0;
   };
 
-  /// `store`: where entries persist (null: memory only).
-  explicit RoadmapCache(std::size_t max_bytes, std::shared_ptr<RoadmapStore> store = nullptr)
-      : max_bytes_(max_bytes), store_(std::move(store)) {}
+  /// `store`: where entries persist (null: memory only). `diffs`: where a miss reads the diffs
+  /// the cache has not been told of (null: only those derive() noted).
+  explicit RoadmapCache(std::size_t max_bytes, std::shared_ptr<RoadmapStore> store = nullptr,
+                        DiffSource diffs = nullptr)
+      : max_bytes_(max_bytes), store_(std::move(store)), diffs_(std::move(diffs)) {}
   RoadmapCache(const RoadmapCache&) = delete;
   RoadmapCache& operator=(const RoadmapCache&) = delete;
 
   /// The roadmap stored under `key`, or null; counts a hit or a miss (memory only).
   [[nodiscard]] std::shared_ptr<const core::RoadmapSnapshot> find(const std::string& key);
   /// Where a job on `key` (roadmapKey: scene id, version, options) starts; counts a hit, a
-  /// rebase or a miss. A key without an entry in memory is looked up in the store first.
+  /// rebase or a miss. A key without an entry in memory is looked up in the store first; with
+  /// no entry of its own, the chain of derivations back from its version is completed from the
+  /// DiffSource and the store where it breaks (registry reads and file loads: call it where
+  /// they may block, a job's worker).
   [[nodiscard]] Start start(const std::string& key);
   /// Notes that version `to` of scene `scene_id` differs from version `from` in `changed`
   /// (changedSolids), or not rebasably (nullopt). The oldest notes go past kMaxDerivations.
@@ -133,23 +163,36 @@ class RoadmapCache {
     std::size_t bytes = 0;
     std::list<std::string>::iterator lru;  ///< position in lru_ (front: most recent)
   };
-  struct Derivation {
-    std::int64_t from = 0;
-    std::optional<std::vector<core::Solid>> changed;
-  };
   using Version = std::pair<std::string, std::int64_t>;  // scene id, version
+  /// What the walk back from a key through the derivations found (rebaseStart): a start, or
+  /// where the chain might be completed outside the lock (completeChain).
+  struct Walk {
+    Start start;  ///< snapshot set: found
+    /// Earlier keys on the chain with no entry in memory and not yet looked for in the store,
+    /// nearest first.
+    std::vector<std::string> unloaded;
+    /// The version whose derivation the chain lacks, if the DiffSource may tell it.
+    std::optional<std::int64_t> underived;
+  };
   void evict();  // mutex_ held
   Start hit(Entry& entry);  // mutex_ held; counts it
-  Start rebaseStart(const std::string& key);  // mutex_ held; a miss leaves it empty
+  /// The nearest earlier version's entry to rebase (its use not counted), or what the chain
+  /// lacks. mutex_ held; `tried`: keys already looked for in the store.
+  Walk rebaseStart(const RoadmapKeyParts& parts, const std::set<std::string>& tried);
+  /// No lock held: loads the nearest of walk.unloaded that the store has, or else notes the
+  /// DiffSource's derivation of walk.underived. False when neither added anything.
+  bool completeChain(const RoadmapKeyParts& parts, const Walk& walk, std::set<std::string>& tried);
   /// Sets the entry under `key` (added when new), hands it to the store when `persist`, and
   /// evicts past the bound; mutex_ held.
   void put(const std::string& key, std::shared_ptr<const core::RoadmapSnapshot> snapshot,
            std::shared_ptr<const Configurations> extra, bool persist = true);
-  /// The store's entry for `key`, when it has one, as the entry (no lock held on entry).
-  void loadFromStore(const std::string& key);
+  /// The store's entry for `key`, when it has one, as the entry (no lock held on entry);
+  /// whether there is an entry under `key` now.
+  bool loadFromStore(const std::string& key);
 
   const std::size_t max_bytes_;
   const std::shared_ptr<RoadmapStore> store_;
+  const DiffSource diffs_;
   mutable std::mutex mutex_;
   std::unordered_map<std::string, Entry> entries_;
   std::list<std::string> lru_;
@@ -158,13 +201,5 @@ class RoadmapCache {
   Stats stats_;
   std::uint64_t next_generation_ = 1;
 };
-
-/// The parts of a roadmapKey: scene id '\n' version '\n' options. Nullopt when it is not one.
-struct RoadmapKeyParts {
-  std::string scene_id;
-  std::int64_t version = 0;
-  std::string options;
-};
-[[nodiscard]] std::optional<RoadmapKeyParts> parseRoadmapKey(const std::string& key);
 
 }  // namespace pto::server

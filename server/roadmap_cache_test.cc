@@ -1,5 +1,6 @@
 // RoadmapCache on its own: hits and misses, replace-or-merge, the LRU bound, concurrent use,
-// entries persisted in a RoadmapStore and loaded by a new cache.
+// entries persisted in a RoadmapStore and loaded by a new cache, diffs read from a scene
+// registry on a miss.
 
 #include "pto/server/roadmap_cache.h"
 
@@ -12,6 +13,10 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "pto/io/scene_proto_file.h"
+#include "pto/server/in_memory_scene_registry.h"
+#include "pto/server/scene_diff.h"
 
 namespace pto::server {
 namespace {
@@ -284,6 +289,110 @@ TEST(RoadmapCache, ANewCacheOnTheSameStoreStartsFromThePersistedEntry) {
   RoadmapCache small(snapshotOf(30)->bytes() / 2, storeIn(dir));
   EXPECT_EQ(small.start(key).snapshot, nullptr);
   EXPECT_EQ(small.stats().entries, 0u);
+}
+
+// ----- Diffs read from the scene registry on a miss ---------------------------------------------
+
+pto::v1::Scene doorsScene() {
+  return io::loadSceneProtoFile(std::string(PTO_SOURCE_DIR) + "/scenes/doors.json");
+}
+
+// A cache (on `store`, if given) whose misses read diffs from `registry` with the rule PutScene
+// uses (previousVersionDiff), the versions read appended to `reads`.
+std::unique_ptr<RoadmapCache> cacheReading(const SceneRegistry& registry,
+                                           std::vector<std::int64_t>& reads,
+                                           std::shared_ptr<RoadmapStore> store = nullptr) {
+  return std::make_unique<RoadmapCache>(
+      std::size_t{64} << 20, std::move(store),
+      [&registry, &reads](const std::string& id, std::int64_t version) {
+        reads.push_back(version);
+        return previousVersionDiff(registry, id, version);
+      });
+}
+
+const std::string kOptions = "\nopts";
+
+TEST(RoadmapCache, AMissReadsTheDiffsItWasNotToldFromTheSceneRegistryOnce) {
+  InMemorySceneRegistry registry;
+  pto::v1::Scene scene = doorsScene();
+  ASSERT_TRUE(registry.put("s", scene).ok());  // 1
+  scene.mutable_obstacles(0)->mutable_pose()->mutable_position()->set_x(2.0);
+  ASSERT_TRUE(registry.put("s", scene).ok());  // 2: one obstacle moved
+  ASSERT_TRUE(registry.put("s", scene).ok());  // 3: the same as 2
+  std::vector<std::int64_t> reads;
+  const auto cache = cacheReading(registry, reads);
+  cache->offer("s\n1" + kOptions, snapshotOf(10));
+  // Version 3 reads its diff, then version 2's (the chain back to version 1's entry), and is
+  // rebased with the moved obstacle where it was and where it is.
+  const RoadmapCache::Start three = cache->start("s\n3" + kOptions);
+  ASSERT_NE(three.snapshot, nullptr);
+  EXPECT_EQ(three.snapshot->vertices.size(), 10u);
+  ASSERT_TRUE(three.changed);
+  EXPECT_EQ(three.changed->size(), 2u);
+  EXPECT_EQ(reads, (std::vector<std::int64_t>{3, 2}));
+  // Noted: version 2 is rebased without reading again; version 1 has nothing before it (a miss
+  // under other options reads nothing).
+  EXPECT_NE(cache->start("s\n2" + kOptions).snapshot, nullptr);
+  EXPECT_NE(cache->start("s\n1" + kOptions).snapshot, nullptr);
+  EXPECT_EQ(cache->start("s\n1\nother").snapshot, nullptr);
+  EXPECT_EQ(reads.size(), 2u);
+  // Another robot is not rebasable: noted as such at the first miss, and cold every time.
+  scene.mutable_robot()->mutable_footprint()->mutable_disk()->set_radius(0.21);
+  ASSERT_TRUE(registry.put("s", scene).ok());  // 4
+  EXPECT_EQ(cache->start("s\n4" + kOptions).snapshot, nullptr);
+  EXPECT_EQ(cache->start("s\n4" + kOptions).snapshot, nullptr);
+  EXPECT_EQ(reads, (std::vector<std::int64_t>{3, 2, 4}));
+  const RoadmapCache::Stats stats = cache->stats();
+  EXPECT_EQ(stats.rebases, 2u);
+  EXPECT_EQ(stats.hits, 1u);
+  EXPECT_EQ(stats.misses, 3u);
+}
+
+TEST(RoadmapCache, VersionsTheRegistryNoLongerKeepsEndTheChain) {
+  InMemorySceneRegistry registry;
+  VersionRetention retention;
+  retention.keep_versions = 2;
+  registry.setRetention(retention);
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(registry.put("s", doorsScene()).ok());  // 1 dropped
+  std::vector<std::int64_t> reads;
+  const auto cache = cacheReading(registry, reads);
+  cache->offer("s\n1" + kOptions, snapshotOf(10));
+  // 3 <- 2 is rebasable (no change), 2 <- 1 is not known any more: cold, and not read again.
+  EXPECT_EQ(cache->start("s\n3" + kOptions).snapshot, nullptr);
+  EXPECT_EQ(cache->start("s\n3" + kOptions).snapshot, nullptr);
+  EXPECT_EQ(reads, (std::vector<std::int64_t>{3, 2}));
+  // A version the registry never had, and an id it never had: cold, read once each.
+  EXPECT_EQ(cache->start("s\n9" + kOptions).snapshot, nullptr);
+  EXPECT_EQ(cache->start("s\n9" + kOptions).snapshot, nullptr);
+  EXPECT_EQ(cache->start("t\n2" + kOptions).snapshot, nullptr);
+  EXPECT_EQ(reads, (std::vector<std::int64_t>{3, 2, 9, 2}));
+  EXPECT_EQ(cache->stats().misses, 5u);
+}
+
+TEST(RoadmapCache, AnEarlierVersionsPersistedEntryIsLoadedToRebase) {
+  InMemorySceneRegistry registry;
+  ASSERT_TRUE(registry.put("s", doorsScene()).ok());
+  ASSERT_TRUE(registry.put("s", doorsScene()).ok());
+  const std::string dir = tempPath();
+  {
+    RoadmapCache before(std::size_t{64} << 20, storeIn(dir));
+    ASSERT_TRUE(before.offer("s\n1" + kOptions, snapshotOf(30)));
+    before.flush();
+  }
+  // A new cache (a restarted server): version 2 has no file of its own and no diff noted; it
+  // reads the diff and loads version 1's file.
+  std::vector<std::int64_t> reads;
+  const auto cache = cacheReading(registry, reads, storeIn(dir));
+  const RoadmapCache::Start two = cache->start("s\n2" + kOptions);
+  ASSERT_NE(two.snapshot, nullptr);
+  EXPECT_EQ(two.snapshot->vertices.size(), 30u);
+  ASSERT_TRUE(two.changed);
+  EXPECT_TRUE(two.changed->empty());
+  EXPECT_EQ(reads, (std::vector<std::int64_t>{2}));
+  EXPECT_EQ(cache->stats().store.loads, 1u);
+  EXPECT_EQ(cache->stats().rebases, 1u);
+  EXPECT_EQ(cache->stats().misses, 0u);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -1,11 +1,14 @@
 #include "pto/server/scene_diff.h"
 
+#include <exception>
 #include <map>
 #include <string>
 
 #include <google/protobuf/util/message_differencer.h>
 
+#include "pto/core/base/log.h"
 #include "pto/io/scene_conversion.h"
+#include "pto/server/job_manager.h"
 
 namespace pto::server {
 namespace {
@@ -47,7 +50,54 @@ void addState(const core::Scene& scene, std::size_t o, std::size_t s, std::vecto
   out.insert(out.end(), solids.begin(), solids.end());
 }
 
+/// Logs why version `version` of `id` has no diff to note (or a not rebasable one).
+void logNoDiff(const std::string& id, std::int64_t version, const std::string& why, bool warn) {
+  const std::string line = "event=roadmap_cache_no_diff scene=" + id +
+                           " version=" + std::to_string(version) + " reason=" + logValue(why);
+  if (warn) {
+    core::log::warn(line);
+  } else {
+    core::log::info(line);
+  }
+}
+
+/// A registry read that failed: nothing to note when the store failed (it may answer later),
+/// not rebasable when the version is gone (versions never come back).
+std::optional<RoadmapCache::Derivation> unreadable(const std::string& id, std::int64_t version,
+                                                   const RegistryError& error) {
+  const bool gone = error.code == RegistryErrorCode::kNotFound;
+  logNoDiff(id, version, error.toString(), !gone);
+  if (!gone) return std::nullopt;
+  return RoadmapCache::Derivation{version - 1, std::nullopt};
+}
+
 }  // namespace
+
+std::optional<RoadmapCache::Derivation> previousVersionDiff(const SceneRegistry& registry,
+                                                            const std::string& id,
+                                                            std::int64_t version,
+                                                            const pto::v1::Scene& scene) {
+  if (version <= 1) return std::nullopt;
+  const RegistryResult<StoredScene> before = registry.get(id, version - 1);
+  if (!before) return unreadable(id, version, before.error());
+  RoadmapCache::Derivation d{version - 1, std::nullopt};
+  try {
+    d.changed = changedSolids(*before.value().scene, scene);
+  } catch (const std::exception& e) {
+    // Both versions were validated when stored; one that no longer converts is no base.
+    logNoDiff(id, version, e.what(), true);
+  }
+  return d;
+}
+
+std::optional<RoadmapCache::Derivation> previousVersionDiff(const SceneRegistry& registry,
+                                                            const std::string& id,
+                                                            std::int64_t version) {
+  if (version <= 1) return std::nullopt;
+  const RegistryResult<StoredScene> stored = registry.get(id, version);
+  if (!stored) return unreadable(id, version, stored.error());
+  return previousVersionDiff(registry, id, version, *stored.value().scene);
+}
 
 std::optional<std::vector<core::Solid>> changedSolids(const pto::v1::Scene& before,
                                                       const pto::v1::Scene& after) {

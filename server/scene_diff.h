@@ -1,9 +1,13 @@
 #pragma once
 
+#include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "pto/core/world/scene.h"
+#include "pto/server/roadmap_cache.h"
+#include "pto/server/scene_registry.h"
 #include "pto/v1/scene.pb.h"
 
 namespace pto::server {
@@ -20,5 +24,20 @@ namespace pto::server {
 /// the cache key.
 [[nodiscard]] std::optional<std::vector<core::Solid>> changedSolids(const pto::v1::Scene& before,
                                                                     const pto::v1::Scene& after);
+
+/// What the roadmap cache notes for version `version` of stored scene `id` (its scene
+/// `scene`): how it differs from the version before it in `registry` (changedSolids), or not
+/// rebasable (`changed` nullopt) when that version is no longer kept or either does not convert.
+/// Nullopt when there is nothing to note now: version 1, or the registry failed (kStorage).
+/// Called by PutScene for the version it stored (SceneServiceImpl::noteDiff) and, for a version
+/// whose diff the cache was never told, by the cache's miss (RoadmapCache::DiffSource; another
+/// replica stored it, or the server restarted since). Every failure is logged
+/// (event=roadmap_cache_no_diff); none throws.
+[[nodiscard]] std::optional<RoadmapCache::Derivation> previousVersionDiff(
+    const SceneRegistry& registry, const std::string& id, std::int64_t version,
+    const pto::v1::Scene& scene);
+/// The same, the scene of `version` read from `registry` (a version gone is not rebasable).
+[[nodiscard]] std::optional<RoadmapCache::Derivation> previousVersionDiff(
+    const SceneRegistry& registry, const std::string& id, std::int64_t version);
 
 }  // namespace pto::server

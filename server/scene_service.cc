@@ -99,16 +99,10 @@ grpc::Status SceneServiceImpl::put(const pto::v1::PutSceneRequest& request,
 }
 
 void SceneServiceImpl::noteDiff(const SceneRecord& record, const pto::v1::Scene& scene) {
-  if (roadmap_cache_ == nullptr || record.version <= 1) return;
-  auto before = registry_.get(record.id, record.version - 1);
-  if (!before) return;  // not kept: jobs on this version start cold
-  std::optional<std::vector<core::Solid>> changed;
-  try {
-    changed = changedSolids(*before.value().scene, scene);
-  } catch (const core::InvalidInputError&) {
-    // Both versions were validated when stored; a version that no longer converts is no base.
-  }
-  roadmap_cache_->derive(record.id, record.version - 1, record.version, std::move(changed));
+  if (roadmap_cache_ == nullptr) return;
+  std::optional<RoadmapCache::Derivation> d =
+      previousVersionDiff(registry_, record.id, record.version, scene);
+  if (d) roadmap_cache_->derive(record.id, d->from, record.version, std::move(d->changed));
 }
 
 grpc::Status SceneServiceImpl::get(const pto::v1::GetSceneRequest& request,
