@@ -50,7 +50,7 @@ set_tests_properties(Deploy.ManifestsAreConsistent PROPERTIES LABELS integration
 # and jobs, SIGKILL of a job's owner, kills and restarts under many jobs, the database restarted.
 pto_add_test(NAME pto_replicas_test LABEL integration TIMEOUT 300
   SOURCES replicas_test.cc server_process.cc
-  LIBS pto::server pto_server_testing pto::client httplib::httplib)
+  LIBS pto::server pto_server_testing pto::client pto::core_testing httplib::httplib)
 target_compile_definitions(pto_replicas_test PRIVATE PTO_SERVER_BINARY="$<TARGET_FILE:pto-server>")
 add_dependencies(pto_replicas_test pto-server)
 

@@ -19,15 +19,20 @@
 #include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
-#include <httplib.h>
 
 #include "pto/client/pto_client.h"
+#include "pto/core/testing/tree_checker.h"
+#include "pto/io/path_tree_conversion.h"
+#include "pto/io/scene_conversion.h"
 #include "pto/io/scene_proto_file.h"
 #include "pto/server/postgres_connection.h"
 #include "pto/server/testing/postgres_cluster.h"
 #include "pto/v1/planner_service.grpc.pb.h"
 #include "pto/v1/scene_service.grpc.pb.h"
 #include "server_process.h"
+
+// After Eigen (the tree checker's headers): it brings resolv.h, whose `_res` macro breaks them.
+#include <httplib.h>
 
 namespace {
 
@@ -42,6 +47,7 @@ const std::string kScenes = std::string(PTO_SOURCE_DIR) + "/scenes/";
 struct Replica {
   std::unique_ptr<ServerProcess> process;
   int port = 0;
+  int metrics_port = 0;  ///< with --metrics-address
   int web_port = 0;  ///< with --web-address
   std::string replica_id;
   std::unique_ptr<pto::v1::PlannerService::Stub> planner;
@@ -89,6 +95,10 @@ class ReplicasTest : public ::testing::Test {
     const int port = r.process->readPort();
     r.port = port;
     ASSERT_GT(port, 0) << "replica " << i << " did not start";
+    if (std::find(extra.begin(), extra.end(), "--metrics-address") != extra.end()) {
+      r.metrics_port = r.process->readMetricsPort();
+      ASSERT_GT(r.metrics_port, 0) << "replica " << i << " has no metrics endpoint";
+    }
     if (std::find(extra.begin(), extra.end(), "--web-address") != extra.end()) {
       r.web_port = r.process->readWebPort();
       ASSERT_GT(r.web_port, 0) << "replica " << i << " has no web view";
@@ -112,14 +122,38 @@ class ReplicasTest : public ::testing::Test {
 
   pto::v1::PlannerService::Stub& planner(std::size_t i) { return *replicas_[i].planner; }
 
-  void putDoors(std::size_t i) {
+  void putDoors(std::size_t i) { putDoors(i, pto::io::loadSceneProtoFile(kScenes + "doors.json")); }
+  void putDoors(std::size_t i, const pto::v1::Scene& scene) {
     grpc::ClientContext context;
     deadline(context);
     pto::v1::PutSceneRequest put;
     put.set_scene_id("doors");
-    *put.mutable_scene() = pto::io::loadSceneProtoFile(kScenes + "doors.json");
+    *put.mutable_scene() = scene;
     pto::v1::SceneInfo info;
     ASSERT_TRUE(replicas_[i].scenes->PutScene(&context, put, &info).ok());
+  }
+
+  /// A counter of replica `i`'s metrics endpoint (--metrics-address), -1 when absent.
+  double metric(std::size_t i, const std::string& name) {
+    const std::string text = pto::testing::httpGet(replicas_[i].metrics_port, "/metrics");
+    const std::size_t at = text.find("\n" + name + " ");
+    if (at == std::string::npos) return -1;
+    return std::stod(text.substr(at + name.size() + 2));
+  }
+
+  /// Runs `request` as a Plan call on replica `i` (so `i` runs the job); the final message.
+  std::optional<pto::v1::PlanFinal> planOn(std::size_t i, const pto::v1::PlanRequest& request) {
+    grpc::ClientContext context;
+    deadline(context);
+    auto reader = planner(i).Plan(&context, request);
+    pto::v1::PlanUpdate update;
+    std::optional<pto::v1::PlanFinal> final;
+    while (reader->Read(&update)) {
+      if (update.has_final()) final = update.final();
+    }
+    const grpc::Status status = reader->Finish();
+    EXPECT_TRUE(status.ok()) << status.error_message();
+    return final;
   }
 
   /// A request on the stored doors scene, capped by iterations (or planning until cancelled).
@@ -277,7 +311,34 @@ TEST_F(ReplicasTest, ASceneStoredThroughOneReplicaIsPlannedThroughAnother) {
   EXPECT_EQ(row(update.job_id())["finishes"], "1");
 }
 
+TEST_F(ReplicasTest, AJobOnAVersionStoredThroughAnotherReplicaIsRebasedFromItsOwnRoadmap) {
+  // B plans version 1 and holds its roadmap; version 2 (a wall moved) is stored through A.
+  start(0, {"--metrics-address", "127.0.0.1:0"});  // B
+  start(1);                                         // A
+  putDoors(0);
+  const std::optional<pto::v1::PlanFinal> on_v1 = planOn(0, doors(500));
+  ASSERT_TRUE(on_v1.has_value());
+  const std::uint64_t built = on_v1->progress().vertices();
+  ASSERT_GT(built, 100u);
+  pto::v1::Scene moved = pto::io::loadSceneProtoFile(kScenes + "doors.json");
+  moved.mutable_obstacles(0)->mutable_pose()->mutable_position()->set_x(2.0);
+  putDoors(1, moved);
+  // B's job on version 2 reads the diff from the database and starts from its own roadmap of
+  // version 1, rebased: all of it, and 10 samples more at most (and the start and its views).
+  const std::optional<pto::v1::PlanFinal> on_v2 = planOn(0, doors(10));
+  ASSERT_TRUE(on_v2.has_value());
+  EXPECT_EQ(on_v2->status(), pto::v1::PLAN_STATUS_COMPLETE) << on_v2->message();
+  EXPECT_GE(on_v2->progress().vertices(), built + 1);
+  EXPECT_LE(on_v2->progress().vertices(), built + 14);
+  const auto problem = pto::core::Problem::create(pto::io::sceneFromProto(moved));
+  const pto::core::PathTree tree = pto::io::pathTreeFromProto(on_v2->tree());
+  for (const auto& p : pto::core::TreeChecker(problem).check(tree)) ADD_FAILURE() << p;
+  EXPECT_EQ(metric(0, "pto_roadmap_cache_rebases_total"), 1.0);
+  EXPECT_EQ(metric(0, "pto_roadmap_cache_misses_total"), 1.0);  // version 1's first job
+}
+
 TEST_F(ReplicasTest, AJobSubmittedThroughAIsWatchedThroughBAndCAndCancelledThroughC) {
+
   for (std::size_t i = 0; i < 3; ++i) start(i);
   putDoors(0);
   pto::v1::Job job;
