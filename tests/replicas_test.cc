@@ -141,19 +141,21 @@ class ReplicasTest : public ::testing::Test {
     return std::stod(text.substr(at + name.size() + 2));
   }
 
-  /// Runs `request` as a Plan call on replica `i` (so `i` runs the job); the final message.
-  std::optional<pto::v1::PlanFinal> planOn(std::size_t i, const pto::v1::PlanRequest& request) {
+  /// Runs `request` as a Plan call on replica `i` (so `i` runs the job); the update with the
+  /// final message (and the job id), if the call ended OK after one.
+  std::optional<pto::v1::PlanUpdate> planOn(std::size_t i, const pto::v1::PlanRequest& request) {
     grpc::ClientContext context;
     deadline(context);
     auto reader = planner(i).Plan(&context, request);
     pto::v1::PlanUpdate update;
-    std::optional<pto::v1::PlanFinal> final;
+    std::optional<pto::v1::PlanUpdate> last;
     while (reader->Read(&update)) {
-      if (update.has_final()) final = update.final();
+      if (update.has_final()) last = update;
     }
     const grpc::Status status = reader->Finish();
     EXPECT_TRUE(status.ok()) << status.error_message();
-    return final;
+    if (!status.ok()) return std::nullopt;
+    return last;
   }
 
   /// A request on the stored doors scene, capped by iterations (or planning until cancelled).
@@ -290,25 +292,16 @@ TEST_F(ReplicasTest, ASceneStoredThroughOneReplicaIsPlannedThroughAnother) {
   start(0);
   start(1);
   putDoors(0);
-  grpc::ClientContext context;
-  deadline(context);
-  auto reader = planner(1).Plan(&context, doors(300));
-  pto::v1::PlanUpdate update;
-  std::optional<pto::v1::PlanFinal> final;
-  while (reader->Read(&update)) {
-    if (update.has_final()) final = update.final();
-  }
-  const grpc::Status status = reader->Finish();
-  ASSERT_TRUE(status.ok()) << status.error_message();
-  ASSERT_TRUE(final.has_value());
-  EXPECT_EQ(final->progress().iterations(), 300u);
+  const std::optional<pto::v1::PlanUpdate> last = planOn(1, doors(300));
+  ASSERT_TRUE(last.has_value());
+  EXPECT_EQ(last->final().progress().iterations(), 300u);
   // The job is a row: replica 0 answers for it (once the owner's writer stored the final, which
   // follows the stream's final message by one write).
-  ASSERT_TRUE(waitRow(update.job_id(), "done"));
-  const pto::v1::Job job = get(0, update.job_id());
+  ASSERT_TRUE(waitRow(last->job_id(), "done"));
+  const pto::v1::Job job = get(0, last->job_id());
   EXPECT_EQ(job.state(), pto::v1::JOB_STATE_DONE);
   EXPECT_EQ(job.scene().version(), 1);
-  EXPECT_EQ(row(update.job_id())["finishes"], "1");
+  EXPECT_EQ(row(last->job_id())["finishes"], "1");
 }
 
 TEST_F(ReplicasTest, AJobOnAVersionStoredThroughAnotherReplicaIsRebasedFromItsOwnRoadmap) {
@@ -316,22 +309,23 @@ TEST_F(ReplicasTest, AJobOnAVersionStoredThroughAnotherReplicaIsRebasedFromItsOw
   start(0, {"--metrics-address", "127.0.0.1:0"});  // B
   start(1);                                         // A
   putDoors(0);
-  const std::optional<pto::v1::PlanFinal> on_v1 = planOn(0, doors(500));
+  const std::optional<pto::v1::PlanUpdate> on_v1 = planOn(0, doors(500));
   ASSERT_TRUE(on_v1.has_value());
-  const std::uint64_t built = on_v1->progress().vertices();
+  const std::uint64_t built = on_v1->final().progress().vertices();
   ASSERT_GT(built, 100u);
   pto::v1::Scene moved = pto::io::loadSceneProtoFile(kScenes + "doors.json");
   moved.mutable_obstacles(0)->mutable_pose()->mutable_position()->set_x(2.0);
   putDoors(1, moved);
   // B's job on version 2 reads the diff from the database and starts from its own roadmap of
   // version 1, rebased: all of it, and 10 samples more at most (and the start and its views).
-  const std::optional<pto::v1::PlanFinal> on_v2 = planOn(0, doors(10));
-  ASSERT_TRUE(on_v2.has_value());
-  EXPECT_EQ(on_v2->status(), pto::v1::PLAN_STATUS_COMPLETE) << on_v2->message();
-  EXPECT_GE(on_v2->progress().vertices(), built + 1);
-  EXPECT_LE(on_v2->progress().vertices(), built + 14);
+  const std::optional<pto::v1::PlanUpdate> last = planOn(0, doors(10));
+  ASSERT_TRUE(last.has_value());
+  const pto::v1::PlanFinal& on_v2 = last->final();
+  EXPECT_EQ(on_v2.status(), pto::v1::PLAN_STATUS_COMPLETE) << on_v2.message();
+  EXPECT_GE(on_v2.progress().vertices(), built + 1);
+  EXPECT_LE(on_v2.progress().vertices(), built + 14);
   const auto problem = pto::core::Problem::create(pto::io::sceneFromProto(moved));
-  const pto::core::PathTree tree = pto::io::pathTreeFromProto(on_v2->tree());
+  const pto::core::PathTree tree = pto::io::pathTreeFromProto(on_v2.tree());
   for (const auto& p : pto::core::TreeChecker(problem).check(tree)) ADD_FAILURE() << p;
   EXPECT_EQ(metric(0, "pto_roadmap_cache_rebases_total"), 1.0);
   EXPECT_EQ(metric(0, "pto_roadmap_cache_misses_total"), 1.0);  // version 1's first job
