@@ -6,6 +6,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <set>
@@ -393,6 +394,38 @@ TEST(RoadmapCache, AnEarlierVersionsPersistedEntryIsLoadedToRebase) {
   EXPECT_EQ(cache->stats().rebases, 1u);
   EXPECT_EQ(cache->stats().misses, 0u);
   std::filesystem::remove_all(dir);
+}
+
+TEST(RoadmapCache, ConcurrentMissesReadDiffsAndStartFromTheRebasedRoadmaps) {
+  // Jobs on versions 2..5 start at once on a cache told no diff (run under TSan: the reads are
+  // outside the lock). Every version is doors unchanged: each start is a rebase or a hit.
+  InMemorySceneRegistry registry;
+  for (int v = 1; v <= 5; ++v) ASSERT_TRUE(registry.put("s", doorsScene()).ok());
+  std::atomic<int> reads{0};
+  RoadmapCache cache(std::size_t{64} << 20, nullptr,
+                     [&registry, &reads](const std::string& id, std::int64_t version) {
+                       ++reads;
+                       return previousVersionDiff(registry, id, version);
+                     });
+  cache.offer("s\n1" + kOptions, snapshotOf(5));
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&cache, t] {
+      for (int i = 0; i < 8; ++i) {
+        const std::string key = "s\n" + std::to_string(2 + (i + t) % 4) + kOptions;
+        const RoadmapCache::Start start = cache.start(key);
+        EXPECT_NE(start.snapshot, nullptr) << key;
+        (void)cache.offer(key, snapshotOf(6), start.generation);
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  const RoadmapCache::Stats s = cache.stats();
+  EXPECT_EQ(s.misses, 0u);
+  EXPECT_EQ(s.hits + s.rebases, 32u);
+  // Each of the 4 diffs once, but for starts that found it missing at the same time.
+  EXPECT_GE(reads.load(), 4);
+  EXPECT_LE(reads.load(), 16);
 }
 
 }  // namespace
