@@ -221,7 +221,8 @@ class JobManager {
     bool rebased = false;
   };
   /// The roadmap cache's entry for the job, if it has one: the planner starts from it (and
-  /// inserts the entry's extra configurations after it).
+  /// inserts the entry's extra configurations after it). On a miss RoadmapCache::start may first
+  /// read diffs from the scene registry and roadmap files, here on the job's worker.
   CacheStart startFromCache(const Job& job, core::Planner& planner) const;
   /// After a job's final: replays (rebases) what it left of an earlier version's roadmap, then
   /// offers the whole roadmap.
