@@ -1796,14 +1796,16 @@ TEST(PlannerService, ARestartedServerRebasesANewVersionFromTheOldVersionsPersist
   }
   // After the restart the cache knows no diff: the job on version 2 reads it from the registry,
   // loads version 1's file and starts from it rebased; its tree is valid in version 2.
-  Fixture f(o);
-  const pto::v1::Job on_v2 = storedDoorsJob(f, 2, 10);
-  ASSERT_EQ(on_v2.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << on_v2.final().message();
-  EXPECT_GE(on_v2.final().progress().vertices(), built + 1);
-  expectTreeValid(on_v2.final().tree(), moved);
-  EXPECT_EQ(metric(f, "pto_roadmap_cache_rebases_total"), 1.0);
-  EXPECT_EQ(metric(f, "pto_roadmap_cache_loads_total"), 1.0);
-  EXPECT_EQ(metric(f, "pto_roadmap_cache_misses_total"), 0.0);
+  {
+    Fixture f(o);
+    const pto::v1::Job on_v2 = storedDoorsJob(f, 2, 10);
+    ASSERT_EQ(on_v2.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << on_v2.final().message();
+    EXPECT_GE(on_v2.final().progress().vertices(), built + 1);
+    expectTreeValid(on_v2.final().tree(), moved);
+    EXPECT_EQ(metric(f, "pto_roadmap_cache_rebases_total"), 1.0);
+    EXPECT_EQ(metric(f, "pto_roadmap_cache_loads_total"), 1.0);
+    EXPECT_EQ(metric(f, "pto_roadmap_cache_misses_total"), 0.0);
+  }  // shut down first: the job's rebased roadmap is still being written after its final
   fs::remove_all(o.data_dir);
 }
 
