@@ -1783,6 +1783,22 @@ TEST(PlannerService, TwoConcurrentJobsOnOneSceneBothExtendItsRoadmap) {
   EXPECT_GE(fourth.final().progress().vertices(), next.final().progress().vertices());
 }
 
+TEST(PlannerService, AServerKeepingOneVersionRebasesTheNextFromTheOldVersionsRoadmap) {
+  // --keep-versions 1: storing version 2 drops version 1 from the registry, but PutScene read it
+  // first, so version 2 still starts from version 1's cached roadmap, rebased.
+  ServerOptions o = localOptions();
+  o.keep_versions = 1;
+  Fixture f(o);
+  pto::v1::Scene moved;
+  const std::uint64_t built = doorsThenAMovedWall(f, moved).final().progress().vertices();
+  const pto::v1::Job on_v2 = storedDoorsJob(f, 0, 10);
+  EXPECT_EQ(on_v2.scene().version(), 2);
+  ASSERT_EQ(on_v2.final().status(), pto::v1::PLAN_STATUS_COMPLETE) << on_v2.final().message();
+  EXPECT_GE(on_v2.final().progress().vertices(), built + 1);
+  expectTreeValid(on_v2.final().tree(), moved);
+  EXPECT_EQ(metric(f, "pto_roadmap_cache_rebases_total"), 1.0);
+}
+
 TEST(PlannerService, ARestartedServerRebasesANewVersionFromTheOldVersionsPersistedRoadmap) {
   // Version 1's roadmap is persisted; version 2 (a moved wall) is stored, and has no roadmap.
   ServerOptions o = localOptions();

@@ -80,9 +80,14 @@ std::optional<RoadmapCache::Derivation> previousVersionDiff(const SceneRegistry&
   if (version <= 1) return std::nullopt;
   const RegistryResult<StoredScene> before = registry.get(id, version - 1);
   if (!before) return unreadable(id, version, before.error());
+  return versionDiff(*before.value().scene, id, version, scene);
+}
+
+RoadmapCache::Derivation versionDiff(const pto::v1::Scene& before, const std::string& id,
+                                     std::int64_t version, const pto::v1::Scene& scene) {
   RoadmapCache::Derivation d{version - 1, std::nullopt};
   try {
-    d.changed = changedSolids(*before.value().scene, scene);
+    d.changed = changedSolids(before, scene);
   } catch (const std::exception& e) {
     // Both versions were validated when stored; one that no longer converts is no base.
     logNoDiff(id, version, e.what(), true);

@@ -36,6 +36,11 @@ namespace pto::server {
 [[nodiscard]] std::optional<RoadmapCache::Derivation> previousVersionDiff(
     const SceneRegistry& registry, const std::string& id, std::int64_t version,
     const pto::v1::Scene& scene);
+/// The same with version - 1's scene `before` at hand (PutScene reads it before storing: a
+/// registry that keeps one version drops it in put()).
+[[nodiscard]] RoadmapCache::Derivation versionDiff(const pto::v1::Scene& before,
+                                                   const std::string& id, std::int64_t version,
+                                                   const pto::v1::Scene& scene);
 /// The same, the scene of `version` read from `registry` (a version gone is not rebasable).
 [[nodiscard]] std::optional<RoadmapCache::Derivation> previousVersionDiff(
     const SceneRegistry& registry, const std::string& id, std::int64_t version);

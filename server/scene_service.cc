@@ -86,6 +86,12 @@ grpc::Status SceneServiceImpl::put(const pto::v1::PutSceneRequest& request,
     const std::string prefix = e.field().empty() ? "scene" : "scene.";
     return {grpc::StatusCode::INVALID_ARGUMENT, prefix + e.what()};
   }
+  // The version before, read first: a registry that keeps one version drops it in put().
+  std::optional<StoredScene> before;
+  if (roadmap_cache_ != nullptr) {
+    auto latest = registry_.get(request.scene_id(), std::nullopt);
+    if (latest) before = std::move(latest.value());
+  }
   auto stored = registry_.put(request.scene_id(), request.scene());
   if (!stored) return toGrpcStatus(stored.error());
   const SceneRecord& record = stored.value();
@@ -93,15 +99,19 @@ grpc::Status SceneServiceImpl::put(const pto::v1::PutSceneRequest& request,
     const std::lock_guard<std::mutex> lock(counts_mutex_);
     hypothesis_counts_[{record.id, record.version}] = count;
   }
-  noteDiff(record, request.scene());
+  noteDiff(record, request.scene(), before);
   fillInfo(record, count, response);
   return grpc::Status::OK;
 }
 
-void SceneServiceImpl::noteDiff(const SceneRecord& record, const pto::v1::Scene& scene) {
+void SceneServiceImpl::noteDiff(const SceneRecord& record, const pto::v1::Scene& scene,
+                                const std::optional<StoredScene>& before) {
   if (roadmap_cache_ == nullptr) return;
+  // `before` is the version before unless another PutScene of this id came between.
+  const bool adjacent = before && before->record.version + 1 == record.version;
   std::optional<RoadmapCache::Derivation> d =
-      previousVersionDiff(registry_, record.id, record.version, scene);
+      adjacent ? versionDiff(*before->scene, record.id, record.version, scene)
+               : previousVersionDiff(registry_, record.id, record.version, scene);
   if (d) roadmap_cache_->derive(record.id, d->from, record.version, std::move(d->changed));
 }
 

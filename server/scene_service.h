@@ -75,7 +75,8 @@ class SceneServiceImpl final : public RawSceneService {
   int hypothesisCount(const SceneRecord& record);
   void fillInfo(const SceneRecord& record, int hypothesis_count, pto::v1::SceneInfo& info) const;
   /// Tells the roadmap cache how `record`'s version differs from the one before it.
-  void noteDiff(const SceneRecord& record, const pto::v1::Scene& scene);
+  void noteDiff(const SceneRecord& record, const pto::v1::Scene& scene,
+                const std::optional<StoredScene>& before);
 
   template <typename Request, typename Response, typename Handler>
   grpc::ServerUnaryReactor* finishWith(grpc::CallbackServerContext* context, const char* method,
