@@ -1793,7 +1793,14 @@ TEST(PlannerService, ARestartedServerOnTheSameDataDirStartsWarm) {
     ASSERT_GT(built, 100u);
   }  // shut down: the entry is written before the server stops
   const std::string files = o.data_dir + "/roadmaps";
-  ASSERT_EQ(std::distance(fs::directory_iterator(files), fs::directory_iterator()), 1);
+  const auto roadmapFiles = [&files] {
+    std::vector<fs::path> found;  // the store's .lock aside
+    for (const auto& e : fs::directory_iterator(files)) {
+      if (e.path().extension() == ".roadmap") found.push_back(e.path());
+    }
+    return found;
+  };
+  ASSERT_EQ(roadmapFiles().size(), 1u);
   {
     Fixture f(o);
     // The first job on the stored version after the restart is a cache hit: the whole roadmap,
@@ -1812,10 +1819,10 @@ TEST(PlannerService, ARestartedServerOnTheSameDataDirStartsWarm) {
   }
   // Every file corrupted in its content (its header intact): refused at the first miss, removed,
   // and the job runs cold; the server keeps serving.
-  for (const auto& e : fs::directory_iterator(files)) {
-    std::string bytes = readFile(e.path().string());
+  for (const fs::path& file : roadmapFiles()) {
+    std::string bytes = readFile(file.string());
     bytes[bytes.size() - 100] = static_cast<char>(bytes[bytes.size() - 100] ^ 0x04);
-    writeFile(e.path().string(), bytes);
+    writeFile(file.string(), bytes);
   }
   {
     Fixture f(o);

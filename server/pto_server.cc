@@ -212,9 +212,10 @@ void PtoServer::loadTokens(const ServerOptions& options) {
 }
 
 std::shared_ptr<RoadmapStore> PtoServer::openRoadmapStore(const ServerOptions& options) {
-  if (options.data_dir.empty() || !options.roadmap_cache_persist) return nullptr;
   RoadmapStore::Options store;
-  store.dir = options.data_dir + "/roadmaps";
+  store.dir = roadmapDir(options);
+  if (store.dir.empty()) return nullptr;
+  const std::string flag = options.roadmap_dir.empty() ? "--data-dir" : "--roadmap-dir";
   store.max_bytes = options.roadmap_cache_disk_mb << 20;
   store.build = PTO_VERSION;
   const SceneRegistry* registry = registry_.get();  // outlives the cache (member order)
@@ -227,12 +228,13 @@ std::shared_ptr<RoadmapStore> PtoServer::openRoadmapStore(const ServerOptions& o
   try {
     std::shared_ptr<RoadmapStore> opened = RoadmapStore::open(std::move(store));
     const RoadmapStore::Stats s = opened->stats();
-    core::log::info("event=roadmap_files_found files=" + std::to_string(s.files) +
+    core::log::info("event=roadmap_files_found dir=" + roadmapDir(options) +
+                    " files=" + std::to_string(s.files) +
                     " bytes=" + std::to_string(s.disk_bytes) +
                     " refused=" + std::to_string(s.load_failures));
     return opened;
   } catch (const std::exception& e) {
-    throw std::runtime_error(std::string("--data-dir: ") + e.what());
+    throw std::runtime_error(flag + ": " + e.what());
   }
 }
 

@@ -62,7 +62,8 @@ class PtoServer {
   void loadTokens(const ServerOptions& options);
   /// Returns the number of workers.
   int startJobs(const ServerOptions& options);
-  /// The roadmap cache's files (--data-dir, --roadmap-cache-persist); null when off.
+  /// The roadmap cache's files (roadmapDir: --roadmap-dir or --data-dir, unless
+  /// --roadmap-cache-persist=false); null when off.
   std::shared_ptr<RoadmapStore> openRoadmapStore(const ServerOptions& options);
   /// With --database-url: the job rows replicas share (after startJobs).
   void openJobStore(const ServerOptions& options, int workers);

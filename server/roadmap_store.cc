@@ -1,8 +1,11 @@
 #include "pto/server/roadmap_store.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -34,6 +37,34 @@ bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
+constexpr char kLockName[] = ".lock";
+
+// Takes dir/.lock exclusively and writes this process's id into it; the descriptor. Throws naming
+// the directory and the holder when another store holds it.
+int lockDirectory(const std::string& dir) {
+  const std::string path = dir + "/" + kLockName;
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot open " + path + ": " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    ::close(fd);
+    if (error != EWOULDBLOCK) {
+      throw std::runtime_error("cannot lock " + path + ": " + std::strerror(error));
+    }
+    const std::string holder = io::readWholeFile(path).value_or("").substr(0, 20);
+    throw std::runtime_error("directory " + dir + " is in use by another pto-server" +
+                             (holder.empty() ? "" : " (process " + holder + ")") +
+                             ": each server needs a roadmap directory of its own");
+  }
+  const std::string pid = std::to_string(::getpid());
+  if (::ftruncate(fd, 0) != 0 ||
+      ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    core::log::warn("event=roadmap_lock_unnoted file=" + path + " reason=\"" +
+                    std::strerror(errno) + "\"");
+  }
+  return fd;
+}
+
 std::string headerPrefix(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::string prefix(kHeaderPrefixBytes, '\0');
@@ -51,7 +82,9 @@ std::unique_ptr<RoadmapStore> RoadmapStore::open(Options options) {
     throw std::runtime_error("cannot create directory " + options.dir + ": " +
                              (error ? error.message() : "not a directory"));
   }
+  const int lock = lockDirectory(options.dir);
   std::unique_ptr<RoadmapStore> store(new RoadmapStore(std::move(options)));
+  store->lock_fd_ = lock;
   store->scan();
   store->writer_ = std::thread([s = store.get()] { s->writerLoop(); });
   return store;
@@ -65,6 +98,7 @@ RoadmapStore::~RoadmapStore() {
   }
   work_.notify_all();
   if (writer_.joinable()) writer_.join();
+  if (lock_fd_ >= 0) ::close(lock_fd_);
 }
 
 std::string RoadmapStore::pathOf(const std::string& key) const {

@@ -1,14 +1,16 @@
 #pragma once
 
-// Where the roadmap cache's entries persist (--data-dir, unless --roadmap-cache-persist=false):
-// one file per cache key, so that a restarted server starts warm (docs/service.md, "Roadmap
-// cache").
+// Where the roadmap cache's entries persist (roadmapDir(options): --roadmap-dir, or
+// DATA_DIR/roadmaps; none with --roadmap-cache-persist=false): one file per cache key, so that a
+// restarted server starts warm (docs/service.md, "Roadmap cache").
 //
-// Layout (under dir, data_dir/roadmaps):
+// Layout (under dir):
 //   <sha256 of the key>.roadmap      one entry: io::encodeRoadmapFile (magic, format, the build,
 //                                    the key, the scene version's digest, the roadmap, its
 //                                    extra configurations, a checksum)
 //   .<name>.tmp-*                    a write in progress (or left by a crash)
+//   .lock                            held (flock) by the store using the directory; it holds that
+//                                    process's id
 //
 // Writes: save() queues the entry and returns; one writer thread writes the newest queued entry
 // of each key (a key saved again while queued is written once), to a temporary file, fsync,
@@ -19,6 +21,12 @@
 // written for exactly this key by this build, and names the digest the scene version has now
 // (`digest`); anything else (corrupt, truncated, foreign, stale) is logged as a warning, counted
 // (load_failures) and the file removed, never thrown.
+//
+// One store per directory: open takes an exclusive flock on dir/.lock, held until the store is
+// destroyed (the kernel drops it when the process dies), and throws while another store, of this
+// process or another, holds it. Two servers sharing a directory would each delete the other's
+// writes in progress at start, bound the disk by their own files only, and (two builds, in a
+// rolling upgrade) delete each other's files as foreign.
 //
 // Open: deletes temporaries, and files whose header does not decode or whose build, name or
 // scene version (gone, or another digest) does not match (a removed version's files go at the
@@ -66,8 +74,9 @@ class RoadmapStore {
     std::shared_ptr<const std::vector<core::Configuration>> extra;
   };
 
-  /// Creates `dir` if needed, cleans it (above) and starts the writer. Throws std::runtime_error
-  /// naming the directory when it cannot be created or read.
+  /// Creates `dir` if needed, locks it, cleans it (above) and starts the writer. Throws
+  /// std::runtime_error naming the directory when it cannot be created, read or locked, or when
+  /// another store holds it.
   [[nodiscard]] static std::unique_ptr<RoadmapStore> open(Options options);
   ~RoadmapStore();
   RoadmapStore(const RoadmapStore&) = delete;
@@ -111,6 +120,7 @@ class RoadmapStore {
   std::uint64_t next_order_ = 0;
   Stats stats_;
   std::thread writer_;
+  int lock_fd_ = -1;  ///< dir/.lock, flock held; closed last
 };
 
 }  // namespace pto::server

@@ -1,6 +1,7 @@
 // RoadmapStore on real files: an entry written is loaded back; a file for another key, build or
 // scene content, a corrupt or truncated file are refused (logged, removed), never thrown; open
-// cleans temporaries and the files of gone versions; the disk bound deletes the oldest written.
+// cleans temporaries and the files of gone versions; the disk bound deletes the oldest written; a
+// second store on a directory in use is refused.
 
 #include "pto/server/roadmap_store.h"
 
@@ -191,6 +192,31 @@ TEST(RoadmapStore, TheDiskBoundDeletesTheOldestWrittenFirst) {
   store->flush();
   EXPECT_FALSE(fs::exists(store->pathOf("s\n1\no")));
   EXPECT_TRUE(fs::exists(store->pathOf("s\n3\no")));
+}
+
+TEST(RoadmapStore, OneStoreUsesADirectoryAtATime) {
+  Scenes scenes;
+  scenes.digests[{"doors", 1}] = "d1";
+  const std::string dir = tempDir();
+  auto store = RoadmapStore::open(scenes.options(dir));
+  try {
+    (void)RoadmapStore::open(scenes.options(dir));
+    ADD_FAILURE() << "a second store opened " << dir;
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "directory " + dir + " is in use by another pto-server (process " +
+                  std::to_string(::getpid()) + "): each server needs a roadmap directory of its own");
+  }
+  // The refused one touched nothing: the first writes on, and its lock is no roadmap file.
+  store->save(kKey, entryOf(3));
+  store->flush();
+  EXPECT_TRUE(fs::exists(store->pathOf(kKey)));
+  EXPECT_EQ(store->stats().files, 1u);
+  EXPECT_EQ(store->stats().load_failures, 0u);
+  store.reset();  // releases the directory
+  auto next = RoadmapStore::open(scenes.options(dir));
+  EXPECT_EQ(next->stats().files, 1u);
+  EXPECT_TRUE(next->load(kKey).has_value());
 }
 
 }  // namespace

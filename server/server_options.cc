@@ -13,7 +13,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include "pto/core/base/errors.h"
 #include "pto/server/metrics.h"
+#include "pto/server/request_limits.h"
 
 namespace pto::server {
 namespace {
@@ -39,6 +41,8 @@ class UsageError : public std::runtime_error {
  public:
   UsageError(const std::string& name, const std::string& what)
       : std::runtime_error(name + ": " + what) {}
+  /// A check shared with the services' (request_limits.h), its field being the flag's source.
+  explicit UsageError(const core::InvalidInputError& e) : std::runtime_error(e.what()) {}
 };
 
 // One flag and its variable: how a value is checked and stored, and what --help says.
@@ -163,6 +167,19 @@ Setting text(std::string flag, std::string type_name, std::string description,
           defaults.*field};
 }
 
+// A file or directory; empty is unset. Checked here for length only: the server opens it.
+Setting path(std::string flag, std::string type_name, std::string description,
+             std::string ServerOptions::*field) {
+  return text(std::move(flag), std::move(type_name), std::move(description), field,
+              [](const Source& source) {
+                try {
+                  checkLength(source.name, source.value, kMaxPathBytes);
+                } catch (const core::InvalidInputError& e) {
+                  throw UsageError(e);
+                }
+              });
+}
+
 Setting choice(std::string flag, std::string description, std::string ServerOptions::*field,
                std::vector<std::string> choices) {
   std::string listed;
@@ -182,7 +199,7 @@ std::vector<Setting> settings() {
   return {
       text("listen", "ADDRESS", "gRPC address host:port (port 0 picks one) or unix:PATH",
            &O::listen, checkListenAddress),
-      text("data-dir", "DIR", "store scenes in this folder (default: in memory only)",
+      path("data-dir", "DIR", "store scenes in this folder (default: in memory only)",
            &O::data_dir),
       text("database-url", "URL",
            "store scenes in PostgreSQL, e.g. postgresql://user@host/pto (default: off)",
@@ -197,11 +214,11 @@ std::vector<Setting> settings() {
               0, kMaxJobMemoryMb),
       integer("max-message-mb", "largest gRPC message in MiB", &O::max_message_mb, 1,
               kMaxMessageMb),
-      text("tls-cert", "FILE", "TLS certificate chain (PEM; needs --tls-key)", &O::tls_cert),
-      text("tls-key", "FILE", "TLS private key (PEM; needs --tls-cert)", &O::tls_key),
-      text("tls-client-ca", "FILE", "require client certificates signed by this CA (PEM)",
+      path("tls-cert", "FILE", "TLS certificate chain (PEM; needs --tls-key)", &O::tls_cert),
+      path("tls-key", "FILE", "TLS private key (PEM; needs --tls-cert)", &O::tls_key),
+      path("tls-client-ca", "FILE", "require client certificates signed by this CA (PEM)",
            &O::tls_client_ca),
-      text("token-file", "FILE", "require a bearer token from this file (one per line)",
+      path("token-file", "FILE", "require a bearer token from this file (one per line)",
            &O::token_file),
       choice("log-level", "log level", &O::log_level,
              {"trace", "debug", "info", "warn", "error", "off"}),
@@ -233,8 +250,12 @@ std::vector<Setting> settings() {
               "(0: no roadmap cache)",
               &O::roadmap_cache_mb, 0, kMaxJobMemoryMb),
       boolean("roadmap-cache-persist",
-              "with --data-dir, keep the cached roadmaps in DIR/roadmaps across restarts",
+              "keep the cached roadmaps in files (--roadmap-dir) across restarts",
               &O::roadmap_cache_persist),
+      path("roadmap-dir", "DIR",
+           "the cached roadmaps' files, one server per folder (default: DATA_DIR/roadmaps with "
+           "--data-dir, none without; needs --data-dir or --database-url)",
+           &O::roadmap_dir),
       integer("roadmap-cache-disk-mb",
               "disk the persisted roadmaps may take, MiB (0: no bound); oldest written first out",
               &O::roadmap_cache_disk_mb, 0, kMaxJobMemoryMb),
@@ -260,6 +281,11 @@ void checkCombinations(const ServerOptions& options,
   if (!options.database_url.empty() && !options.data_dir.empty()) {
     throw UsageError(name("database-url"), "cannot be used with --data-dir (one scene store)");
   }
+  if (!options.roadmap_dir.empty() && options.data_dir.empty() && options.database_url.empty()) {
+    throw UsageError(name("roadmap-dir"),
+                     "requires --data-dir or --database-url (scenes kept in memory are gone at "
+                     "a restart, and their roadmaps with them)");
+  }
   if (options.lease_seconds < kMinLeaseSeconds) {
     throw UsageError(name("lease-seconds"), "must be at least " + formatNumber(kMinLeaseSeconds) +
                                                 " (seconds)");
@@ -270,6 +296,12 @@ void checkCombinations(const ServerOptions& options,
 }
 
 }  // namespace
+
+std::string roadmapDir(const ServerOptions& options) {
+  if (!options.roadmap_cache_persist || options.roadmap_cache_mb == 0) return "";
+  if (!options.roadmap_dir.empty()) return options.roadmap_dir;
+  return options.data_dir.empty() ? "" : options.data_dir + "/roadmaps";
+}
 
 ParsedOptions parseServerOptions(
     int argc, const char* const* argv,

@@ -70,9 +70,16 @@ struct ServerOptions {
   /// Memory of the roadmaps kept for later jobs on the same stored scene version, MiB (0: no
   /// roadmap cache). --roadmap-cache-mb.
   std::size_t roadmap_cache_mb = 512;
-  /// With data_dir: the roadmap cache's entries are written to data_dir/roadmaps and a restarted
-  /// server loads them (RoadmapStore). --roadmap-cache-persist (true|false).
+  /// The roadmap cache's entries are written to roadmapDir(*this) and a restarted server loads
+  /// them (RoadmapStore); false: no files are read or written. --roadmap-cache-persist
+  /// (true|false).
   bool roadmap_cache_persist = true;
+  /// Where those files are kept, a directory created if missing; empty: data_dir/roadmaps with
+  /// data_dir, none without. With database_url it gives a replica a local directory of its own:
+  /// one server per directory (a second one using it is refused at start). Needs data_dir or
+  /// database_url (scenes in memory are gone at a restart, and their files with them).
+  /// --roadmap-dir.
+  std::string roadmap_dir;
   /// Disk those files may take, MiB (0: no bound); past it the oldest written go.
   /// --roadmap-cache-disk-mb.
   std::size_t roadmap_cache_disk_mb = 2048;
@@ -90,6 +97,15 @@ struct ParsedOptions {
   int exit_code = -1;
   std::string output;
 };
+
+/// Every path flag (--data-dir, --roadmap-dir, the TLS and token files): at most this many bytes
+/// (Linux's PATH_MAX).
+inline constexpr std::size_t kMaxPathBytes = 4096;
+
+/// The directory the roadmap cache's files go to: roadmap_dir, else data_dir + "/roadmaps" with
+/// data_dir; empty when nothing is persisted (neither is set, roadmap_cache_persist is false, or
+/// there is no roadmap cache: roadmap_cache_mb 0).
+[[nodiscard]] std::string roadmapDir(const ServerOptions& options);
 
 /// `getenv` returns a variable's value or nullopt (tests pass a map; main wraps std::getenv).
 [[nodiscard]] ParsedOptions parseServerOptions(

@@ -32,6 +32,7 @@ ParsedOptions parse(const std::vector<std::string>& args, const Env& env = {}) {
 void expectSameOptions(const ServerOptions& actual, const ServerOptions& expected) {
   EXPECT_EQ(actual.listen, expected.listen);
   EXPECT_EQ(actual.data_dir, expected.data_dir);
+  EXPECT_EQ(actual.roadmap_dir, expected.roadmap_dir);
   EXPECT_EQ(actual.workers, expected.workers);
   EXPECT_EQ(actual.max_queued, expected.max_queued);
   EXPECT_DOUBLE_EQ(actual.max_job_seconds, expected.max_job_seconds);
@@ -54,6 +55,7 @@ const std::map<std::string, std::string>& customValues() {
   static const std::map<std::string, std::string> values = {
       {"listen", "127.0.0.1:0"},
       {"data-dir", "/var/lib/pto"},
+      {"roadmap-dir", "/var/cache/pto-roadmaps"},
       {"workers", "3"},
       {"max-queued", "0"},
       {"max-job-time", "12.5"},
@@ -77,6 +79,7 @@ ServerOptions expectedCustomOptions() {
   ServerOptions o;
   o.listen = "127.0.0.1:0";
   o.data_dir = "/var/lib/pto";
+  o.roadmap_dir = "/var/cache/pto-roadmaps";
   o.workers = 3;
   o.max_queued = 0;
   o.max_job_seconds = 12.5;
@@ -108,6 +111,7 @@ TEST(ServerOptionsTest, Defaults) {
   const ServerOptions& o = parsed.options;
   EXPECT_EQ(o.listen, "0.0.0.0:50051");
   EXPECT_EQ(o.data_dir, "");
+  EXPECT_EQ(o.roadmap_dir, "");
   EXPECT_EQ(o.workers, 0);
   EXPECT_EQ(o.max_queued, 64U);
   EXPECT_DOUBLE_EQ(o.max_job_seconds, 300.0);
@@ -158,6 +162,28 @@ TEST(ServerOptionsTest, RoadmapPersistenceFlags) {
   EXPECT_EQ(negative.exit_code, 2);
   EXPECT_NE(negative.output.find("--roadmap-cache-disk-mb: must be between 0 and 16777216"),
             std::string::npos) << negative.output;
+}
+
+TEST(ServerOptionsTest, RoadmapDirDefaultsToTheDataDirsAndGivesAReplicaOneOfItsOwn) {
+  EXPECT_EQ(roadmapDir(parse({}).options), "");  // scenes in memory: no files
+  EXPECT_EQ(roadmapDir(parse({"--data-dir", "/d"}).options), "/d/roadmaps");
+  EXPECT_EQ(roadmapDir(parse({"--database-url", "postgresql:///pto"}).options), "");
+  const ParsedOptions replica =
+      parse({"--database-url", "postgresql:///pto"}, {{"PTO_ROADMAP_DIR", "/cache/pto"}});
+  ASSERT_EQ(replica.exit_code, -1) << replica.output;
+  EXPECT_EQ(replica.options.roadmap_dir, "/cache/pto");
+  EXPECT_EQ(roadmapDir(replica.options), "/cache/pto");
+  EXPECT_EQ(roadmapDir(parse({"--data-dir", "/d", "--roadmap-dir", "r"}).options), "r");
+  // An empty variable is unset (no error without a scene store), as for every flag.
+  const ParsedOptions empty = parse({}, {{"PTO_ROADMAP_DIR", ""}});
+  ASSERT_EQ(empty.exit_code, -1) << empty.output;
+  EXPECT_EQ(roadmapDir(empty.options), "");
+  // The switches that turn persistence off win over the directory (it is not touched).
+  for (const std::string off : {"--roadmap-cache-persist=false", "--roadmap-cache-mb=0"}) {
+    const ParsedOptions parsed = parse({"--database-url", "x", "--roadmap-dir", "/r", off});
+    ASSERT_EQ(parsed.exit_code, -1) << parsed.output;
+    EXPECT_EQ(roadmapDir(parsed.options), "") << off;
+  }
 }
 
 TEST(ServerOptionsTest, EnvironmentVariables) {
@@ -246,6 +272,16 @@ TEST(ServerOptionsTest, BadValuesAreUsageErrorsNamingTheFlagOrVariable) {
       {{"--reflection", "token"}, {}, "--reflection: 'token' requires --token-file"},
       {{"--database-url", "postgresql:///pto", "--data-dir", "/tmp/x"}, {},
        "--database-url: cannot be used with --data-dir (one scene store)"},
+      {{"--roadmap-dir", "/tmp/r"}, {}, "--roadmap-dir: requires --data-dir or --database-url"},
+      {{}, {{"PTO_ROADMAP_DIR", "/tmp/r"}}, "PTO_ROADMAP_DIR: requires --data-dir or"},
+      {{"--roadmap-dir", "/tmp/r", "--roadmap-cache-persist=false"}, {},
+       "--roadmap-dir: requires --data-dir or --database-url"},
+      {{"--database-url", "postgresql:///pto", "--roadmap-dir", std::string(4097, 'r')}, {},
+       "--roadmap-dir: must be at most 4096 bytes, got 4097"},
+      {{"--data-dir", "/" + std::string(5000, 'd')}, {},
+       "--data-dir: must be at most 4096 bytes, got 5001"},
+      {{}, {{"PTO_TOKEN_FILE", std::string(4097, 't')}},
+       "PTO_TOKEN_FILE: must be at most 4096 bytes, got 4097"},
   };
   for (const BadCase& bad : cases) {
     const ParsedOptions parsed = parse(bad.args, bad.env);

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -74,18 +75,27 @@ class ReplicasTest : public ::testing::Test {
     replicas_.clear();
     if (HasFailure()) std::cerr << "servers' log:\n" << readFile(log_);
     std::remove(log_.c_str());
+    if (!log_.empty()) std::filesystem::remove_all(roadmapDir());
   }
 
-  /// Starts replica `i` (again, after a kill): one worker, a 1 s lease.
-  void start(std::size_t i, std::vector<std::string> extra = {}) {
-    if (replicas_.size() <= i) replicas_.resize(i + 1);
+  /// A --roadmap-dir of this test's own (removed after it).
+  std::string roadmapDir() const { return log_ + ".roadmaps"; }
+
+  /// A replica's flags: one worker, a 1 s lease, and `extra`.
+  std::vector<std::string> flags(const std::vector<std::string>& extra) const {
     std::vector<std::string> flags = {"--listen",       "127.0.0.1:0", "--database-url", url_,
                                       "--workers",      "1",           "--lease-seconds", "1",
                                       "--shutdown-grace", "0.2",       "--log-level",    "warn",
                                       "--max-queued",   "1000"};
     flags.insert(flags.end(), extra.begin(), extra.end());
+    return flags;
+  }
+
+  /// Starts replica `i` (again, after a kill) with flags(extra).
+  void start(std::size_t i, std::vector<std::string> extra = {}) {
+    if (replicas_.size() <= i) replicas_.resize(i + 1);
     Replica& r = replicas_[i];
-    r.process = std::make_unique<ServerProcess>(flags, log_);
+    r.process = std::make_unique<ServerProcess>(flags(extra), log_);
     const int port = r.process->readPort();
     r.port = port;
     ASSERT_GT(port, 0) << "replica " << i << " did not start";
@@ -275,6 +285,63 @@ TEST_F(ReplicasTest, ASceneStoredThroughOneReplicaIsPlannedThroughAnother) {
   EXPECT_EQ(job.state(), pto::v1::JOB_STATE_DONE);
   EXPECT_EQ(job.scene().version(), 1);
   EXPECT_EQ(row(update.job_id())["finishes"], "1");
+}
+
+/// The final message of a Plan call through `stub`.
+pto::v1::PlanFinal planned(pto::v1::PlannerService::Stub& stub, const pto::v1::PlanRequest& request) {
+  grpc::ClientContext context;
+  deadline(context);
+  auto reader = stub.Plan(&context, request);
+  pto::v1::PlanUpdate update;
+  pto::v1::PlanFinal final;
+  while (reader->Read(&update)) {
+    if (update.has_final()) final = update.final();
+  }
+  const grpc::Status status = reader->Finish();
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  return final;
+}
+
+/// The value of the metric line "`name` VALUE" at http://127.0.0.1:port/metrics, or -1.
+long long metric(int port, const std::string& name) {
+  const std::string text = pto::testing::httpGet(port, "/metrics");
+  const auto at = text.find("\n" + name + " ");
+  return at == std::string::npos ? -1 : std::stoll(text.substr(at + name.size() + 2));
+}
+
+TEST_F(ReplicasTest, AReplicaIsWarmAfterARestartOnItsRoadmapDirNoOtherMayShare) {
+  const std::string dir = roadmapDir();
+  start(0, {"--roadmap-dir", dir});
+  putDoors(0);
+  const pto::v1::PlanFinal cold = planned(planner(0), doors(300));
+  const std::uint64_t built = cold.progress().vertices();
+  ASSERT_GT(built, 100u);
+  // SIGTERM: the server waits for the roadmap file's writer before it exits.
+  ASSERT_EQ(replicas_[0].process->stop(SIGTERM, milliseconds(10000)), 0);
+  std::size_t files = 0;
+  std::error_code error;
+  for (const auto& e : std::filesystem::directory_iterator(dir, error)) {
+    files += e.path().extension() == ".roadmap" ? 1 : 0;
+  }
+  ASSERT_EQ(files, 1u);
+
+  start(0, {"--roadmap-dir", dir, "--metrics-address", "127.0.0.1:0"});
+  const int metrics_port = replicas_[0].process->readMetricsPort();
+  ASSERT_GT(metrics_port, 0);
+  // The restarted replica's first job on the stored version starts from the file's roadmap:
+  // a hit holding all of it (the file names the digest the database has for the version).
+  const pto::v1::PlanFinal warm = planned(planner(0), doors(10));
+  EXPECT_EQ(warm.status(), pto::v1::PLAN_STATUS_COMPLETE) << warm.message();
+  EXPECT_GE(warm.progress().vertices(), built + 1);
+  EXPECT_EQ(metric(metrics_port, "pto_roadmap_cache_loads_total"), 1);
+  EXPECT_EQ(metric(metrics_port, "pto_roadmap_cache_hits_total"), 1);
+
+  // A second replica on the same directory is refused at start, naming the flag.
+  ServerProcess second(flags({"--roadmap-dir", dir}), log_);  // killed when destroyed
+  ASSERT_EQ(second.readPort(), 0) << "a second replica started on " << dir;
+  EXPECT_EQ(second.wait(), 1);
+  EXPECT_NE(readFile(log_).find("--roadmap-dir: directory " + dir + " is in use by another"),
+            std::string::npos);
 }
 
 TEST_F(ReplicasTest, AJobSubmittedThroughAIsWatchedThroughBAndCAndCancelledThroughC) {

@@ -235,7 +235,11 @@ TEST_F(ServerProcessTest, ARestartedProcessStartsTheFirstJobFromItsPersistedRoad
     ASSERT_GT(built, 100u);
     EXPECT_EQ(server.stop(SIGTERM, milliseconds(10000)), 0);
   }
-  ASSERT_EQ(std::distance(fs::directory_iterator(data_ + "/roadmaps"), fs::directory_iterator()), 1);
+  std::size_t roadmap_files = 0;  // the store's .lock aside
+  for (const auto& e : fs::directory_iterator(data_ + "/roadmaps")) {
+    roadmap_files += e.path().extension() == ".roadmap" ? 1 : 0;
+  }
+  ASSERT_EQ(roadmap_files, 1u);
   ServerProcess again(flags(), log_);
   const int port = again.readPort();
   ASSERT_GT(port, 0);
