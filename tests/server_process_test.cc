@@ -269,11 +269,27 @@ TEST_F(ServerProcessTest, BadFlagsExitWithUsageErrorsNamingTheFlag) {
     EXPECT_EQ(server.wait(), 2);
     EXPECT_NE(readFile(log_).find(flag), std::string::npos) << readFile(log_);
   }
+  // --roadmap-dir without a scene store that outlives a restart: exit 2 naming it.
+  fs::remove(log_);
+  ServerProcess alone({"--listen", "127.0.0.1:0", "--roadmap-dir", data_ + "/r"}, log_);
+  EXPECT_EQ(alone.wait(), 2);
+  EXPECT_NE(readFile(log_).find("--roadmap-dir: requires --data-dir or --database-url"),
+            std::string::npos) << readFile(log_);
+  EXPECT_FALSE(fs::exists(data_ + "/r"));
   // An address it cannot listen on: exit 1 naming --listen.
   fs::remove(log_);
   ServerProcess server({"--listen", "256.0.0.1:1"}, log_);
   EXPECT_EQ(server.wait(), 1);
   EXPECT_NE(readFile(log_).find("--listen"), std::string::npos) << readFile(log_);
+  // A roadmap directory it cannot use (a file is in the way): exit 1 naming --roadmap-dir.
+  fs::create_directories(data_);
+  std::ofstream(data_ + "/a-file") << "not a directory";
+  fs::remove(log_);
+  ServerProcess blocked(
+      {"--listen", "127.0.0.1:0", "--data-dir", data_, "--roadmap-dir", data_ + "/a-file"}, log_);
+  EXPECT_EQ(blocked.wait(), 1);
+  EXPECT_NE(readFile(log_).find("--roadmap-dir: cannot create directory " + data_ + "/a-file"),
+            std::string::npos) << readFile(log_);
 }
 
 // Sends `wire` as the request of `method` (no parsing on the client), with an "authorization"
