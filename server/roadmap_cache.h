@@ -53,8 +53,8 @@ struct RoadmapKeyParts {
 /// recently used entries go; an entry larger than the bound is not kept; an entry holds at most
 /// kMaxExtraVertices extra configurations (more are dropped, counted). Thread safe.
 ///
-/// Persistence (a RoadmapStore in the roadmap directory: --roadmap-dir or DATA_DIR/roadmaps): every change of an entry is handed to the
-/// store, which writes it to a file in the background; a miss first looks for the key's file
+/// Persistence (a RoadmapStore in the roadmap directory: --roadmap-dir or DATA_DIR/roadmaps):
+/// every change of an entry is handed to the store, which writes it to a file in the background; a miss first looks for the key's file
 /// (RoadmapStore::load) and, when it is good, loads it as the entry (memory bound as above).
 ///
 /// Scene diffs: PutScene notes how each new version differs from the one before (derive, with
