@@ -356,13 +356,6 @@ pto::v1::PlanFinal planned(pto::v1::PlannerService::Stub& stub, const pto::v1::P
   return final;
 }
 
-/// The value of the metric line "`name` VALUE" at http://127.0.0.1:port/metrics, or -1.
-long long metric(int port, const std::string& name) {
-  const std::string text = pto::testing::httpGet(port, "/metrics");
-  const auto at = text.find("\n" + name + " ");
-  return at == std::string::npos ? -1 : std::stoll(text.substr(at + name.size() + 2));
-}
-
 TEST_F(ReplicasTest, AReplicaIsWarmAfterARestartOnItsRoadmapDirNoOtherMayShare) {
   const std::string dir = roadmapDir();
   start(0, {"--roadmap-dir", dir});
@@ -380,15 +373,13 @@ TEST_F(ReplicasTest, AReplicaIsWarmAfterARestartOnItsRoadmapDirNoOtherMayShare) 
   ASSERT_EQ(files, 1u);
 
   start(0, {"--roadmap-dir", dir, "--metrics-address", "127.0.0.1:0"});
-  const int metrics_port = replicas_[0].process->readMetricsPort();
-  ASSERT_GT(metrics_port, 0);
   // The restarted replica's first job on the stored version starts from the file's roadmap:
   // a hit holding all of it (the file names the digest the database has for the version).
   const pto::v1::PlanFinal warm = planned(planner(0), doors(10));
   EXPECT_EQ(warm.status(), pto::v1::PLAN_STATUS_COMPLETE) << warm.message();
   EXPECT_GE(warm.progress().vertices(), built + 1);
-  EXPECT_EQ(metric(metrics_port, "pto_roadmap_cache_loads_total"), 1);
-  EXPECT_EQ(metric(metrics_port, "pto_roadmap_cache_hits_total"), 1);
+  EXPECT_EQ(metric(0, "pto_roadmap_cache_loads_total"), 1.0);
+  EXPECT_EQ(metric(0, "pto_roadmap_cache_hits_total"), 1.0);
 
   // A second replica on the same directory is refused at start, naming the flag.
   ServerProcess second(flags({"--roadmap-dir", dir}), log_);  // killed when destroyed
