@@ -90,12 +90,22 @@ Scene firstComplete(const Scene& scene) {
   return s;
 }
 
+/// A cold run on doors and the snapshot of its roadmap.
+struct ColdRun {
+  PlanResult result;
+  std::shared_ptr<const RoadmapSnapshot> snapshot;
+};
+
+ColdRun coldRun(std::uint64_t iterations) {
+  Planner cold(Problem::create(doors(iterations)));
+  ColdRun run{cold.solve(), nullptr};
+  run.snapshot = cold.roadmapSnapshot();
+  return run;
+}
+
 TEST(RoadmapSnapshot, AReplayFromTheStartOrANodeOfTheSnapshotsTreeCompletesAfterItsTreeVertices) {
-  const auto problem = Problem::create(doors(600));
-  Planner cold(problem);
-  const PlanResult first = cold.solve();
+  const auto [first, snapshot] = coldRun(600);
   ASSERT_EQ(first.status, PlanStatus::kComplete);
-  const auto snapshot = cold.roadmapSnapshot();
   const std::vector<int>& tree = snapshot->tree_vertices;
   ASSERT_GT(tree.size(), 2u);
   EXPECT_LT(tree.size(), snapshot->vertices.size() / 4);
@@ -141,11 +151,8 @@ TEST(RoadmapSnapshot, ARunsSnapshotKeepsTheTreesItInheritedWithItsOwn) {
   // A plan from the scene's start, then a whole re-plan from elsewhere on its roadmap: the
   // re-plan's snapshot holds both trees' vertices, so a third plan from the scene's start again
   // completes right after them, at no more than the first plan's optimum.
-  const auto problem = Problem::create(doors(600));
-  Planner a(problem);
-  const PlanResult first = a.solve();
+  const auto [first, from_a] = coldRun(600);
   ASSERT_EQ(first.status, PlanStatus::kComplete);
-  const auto from_a = a.roadmapSnapshot();
   StartKnowledge k;
   k.start = Configuration{1.0, -1.0, 0.0};
   k.known_states = {{"east", "closed"}};
