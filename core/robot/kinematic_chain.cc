@@ -243,6 +243,9 @@ std::vector<urdf::LinkConstSharedPtr> childrenByJointName(const urdf::Link& ul) 
 
 std::shared_ptr<const KinematicChain> KinematicChain::shared(const std::string& xml,
                                                             const std::string& field) {
+  if (xml.size() > kMaxSharedDocumentBytes) {
+    return std::make_shared<const KinematicChain>(fromUrdf(xml, field));
+  }
   // Most recent first; a document's text is its key.
   static std::mutex mutex;
   static std::list<std::pair<std::string, std::shared_ptr<const KinematicChain>>> kept;

@@ -7,8 +7,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <string>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -42,12 +42,14 @@ class KinematicChain {
   /// limits, and kinematic loops. Visual geometry is ignored.
   [[nodiscard]] static KinematicChain fromUrdf(const std::string& xml, const std::string& field);
   /// fromUrdf, parsed once per document: the chains of the last kSharedDocuments documents
-  /// parsed this way are kept (by their text) and handed out again, so that the jobs and
-  /// validations of one robot do not parse it each time (a parse of the Panda's URDF takes
-  /// about a millisecond). Thread safe. Errors are not kept: a bad document throws each time.
+  /// parsed this way (of at most kMaxSharedDocumentBytes each; a longer one is parsed every
+  /// time) are kept by their text and handed out again, so that the jobs and validations of one
+  /// robot do not parse it each time (a parse of the Panda's 11 kB URDF takes about a
+  /// millisecond). Thread safe. Errors are not kept: a bad document throws each time.
   [[nodiscard]] static std::shared_ptr<const KinematicChain> shared(const std::string& xml,
                                                                     const std::string& field);
   static constexpr std::size_t kSharedDocuments = 8;
+  static constexpr std::size_t kMaxSharedDocumentBytes = std::size_t{1} << 20;
 
   [[nodiscard]] int linkCount() const { return static_cast<int>(links_.size()); }
   [[nodiscard]] const std::string& linkName(int link) const { return links_[link].name; }

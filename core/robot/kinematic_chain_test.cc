@@ -263,6 +263,10 @@ TEST(KinematicChain, SharedParsesEachDocumentOnceAndThrowsForABadOneEachTime) {
     (void)KinematicChain::shared(twoLinks("continuous", "", std::string(k + 1, ' ')), "u");
   }
   EXPECT_NE(KinematicChain::shared(urdf, "robot.arm.urdf").get(), a.get());
+  // A document longer than kMaxSharedDocumentBytes is not kept (a comment makes it long).
+  const std::string longer =
+      urdf + "<!--" + std::string(KinematicChain::kMaxSharedDocumentBytes, 'x') + "-->";
+  EXPECT_NE(KinematicChain::shared(longer, "u").get(), KinematicChain::shared(longer, "u").get());
 }
 
 TEST(KinematicChain, RejectsBadUrdf) {
