@@ -148,7 +148,7 @@ class Planner {
   /// it only in the solids `changed` (obstacles, objects' state solids or probes; each moved
   /// one where it was and where it is): same robot, hypotheses, objects and states, and roadmap
   /// options. The snapshot's vertices are added in the snapshot's order (with `replay`, its
-  /// tree vertices first, as startFrom replays them, but under the k-nearest rule), each
+  /// tree vertices first, as startFrom replays them, except under the k-nearest rule), each
   /// connected to the snapshot vertices added before it as a cold build of them would be (the
   /// snapshot's connection rule and radius: r(j + 1) for vertices i < j); a vertex's state mask, clearance and observation partition, and a
   /// neighbour pair's motion, are computed again only where a changed solid can reach them
