@@ -819,7 +819,9 @@ Planner::Replay::Replay(Impl& m, std::shared_ptr<const RoadmapSnapshot> snapshot
       everything_(everything) {
   order_ = replayOrder(ordered);
   position_.assign(size_, 0);
-  for (std::size_t p = 0; p < size_; ++p) position_[static_cast<std::size_t>(order_[p])] = static_cast<int>(p);
+  for (std::size_t p = 0; p < size_; ++p) {
+    position_[static_cast<std::size_t>(order_[p])] = static_cast<int>(p);
+  }
   // Counting sort of the edges by the end replayed later.
   const auto holder = [this](const RoadmapSnapshot::Edge& edge) {
     return later(static_cast<std::size_t>(edge.from), static_cast<std::size_t>(edge.to));
@@ -851,8 +853,9 @@ std::vector<int> Planner::Replay::replayOrder(bool ordered) {
   const bool k_nearest_rebase = region_ && m_.options.connection != ConnectionRule::kRadius;
   if (ordered && !k_nearest_rebase) {
     for (const int v : s_->tree_vertices) {
-      if (v < 0 || static_cast<std::size_t>(v) >= size_ || first[static_cast<std::size_t>(v)]) continue;
-      first[static_cast<std::size_t>(v)] = 1;
+      const auto u = static_cast<std::size_t>(v);
+      if (v < 0 || u >= size_ || first[u]) continue;
+      first[u] = 1;
       order.push_back(v);
     }
   }
@@ -890,7 +893,9 @@ void Planner::Replay::next(ConfigurationSpace::State* scratch, PlannerStats& sta
   tree_end_ = tree_count_ > 0 && next_ == tree_count_;
   if (tree_end_) {
     std::vector<int>& inherited = m_.inherited_tree_vertices;
-    for (std::size_t p = 0; p < tree_count_; ++p) inherited.push_back(ids_[static_cast<std::size_t>(order_[p])]);
+    for (std::size_t p = 0; p < tree_count_; ++p) {
+      inherited.push_back(ids_[static_cast<std::size_t>(order_[p])]);
+    }
     std::sort(inherited.begin(), inherited.end());
   }
   if (done()) {

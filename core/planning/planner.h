@@ -128,16 +128,17 @@ class Planner {
   /// see RoadmapSnapshot) instead of an empty one; the start and start views are added to it as
   /// new vertices, and sampling continues with the seed mixed with the snapshot's size (so it
   /// does not redraw the samples that built it). Call before solve(), at most once.
-  /// With `replay`, the snapshot's vertices are not added at once but by solve(), before any
-  /// new sample: first its tree vertices (RoadmapSnapshot::tree_vertices), then the rest, each
-  /// part in the snapshot's order (each vertex with its snapshot edges to the ones replayed
-  /// before it, unchecked, and checked connections to the run's own start, start views and
-  /// samples), with the dynamic programme run on the way as the roadmap grows, as for samples,
-  /// and right after the tree vertices: a run from the start or a node of the snapshot's best
-  /// tree finds a complete tree after those, instead of after a first solve over all of it. While some possible hypothesis reaches no goal in the roadmap
-  /// (no complete tree can exist yet), it is solved only when the hypotheses that do have grown.
-  /// Replayed vertices are not samples (not iterations). A run that stops early
-  /// (stop_at_first_complete, the time budget, a cancel) leaves the rest to finishReplay.
+  /// With `replay`, the snapshot's vertices are not added at once but by solve(), before any new
+  /// sample: first its tree vertices (RoadmapSnapshot::tree_vertices), then the rest, each part in
+  /// the snapshot's order (each vertex with its snapshot edges to the ones replayed before it,
+  /// unchecked, and checked connections to the run's own start, start views and samples), with the
+  /// dynamic programme run on the way as the roadmap grows, as for samples, and right after the
+  /// tree vertices: a run from the start or a node of the snapshot's best tree finds a complete
+  /// tree after those, instead of after a first solve over all of it. While some possible
+  /// hypothesis reaches no goal in the roadmap (no complete tree can exist yet), it is solved only
+  /// when the hypotheses that do have grown. Replayed vertices are not samples (not iterations). A
+  /// run that stops early (stop_at_first_complete, the time budget, a cancel) leaves the rest to
+  /// finishReplay.
   void startFrom(const RoadmapSnapshot& snapshot, bool replay = false);
   /// startFrom(*snapshot, true) without copying it (the planner keeps it while it replays).
   void startFrom(std::shared_ptr<const RoadmapSnapshot> snapshot);
@@ -150,8 +151,9 @@ class Planner {
   /// options. The snapshot's vertices are added in the snapshot's order (with `replay`, its
   /// tree vertices first, as startFrom replays them, except under the k-nearest rule), each
   /// connected to the snapshot vertices added before it as a cold build of them would be (the
-  /// snapshot's connection rule and radius: r(j + 1) for vertices i < j); a vertex's state mask, clearance and observation partition, and a
-  /// neighbour pair's motion, are computed again only where a changed solid can reach them
+  /// snapshot's connection rule and radius: r(j + 1) for vertices i < j); a vertex's state
+  /// mask, clearance and observation partition, and a neighbour pair's motion, are computed
+  /// again only where a changed solid can reach them
   /// (CollisionChecker::reach, ChangeRegion), the rest is the snapshot's. With `everything`,
   /// all of it is computed again: a cold build of the same vertices on this scene (the tests'
   /// oracle; the rebase equals it). A vertex the change blocks in every hypothesis stays, with
