@@ -133,8 +133,23 @@ void report(const char* what, std::vector<double> cold, std::vector<double> warm
               ratios.size(), cold.size());
 }
 
-void warehouse(Stubs& s, const v1::Scene& scene, int reps, double budget) {
+/// Each repetition's cold and warm first complete trees, in planner and in client wall time.
+struct Pairs {
   std::vector<double> cold, warm, cold_wall, warm_wall;
+  void add(const Run& c, const Run& w) {
+    cold.push_back(c.first_complete);
+    warm.push_back(w.first_complete);
+    cold_wall.push_back(c.wall_first_complete);
+    warm_wall.push_back(w.wall_first_complete);
+  }
+  void report(const char* planner_time, const char* wall_time) const {
+    ::report(planner_time, cold, warm);
+    ::report(wall_time, cold_wall, warm_wall);
+  }
+};
+
+void warehouse(Stubs& s, const v1::Scene& scene, int reps, double budget) {
+  Pairs pairs;
   for (int r = 1; r <= reps; ++r) {
     const std::string id = "warehouse-" + std::to_string(r);
     putScene(s, id, scene);
@@ -143,13 +158,10 @@ void warehouse(Stubs& s, const v1::Scene& scene, int reps, double budget) {
     std::printf("warehouse rep %d: first %.3f s (%llu vertices), second %.4f s (%llu vertices)\n",
                 r, first.first_complete, static_cast<unsigned long long>(first.vertices),
                 second.first_complete, static_cast<unsigned long long>(second.vertices));
-    cold.push_back(first.first_complete);
-    warm.push_back(second.first_complete);
-    cold_wall.push_back(first.wall_first_complete);
-    warm_wall.push_back(second.wall_first_complete);
+    pairs.add(first, second);
   }
-  report("warehouse, first plan (cold) / second plan (warm)", cold, warm);
-  report("warehouse, first plan (cold) / second plan (warm), client wall time", cold_wall, warm_wall);
+  pairs.report("warehouse, first plan (cold) / second plan (warm)",
+               "warehouse, first plan (cold) / second plan (warm), client wall time");
 }
 
 /// `request` cold (roadmap_cache off) and as it is (warm), in repetition r's order: odd
@@ -180,7 +192,7 @@ int firstObservation(const v1::PathTree& tree) {
 }
 
 void doorsReplan(Stubs& s, const v1::Scene& scene, int reps, double budget) {
-  std::vector<double> cold, warm, cold_wall, warm_wall;
+  Pairs pairs;
   for (int r = 1; r <= reps; ++r) {
     const std::string id = "doors-" + std::to_string(r);
     putScene(s, id, scene);
@@ -206,13 +218,10 @@ void doorsReplan(Stubs& s, const v1::Scene& scene, int reps, double budget) {
                 r, node, again.overrides().possible_hypotheses_size(), c.first_complete,
                 static_cast<unsigned long long>(c.vertices), w.first_complete,
                 static_cast<unsigned long long>(w.vertices));
-    cold.push_back(c.first_complete);
-    warm.push_back(w.first_complete);
-    cold_wall.push_back(c.wall_first_complete);
-    warm_wall.push_back(w.wall_first_complete);
+    pairs.add(c, w);
   }
-  report("doors re-plan from the first observation, 6 of 8 possible, cold / warm", cold, warm);
-  report("doors re-plan, client wall time", cold_wall, warm_wall);
+  pairs.report("doors re-plan from the first observation, 6 of 8 possible, cold / warm",
+               "doors re-plan, client wall time");
 }
 
 /// A counter of the server's metrics (0 when absent).
@@ -223,7 +232,7 @@ double metric(Stubs& s, const std::string& name) {
 }
 
 void doorsDiff(Stubs& s, const v1::Scene& scene, int reps, double budget) {
-  std::vector<double> cold, warm, cold_wall, warm_wall;
+  Pairs pairs;
   double rechecked = 0.0, reused = 0.0;
   for (int r = 1; r <= reps; ++r) {
     const std::string id = "doors-diff-" + std::to_string(r);
@@ -262,14 +271,10 @@ void doorsDiff(Stubs& s, const v1::Scene& scene, int reps, double budget) {
                 r, moved.obstacles(k).name().c_str(), c.first_complete, c.wall_first_complete,
                 w.first_complete, w.wall_first_complete,
                 static_cast<unsigned long long>(w.vertices), dr, dr + du);
-    cold.push_back(c.first_complete);
-    warm.push_back(w.first_complete);
-    cold_wall.push_back(c.wall_first_complete);
-    warm_wall.push_back(w.wall_first_complete);
+    pairs.add(c, w);
   }
-  report("doors diff, one obstacle moved, cold / warm (rebased), planner time", cold, warm);
-  report("doors diff, one obstacle moved, cold / warm (rebased), client wall time", cold_wall,
-         warm_wall);
+  pairs.report("doors diff, one obstacle moved, cold / warm (rebased), planner time",
+               "doors diff, one obstacle moved, cold / warm (rebased), client wall time");
   std::printf("doors diff: the rebases checked %.0f of %.0f motions again (%.1f %%)\n", rechecked,
               rechecked + reused, 100.0 * rechecked / std::max(1.0, rechecked + reused));
 }
